@@ -1,0 +1,681 @@
+"""Triangle surface meshes in 3D: generators, topology, geometry, validation.
+
+A surface mesh is a pair ``(points, triangles)``:
+
+- ``points``: float array ``(n, 3)``, vertex coordinates (length units);
+- ``triangles``: int array ``(m, 3)``, vertex indices, consistently oriented:
+  the right-hand normal of ``(p0, p1, p2)`` points to the front of the sheet
+  (see ``docs/conventions.md``).
+
+Local edge convention used throughout this module: **edge ``j`` of a
+triangle joins its local vertices ``j`` and ``(j + 1) % 3``** (so edge 0 is
+``(v0, v1)``, edge 1 is ``(v1, v2)``, edge 2 is ``(v2, v0)``) and is
+*opposite* local vertex ``(j + 2) % 3``.
+
+Unreferenced vertices (rows of ``points`` used by no triangle) are allowed
+everywhere; they have zero area, zero vertex normal and are never boundary
+vertices.
+
+All generators return ``(points, triangles)`` oriented counter-clockwise,
+i.e. with normal ``+z`` for flat meshes and outward normals for closed or
+curved ones.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "rectangle",
+    "perturb",
+    "disk",
+    "icosphere",
+    "open_cylinder",
+    "arc_strip",
+    "spherical_cap",
+    "edges",
+    "edge_triangles",
+    "boundary_edges",
+    "boundary_vertices",
+    "boundary_loops",
+    "euler_characteristic",
+    "triangle_areas",
+    "triangle_normals",
+    "vertex_normals",
+    "triangle_quality",
+    "edge_lengths",
+    "validate_surface",
+]
+
+_PATTERNS = ("right", "left", "alternate", "crossed")
+
+
+# --------------------------------------------------------------------------
+# generators
+# --------------------------------------------------------------------------
+
+def _positive_int(value, name, minimum=1):
+    if int(value) != value or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _positive_float(value, name):
+    value = float(value)
+    if not np.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return value
+
+
+def _grid_triangles(nx, ny, pattern):
+    """Connectivity of an ``nx x ny`` grid of squares, CCW in the (i, j) plane.
+
+    Grid vertex ``(i, j)`` has index ``j * (nx + 1) + i``. For ``"crossed"``
+    the square centres are appended after the grid vertices, square
+    ``(i, j)`` getting index ``(nx + 1) * (ny + 1) + j * nx + i``.
+    """
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="xy")
+    i, j = i.ravel(), j.ravel()
+    a = j * (nx + 1) + i          # (i, j)
+    b = a + 1                     # (i + 1, j)
+    c = a + nx + 2                # (i + 1, j + 1)
+    d = a + nx + 1                # (i, j + 1)
+    if pattern == "right":        # diagonal (i, j)-(i+1, j+1)
+        t = np.stack([np.c_[a, b, c], np.c_[a, c, d]], axis=1)
+    elif pattern == "left":       # diagonal (i+1, j)-(i, j+1)
+        t = np.stack([np.c_[a, b, d], np.c_[b, c, d]], axis=1)
+    elif pattern == "alternate":  # checkerboard of the two diagonals
+        right = np.stack([np.c_[a, b, c], np.c_[a, c, d]], axis=1)
+        left = np.stack([np.c_[a, b, d], np.c_[b, c, d]], axis=1)
+        t = np.where(((i + j) % 2 == 0)[:, None, None], right, left)
+    elif pattern == "crossed":
+        e = (nx + 1) * (ny + 1) + j * nx + i
+        t = np.stack([np.c_[a, b, e], np.c_[b, c, e],
+                      np.c_[c, d, e], np.c_[d, a, e]], axis=1)
+    else:
+        raise ValueError(f"pattern must be one of {_PATTERNS}, got {pattern!r}")
+    return t.reshape(-1, 3).astype(np.int64)
+
+
+def _grid_params(nx, ny, pattern):
+    """Parameters ``(s, t) in [0, 1]^2`` of the grid vertices (and centres)."""
+    s, t = np.meshgrid(np.linspace(0.0, 1.0, nx + 1),
+                       np.linspace(0.0, 1.0, ny + 1), indexing="xy")
+    s, t = s.ravel(), t.ravel()
+    if pattern == "crossed":
+        sc, tc = np.meshgrid((np.arange(nx) + 0.5) / nx,
+                             (np.arange(ny) + 0.5) / ny, indexing="xy")
+        s, t = np.r_[s, sc.ravel()], np.r_[t, tc.ravel()]
+    return s, t
+
+
+def rectangle(nx, ny, lx=1.0, ly=1.0, pattern="right", center=True):
+    """Flat rectangle ``lx x ly`` in the plane ``z = 0`` split into ``nx x ny`` squares.
+
+    Parameters
+    ----------
+    nx, ny : int
+        Number of squares along x and y.
+    lx, ly : float
+        Side lengths (length units).
+    pattern : {"right", "left", "alternate", "crossed"}
+        ``"right"``: every square cut along its diagonal from its lower-left
+        to its upper-right corner; ``"left"``: along the other diagonal;
+        ``"alternate"``: ``"right"`` where ``(i + j)`` is even and ``"left"``
+        otherwise (checkerboard); ``"crossed"``: four triangles per square
+        around an added centre vertex.
+    center : bool
+        If True the rectangle is ``[-lx/2, lx/2] x [-ly/2, ly/2]``, otherwise
+        ``[0, lx] x [0, ly]``.
+
+    Returns
+    -------
+    points : (n, 3) float
+        ``n = (nx+1)(ny+1)`` (plus ``nx*ny`` centres for ``"crossed"``).
+        Grid vertex ``(i, j)`` is row ``j*(nx+1) + i``.
+    triangles : (m, 3) int
+        ``m = 2*nx*ny`` (``4*nx*ny`` for ``"crossed"``), normal ``+z``.
+    """
+    nx = _positive_int(nx, "nx")
+    ny = _positive_int(ny, "ny")
+    lx = _positive_float(lx, "lx")
+    ly = _positive_float(ly, "ly")
+    if pattern not in _PATTERNS:
+        raise ValueError(f"pattern must be one of {_PATTERNS}, got {pattern!r}")
+    s, t = _grid_params(nx, ny, pattern)
+    x, y = lx * s, ly * t
+    if center:
+        x, y = x - 0.5 * lx, y - 0.5 * ly
+    points = np.c_[x, y, np.zeros_like(x)]
+    return points, _grid_triangles(nx, ny, pattern)
+
+
+def _tangent_frames(normals):
+    """Two unit tangents ``(t1, t2)`` per unit normal, each ``(n, 3)``.
+
+    For a normal exactly ``+-z`` this gives ``t1 = x`` and ``t2 = +-y`` so
+    flat meshes stay exactly flat.
+    """
+    helper = np.zeros_like(normals)
+    use_x = np.abs(normals[:, 0]) < 0.9
+    helper[use_x, 0] = 1.0
+    helper[~use_x, 1] = 1.0
+    t1 = helper - np.sum(helper * normals, axis=1)[:, None] * normals
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    t2 = np.cross(normals, t1)
+    return t1, t2
+
+
+def perturb(points, triangles, amount, seed=0, keep_boundary=True):
+    """Randomly move vertices within their tangent plane.
+
+    Each moved vertex gets an offset drawn uniformly from the disk of radius
+    ``amount`` (absolute length) in the plane orthogonal to its vertex
+    normal (for a flat mesh in ``z = 0`` this is exactly the xy plane).
+    The random numbers come from ``numpy.random.default_rng(seed)``.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    triangles : (m, 3) int
+    amount : float
+        Largest offset length (length units), ``>= 0``.
+    seed : int
+        Seed of the numpy Generator, so the result is reproducible.
+    keep_boundary : bool
+        If True boundary vertices are not moved.
+
+    Returns
+    -------
+    new_points : (n, 3) float
+        A new array; the input is not modified.
+
+    Raises
+    ------
+    ValueError
+        If the perturbation would invert or collapse a triangle (its normal
+        flips with respect to the unperturbed one); the message names the
+        first such triangle. Reduce ``amount``.
+    """
+    points = np.asarray(points, dtype=float)
+    triangles = np.asarray(triangles)
+    amount = float(amount)
+    if not np.isfinite(amount) or amount < 0.0:
+        raise ValueError(f"amount must be a finite number >= 0, got {amount!r}")
+    n = points.shape[0]
+    rng = np.random.default_rng(seed)
+    radius = amount * np.sqrt(rng.random(n))   # sqrt: uniform in the disk
+    phi = 2.0 * np.pi * rng.random(n)
+    normals = vertex_normals(points, triangles)
+    lonely = np.linalg.norm(normals, axis=1) == 0.0
+    normals[lonely] = (0.0, 0.0, 1.0)           # unreferenced: any plane
+    t1, t2 = _tangent_frames(normals)
+    offset = (radius * np.cos(phi))[:, None] * t1 + (radius * np.sin(phi))[:, None] * t2
+    if keep_boundary:
+        offset[boundary_vertices(triangles, n)] = 0.0
+    new = points + offset
+
+    old_cross = _cross(points, triangles)
+    new_cross = _cross(new, triangles)
+    # Not inverted: the new normal keeps a clearly positive component along
+    # the old one (a collapsed triangle has zero cross product).
+    old_len = np.linalg.norm(old_cross, axis=1)
+    ok = np.sum(old_cross * new_cross, axis=1) > 1e-12 * old_len ** 2
+    if not np.all(ok):
+        bad = int(np.flatnonzero(~ok)[0])
+        raise ValueError(
+            f"perturb(amount={amount}) would invert triangle {bad} "
+            f"({np.count_nonzero(~ok)} inverted in total); use a smaller amount")
+    return new
+
+
+def _ring_zipper(inner, outer, inner_angles, outer_angles):
+    """Triangulate the annulus between two closed vertex rings (CCW about +z).
+
+    ``inner``/``outer`` are vertex index arrays ordered by increasing angle,
+    starting at angle 0 (``*_angles`` in ``[0, 2 pi)``). The strip is walked
+    once around; at each step the ring whose next vertex has the smaller
+    angle advances, giving one triangle per vertex of each ring.
+    """
+    a, b = len(inner), len(outer)
+    next_in = np.r_[inner_angles[1:], 2.0 * np.pi]
+    next_out = np.r_[outer_angles[1:], 2.0 * np.pi]
+    events = np.r_[next_in, next_out]
+    is_inner = np.r_[np.ones(a, bool), np.zeros(b, bool)]
+    order = np.argsort(events, kind="stable")
+    is_inner = is_inner[order]
+    # Counters before each event: how many inner/outer advances happened.
+    ci = np.cumsum(is_inner) - is_inner
+    co = np.cumsum(~is_inner) - ~is_inner
+    i0, o0 = inner[ci % a], outer[co % b]
+    i1, o1 = inner[(ci + 1) % a], outer[(co + 1) % b]
+    # Inner advance: (i, o, i+1); outer advance: (i, o, o+1); both CCW.
+    third = np.where(is_inner, i1, o1)
+    return np.c_[i0, o0, third]
+
+
+def _disk_topology(n_rings):
+    """Rings of a hexagon-like disk: ring ``k`` has ``6k`` vertices.
+
+    Returns the polar parameters ``(rho in [0, 1], phi)`` of every vertex and
+    the triangles (CCW about +z). Vertex 0 is the centre; ring ``k`` starts
+    at index ``1 + 3k(k-1)``.
+    """
+    rho = [np.zeros(1)]
+    phi = [np.zeros(1)]
+    starts = [0]
+    for k in range(1, n_rings + 1):
+        starts.append(1 + 3 * k * (k - 1))
+        rho.append(np.full(6 * k, k / n_rings))
+        phi.append(2.0 * np.pi * np.arange(6 * k) / (6 * k))
+    tris = []
+    ring1 = np.arange(1, 7)
+    tris.append(np.c_[np.zeros(6, np.int64), ring1, np.roll(ring1, -1)])
+    for k in range(2, n_rings + 1):
+        inner = np.arange(starts[k - 1], starts[k - 1] + 6 * (k - 1))
+        outer = np.arange(starts[k], starts[k] + 6 * k)
+        tris.append(_ring_zipper(inner, outer, phi[k - 1], phi[k]))
+    return np.concatenate(rho), np.concatenate(phi), np.concatenate(tris).astype(np.int64)
+
+
+def disk(radius, n_rings):
+    """Flat disk of given radius in ``z = 0``, centred at the origin, normal ``+z``.
+
+    Vertex 0 is the centre and ring ``k = 1..n_rings`` has ``6k`` equally
+    spaced vertices at radius ``k * radius / n_rings``. The outer boundary is
+    the regular ``6 n_rings``-gon inscribed in the circle, so the total area
+    is ``0.5 * N * radius**2 * sin(2 pi / N)`` with ``N = 6 n_rings``.
+
+    Returns ``points (1 + 3 n (n+1), 3)``, ``triangles (6 n**2, 3)``.
+    """
+    radius = _positive_float(radius, "radius")
+    n_rings = _positive_int(n_rings, "n_rings")
+    rho, phi, tris = _disk_topology(n_rings)
+    r = radius * rho
+    points = np.c_[r * np.cos(phi), r * np.sin(phi), np.zeros_like(r)]
+    return points, tris
+
+
+def spherical_cap(radius, opening_angle, n_rings):
+    """Spherical cap around the pole ``+z`` of a sphere centred at the origin.
+
+    ``opening_angle`` (radians, ``0 < opening_angle < pi``) is the polar
+    half-angle of the cap measured from the pole, so ``pi/2`` gives a
+    hemisphere. The topology is that of :func:`disk`; ring ``k`` lies at polar
+    angle ``k * opening_angle / n_rings``. Normals point outward (away from
+    the sphere centre). Vertices lie exactly on the sphere.
+    """
+    radius = _positive_float(radius, "radius")
+    opening_angle = float(opening_angle)
+    if not (0.0 < opening_angle < np.pi):
+        raise ValueError(f"opening_angle must lie in (0, pi), got {opening_angle!r}")
+    n_rings = _positive_int(n_rings, "n_rings")
+    rho, phi, tris = _disk_topology(n_rings)
+    theta = opening_angle * rho
+    points = radius * np.c_[np.sin(theta) * np.cos(phi),
+                            np.sin(theta) * np.sin(phi),
+                            np.cos(theta)]
+    return points, tris
+
+
+def icosphere(radius, subdivisions):
+    """Sphere of given radius centred at the origin, from a subdivided icosahedron.
+
+    Each subdivision splits every triangle into four at the edge midpoints,
+    which are then projected onto the sphere; all vertices lie exactly on the
+    sphere. ``subdivisions = s`` gives ``10 * 4**s + 2`` vertices and
+    ``20 * 4**s`` triangles (s = 4: 2562 vertices, 5120 triangles). Normals
+    point outward.
+    """
+    radius = _positive_float(radius, "radius")
+    subdivisions = _positive_int(subdivisions, "subdivisions", minimum=0)
+    g = 0.5 * (1.0 + np.sqrt(5.0))
+    pts = np.array([
+        [-1, g, 0], [1, g, 0], [-1, -g, 0], [1, -g, 0],
+        [0, -1, g], [0, 1, g], [0, -1, -g], [0, 1, -g],
+        [g, 0, -1], [g, 0, 1], [-g, 0, -1], [-g, 0, 1]], dtype=float)
+    tris = np.array([
+        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]], dtype=np.int64)
+    pts /= np.linalg.norm(pts, axis=1)[:, None]
+    for _ in range(subdivisions):
+        e, te = edges(tris)
+        mid = pts[e[:, 0]] + pts[e[:, 1]]
+        mid /= np.linalg.norm(mid, axis=1)[:, None]
+        n0 = len(pts)
+        pts = np.r_[pts, mid]
+        m01, m12, m20 = (te + n0).T
+        v0, v1, v2 = tris.T
+        tris = np.concatenate([
+            np.c_[v0, m01, m20], np.c_[v1, m12, m01],
+            np.c_[v2, m20, m12], np.c_[m01, m12, m20]])
+    return radius * pts, tris
+
+
+def open_cylinder(radius, height, n_around, n_along):
+    """Lateral surface of a cylinder about the z axis, ``0 <= z <= height``.
+
+    ``n_around`` vertices per ring (a regular polygon inscribed in the
+    circle) and ``n_along`` segments along z (``n_along + 1`` rings). Ring
+    ``j`` vertex ``i`` has index ``j * n_around + i`` and angle
+    ``2 pi i / n_around``. Normals point outward (away from the axis). The
+    area is ``n_around * 2 radius sin(pi / n_around) * height``.
+    """
+    radius = _positive_float(radius, "radius")
+    height = _positive_float(height, "height")
+    n_around = _positive_int(n_around, "n_around", minimum=3)
+    n_along = _positive_int(n_along, "n_along")
+    phi = 2.0 * np.pi * np.arange(n_around) / n_around
+    z = np.linspace(0.0, height, n_along + 1)
+    P, Z = np.meshgrid(phi, z, indexing="xy")
+    points = np.c_[radius * np.cos(P.ravel()), radius * np.sin(P.ravel()), Z.ravel()]
+    i, j = np.meshgrid(np.arange(n_around), np.arange(n_along), indexing="xy")
+    i, j = i.ravel(), j.ravel()
+    ip = (i + 1) % n_around
+    a = j * n_around + i
+    b = j * n_around + ip
+    c = (j + 1) * n_around + ip
+    d = (j + 1) * n_around + i
+    # e_phi x e_z = e_r: (around, along) ordering gives outward normals.
+    tris = np.stack([np.c_[a, b, c], np.c_[a, c, d]], axis=1).reshape(-1, 3)
+    return points, tris.astype(np.int64)
+
+
+def arc_strip(radius, angle, width, n_arc, n_width):
+    """Curved strip: a circular arc in the x-z plane extruded along y.
+
+    The arc has centre at the origin, radius ``radius`` and opening angle
+    ``angle`` (radians, ``0 < angle <= 2 pi`` not closed) symmetric about the
+    +z axis: points ``(R sin a, y, R cos a)`` with
+    ``a in [-angle/2, angle/2]`` and ``y in [-width/2, width/2]``. ``n_arc``
+    segments along the arc and ``n_width`` across. Normals point outward,
+    away from the arc centre. Vertex ``(i, j)`` (i along the arc, j along y)
+    has index ``j * (n_arc + 1) + i`` as in :func:`rectangle` (pattern
+    ``"right"``).
+    """
+    radius = _positive_float(radius, "radius")
+    angle = _positive_float(angle, "angle")
+    if angle >= 2.0 * np.pi:
+        raise ValueError(f"angle must be < 2 pi (the strip is open), got {angle!r}")
+    width = _positive_float(width, "width")
+    n_arc = _positive_int(n_arc, "n_arc")
+    n_width = _positive_int(n_width, "n_width")
+    s, t = _grid_params(n_arc, n_width, "right")
+    a = angle * (s - 0.5)
+    y = width * (t - 0.5)
+    # d/da x d/dy = (sin a, 0, cos a): outward for increasing (a, y).
+    points = np.c_[radius * np.sin(a), y, radius * np.cos(a)]
+    return points, _grid_triangles(n_arc, n_width, "right")
+
+
+# --------------------------------------------------------------------------
+# topology
+# --------------------------------------------------------------------------
+
+def _half_edges(triangles):
+    """Directed half-edges ``(m, 3, 2)``: edge j is (v_j, v_(j+1)%3)."""
+    t = np.asarray(triangles)
+    return np.stack([t, np.roll(t, -1, axis=1)], axis=2)
+
+
+def edges(triangles):
+    """Unique undirected edges of a triangle mesh.
+
+    Returns
+    -------
+    edges : (k, 2) int
+        Sorted rows with ``edges[:, 0] < edges[:, 1]``, in lexicographic order.
+    triangle_edges : (m, 3) int
+        ``triangle_edges[t, j]`` is the row of ``edges`` holding local edge
+        ``j`` of triangle ``t``, which joins local vertices ``j`` and
+        ``(j + 1) % 3`` (it is opposite local vertex ``(j + 2) % 3``).
+    """
+    t = np.asarray(triangles, dtype=np.int64)
+    he = _half_edges(t).reshape(-1, 2)
+    lo, hi = np.minimum(he[:, 0], he[:, 1]), np.maximum(he[:, 0], he[:, 1])
+    base = np.int64(hi.max() + 1) if hi.size else np.int64(1)
+    key = lo * base + hi
+    uniq, inverse = np.unique(key, return_inverse=True)
+    e = np.c_[uniq // base, uniq % base]
+    return e, inverse.reshape(-1, 3)
+
+
+def edge_triangles(triangles):
+    """Triangles on either side of every edge of :func:`edges`.
+
+    Returns ``(k, 2)`` int: the smaller triangle index first, the other one
+    second, ``-1`` in the second column for boundary edges.
+
+    Raises ValueError for an edge shared by more than two triangles.
+    """
+    t = np.asarray(triangles, dtype=np.int64)
+    e, te = edges(t)
+    flat = te.ravel()
+    tri_of = np.repeat(np.arange(len(t)), 3)
+    order = np.argsort(flat, kind="stable")    # groups by edge, tri ascending
+    counts = np.bincount(flat, minlength=len(e))
+    if np.any(counts > 2):
+        k = int(np.flatnonzero(counts > 2)[0])
+        raise ValueError(
+            f"non-manifold edge ({e[k, 0]}, {e[k, 1]}) shared by {counts[k]} triangles")
+    start = np.r_[0, np.cumsum(counts)[:-1]]
+    out = np.full((len(e), 2), -1, dtype=np.int64)
+    out[:, 0] = tri_of[order[start]]
+    two = counts == 2
+    out[two, 1] = tri_of[order[start[two] + 1]]
+    return out
+
+
+def boundary_edges(triangles):
+    """Boundary edges ``(b, 2)``, oriented as in their triangle.
+
+    With the counter-clockwise convention the surface lies to the left of
+    each directed boundary edge, so outer boundaries run counter-clockwise
+    and holes clockwise (seen from the front). Unlike :func:`edges` the rows
+    are therefore *not* sorted.
+    """
+    t = np.asarray(triangles, dtype=np.int64)
+    e, te = edges(t)
+    counts = np.bincount(te.ravel(), minlength=len(e))
+    is_b = counts[te] == 1                    # (m, 3)
+    return _half_edges(t)[is_b]
+
+
+def boundary_vertices(triangles, n_points=None):
+    """Boolean mask ``(n_points,)``: True for vertices on a boundary edge.
+
+    ``n_points`` defaults to ``triangles.max() + 1``; pass ``len(points)``
+    when the mesh has trailing unreferenced vertices.
+    """
+    t = np.asarray(triangles, dtype=np.int64)
+    n = int(t.max()) + 1 if n_points is None else int(n_points)
+    mask = np.zeros(n, dtype=bool)
+    mask[boundary_edges(t).ravel()] = True
+    return mask
+
+
+def boundary_loops(triangles):
+    """Closed boundary loops as a list of ordered vertex index arrays.
+
+    Each loop follows the orientation of :func:`boundary_edges` (surface on
+    the left) and lists every vertex once (the closing edge back to the first
+    vertex is implied). Loops are sorted by their smallest vertex index. A
+    closed surface gives an empty list.
+
+    Raises ValueError if a vertex starts two boundary edges (the boundary is
+    pinched there and the loops are ambiguous).
+    """
+    be = boundary_edges(triangles)
+    if len(be) == 0:
+        return []
+    starts, counts = np.unique(be[:, 0], return_counts=True)
+    if np.any(counts > 1):
+        v = int(starts[np.flatnonzero(counts > 1)[0]])
+        raise ValueError(f"boundary is pinched at vertex {v} (two outgoing boundary edges)")
+    nxt = dict(zip(be[:, 0].tolist(), be[:, 1].tolist()))
+    loops = []
+    remaining = set(nxt)
+    while remaining:
+        first = min(remaining)
+        loop = [first]
+        v = nxt[first]
+        while v != first:
+            loop.append(v)
+            v = nxt[v]
+        remaining.difference_update(loop)
+        loops.append(np.array(loop, dtype=np.int64))
+    return loops
+
+
+def euler_characteristic(triangles):
+    """``V - E + F`` counting only referenced vertices."""
+    t = np.asarray(triangles, dtype=np.int64)
+    e, _ = edges(t)
+    return len(np.unique(t)) - len(e) + len(t)
+
+
+# --------------------------------------------------------------------------
+# geometry
+# --------------------------------------------------------------------------
+
+def _cross(points, triangles):
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles)
+    return np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
+
+
+def triangle_areas(points, triangles):
+    """Areas ``(m,)`` (length**2)."""
+    return 0.5 * np.linalg.norm(_cross(points, triangles), axis=1)
+
+
+def triangle_normals(points, triangles):
+    """Unit right-hand normals ``(m, 3)`` of ``(p0, p1, p2)``; zero for degenerate triangles."""
+    c = _cross(points, triangles)
+    length = np.linalg.norm(c, axis=1)
+    return np.divide(c, length[:, None], out=np.zeros_like(c), where=length[:, None] > 0)
+
+
+def vertex_normals(points, triangles):
+    """Area-weighted unit vertex normals ``(n, 3)``; zero for unreferenced vertices.
+
+    The weight of each incident triangle is its area (the cross product is
+    twice the area times the unit normal, so it is summed directly).
+    """
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles)
+    c = _cross(p, t)
+    acc = np.zeros_like(p)
+    for j in range(3):
+        np.add.at(acc, t[:, j], c)
+    length = np.linalg.norm(acc, axis=1)
+    return np.divide(acc, length[:, None], out=np.zeros_like(acc), where=length[:, None] > 0)
+
+
+def edge_lengths(points, edges_or_triangles):
+    """Edge lengths.
+
+    With a ``(k, 2)`` array of edges returns ``(k,)``; with a ``(m, 3)``
+    array of triangles returns ``(m, 3)`` where column ``j`` is the length of
+    local edge ``j`` (vertices ``j`` and ``(j + 1) % 3``).
+    """
+    p = np.asarray(points, dtype=float)
+    a = np.asarray(edges_or_triangles)
+    if a.ndim != 2 or a.shape[1] not in (2, 3):
+        raise ValueError(f"expected (k, 2) edges or (m, 3) triangles, got shape {a.shape}")
+    if a.shape[1] == 2:
+        return np.linalg.norm(p[a[:, 1]] - p[a[:, 0]], axis=1)
+    return np.linalg.norm(p[np.roll(a, -1, axis=1)] - p[a], axis=2)
+
+
+def triangle_quality(points, triangles):
+    """Shape quality ``12 sqrt(3) A / P**2`` ``(m,)``: 1 for equilateral, 0 for degenerate."""
+    area = triangle_areas(points, triangles)
+    perimeter = edge_lengths(points, triangles).sum(axis=1)
+    return 12.0 * np.sqrt(3.0) * area / perimeter ** 2
+
+
+# --------------------------------------------------------------------------
+# validation
+# --------------------------------------------------------------------------
+
+def validate_surface(points, triangles, *, name="mesh"):
+    """Check that ``(points, triangles)`` is a valid oriented surface mesh.
+
+    Raises ValueError (message prefixed by ``name``) naming the first culprit:
+
+    - ``points`` not a floating ``(n, 3)`` array, ``triangles`` not an
+      integer ``(m, 3)`` array with ``m >= 1``;
+    - a non-finite point coordinate (vertex index);
+    - a triangle index out of ``[0, n)`` or repeated within a triangle
+      (triangle index);
+    - a degenerate triangle, area ``<= 1e-14 * (bounding box diagonal)**2``
+      (triangle index);
+    - a non-manifold edge, shared by more than two triangles (its vertices);
+    - inconsistent orientation: an interior edge traversed in the same
+      direction by both of its triangles (both triangle indices).
+
+    Unreferenced vertices are allowed. Vectorised: O(m log m).
+    """
+    p = np.asarray(points)
+    t = np.asarray(triangles)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"{name}: points must have shape (n, 3), got {p.shape}")
+    if not np.issubdtype(p.dtype, np.floating):
+        raise ValueError(f"{name}: points must be floating point, got dtype {p.dtype}")
+    if t.ndim != 2 or t.shape[1] != 3:
+        raise ValueError(f"{name}: triangles must have shape (m, 3), got {t.shape}")
+    if not np.issubdtype(t.dtype, np.integer):
+        raise ValueError(f"{name}: triangles must be integer, got dtype {t.dtype}")
+    if t.shape[0] == 0:
+        raise ValueError(f"{name}: no triangles")
+    n = p.shape[0]
+
+    finite = np.isfinite(p).all(axis=1)
+    if not finite.all():
+        v = int(np.flatnonzero(~finite)[0])
+        raise ValueError(f"{name}: vertex {v} has non-finite coordinates {p[v]}")
+
+    out = ((t < 0) | (t >= n)).any(axis=1)
+    if out.any():
+        k = int(np.flatnonzero(out)[0])
+        raise ValueError(f"{name}: triangle {k} has vertex indices {t[k]} outside [0, {n})")
+
+    rep = (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 2] == t[:, 0])
+    if rep.any():
+        k = int(np.flatnonzero(rep)[0])
+        raise ValueError(f"{name}: triangle {k} repeats a vertex: {t[k]}")
+
+    t = t.astype(np.int64, copy=False)
+    used = p[np.unique(t)]
+    diag2 = float(np.sum((used.max(axis=0) - used.min(axis=0)) ** 2))
+    area = triangle_areas(p, t)
+    degenerate = area <= 1e-14 * diag2
+    if degenerate.any():
+        k = int(np.flatnonzero(degenerate)[0])
+        raise ValueError(f"{name}: triangle {k} is degenerate (area {area[k]:.3e})")
+
+    he = _half_edges(t).reshape(-1, 2)
+    lo, hi = np.minimum(he[:, 0], he[:, 1]), np.maximum(he[:, 0], he[:, 1])
+    base = np.int64(n)
+    ukey, uinv, ucount = np.unique(lo * base + hi, return_inverse=True, return_counts=True)
+    if np.any(ucount > 2):
+        k = int(np.flatnonzero(ucount > 2)[0])
+        a, b = divmod(int(ukey[k]), n)
+        raise ValueError(
+            f"{name}: non-manifold edge between vertices {a} and {b} "
+            f"shared by {ucount[k]} triangles")
+
+    # Consistent orientation: no directed half-edge may occur twice.
+    dkey = he[:, 0] * base + he[:, 1]
+    order = np.argsort(dkey, kind="stable")
+    dup = np.flatnonzero(dkey[order][1:] == dkey[order][:-1])
+    if dup.size:
+        h0, h1 = order[dup[0]], order[dup[0] + 1]
+        t0, t1 = sorted((int(h0 // 3), int(h1 // 3)))
+        a, b = he[h0]
+        raise ValueError(
+            f"{name}: inconsistent orientation: triangles {t0} and {t1} both "
+            f"traverse edge ({a}, {b}) in the same direction")

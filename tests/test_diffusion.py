@@ -1,0 +1,228 @@
+"""Tests of skfgrow.diffusion (thesis section 3.4) against analytic solutions and the cotangent formula."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.sparse.linalg import eigsh
+
+from skfgrow import mesh as M
+from skfgrow.diffusion import (Diffusion, Source, cotangent_laplacian, lumped_mass,
+                               surface_operators)
+
+
+def rel_diff(A, B):
+    return sp.linalg.norm(A - B) / sp.linalg.norm(B)
+
+
+def bumpy_sheet():
+    # Perturbed flat grid lifted onto z = 0.2 sin(3x) cos(2y): curved, irregular.
+    p, t = M.rectangle(14, 11, 2.0, 1.5, pattern="alternate")
+    p = M.perturb(p, t, 0.03, seed=7)
+    p[:, 2] = 0.2 * np.sin(3 * p[:, 0]) * np.cos(2 * p[:, 1])
+    return p, t
+
+
+def perturbed_cap():
+    p, t = M.spherical_cap(1.0, 1.3, 10)
+    return M.perturb(p, t, 0.02, seed=11), t
+
+
+# ------------------------------------------------------------------ operators
+
+@pytest.mark.parametrize("make", [bumpy_sheet, perturbed_cap])
+def test_assembled_laplacian_equals_cotangent_formula(make):
+    p, t = make()
+    mass, L = surface_operators(p, t)
+    C = cotangent_laplacian(p, t)
+    # Issue tolerance: 1e-10 relative in the Frobenius norm (oracle: eq. 3.15).
+    assert rel_diff(L, C) < 1e-10
+    assert abs(L - L.T).max() == 0.0                       # symmetric
+    assert np.abs(np.asarray(L.sum(axis=1))).max() < 1e-12   # zero row sums
+    # Negative semi-definite: largest eigenvalue of the symmetric L is ~0.
+    assert eigsh(L, k=1, which="LA", return_eigenvectors=False)[0] < 1e-10
+    # Lumped mass: one third of incident areas, sums to the total area.
+    assert mass.sum() == pytest.approx(M.triangle_areas(p, t).sum(), rel=1e-14)
+    np.testing.assert_allclose(mass, lumped_mass(p, t), rtol=1e-15)
+
+
+def test_cotangent_laplacian_hand_values():
+    # Right isosceles triangle (0,0),(1,0),(0,1): angles 90, 45, 45 degrees.
+    # Edge 1-2 is opposite the right angle (cot = 0); edges 0-1 and 0-2 are
+    # opposite 45 degrees (cot = 1), so L_01 = L_02 = 1/2, L_12 = 0.
+    p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    t = np.array([[0, 1, 2]])
+    expected = np.array([[-1.0, 0.5, 0.5], [0.5, -0.5, 0.0], [0.5, 0.0, -0.5]])
+    np.testing.assert_allclose(cotangent_laplacian(p, t).toarray(), expected, atol=1e-15)
+    np.testing.assert_allclose(surface_operators(p, t)[1].toarray(), expected, atol=1e-14)
+    np.testing.assert_allclose(lumped_mass(p, t), [1 / 6] * 3, rtol=1e-15)
+
+
+def test_laplacian_annihilates_linear_functions_on_flat_mesh():
+    # Linear precision of the cotangent Laplacian at interior vertices.
+    p, t = M.rectangle(9, 7, pattern="alternate")
+    p = M.perturb(p, t, 0.02, seed=5)
+    _, L = surface_operators(p, t)
+    interior = ~M.boundary_vertices(t, len(p))
+    f = 2.0 * p[:, 0] - 3.0 * p[:, 1] + 1.0
+    assert np.abs((L @ f)[interior]).max() < 1e-13
+
+
+def test_sphere_laplace_beltrami_eigenvalues():
+    # Unit sphere: eigenvalues l(l+1) = 0, 2, 6, 12 with multiplicities 1, 3, 5, 7.
+    p, t = M.icosphere(1.0, 5)                # 10242 vertices
+    mass, L = surface_operators(p, t)
+    lam = eigsh(-L, k=16, M=sp.diags(mass), sigma=-0.5, which="LM",
+                return_eigenvectors=False)
+    lam = np.sort(lam)
+    assert abs(lam[0]) < 1e-8
+    expected = np.repeat([2.0, 6.0, 12.0], [3, 5, 7])
+    # Issue tolerance 1 %; measured errors 3e-8, 3.6e-4, 9e-4.
+    np.testing.assert_allclose(lam[1:], expected, rtol=1e-2)
+
+
+def test_laplacian_scale_invariant_mass_scales():
+    p, t = perturbed_cap()
+    m1, L1 = surface_operators(p, t)
+    m2, L2 = surface_operators(3.0 * p, t)
+    np.testing.assert_allclose(m2, 9.0 * m1, rtol=1e-13)
+    assert rel_diff(L2, L1) < 1e-12
+
+
+# ------------------------------------------------------------------ time stepping
+
+def test_conservation_without_sources():
+    p, t = bumpy_sheet()
+    rng = np.random.default_rng(0)
+    u0 = rng.random((len(p), 2))
+    d = Diffusion(p, t, [0.5, 2.0], dt=0.01)
+    total0 = d.total(u0)
+    u, t_end = d.run(u0, 0.0, 50)
+    assert t_end == pytest.approx(0.5)
+    # Issue tolerance: 1e-12 relative over 50 steps.
+    np.testing.assert_allclose(d.total(u), total0, rtol=1e-12)
+    # It did diffuse (the test can fail): the spread shrank markedly.
+    assert np.all(u.std(axis=0) < 0.5 * u0.std(axis=0))
+    # One factorisation per distinct D, reused for all 50 steps.
+    assert d.n_factorizations == 2
+
+
+def test_equal_coefficients_share_factorisation_and_d0_is_identity():
+    p, t = perturbed_cap()
+    u0 = np.random.default_rng(1).random((len(p), 3))
+    d = Diffusion(p, t, [1.0, 1.0, 0.0], dt=0.1)
+    u = d.step(u0, 0.0)
+    assert d.n_factorizations == 2
+    np.testing.assert_allclose(u[:, 2], u0[:, 2], rtol=1e-13)   # D = 0: nothing moves
+    # Species 0 equals a direct sparse solve of (A - h D L) u1 = A u0.
+    A = sp.diags(d.mass)
+    direct = sp.linalg.spsolve((A - 0.1 * d.laplacian).tocsc(), d.mass * u0[:, 0])
+    np.testing.assert_allclose(u[:, 0], direct, rtol=1e-10)
+
+
+@pytest.mark.parametrize("pattern,amount", [("right", 0.0), ("alternate", 0.3)])
+def test_point_release_variance_grows_as_2Dt(pattern, amount):
+    # Free-space heat kernel: per-axis variance of a point release is 2 D t.
+    # For P1 with lumped mass the second moment grows by exactly 2 D h per
+    # step on uniform interior stars; perturbed meshes deviate slightly.
+    nx, length = 80, 2.0
+    p, t = M.rectangle(nx, nx, length, length, pattern=pattern)
+    if amount:
+        p = M.perturb(p, t, amount * length / nx, seed=2)
+    c = int(np.argmin(np.linalg.norm(p, axis=1)))
+    D, dt, n_steps = 1.0, 4e-4, 50
+    d = Diffusion(p, t, [D], dt=dt)
+    u = np.zeros((len(p), 1))
+    u[c] = 1.0 / d.mass[c]                     # unit amount at one node
+    u, T = d.run(u, 0.0, n_steps)
+    # At T = 0.02, sigma = 0.2: the boundary at 1.0 is 5 sigma away.
+    w = d.mass * u[:, 0]
+    mean = w @ p / w.sum()
+    var = w @ (p - mean) ** 2 / w.sum()
+    # Issue tolerance 3 %; measured within 0.2 %.
+    np.testing.assert_allclose(var[:2], 2.0 * D * T, rtol=0.03)
+    assert w.sum() == pytest.approx(1.0, rel=1e-12)
+
+
+def test_source_holds_nodes_only_inside_window():
+    p, t = M.rectangle(12, 12, pattern="crossed")
+    nodes = np.linalg.norm(p[:, :2], axis=1) < 0.1
+    assert nodes.sum() >= 1
+    src = Source(nodes, [1.0, np.nan], t_start=0.2, t_end=0.5)
+    d = Diffusion(p, t, [0.1, 0.1], dt=0.1, sources=[src])
+    u = np.zeros((len(p), 2))
+    u[:, 1] = 0.3
+    history = []
+    time = 0.0
+    for _ in range(8):
+        u = d.step(u, time)
+        time += 0.1                            # accumulated: 0.30000000000000004 etc.
+        history.append((time, u.copy()))
+    for time, v in history:
+        inside = 0.2 <= time + 1e-12 and time + 1e-12 < 0.5
+        if inside:                             # steps ending at 0.2, 0.3, 0.4
+            assert np.all(v[nodes, 0] == 1.0)
+        else:
+            assert np.all(v[nodes, 0] < 0.999)
+        # Species 1 (nan value) is never held: uniform field stays uniform.
+        np.testing.assert_allclose(v[:, 1], 0.3, rtol=1e-12)
+    assert sum(0.2 <= h[0] + 1e-12 < 0.5 for h in history) == 3
+    # Before the window nothing has been released.
+    assert np.all(history[0][1][:, 0] == 0.0)
+    # After the window the released amount is conserved.
+    totals = [d.total(v)[0] for time, v in history if time > 0.5 + 1e-12]
+    np.testing.assert_allclose(totals, totals[0], rtol=1e-12)
+    assert totals[0] > 0
+    # Two factorisations: the free system (shared by both species, D equal) and
+    # the one with species-0 rows held; reused when the window closes.
+    assert d.n_factorizations == 2
+
+
+def test_update_mesh_uses_deformed_surface():
+    p, t = M.rectangle(8, 8)
+    u0 = np.zeros((len(p), 1))
+    u0[40] = 1.0
+    d = Diffusion(p, t, [1.0], dt=0.01)
+    u_flat = d.step(u0, 0.0)
+    d.update_mesh(2.0 * p)                     # uniform stretch: area x4
+    np.testing.assert_allclose(d.mass, 4.0 * lumped_mass(p, t), rtol=1e-13)
+    u_big = d.step(u0, 0.0)
+    # Same L, 4x mass: equivalent to a 4x smaller time step, so less spreading.
+    assert u_big[40, 0] > u_flat[40, 0]
+    d_small = Diffusion(p, t, [1.0], dt=0.0025)
+    np.testing.assert_allclose(u_big, d_small.step(u0, 0.0), rtol=1e-10, atol=1e-15)
+
+
+def test_invalid_input_raises():
+    p, t = M.rectangle(3, 3)
+    with pytest.raises(ValueError, match="species 1"):
+        Diffusion(p, t, [1.0, -0.1], dt=0.1)
+    with pytest.raises(ValueError, match="species 0"):
+        Diffusion(p, t, [np.nan], dt=0.1)
+    with pytest.raises(ValueError, match="dt"):
+        Diffusion(p, t, [1.0], dt=0.0)
+    d = Diffusion(p, t, [1.0, 2.0], dt=0.1)
+    with pytest.raises(ValueError, match=r"u must have shape \(16, 2\)"):
+        d.step(np.zeros((16, 3)), 0.0)
+    with pytest.raises(ValueError, match=r"u must have shape"):
+        d.step(np.zeros(16), 0.0)
+    with pytest.raises(ValueError, match=r"sources\[0\].nodes has shape"):
+        Diffusion(p, t, [1.0], dt=0.1, sources=[Source(np.zeros(5, bool), [1.0])])
+    with pytest.raises(ValueError, match=r"sources\[0\].values has shape"):
+        Diffusion(p, t, [1.0], dt=0.1, sources=[Source(np.zeros(16, bool), [1.0, 2.0])])
+    with pytest.raises(ValueError, match="bool mask"):
+        Source(np.zeros(16), [1.0])
+    with pytest.raises(ValueError, match="t_start < t_end"):
+        Source(np.zeros(16, bool), [1.0], t_start=1.0, t_end=1.0)
+    with pytest.raises(ValueError, match="vertex 16 is not used"):
+        Diffusion(np.r_[p, [[9.0, 9.0, 0.0]]], t, [1.0], dt=0.1)
+    with pytest.raises(ValueError, match="surface_operators: triangle 0 repeats"):
+        surface_operators(p, np.r_[[[0, 0, 1]], t])
+
+
+def test_operators_independent_of_orientation():
+    # Offset side flips with the normal; the tangential gradient does not care.
+    p, t = bumpy_sheet()
+    m1, L1 = surface_operators(p, t)
+    m2, L2 = surface_operators(p, t[:, ::-1])
+    np.testing.assert_allclose(m2, m1, rtol=1e-15)
+    assert rel_diff(L2, L1) < 1e-12

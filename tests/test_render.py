@@ -1,0 +1,155 @@
+"""Tests of skfgrow.render (off-screen pyvista on Mesa EGL), kept few and small.
+
+Oracle for the camera placement: for a flat square seen from the top, the
+camera of skfgrow.render sits at distance d = 1.05 r / sin(a/2) from the
+centre of the bounding box (r = half its diagonal, a = 30 deg vertical view
+angle), so the square of side L covers a fraction
+    L / (2 d tan(a/2)) = sqrt(2) cos(15 deg) / 2.1 = 0.6505
+of the image height (pinhole camera geometry).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pyvista")
+from PIL import Image  # noqa: E402  (pillow comes with pyvista)
+
+from skfgrow.io import SeriesWriter  # noqa: E402
+from skfgrow.render import render_panels, render_series, render_surface  # noqa: E402
+
+SQUARE_FRACTION = math.sqrt(2.0) * math.cos(math.radians(15.0)) / 2.1
+
+
+def _square(n=6, side=1.0):
+    """Flat n x n grid on [0, side]^2 at z = 0, 2 (n-1)^2 triangles."""
+    x, y = np.meshgrid(np.linspace(0.0, side, n), np.linspace(0.0, side, n))
+    points = np.c_[x.ravel(), y.ravel(), np.zeros(n * n)]
+    i, j = np.meshgrid(np.arange(n - 1), np.arange(n - 1))
+    a = (j * n + i).ravel()
+    triangles = np.r_[np.c_[a, a + 1, a + n + 1], np.c_[a, a + n + 1, a + n]]
+    return points, triangles
+
+
+def _dome(n=8):
+    points, triangles = _square(n)
+    points[:, 2] = 0.4 * np.sin(np.pi * points[:, 0]) * np.sin(np.pi * points[:, 1])
+    return points, triangles
+
+
+def _rgb(path):
+    with Image.open(path) as im:
+        return im.size, np.asarray(im.convert("RGB"), dtype=np.float64)
+
+
+def _surface_mask(img):
+    # the uncoloured surface is light steel blue: blue clearly above red
+    # (white background and black text have equal channels)
+    return img[..., 2] - img[..., 0] > 15
+
+
+def _bbox(mask):
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    return rows[0], rows[-1], cols[0], cols[-1]
+
+
+def test_render_surface_size_content_and_camera(tmp_path):
+    points, triangles = _square()
+    size, plain = _rgb(render_surface(points, triangles, path=tmp_path / "plain.png",
+                                      window_size=(240, 200), camera="top"))
+    assert size == (240, 200)
+    assert plain.std() > 20  # not blank
+    mask = _surface_mask(plain)
+    r0, r1, c0, c1 = _bbox(mask)
+    height, width = r1 - r0 + 1, c1 - c0 + 1
+    # pinhole oracle (module docstring): 0.6505 * 200 = 130 px, square stays square,
+    # centred; +-3 px for rasterisation of the edges
+    assert abs(height - SQUARE_FRACTION * 200) <= 3
+    assert abs(width - height) <= 2
+    assert abs((r0 + r1) / 2 - 99.5) <= 2 and abs((c0 + c1) / 2 - 119.5) <= 2
+
+    # coloured by a point field: a different, more varied picture
+    dome, dtri = _dome()
+    _, coloured = _rgb(render_surface(dome, dtri, dome[:, 0], path=tmp_path / "x.png",
+                                      window_size=(240, 200), title="x", scalar_name="x"))
+    _, uniform = _rgb(render_surface(dome, dtri, path=tmp_path / "u.png", window_size=(240, 200)))
+    assert np.abs(coloured - uniform).mean() > 10
+    # viridis spans dark purple to yellow: the coloured image has far more
+    # distinct hues than the single-colour one
+    hue = lambda im: len(np.unique((im[im.std(axis=2) > 10] // 32).astype(int), axis=0))  # noqa: E731
+    assert hue(coloured) > hue(uniform) + 5
+
+
+def test_render_surface_rejects_bad_input(tmp_path):
+    points, triangles = _square(3)
+    with pytest.raises(ValueError, match="camera"):
+        render_surface(points, triangles, path=tmp_path / "a.png", camera="front")
+    with pytest.raises(ValueError, match="scalars"):
+        render_surface(points, triangles, np.zeros(5), path=tmp_path / "a.png")
+    with pytest.raises(ValueError, match="window_size"):
+        render_surface(points, triangles, path=tmp_path / "a.png", window_size=(0, 10))
+    assert not (tmp_path / "a.png").exists()
+
+
+def test_render_series_fixed_camera_and_gif(tmp_path):
+    # the square slides along +x by 0.5 per frame; from the top, +x is image right
+    points, triangles = _square(4)
+    w = SeriesWriter(tmp_path / "run")
+    for k in range(4):
+        w.write(0.1 * k, points + [0.5 * k, 0.0, 0.0], triangles, {"s": points[:, 0] + k})
+    result = render_series(tmp_path / "run", window_size=(200, 120), camera="top")
+    assert [p.name for p in result.frames] == [f"frame_{k:05d}.png" for k in range(4)]
+    assert result.times == [0.1 * k for k in range(4)]  # exact: repr() in the .pvd
+    with Image.open(result.gif) as gif:
+        assert gif.n_frames == 4 and gif.size == (200, 120)
+
+    boxes = []
+    for png in result.frames:
+        size, img = _rgb(png)
+        assert size == (200, 120)
+        boxes.append(_bbox(_surface_mask(img)))
+    boxes = np.array(boxes, dtype=float)
+    widths = boxes[:, 3] - boxes[:, 2]
+    centres = 0.5 * (boxes[:, 2] + boxes[:, 3])
+    # fixed camera: same size in every frame, equal steps to the right; a
+    # camera refitted per frame would give identical frames (zero steps)
+    assert np.ptp(widths) <= 2
+    steps = np.diff(centres)
+    assert np.all(steps > 5) and np.ptp(steps) <= 2
+    # equal-scale check: the shift of 0.5 is half the side of the square
+    assert np.allclose(steps, 0.5 * (widths.mean() + 1), atol=3)
+    # the union box (2.5 x 1) fits the image: nothing touches the border
+    assert boxes[:, 2].min() > 0 and boxes[:, 3].max() < 199
+
+    sub = render_series(tmp_path / "run", out_dir=tmp_path / "every2", scalars="s", every=2,
+                        window_size=(120, 90), camera="top", gif=True)
+    assert sub.times == [0.0, 0.1 * 2] and len(sub.frames) == 2
+    with Image.open(sub.gif) as gif:
+        assert gif.n_frames == 2
+    with pytest.raises(ValueError, match="no point or cell data 'nope'"):
+        render_series(tmp_path / "run", out_dir=tmp_path / "x", scalars="nope", gif=False)
+
+
+def test_render_panels(tmp_path):
+    dome, tri = _dome(6)
+    meshes = [
+        (dome, tri, None, "plain"),
+        (dome, tri, dome[:, 2], "point field"),
+        (dome * [1, 1, 2], tri, np.arange(len(tri), dtype=float), "cell field"),
+        (dome, tri, np.c_[dome[:, 0], dome[:, 1], dome[:, 2]], "vector norm"),
+    ]
+    size, img = _rgb(render_panels(meshes, tmp_path / "panels.png", shape=(1, 4), panel_size=(120, 110)))
+    assert size == (480, 110)
+    panels = [img[:, 120 * k:120 * (k + 1)] for k in range(4)]
+    for k, p in enumerate(panels):
+        assert p.std() > 15, k
+    # only the first panel is uniformly coloured
+    assert _surface_mask(panels[0]).sum() > 500
+    for p in panels[1:]:
+        assert np.abs(p - panels[0]).mean() > 5
+    with pytest.raises(ValueError, match="do not fit"):
+        render_panels(meshes + meshes[:1], tmp_path / "p.png", shape=(2, 2))
+    with pytest.raises(ValueError, match=r"meshes\[1\]"):
+        render_panels([meshes[0], (dome, tri, np.zeros(3), "bad")], tmp_path / "p.png")
