@@ -1,0 +1,1 @@
+"""The triangular solid-shell element: geometry, quadrature, material, forms and kernels."""

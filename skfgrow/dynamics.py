@@ -1,0 +1,256 @@
+"""Static solves and the implicit backward-Euler step (thesis eq. 3.10).
+
+Internally every solve uses the mid/director unknowns of
+:mod:`skfgrow.shell.kernels` (exact change of basis from front/back, far
+better conditioned for thin shells).  The public API speaks front/back:
+arrays of shape ``(2, n, 3)`` with index 0 = front, 1 = back.
+
+Prescribed dofs are given on front/back nodes.  Where a component is fixed on
+both nodes of a vertex, mid and director components are fixed; where it is
+fixed on one node only, that vertex component is solved in front/back
+unknowns instead (a 2x2 change of basis, :func:`solve_basis`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from .shell.geometry import (Shell, element_dofs, forces_to_mid_dir, front_back_to_mid_dir,
+                             mid_dir_to_front_back)
+from .shell.kernels import element_stiffness, get_formulation, strain_displacement
+from .shell.material import LinearElastic
+from .solvers import LinearSolver, SparsePattern
+
+__all__ = ["StaticResult", "ShellOperators", "solve_static", "solve_basis",
+           "BackwardEuler", "mass_matrix", "kinetic_energy", "strain_energy"]
+
+
+def _check_nodal(name, a, n, dtype=float):
+    a = np.asarray(a, dtype=dtype)
+    if a.shape != (2, n, 3):
+        raise ValueError(f"{name} must have shape (2, {n}, 3) (front/back, node, xyz), got {a.shape}")
+    if dtype is float:
+        bad = np.argwhere(~np.isfinite(a))
+        if bad.size:
+            layer, node, comp = bad[0]
+            raise ValueError(f"{name} is not finite at {('front', 'back')[layer]} node {node}, component {comp}")
+    return a
+
+
+def solve_basis(fixed):
+    """Unknowns in which the prescribed dofs are plain dof constraints.
+
+    Parameters
+    ----------
+    fixed : (2, n, 3) bool, front/back.
+
+    Returns
+    -------
+    P : (6n, 6n) sparse or None
+        u_middir = P y.  None when every constrained component is fixed on
+        both nodes (then y = u_middir).
+    fixed_y : (6n,) bool, the constrained entries of y.
+    mixed : (n, 3) bool, vertex components solved in front/back unknowns.
+    """
+    fixed = np.asarray(fixed, dtype=bool)
+    n = fixed.shape[1]
+    mixed = fixed[0] ^ fixed[1]
+    both = fixed[0] & fixed[1]
+    fixed_y = np.concatenate([(both | (mixed & fixed[0])).ravel(),
+                              (both | (mixed & fixed[1])).ravel()])
+    if not mixed.any():
+        return None, fixed_y, mixed
+    idx = np.arange(3 * n)
+    mx = mixed.ravel()
+    keep = idx[~mx]
+    mi = idx[mx]
+    # rows: mid dofs (0..3n), director dofs (3n..6n); cols: y dofs in the same layout
+    rows = np.concatenate([keep, keep + 3 * n, mi, mi, mi + 3 * n, mi + 3 * n])
+    cols = np.concatenate([keep, keep + 3 * n, mi, mi + 3 * n, mi, mi + 3 * n])
+    vals = np.concatenate([np.ones(2 * keep.size), np.full(mi.size, 0.5), np.full(mi.size, 0.5),
+                           np.ones(mi.size), -np.ones(mi.size)])
+    P = sp.csr_matrix((vals, (rows, cols)), shape=(6 * n, 6 * n))
+    return P, fixed_y, mixed
+
+
+def _y_values(prescribed, mixed):
+    """Prescribed front/back values -> values of the y unknowns (6n,)."""
+    md = front_back_to_mid_dir(prescribed)
+    y = md.copy()
+    y[0][mixed] = prescribed[0][mixed]
+    y[1][mixed] = prescribed[1][mixed]
+    return y.reshape(-1)
+
+
+def _y_to_fb(y, mixed):
+    y = y.reshape(2, -1, 3)
+    md = y.copy()
+    md[0][mixed] = 0.5 * (y[0][mixed] + y[1][mixed])
+    md[1][mixed] = y[0][mixed] - y[1][mixed]
+    return mid_dir_to_front_back(md)
+
+
+def mass_matrix(lumped: np.ndarray) -> sp.csr_matrix:
+    """Mass matrix (6n, 6n) in mid/director unknowns from (2, n) lumped front/back masses.
+
+    With u_f = m + d/2, u_b = m - d/2:  M = [[mf+mb, (mf-mb)/2], [(mf-mb)/2, (mf+mb)/4]]
+    per vertex component.
+    """
+    mf = np.repeat(lumped[0], 3)
+    mb = np.repeat(lumped[1], 3)
+    n3 = mf.size
+    i = np.arange(n3)
+    rows = np.concatenate([i, i, i + n3, i + n3])
+    cols = np.concatenate([i, i + n3, i, i + n3])
+    vals = np.concatenate([mf + mb, 0.5 * (mf - mb), 0.5 * (mf - mb), 0.25 * (mf + mb)])
+    return sp.csr_matrix((vals, (rows, cols)), shape=(2 * n3, 2 * n3))
+
+
+@dataclass
+class ShellOperators:
+    """Stiffness and mass of a shell in mid/director unknowns, with cached pattern.
+
+    Build once per topology; call :meth:`update` when the rest geometry changes.
+    """
+
+    shell: Shell
+    material: LinearElastic
+    formulation: object = "ans"
+    pattern: SparsePattern = field(init=False)
+
+    def __post_init__(self):
+        self.formulation = get_formulation(self.formulation)
+        n = self.shell.n_nodes
+        self.pattern = SparsePattern(element_dofs(self.shell.triangles, n), 6 * n)
+        self.update(self.shell)
+
+    def update(self, shell: Shell):
+        """Recompute K and M for a new rest geometry with the same triangles."""
+        self.shell = shell
+        M, D = shell.element_arrays()
+        self.geometry = strain_displacement(M, D, self.formulation)
+        self.K = self.pattern.assemble(element_stiffness(self.geometry, self.material, self.formulation))
+        self.lumped = shell.lumped_mass(self.material.density, self.formulation.quadrature)
+        self.M = mass_matrix(self.lumped)
+        return self
+
+
+@dataclass
+class StaticResult:
+    """Displacements of a static solve, front/back (n, 3) each [m]."""
+
+    front: np.ndarray
+    back: np.ndarray
+    solver: str = ""
+
+    @property
+    def displacement(self) -> np.ndarray:
+        """(2, n, 3) front/back displacement."""
+        return np.stack([self.front, self.back])
+
+    @property
+    def mid(self) -> np.ndarray:
+        return 0.5 * (self.front + self.back)
+
+
+def _solve_constrained(A, b_md, fixed, prescribed, solver):
+    """Solve A u = b in mid/director unknowns with front/back constraints."""
+    n = fixed.shape[1]
+    P, fixed_y, mixed = solve_basis(fixed)
+    if P is not None:
+        A = (P.T @ A @ P).tocsr()
+        b = P.T @ b_md
+    else:
+        b = b_md
+    values = _y_values(prescribed, mixed)
+    free = ~fixed_y
+    if not free.any():
+        return prescribed
+    A = sp.csr_matrix(A)
+    Aff = A[free][:, free]
+    rhs = b[free] - (A[free][:, fixed_y] @ values[fixed_y] if fixed_y.any() else 0.0)
+    y = values.copy()
+    y[free] = solver.factorize(Aff.tocsr()).solve(rhs)
+    return _y_to_fb(y, mixed).reshape(2, n, 3)
+
+
+def solve_static(shell: Shell, material: LinearElastic, *, formulation="ans", fixed, forces,
+                 prescribed=None, solver="auto") -> StaticResult:
+    """Linear static solve K u = f of a solid-shell sheet.
+
+    Parameters
+    ----------
+    shell : the rest geometry.
+    material : :class:`LinearElastic`.
+    formulation : ``"ans"`` (default, locking-free) or ``"plain"`` (thesis element).
+    fixed : (2, n, 3) bool, True where a front/back displacement component is prescribed.
+    forces : (2, n, 3) nodal forces on front/back nodes [N] (see :meth:`Shell.area_load`).
+    prescribed : optional (2, n, 3) prescribed displacements at fixed dofs [m] (default 0).
+    solver : backend name for :class:`skfgrow.solvers.LinearSolver`.
+    """
+    n = shell.n_nodes
+    fixed = _check_nodal("fixed", fixed, n, dtype=bool)
+    forces = _check_nodal("forces", forces, n)
+    prescribed = np.zeros((2, n, 3)) if prescribed is None else _check_nodal("prescribed", prescribed, n)
+    ops = ShellOperators(shell, material, formulation)
+    lin = LinearSolver(solver)
+    u = _solve_constrained(ops.K, forces_to_mid_dir(forces).reshape(-1), fixed, prescribed, lin)
+    return StaticResult(front=u[0], back=u[1], solver=lin.method)
+
+
+def kinetic_energy(M, v_md):
+    return 0.5 * float(v_md @ (M @ v_md))
+
+
+def strain_energy(K, u_md):
+    return 0.5 * float(u_md @ (K @ u_md))
+
+
+class BackwardEuler:
+    """Implicit backward-Euler integrator of a linear solid-shell (thesis eq. 3.10).
+
+    ``(M + h C + h^2 K) v1 = M v0 + h (f_ext - K u0)``, ``u1 = u0 + h v1`` with
+    Rayleigh damping ``C = alpha M + beta K`` (thesis code: alpha = 1, beta = 0.05).
+    Unconditionally stable: for a linear system the discrete energy
+    ``1/2 v.Mv + 1/2 u.Ku`` never increases without external work.
+
+    State (front/back, (2, n, 3) each): ``displacement``, ``velocity``.
+    """
+
+    def __init__(self, operators: ShellOperators, *, fixed=None, alpha: float = 1.0,
+                 beta: float = 0.05, solver="auto"):
+        n = operators.shell.n_nodes
+        for name, value in (("alpha", alpha), ("beta", beta)):
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"BackwardEuler: {name} = {value!r} must be finite and >= 0")
+        self.ops = operators
+        self.fixed = np.zeros((2, n, 3), bool) if fixed is None else _check_nodal("fixed", fixed, n, bool)
+        self.alpha, self.beta = float(alpha), float(beta)
+        self.solver = LinearSolver(solver)
+        self.displacement = np.zeros((2, n, 3))
+        self.velocity = np.zeros((2, n, 3))
+
+    def energy(self) -> float:
+        u = front_back_to_mid_dir(self.displacement).reshape(-1)
+        v = front_back_to_mid_dir(self.velocity).reshape(-1)
+        return kinetic_energy(self.ops.M, v) + strain_energy(self.ops.K, u)
+
+    def step(self, h: float, f_ext=None):
+        """Advance by one step of length h [s]; f_ext (2, n, 3) nodal forces [N]."""
+        if not (np.isfinite(h) and h > 0):
+            raise ValueError(f"time step h = {h!r} must be finite and > 0")
+        n = self.ops.shell.n_nodes
+        K, M = self.ops.K, self.ops.M
+        u0 = front_back_to_mid_dir(self.displacement).reshape(-1)
+        v0 = front_back_to_mid_dir(self.velocity).reshape(-1)
+        f = np.zeros(6 * n) if f_ext is None else forces_to_mid_dir(_check_nodal("f_ext", f_ext, n)).reshape(-1)
+        A = (1.0 + h * self.alpha) * M + (h * self.beta + h * h) * K
+        b = M @ v0 + h * (f - K @ u0)
+        v1 = _solve_constrained(A, b, self.fixed, np.zeros((2, n, 3)), self.solver)
+        if not np.all(np.isfinite(v1)):
+            raise FloatingPointError("backward Euler produced non-finite velocities")
+        self.velocity = v1
+        self.displacement = self.displacement + h * v1
+        return self

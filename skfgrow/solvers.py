@@ -1,0 +1,791 @@
+"""Sparse assembly with a cached pattern, elimination of prescribed dofs and
+direct solvers that reuse their symbolic analysis.
+
+The solid-shell mesh changes its topology only when the remesher runs, so
+everything that depends on the sparsity pattern alone is computed once:
+
+- :class:`SparsePattern` holds the CSR structure of the assembled matrix and
+  the map from every element-matrix entry to its slot in ``data``; assembling
+  is then a single scatter-add, with no COO to CSR conversion per call.
+- :class:`DirichletReduction` (built by :func:`reduce` or
+  :meth:`SparsePattern.reduction`) holds the free-free and free-fixed
+  sub-patterns, so eliminating prescribed dofs is a gather.
+- :class:`LinearSolver` factors symmetric positive definite matrices and
+  repeats only the numeric factorisation while the pattern is unchanged.
+
+All matrices are assumed symmetric: CHOLMOD and PARDISO read one triangle
+only and SuperLU is handed the transpose (a free view of a CSR matrix).
+
+Backends (``LinearSolver(method=...)``):
+
+- "cholmod": scikit-sparse, optional. On Debian 12:
+  ``apt-get install -y libsuitesparse-dev libopenblas0-pthread`` then
+  ``pip install "scikit-sparse<0.5"`` (0.5 does not build against
+  SuiteSparse 5.12). Symbolic analysis reused; pivots checked.
+- "pardiso": pypardiso (MKL, ~0.9 GB), optional. Symbolic analysis reused;
+  failures reported by PARDISO's error codes (no pivot access).
+- "splu": SuperLU, symmetric mode; pivots checked; always available.
+- "spsolve": plain scipy LU with partial pivoting; always available, no
+  reuse, detects only exact singularity and non-finite solutions (it
+  accepts indefinite matrices).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+__all__ = [
+    "SolverError",
+    "SparsePattern",
+    "DirichletReduction",
+    "reduce",
+    "SolverOptions",
+    "LinearSolver",
+    "available_methods",
+    "PREFERENCE",
+]
+
+_I32_MAX = np.iinfo(np.int32).max
+
+#: Backends tried by ``method="auto"``, fastest first. Order measured in
+#: benchmarks/solvers.py (docs/benchmarks_solvers.md); spsolve always works.
+PREFERENCE = ("pardiso", "cholmod", "splu", "spsolve")
+
+
+class SolverError(RuntimeError):
+    """A factorisation failed or produced an unusable result.
+
+    The message names the backend; the backend name is also in ``method``.
+    """
+
+    def __init__(self, method: str, message: str):
+        super().__init__(f"{method}: {message}")
+        self.method = method
+
+
+def _index_dtype(max_value: int):
+    """int32 where every value fits, else int64 (halves index memory)."""
+    return np.int32 if max_value <= _I32_MAX else np.int64
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    # Pattern arrays are shared by every matrix built from the pattern:
+    # in-place edits through one matrix would corrupt all others.
+    a.flags.writeable = False
+    return a
+
+
+def _unique_inverse(keys: np.ndarray):
+    """Sorted unique values of ``keys`` (int64) and the inverse map (int32/64).
+
+    A stable argsort followed by a run-length flag is about twice as fast as
+    ``np.unique(..., return_inverse=True)`` on 10^7 keys (measured).
+    """
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    first = np.empty(sorted_keys.size, dtype=bool)
+    first[:1] = True
+    np.not_equal(sorted_keys[1:], sorted_keys[:-1], out=first[1:])
+    unique = sorted_keys[first]
+    dtype = _index_dtype(unique.size)
+    rank = np.cumsum(first, dtype=dtype)
+    rank -= 1
+    inverse = np.empty(keys.size, dtype=dtype)
+    inverse[order] = rank
+    return unique, inverse
+
+
+def _detect_block_size(element_dofs: np.ndarray, n_dofs: int) -> int:
+    """Largest bs in (3, 2) such that the element dofs come in node blocks
+    ``bs*node + (0..bs-1)``; 1 if none. Solid-shell dofs have bs = 3."""
+    m, k = element_dofs.shape
+    for bs in (3, 2):
+        if k % bs or n_dofs % bs:
+            continue
+        blocks = element_dofs.reshape(m, k // bs, bs)
+        base = blocks[:, :, :1]
+        if np.all(base % bs == 0) and np.array_equal(blocks, base + np.arange(bs)):
+            return bs
+    return 1
+
+
+class SparsePattern:
+    """CSR structure of ``sum_e P_e^T Ke P_e`` and the scatter map into it.
+
+    Parameters
+    ----------
+    element_dofs : (m, k) int
+        Global dof of every local dof of every element (solid-shell: k = 18,
+        ``dof = layer*3n + 3*node + comp``, see docs/conventions.md).
+    n_dofs : int
+        Number of global dofs; every row of the matrix, used or not.
+
+    Attributes
+    ----------
+    indptr : (n_dofs + 1,) int32 or int64, read-only
+    indices : (nnz,) int32 or int64, read-only, sorted within each row
+    scatter : (m*k*k,) int32 or int64
+        Slot in ``data`` of entry ``Ke[e, a, b]`` (flattened C order).
+    block_size : int
+        Node block size detected in ``element_dofs`` (3 for solid-shells);
+        the pattern is then built from the node graph, 9x fewer keys.
+    """
+
+    def __init__(self, element_dofs, n_dofs: int):
+        dofs = np.asarray(element_dofs)
+        if dofs.ndim != 2 or dofs.shape[0] == 0 or dofs.shape[1] == 0:
+            raise ValueError(f"element_dofs must be a non-empty (m, k) array, got shape {dofs.shape}")
+        if not np.issubdtype(dofs.dtype, np.integer):
+            raise ValueError(f"element_dofs must be integers, got dtype {dofs.dtype}")
+        n_dofs = int(n_dofs)
+        if n_dofs <= 0:
+            raise ValueError(f"n_dofs must be positive, got {n_dofs}")
+        bad = (dofs < 0) | (dofs >= n_dofs)
+        if bad.any():
+            e, a = np.argwhere(bad)[0]
+            raise ValueError(
+                f"element_dofs[{e}, {a}] = {dofs[e, a]} is outside [0, n_dofs={n_dofs})"
+            )
+        self.n_dofs = n_dofs
+        self.element_dofs = _readonly(dofs.astype(_index_dtype(n_dofs)))
+        self.block_size = _detect_block_size(self.element_dofs, n_dofs)
+        if self.block_size > 1:
+            self._build_blocked(self.block_size)
+        else:
+            self._build_scalar()
+        _readonly(self.indptr)
+        _readonly(self.indices)
+        _readonly(self.scatter)
+        self._reduction = None
+
+    # -- construction -----------------------------------------------------
+    def _build_scalar(self):
+        d = self.element_dofs
+        n = self.n_dofs
+        keys = (d[:, :, None].astype(np.int64) * n + d[:, None, :]).reshape(-1)
+        unique, self.scatter = _unique_inverse(keys)
+        rows = unique // n
+        dt = _index_dtype(max(n, unique.size))
+        self.indices = (unique - rows * n).astype(dt)
+        self.indptr = np.zeros(n + 1, dtype=dt)
+        np.cumsum(np.bincount(rows, minlength=n), out=self.indptr[1:])
+
+    def _build_blocked(self, bs: int):
+        # Pattern of the node graph first (k/bs)^2 keys per element, then
+        # every node block expands into bs x bs consecutive-column entries.
+        m, k = self.element_dofs.shape
+        kn = k // bs
+        nn = self.n_dofs // bs
+        nodes = self.element_dofs[:, ::bs] // bs
+        keys = (nodes[:, :, None].astype(np.int64) * nn + nodes[:, None, :]).reshape(-1)
+        ublocks, binv = _unique_inverse(keys)
+        brow = ublocks // nn
+        bcol = ublocks - brow * nn
+        blocks_per_row = np.bincount(brow, minlength=nn)
+        bptr = np.zeros(nn + 1, dtype=np.int64)
+        np.cumsum(blocks_per_row, out=bptr[1:])
+        nnz = ublocks.size * bs * bs
+        dt = _index_dtype(max(self.n_dofs, nnz))
+        self.indptr = np.zeros(self.n_dofs + 1, dtype=dt)
+        np.cumsum(np.repeat(bs * blocks_per_row, bs), out=self.indptr[1:])
+        # slot of entry (block p, local row a, local col b)
+        a = np.arange(bs)
+        row_start = self.indptr[:-1][bs * brow[:, None] + a]  # (nb, bs)
+        offset = bs * (np.arange(ublocks.size) - bptr[brow])  # (nb,)
+        slot = (row_start + offset[:, None])[:, :, None] + a  # (nb, bs, bs)
+        slot = slot.astype(dt)
+        self.indices = np.empty(nnz, dtype=dt)
+        self.indices[slot.reshape(-1)] = np.broadcast_to(
+            (bs * bcol)[:, None, None] + a[None, None, :], slot.shape
+        ).reshape(-1)
+        # element entry (e, na*bs+ca, nb*bs+cb) -> slot[binv[e, na, nb], ca, cb]
+        per_elem = slot[binv.reshape(m, kn, kn)]  # (m, kn, kn, bs, bs)
+        self.scatter = per_elem.transpose(0, 1, 3, 2, 4).reshape(-1)
+
+    # -- properties -------------------------------------------------------
+    @property
+    def shape(self):
+        return (self.n_dofs, self.n_dofs)
+
+    @property
+    def nnz(self) -> int:
+        return int(self.indices.size)
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.element_dofs.shape[0])
+
+    # -- assembly ---------------------------------------------------------
+    def matrix(self, data) -> sp.csr_matrix:
+        """Wrap ``data`` (nnz,) float into a CSR matrix sharing this pattern."""
+        data = np.asarray(data, dtype=np.float64)
+        if data.shape != (self.nnz,):
+            raise ValueError(f"data must have shape ({self.nnz},), got {data.shape}")
+        A = sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape, copy=False)
+        # rows are sorted and duplicate-free by construction; saying so keeps
+        # scipy from re-checking (and from trying to sort read-only arrays)
+        A.has_sorted_indices = True
+        A.has_canonical_format = True
+        return A
+
+    def assemble(self, Ke) -> sp.csr_matrix:
+        """Assemble element matrices ``Ke`` (m, k, k) into a CSR matrix (n_dofs, n_dofs).
+
+        ``np.add.at`` with the precomputed scatter map was measured faster than
+        ``np.bincount`` (which converts the map to intp each call) and than a
+        precomputed summation matrix (twice the memory), see the benchmark.
+        """
+        Ke = np.asarray(Ke, dtype=np.float64)
+        m, k = self.element_dofs.shape
+        if Ke.shape != (m, k, k):
+            raise ValueError(f"Ke must have shape ({m}, {k}, {k}), got {Ke.shape}")
+        data = np.zeros(self.nnz)
+        np.add.at(data, self.scatter, Ke.reshape(-1))
+        return self.matrix(data)
+
+    def assemble_vector(self, fe) -> np.ndarray:
+        """Assemble element vectors ``fe`` (m, k) into a global vector (n_dofs,)."""
+        fe = np.asarray(fe, dtype=np.float64)
+        if fe.shape != self.element_dofs.shape:
+            raise ValueError(f"fe must have shape {self.element_dofs.shape}, got {fe.shape}")
+        return np.bincount(
+            self.element_dofs.reshape(-1), weights=fe.reshape(-1), minlength=self.n_dofs
+        )
+
+    # -- constraints ------------------------------------------------------
+    def reduction(self, fixed_mask) -> "DirichletReduction":
+        """:class:`DirichletReduction` for ``fixed_mask``, cached while the mask is unchanged."""
+        fixed_mask = _check_mask(fixed_mask, self.n_dofs)
+        cached = self._reduction
+        if cached is None or not np.array_equal(cached.fixed_mask, fixed_mask):
+            cached = DirichletReduction(self.indptr, self.indices, fixed_mask)
+            self._reduction = cached
+        return cached
+
+
+def _check_mask(fixed_mask, n_dofs: int) -> np.ndarray:
+    mask = np.asarray(fixed_mask)
+    if mask.dtype != bool:
+        raise ValueError(f"fixed_mask must be a boolean array, got dtype {mask.dtype}")
+    if mask.shape != (n_dofs,):
+        raise ValueError(f"fixed_mask must have shape ({n_dofs},), got {mask.shape}")
+    return mask
+
+
+class DirichletReduction:
+    """Elimination of prescribed dofs from ``A u = b`` with a fixed pattern.
+
+    With F the free and C the fixed dofs and ``u_C`` prescribed, the free
+    system is ``A_FF u_F = b_F - A_FC u_C``. The row/column selections are
+    precomputed as gathers into ``A.data``, so reducing a new matrix with the
+    same pattern costs O(nnz) and the reduced matrices share one pattern
+    (the :class:`LinearSolver` then reuses its symbolic analysis).
+
+    Parameters
+    ----------
+    indptr, indices : CSR structure (n_dofs + 1,), (nnz,) of the full matrix
+    fixed_mask : (n_dofs,) bool, True where the dof is prescribed
+    """
+
+    def __init__(self, indptr, indices, fixed_mask):
+        indptr = np.asarray(indptr)
+        indices = np.asarray(indices)
+        n = indptr.size - 1
+        self.n_dofs = n
+        self.nnz_full = int(indices.size)
+        self.fixed_mask = _readonly(_check_mask(fixed_mask, n).copy())
+        free = ~self.fixed_mask
+        self.free = _readonly(np.flatnonzero(free))
+        self.fixed = _readonly(np.flatnonzero(self.fixed_mask))
+        if self.free.size == 0:
+            raise ValueError("fixed_mask fixes every dof: nothing left to solve for")
+        row = np.repeat(np.arange(n), np.diff(indptr))
+        row_free = free[row]
+        col_free = free[indices]
+        # new numbering of free and of fixed dofs
+        renum = np.empty(n, dtype=np.int64)
+        renum[self.free] = np.arange(self.free.size)
+        renum[self.fixed] = np.arange(self.fixed.size)
+        self._ff = self._sub_pattern(row_free & col_free, row, indices, renum, self.free.size, self.free.size)
+        self._fc = self._sub_pattern(row_free & ~col_free, row, indices, renum, self.free.size, self.fixed.size)
+
+    @staticmethod
+    def _sub_pattern(keep, row, indices, renum, n_rows, n_cols):
+        take = np.flatnonzero(keep).astype(_index_dtype(indices.size))
+        dt = _index_dtype(max(n_rows, n_cols, take.size))
+        sub_indices = renum[indices[take]].astype(dt)
+        sub_indptr = np.zeros(n_rows + 1, dtype=dt)
+        np.cumsum(np.bincount(renum[row[take]], minlength=n_rows), out=sub_indptr[1:])
+        return _readonly(take), _readonly(sub_indptr), _readonly(sub_indices), (n_rows, n_cols)
+
+    @staticmethod
+    def _gather(sub, data):
+        take, indptr, indices, shape = sub
+        A = sp.csr_matrix((data[take], indices, indptr), shape=shape, copy=False)
+        A.has_sorted_indices = True
+        A.has_canonical_format = True
+        return A
+
+    def _check_matrix(self, A) -> np.ndarray:
+        if not sp.issparse(A) or A.format != "csr":
+            raise ValueError(f"A must be a scipy CSR matrix with the reduction's pattern, got {type(A).__name__}")
+        if A.shape != (self.n_dofs, self.n_dofs) or A.nnz != self.nnz_full:
+            raise ValueError(
+                f"A (shape {A.shape}, nnz {A.nnz}) does not have the reduction's pattern "
+                f"(shape {(self.n_dofs, self.n_dofs)}, nnz {self.nnz_full})"
+            )
+        return A.data
+
+    def _fixed_values(self, values) -> np.ndarray:
+        if values is None:
+            return np.zeros(self.fixed.size)
+        values = np.asarray(values, dtype=np.float64)
+        if values.ndim == 0:
+            return np.full(self.fixed.size, float(values))
+        if values.shape[0] != self.n_dofs:
+            raise ValueError(
+                f"prescribed values must be a full-length vector (n_dofs={self.n_dofs}, ...), "
+                f"got shape {values.shape}"
+            )
+        return values[self.fixed]
+
+    def matrix(self, A) -> sp.csr_matrix:
+        """Free-free block ``A_FF`` (n_free, n_free) of a matrix with this pattern."""
+        return self._gather(self._ff, self._check_matrix(A))
+
+    def rhs(self, A, b, values=None) -> np.ndarray:
+        """``b_F - A_FC u_C`` (n_free, ...).
+
+        ``b`` is (n_dofs,) or (n_dofs, r); ``values`` the prescribed values as a
+        full-length (n_dofs,) / (n_dofs, r) array (read at the fixed dofs only),
+        a scalar, or None for zero.
+        """
+        data = self._check_matrix(A)
+        b = np.asarray(b, dtype=np.float64)
+        if b.shape[:1] != (self.n_dofs,):
+            raise ValueError(f"b must have leading dimension n_dofs={self.n_dofs}, got shape {b.shape}")
+        bf = b[self.free]
+        uc = self._fixed_values(values)
+        if self.fixed.size and np.any(uc):
+            bf = bf - self._gather(self._fc, data) @ uc
+        return bf
+
+    def reduce(self, A, b, values=None):
+        """(A_FF, b_F - A_FC u_C): the free-dof system of ``A u = b``."""
+        return self.matrix(A), self.rhs(A, b, values)
+
+    def expand(self, u_free, values=None) -> np.ndarray:
+        """Full solution (n_dofs, ...) from the free part and the prescribed values."""
+        u_free = np.asarray(u_free, dtype=np.float64)
+        if u_free.shape[:1] != (self.free.size,):
+            raise ValueError(f"u_free must have leading dimension n_free={self.free.size}, got {u_free.shape}")
+        u = np.zeros((self.n_dofs,) + u_free.shape[1:])
+        u[self.free] = u_free
+        u[self.fixed] = self._fixed_values(values)
+        return u
+
+
+def reduce(pattern_or_matrix, fixed_mask) -> DirichletReduction:
+    """Build the :class:`DirichletReduction` of a :class:`SparsePattern` or a sparse matrix.
+
+    For a pattern the result is cached on the pattern (see
+    :meth:`SparsePattern.reduction`); for a matrix, keep the returned object
+    and pass matrices with the same CSR structure (canonical format) to it.
+    """
+    if isinstance(pattern_or_matrix, SparsePattern):
+        return pattern_or_matrix.reduction(fixed_mask)
+    if sp.issparse(pattern_or_matrix):
+        A = sp.csr_matrix(pattern_or_matrix)
+        if A.shape[0] != A.shape[1]:
+            raise ValueError(f"matrix must be square, got shape {A.shape}")
+        if not A.has_canonical_format:
+            A = A.copy()
+            A.sum_duplicates()
+        return DirichletReduction(A.indptr, A.indices, fixed_mask)
+    raise ValueError(
+        f"pattern_or_matrix must be a SparsePattern or a scipy sparse matrix, got {type(pattern_or_matrix).__name__}"
+    )
+
+
+# ---------------------------------------------------------------------------
+# direct solvers
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Settings of :class:`LinearSolver`.
+
+    Attributes
+    ----------
+    method : str
+        "auto" (first available of :data:`PREFERENCE`), "pardiso", "cholmod",
+        "splu" or "spsolve".
+    reuse_symbolic : bool
+        Repeat only the numeric factorisation while the CSR pattern is
+        unchanged (cholmod, pardiso). Default True.
+    singular_tol : float
+        A factorisation whose smallest pivot is <= singular_tol times the
+        largest is reported as numerically singular (dimensionless; pivots
+        of an SPD matrix lie in [lambda_min, lambda_max], so this flags
+        condition numbers above about 1/singular_tol). Checked for cholmod and
+        splu, whose pivots are cheap to read; 0 disables. Default 1e-14.
+    residual_tol : float or None
+        If set, every solve also checks ``|A x - b| <= residual_tol |b|``
+        (one extra sparse product). Default None (off).
+    """
+
+    method: str = "auto"
+    reuse_symbolic: bool = True
+    singular_tol: float = 1e-14
+    residual_tol: float | None = None
+
+    def __post_init__(self):
+        if self.method not in ("auto",) + PREFERENCE:
+            raise ValueError(f"method must be one of {('auto',) + PREFERENCE}, got {self.method!r}")
+        if not self.singular_tol >= 0:
+            raise ValueError(f"singular_tol must be >= 0, got {self.singular_tol}")
+        if self.residual_tol is not None and not self.residual_tol > 0:
+            raise ValueError(f"residual_tol must be positive or None, got {self.residual_tol}")
+
+
+def _check_pivots(method: str, pivots: np.ndarray, tol: float):
+    if not np.all(np.isfinite(pivots)):
+        raise SolverError(method, "factorisation produced non-finite pivots")
+    dmin = pivots.min()
+    if dmin <= 0:
+        raise SolverError(method, f"matrix is not positive definite (pivot {dmin:.3e})")
+    dmax = pivots.max()
+    if dmin <= tol * dmax:
+        raise SolverError(
+            method, f"matrix is numerically singular (pivot ratio {dmin / dmax:.3e} <= singular_tol {tol:.1e})"
+        )
+
+
+class _Backend:
+    """One factorisation library. ``analyze`` sees only the pattern, ``factor``
+    the values; the driver calls analyze again when the pattern changes."""
+
+    name = ""
+    reuses_symbolic = False
+
+    def __init__(self, options: SolverOptions):
+        self.options = options
+
+    def analyze(self, A: sp.csr_matrix):
+        pass
+
+    def factor(self, A: sp.csr_matrix):
+        raise NotImplementedError
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+class _SpsolveBackend(_Backend):
+    """scipy.sparse.linalg.spsolve: no factor reuse, always available."""
+
+    name = "spsolve"
+
+    def factor(self, A):
+        self._A = A.T  # CSC view of the (symmetric) matrix
+
+    def solve(self, b):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", spla.MatrixRankWarning)
+            try:
+                return spla.spsolve(self._A, b, permc_spec="MMD_AT_PLUS_A")
+            except spla.MatrixRankWarning as exc:
+                raise SolverError(self.name, f"matrix is singular ({exc})") from exc
+
+
+class _SpluBackend(_Backend):
+    """SuperLU in symmetric mode: diagonal pivots, MMD on A^T + A.
+
+    Reusing the ordering (perm_c of a first factorisation, applied as a
+    symmetric permutation with permc_spec="NATURAL") was measured and did
+    not save time (the MMD ordering is a few percent of the factorisation),
+    so each factorisation is a fresh splu; see docs/benchmarks_solvers.md.
+    """
+
+    name = "splu"
+
+    def factor(self, A):
+        try:
+            lu = spla.splu(
+                A.T.tocsc(),
+                permc_spec="MMD_AT_PLUS_A",
+                diag_pivot_thresh=0.0,
+                options=dict(SymmetricMode=True),
+            )
+        except RuntimeError as exc:  # "Factor is exactly singular"
+            raise SolverError(self.name, f"factorisation failed: {exc}") from exc
+        # symmetric pivoting keeps U = D L^T, so diag(U) are the LDL^T pivots
+        # (reading them costs ~1% of the factorisation)
+        if not np.array_equal(lu.perm_r, lu.perm_c):
+            raise SolverError(self.name, "SuperLU left the diagonal: matrix is not positive definite")
+        _check_pivots(self.name, lu.U.diagonal(), self.options.singular_tol)
+        self._lu = lu
+
+    def solve(self, b):
+        return self._lu.solve(b)
+
+
+class _CholmodBackend(_Backend):
+    """CHOLMOD (scikit-sparse): symbolic analysis once per pattern,
+    ``cholesky_inplace`` for new values."""
+
+    name = "cholmod"
+    reuses_symbolic = True
+
+    def __init__(self, options):
+        super().__init__(options)
+        from sksparse import cholmod  # ImportError when not installed
+
+        self._cholmod = cholmod
+        self._factor = None
+
+    def _csc(self, A):
+        # a symmetric CSR matrix is its own CSC transpose: no copy
+        return A.T
+
+    def analyze(self, A):
+        self._factor = self._cholmod.analyze(self._csc(A))
+
+    def factor(self, A):
+        err = self._cholmod.CholmodError
+        with warnings.catch_warnings():
+            # simplicial CHOLMOD reports a non-positive pivot as a warning
+            warnings.simplefilter("error", self._cholmod.CholmodWarning)
+            try:
+                self._factor.cholesky_inplace(self._csc(A))
+            except (err, self._cholmod.CholmodWarning) as exc:
+                raise SolverError(self.name, f"factorisation failed: {exc}") from exc
+        # D() holds the LDL^T pivots (squared diagonal of L); cheap to extract
+        _check_pivots(self.name, self._factor.D(), self.options.singular_tol)
+
+    def solve(self, b):
+        return self._factor(b)
+
+
+class _PardisoBackend(_Backend):
+    """MKL PARDISO through pypardiso, matrix type 2 (real SPD).
+
+    PARDISO reads the upper triangle, whose slots in ``A.data`` are
+    precomputed per pattern. Phase 11 (ordering and symbolic factorisation)
+    runs once per pattern, phase 22 (numeric factorisation) per matrix.
+    Uses pypardiso's low-level ``_call_pardiso``: its public ``factorize``
+    always re-runs the analysis.
+    """
+
+    name = "pardiso"
+    reuses_symbolic = True
+
+    def __init__(self, options):
+        super().__init__(options)
+        import pypardiso
+
+        self._solver = pypardiso.PyPardisoSolver(mtype=2)  # ImportError if mkl_rt is missing
+        self._error = pypardiso.pardiso_wrapper.PyPardisoError
+        self._U = None
+
+    def _call(self, phase, b):
+        self._solver.set_phase(phase)
+        try:
+            return self._solver._call_pardiso(self._U, b)
+        except self._error as exc:
+            reason = {-4: "zero or negative pivot: matrix is not positive definite"}.get(exc.value, "")
+            raise SolverError(self.name, f"phase {phase} failed with error {exc.value} {reason}") from exc
+
+    def analyze(self, A):
+        n = A.shape[0]
+        if self._U is not None:
+            self.release()
+        row = np.repeat(np.arange(n, dtype=A.indices.dtype), np.diff(A.indptr))
+        upper = A.indices >= row
+        self._take = np.flatnonzero(upper)
+        indptr = np.zeros(n + 1, dtype=np.int32)
+        np.cumsum(np.bincount(row[upper], minlength=n), out=indptr[1:])
+        indices = A.indices[self._take].astype(np.int32)
+        # PARDISO needs every diagonal entry stored (it segfaults otherwise);
+        # a structurally zero diagonal cannot belong to an SPD matrix anyway
+        has_diag = np.zeros(n, dtype=bool)
+        nonempty = np.diff(indptr) > 0
+        has_diag[nonempty] = indices[indptr[:-1][nonempty]] == np.flatnonzero(nonempty)
+        if not has_diag.all():
+            i = int(np.flatnonzero(~has_diag)[0])
+            raise SolverError(self.name, f"diagonal entry A[{i}, {i}] is not stored (zero): matrix is not positive definite")
+        self._U = sp.csr_matrix((A.data[self._take], indices, indptr), shape=A.shape)
+        self._solver.iparm[:] = 0  # iparm[0] = 0: let phase 11 fill in MKL's defaults
+        self._call(11, np.zeros((n, 1)))
+        # Phase 11 wrote the defaults and set iparm[0] = 1, so edits now count.
+        # The default two iterative-refinement steps (iparm[7] = 2) tripled the
+        # solve time at 150k dofs for no gain on SPD matrices (relative residual
+        # 4e-16 without, 3e-16 with); 0 refines only after perturbed pivots.
+        if self._solver.iparm[0] == 1:
+            self._solver.iparm[7] = 0
+
+    def factor(self, A):
+        self._U.data[:] = A.data[self._take]
+        self._call(22, np.zeros((A.shape[0], 1)))
+
+    def solve(self, b):
+        return self._call(33, np.asfortranarray(b, dtype=np.float64))
+
+    def release(self, phase=0):
+        """Free PARDISO's factor (phase 0) or all its memory (phase -1)."""
+        self._call(phase, np.zeros((self._U.shape[0], 1)))
+
+    def __del__(self):
+        try:
+            if self._U is not None:
+                self.release(-1)
+        except Exception:  # interpreter shutdown: nothing sensible to do
+            pass
+
+
+_BACKENDS = {
+    "pardiso": _PardisoBackend,
+    "cholmod": _CholmodBackend,
+    "splu": _SpluBackend,
+    "spsolve": _SpsolveBackend,
+}
+
+
+def available_methods() -> tuple[str, ...]:
+    """Backends that can be used on this machine, in :data:`PREFERENCE` order."""
+    found = []
+    for name in PREFERENCE:
+        try:
+            _BACKENDS[name](SolverOptions(method=name))
+        except (ImportError, OSError):
+            continue
+        found.append(name)
+    return tuple(found)
+
+
+def _same_readonly(a: np.ndarray, b: np.ndarray) -> bool:
+    """True if a and b are read-only views of the same memory (scipy wraps the
+    pattern's arrays in new views, so ``is`` does not survive)."""
+    return (
+        not a.flags.writeable
+        and not b.flags.writeable
+        and a.shape == b.shape
+        and a.dtype == b.dtype
+        and a.strides == b.strides
+        and a.ctypes.data == b.ctypes.data
+    )
+
+
+class LinearSolver:
+    """Direct solver for symmetric positive definite sparse systems.
+
+    ``factorize(A)`` then any number of ``solve(b)``; a later ``factorize``
+    with a matrix of the same CSR pattern repeats only the numeric phase
+    (for backends that separate the two). Patterns are compared by identity
+    of the read-only index arrays first (matrices from one
+    :class:`SparsePattern` or :class:`DirichletReduction` share them), then
+    by value.
+
+    Parameters
+    ----------
+    method : str or SolverOptions
+        Backend name (see :class:`SolverOptions`) or a full options object.
+    **kwargs
+        Further :class:`SolverOptions` fields when ``method`` is a string.
+
+    Attributes
+    ----------
+    method : str
+        The backend actually in use.
+    n_analyses, n_factorizations : int
+        How often the symbolic and the numeric phase ran (for diagnostics).
+    """
+
+    def __init__(self, method: str | SolverOptions = "auto", **kwargs):
+        options = method if isinstance(method, SolverOptions) else SolverOptions(method=method, **kwargs)
+        self.options = options
+        names = PREFERENCE if options.method == "auto" else (options.method,)
+        errors = []
+        for name in names:
+            try:
+                self._backend = _BACKENDS[name](options)
+                break
+            except (ImportError, OSError) as exc:
+                errors.append(f"{name}: {exc}")
+        else:
+            raise ImportError(f"solver backend {options.method!r} is not available ({'; '.join(errors)})")
+        self.method = self._backend.name
+        self.n_analyses = 0
+        self.n_factorizations = 0
+        self._indptr = self._indices = None
+        self._A = None
+
+    def _same_pattern(self, A) -> bool:
+        if self._indptr is None or A.shape != self._A.shape or A.nnz != self._A.nnz:
+            return False
+        if _same_readonly(A.indices, self._indices) and _same_readonly(A.indptr, self._indptr):
+            return True
+        return np.array_equal(A.indptr, self._indptr) and np.array_equal(A.indices, self._indices)
+
+    def _remember_pattern(self, A):
+        # keep read-only (pattern-owned) arrays by reference, copy others
+        def keep(a):
+            return a if not a.flags.writeable else a.copy()
+
+        self._indptr = keep(A.indptr)
+        self._indices = keep(A.indices)
+
+    def factorize(self, A) -> "LinearSolver":
+        """Factor the symmetric positive definite sparse matrix ``A`` (n, n).
+
+        Raises :class:`SolverError` if the matrix is singular or indefinite.
+        """
+        if not sp.issparse(A):
+            raise ValueError(f"A must be a scipy sparse matrix, got {type(A).__name__}")
+        if A.shape[0] != A.shape[1] or A.shape[0] == 0:
+            raise ValueError(f"A must be square and non-empty, got shape {A.shape}")
+        A = sp.csr_matrix(A)
+        if not A.has_canonical_format:
+            A = A.copy()
+            A.sum_duplicates()
+        if A.dtype != np.float64:
+            A = A.astype(np.float64)
+        if not np.all(np.isfinite(A.data)):
+            raise SolverError(self.method, "matrix has non-finite entries")
+        self._factored = False
+        same = self._same_pattern(A)
+        if not (same and self.options.reuse_symbolic and self._backend.reuses_symbolic):
+            self._backend.analyze(A)
+            self.n_analyses += 1
+            self._remember_pattern(A)
+        self._A = A
+        self._backend.factor(A)
+        self.n_factorizations += 1
+        self._factored = True
+        return self
+
+    def solve(self, b) -> np.ndarray:
+        """Solve ``A x = b`` for b (n,) or (n, r) with the last factorisation."""
+        if self._A is None or not self._factored:
+            raise SolverError(self.method, "solve() called before a successful factorize()")
+        b = np.asarray(b, dtype=np.float64)
+        n = self._A.shape[0]
+        if b.ndim not in (1, 2) or b.shape[0] != n:
+            raise ValueError(f"b must have shape ({n},) or ({n}, r), got {b.shape}")
+        x = np.asarray(self._backend.solve(b)).reshape(b.shape)
+        if not np.all(np.isfinite(x)):
+            raise SolverError(self.method, "solution is not finite: matrix is singular")
+        tol = self.options.residual_tol
+        if tol is not None:
+            r = np.linalg.norm(self._A @ x - b)
+            if r > tol * np.linalg.norm(b):
+                raise SolverError(
+                    self.method, f"relative residual {r / max(np.linalg.norm(b), 1e-300):.3e} > residual_tol {tol:.1e}"
+                )
+        return x

@@ -1,0 +1,169 @@
+"""Analytic benchmark problems for the solid-shell element.
+
+Each function builds a problem, solves it and returns the ratio of the finite
+element answer to the analytic one, so tests, benchmarks and the command line
+share one definition.  References:
+
+* Kirchhoff square plate, side a, D = E t^3 / (12 (1 - nu^2)), centre
+  deflection under uniform q: simply supported 0.00406235 q a^4 / D, clamped
+  0.00126532 q a^4 / D (Timoshenko & Woinowsky-Krieger, Theory of Plates and
+  Shells, tables 8 and 35).
+* Thin curved beam (Castigliano, bending energy only): quarter ring of radius
+  R clamped at one end, tip force P along the radius of the clamped end
+  (tangent to the ring at the tip): M(phi) = P R (1 - sin phi), tip deflection
+  (3 pi / 4 - 2) P R^3 / (E I).
+* Euler-Bernoulli cantilever, first bending frequency
+  omega_1 = 1.87510^2 sqrt(E I / (rho A L^4)).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import mesh as meshes
+from .dynamics import solve_static
+from .shell.geometry import Shell
+from .shell.material import LinearElastic
+
+__all__ = ["PLATE_COEFFICIENTS", "PlateResult", "square_plate", "quarter_ring",
+           "cantilever_frequency"]
+
+#: Kirchhoff centre-deflection coefficients w = c q a^4 / D.
+PLATE_COEFFICIENTS = {"simply_supported": 0.00406235, "clamped": 0.00126532}
+
+
+@dataclass
+class PlateResult:
+    ratio: float          # w_FE / w_Kirchhoff at the centre
+    w_centre: float       # FE centre deflection [m]
+    w_reference: float    # Kirchhoff deflection [m]
+    n_elements: int
+    shell: Shell | None = None
+
+
+def square_plate(n: int, slenderness: float, support: str = "simply_supported", *,
+                 formulation="ans", nu: float = 0.3, pattern: str = "right",
+                 perturbation: float = 0.0, seed: int = 0, side: float = 1.0,
+                 E: float = 1.0e6, load: float = 1.0, solver: str = "auto",
+                 keep_shell: bool = False) -> PlateResult:
+    """Centre deflection of a square plate under uniform load, relative to Kirchhoff.
+
+    Parameters
+    ----------
+    n : squares per side (2 triangles each, 4 for ``pattern="crossed"``).
+    slenderness : side / thickness (L/t).
+    support : ``"simply_supported"`` (hard: w = 0 and the director's tilt along
+        the edge fixed, the Kirchhoff condition dw/ds = 0) or ``"clamped"``
+        (front and back nodes fixed).
+    perturbation : interior vertices moved by up to this fraction of h = side/n.
+    """
+    if support not in PLATE_COEFFICIENTS:
+        raise ValueError(f"support must be one of {sorted(PLATE_COEFFICIENTS)}, got {support!r}")
+    h = side / n
+    p, t = meshes.rectangle(n, n, side, side, pattern=pattern, center=True)
+    if perturbation:
+        p = meshes.perturb(p, t, perturbation * h, seed=seed)
+    thickness = side / slenderness
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(E, nu)
+    nn = shell.n_nodes
+    tol = 1e-9 * side
+    on_x = np.abs(np.abs(p[:, 0]) - side / 2) < tol        # edges x = +-a/2 (run along y)
+    on_y = np.abs(np.abs(p[:, 1]) - side / 2) < tol
+    fixed = np.zeros((2, nn, 3), bool)
+    if support == "clamped":
+        fixed[:, on_x | on_y, :] = True
+    else:
+        fixed[:, on_x | on_y, 2] = True
+        # director tilt along the edge: fix that component on both nodes (front and
+        # back move together along the edge direction)
+        fixed[:, on_x, 1] = True
+        fixed[:, on_y, 0] = True
+        # remove the in-plane rigid motion that remains: the edge-parallel
+        # components are now fixed, so only the centre's normal-to-edge
+        # directions are free -- no further constraint is needed.
+    forces = shell.area_load([0.0, 0.0, -load])
+    res = solve_static(shell, mat, formulation=formulation, fixed=fixed, forces=forces, solver=solver)
+    centre = np.argmin(np.linalg.norm(p[:, :2], axis=1))
+    w = -res.mid[centre, 2]
+    D = E * thickness**3 / (12 * (1 - nu**2))
+    w_ref = PLATE_COEFFICIENTS[support] * load * side**4 / D
+    return PlateResult(ratio=w / w_ref, w_centre=w, w_reference=w_ref, n_elements=shell.n_elements,
+                       shell=shell if keep_shell else None)
+
+
+def quarter_ring(n_arc: int, slenderness: float, *, formulation="ans", n_width: int = 1,
+                 radius: float = 1.0, width: float = 0.1, E: float = 1.0e6,
+                 solver: str = "auto") -> float:
+    """Tip deflection of a clamped quarter ring under an end load / thin-beam theory.
+
+    The ring (radius R, width b, thickness t = R / slenderness, nu = 0 so the
+    strip is a beam) spans 90 degrees in the x-z plane; the end at angle 0 is
+    clamped, the other end carries a force P along the clamped end's radius.
+    Reference: delta = (3 pi/4 - 2) P R^3 / (E I), I = b t^3 / 12 (bending only; axial
+    and shear contributions are O((t/R)^2)).
+    """
+    angles = np.linspace(0.0, np.pi / 2, n_arc + 1)
+    ys = np.linspace(-width / 2, width / 2, n_width + 1)
+    A, Y = np.meshgrid(angles, ys, indexing="xy")
+    # ring in the x-z plane, outward normal = radial direction
+    pts = np.column_stack([radius * np.cos(A.ravel()), Y.ravel(), radius * np.sin(A.ravel())])
+    tris = []
+    for j in range(n_width):
+        for i in range(n_arc):
+            a = j * (n_arc + 1) + i
+            b, c, d = a + 1, a + n_arc + 1, a + n_arc + 2
+            tris += [[a, c, d], [a, d, b]]
+    tris = np.array(tris)
+    # orient so the right-hand normal points outward (radially)
+    nrm = np.cross(pts[tris[:, 1]] - pts[tris[:, 0]], pts[tris[:, 2]] - pts[tris[:, 0]])
+    centroid = pts[tris].mean(axis=1)
+    radial = centroid * [1, 0, 1]
+    flip = np.einsum("ij,ij->i", nrm, radial) < 0
+    tris[flip] = tris[flip][:, [0, 2, 1]]
+    t = radius / slenderness
+    # radial directors: the ring's exact normals
+    directors = pts * [1, 0, 1] / radius * t
+    shell = Shell.from_surface(pts, tris, t, directors=directors)
+    mat = LinearElastic(E, 0.0)
+    nn = shell.n_nodes
+    fixed = np.zeros((2, nn, 3), bool)
+    clamped = np.isclose(A.ravel(), 0.0)
+    tip = np.isclose(A.ravel(), np.pi / 2)
+    fixed[:, clamped, :] = True
+    P = 1.0
+    forces = np.zeros((2, nn, 3))
+    # force along x (the radius of the clamped end), split over tip front/back nodes
+    forces[:, tip, 0] = P / (2 * tip.sum())
+    res = solve_static(shell, mat, formulation=formulation, fixed=fixed, forces=forces, solver=solver)
+    delta = res.mid[tip, 0].mean()
+    EI = E * width * t**3 / 12
+    return delta / ((0.75 * np.pi - 2.0) * P * radius**3 / EI)
+
+
+def cantilever_frequency(n_length: int = 40, n_width: int = 2, *, length: float = 1.0,
+                         width: float = 0.05, thickness: float = 0.01, formulation="ans",
+                         E: float = 1.0e6, density: float = 100.0):
+    """First bending frequency of a cantilever strip (nu = 0) from K and lumped M.
+
+    Returns (omega_FE, omega_EB) [rad/s].
+    """
+    import scipy.sparse.linalg as spla
+    from .dynamics import ShellOperators, solve_basis
+
+    p, t = meshes.rectangle(n_length, n_width, length, width, pattern="alternate", center=False)
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(E, 0.0, density=density)
+    ops = ShellOperators(shell, mat, formulation)
+    fixed = np.zeros((2, shell.n_nodes, 3), bool)
+    fixed[:, np.isclose(p[:, 0], 0.0), :] = True
+    _, fixed_y, _ = solve_basis(fixed)
+    free = ~fixed_y
+    K = ops.K[free][:, free].tocsc()
+    M = ops.M[free][:, free].tocsc()
+    vals = spla.eigsh(K, k=3, M=M, sigma=0.0, which="LM", return_eigenvectors=False)
+    omega = np.sqrt(np.sort(vals)[0])
+    I = width * thickness**3 / 12
+    omega_eb = 1.875104068711961**2 * np.sqrt(E * I / (density * width * thickness * length**4))
+    return omega, omega_eb

@@ -1,0 +1,258 @@
+"""Verification of the solid-shell element against analytic plate and beam theory.
+
+References (see skfgrow/verification.py): Kirchhoff plate coefficients from
+Timoshenko & Woinowsky-Krieger; thin curved beam by Castigliano; Euler-Bernoulli
+cantilever frequency; locking figures of the plain wedge measured in
+shared/reference/solid-shell-accuracy.md.
+"""
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from skfgrow import mesh as meshes
+from skfgrow.dynamics import BackwardEuler, ShellOperators, solve_static, mass_matrix
+from skfgrow.shell import kernels
+from skfgrow.shell.forms import assemble_plain
+from skfgrow.shell.geometry import Shell, element_dofs
+from skfgrow.shell.material import LinearElastic
+from skfgrow.verification import cantilever_frequency, quarter_ring, square_plate
+
+
+# ---------------------------------------------------------------- plates
+@pytest.mark.parametrize("support", ["simply_supported", "clamped"])
+@pytest.mark.parametrize("slenderness", [100, 1000, 10000])
+def test_plate_within_2_percent_of_kirchhoff(support, slenderness):
+    # 16x16 squares, "ans": |w/w_K - 1| <= 2 % (issue 2)
+    r = square_plate(16, slenderness, support).ratio
+    assert abs(r - 1) <= 0.02, r
+
+
+@pytest.mark.parametrize("support", ["simply_supported", "clamped"])
+def test_plate_uniform_in_thickness(support):
+    # at 16x16 the ratio may vary by <= 1 % between L/t = 1e2 and 1e4
+    r = [square_plate(16, s, support).ratio for s in (100, 1000, 10000)]
+    assert max(r) - min(r) <= 0.01 * min(r), r
+
+
+@pytest.mark.parametrize("support", ["simply_supported", "clamped"])
+def test_plate_convergence_rate(support):
+    # locking-free linear element: deflection error ~ O(h^2); rate >= 1.7 between 8 and 64
+    e8 = abs(square_plate(8, 1000, support).ratio - 1)
+    e64 = abs(square_plate(64, 1000, support).ratio - 1)
+    rate = np.log(e8 / e64) / np.log(8)
+    assert rate >= 1.7, (e8, e64, rate)
+
+
+@pytest.mark.parametrize("support", ["simply_supported", "clamped"])
+@pytest.mark.parametrize("pattern,perturbation", [("right", 0.0), ("alternate", 0.0), ("right", 0.2)])
+def test_plate_mesh_patterns(support, pattern, perturbation):
+    # two regular patterns and one mesh perturbed by up to 20 % of h (seed 0): within 3 % at 32x32
+    r = square_plate(32, 1000, support, pattern=pattern, perturbation=perturbation, seed=0).ratio
+    assert abs(r - 1) <= 0.03, r
+
+
+@pytest.mark.parametrize("nu", [0.45, 0.49])
+def test_no_poisson_thickness_locking(nu):
+    # the plain wedge would stiffen by (1-2nu)/(1-nu)^2 = 0.331 / 0.078
+    r = square_plate(16, 1000, nu=nu).ratio
+    assert abs(r - 1) <= 0.02, r
+
+
+def test_plain_wedge_locks():
+    # negative control: the thesis element at L/t = 100, 16x16 gives 0.055 (measured)
+    r = square_plate(16, 100, formulation="plain").ratio
+    assert r < 0.1, r
+    assert r == pytest.approx(0.055, abs=0.003)
+
+
+# ---------------------------------------------------------------- curved shells
+def test_quarter_ring_free_of_trapezoidal_locking():
+    # R/t = 1000, 16 elements along the arc: within 1 % of thin-beam theory
+    assert abs(quarter_ring(16, 1000) - 1) <= 0.01
+
+
+def test_quarter_ring_locks_without_assumed_thickness_strain():
+    # negative control: MITC3 shear alone still locks on the curved ring (measured 0.31 at 16)
+    f = dataclasses.replace(kernels.FORMULATIONS["ans"], thickness="displacement")
+    assert quarter_ring(16, 1000, formulation=f) < 0.7
+
+
+def _cap_shell(thickness=0.02):
+    p, t = meshes.spherical_cap(1.0, 0.6, 3)
+    return Shell.from_surface(p, t, thickness)
+
+
+@pytest.mark.parametrize("formulation", ["plain", "ans"])
+def test_free_curved_shell_has_six_rigid_modes(formulation):
+    shell = _cap_shell()
+    ops = ShellOperators(shell, LinearElastic(1e5, 0.3, density=10.0), formulation)
+    lam = sla.eigh(ops.K.toarray(), ops.M.toarray(), eigvals_only=True)
+    scale = lam[-1]
+    assert np.all(np.abs(lam[:6]) < 1e-10 * scale), lam[:7]
+    # clear gap: the first deformation (bending) mode is many orders above round-off
+    assert lam[6] > 1e6 * np.abs(lam[:6]).max(), lam[:8]
+
+
+@pytest.mark.parametrize("formulation", ["plain", "ans"])
+def test_membrane_patch_test_on_distorted_mesh(formulation):
+    # a constant membrane strain field must be reproduced to round-off
+    p, t = meshes.rectangle(5, 4, 1.0, 0.8, pattern="alternate")
+    p = meshes.perturb(p, t, 0.25 * 0.2, seed=3)
+    th = 0.05
+    shell = Shell.from_surface(p, t, th)
+    mat = LinearElastic(2e3, 0.3)
+    eps = np.array([[1e-3, 4e-4], [4e-4, -6e-4]])
+    lam, mu = mat.lame
+    # plane stress in the lamina: the plain 3D law needs the Poisson thickness strain,
+    # the shell law keeps sigma_33 decoupled (eps_33 = 0 is stress-free)
+    e33 = -lam / (lam + 2 * mu) * np.trace(eps) if formulation == "plain" else 0.0
+    exact = np.zeros((2, shell.n_nodes, 3))
+    for layer, X in enumerate((shell.front, shell.back)):
+        exact[layer, :, :2] = X[:, :2] @ eps.T
+        exact[layer, :, 2] = e33 * X[:, 2]
+    fixed = np.zeros((2, shell.n_nodes, 3), bool)
+    fixed[:, meshes.boundary_vertices(t, shell.n_nodes)] = True
+    res = solve_static(shell, mat, formulation=formulation, fixed=fixed,
+                       forces=np.zeros((2, shell.n_nodes, 3)), prescribed=exact)
+    err = np.abs(res.displacement - exact).max() / np.abs(exact).max()
+    assert err < 1e-10, err
+
+
+# ---------------------------------------------------------------- kernel against scikit-fem
+def test_plain_kernel_equals_scikit_fem_form():
+    rng = np.random.default_rng(1)
+    p, t = meshes.rectangle(3, 3, 1.0, 1.0, pattern="alternate")
+    p[:, 2] = 0.2 * np.sin(p[:, 0] + 2 * p[:, 1])
+    front = p + [0, 0, 0.05] + 0.01 * rng.standard_normal(p.shape)
+    back = p - [0, 0, 0.04]
+    mat = LinearElastic(1e3, 0.3)
+    K_ref, _ = assemble_plain(front, back, t, mat)
+    geom = kernels.strain_displacement(0.5 * (front + back)[t], (front - back)[t], "plain")
+    Ke = kernels.to_front_back(kernels.element_stiffness(geom, mat, "plain"))
+    dofs = element_dofs(t, len(p))
+    rows, cols = np.repeat(dofs, 18, axis=1).ravel(), np.tile(dofs, (1, 18)).ravel()
+    K = sp.coo_matrix((Ke.ravel(), (rows, cols)), shape=K_ref.shape).tocsr()
+    assert abs(K - K_ref).max() <= 1e-13 * abs(K_ref).max()
+
+
+def test_thesis_quadrature_is_softer_in_bending():
+    # the original code's +-2/3 levels integrate zeta^2 as 40/81 instead of 2/3
+    f = dataclasses.replace(kernels.FORMULATIONS["ans"], quadrature="thesis")
+    r = square_plate(16, 1000, formulation=f).ratio / square_plate(16, 1000).ratio
+    assert r == pytest.approx((2 / 3) / (40 / 81), rel=0.01)
+
+
+# ---------------------------------------------------------------- dynamics
+def test_cantilever_first_frequency():
+    omega, omega_eb = cantilever_frequency()
+    assert abs(omega / omega_eb - 1) <= 0.03, (omega, omega_eb)
+
+
+def test_backward_euler_huge_step_is_bounded_and_dissipative():
+    length, width, th = 1.0, 0.05, 0.01
+    p, t = meshes.rectangle(20, 2, length, width, pattern="alternate", center=False)
+    shell = Shell.from_surface(p, t, th)
+    mat = LinearElastic(1e6, 0.0, density=100.0)
+    omega, _ = cantilever_frequency(20, 2)
+    period = 2 * np.pi / omega
+    fixed = np.zeros((2, shell.n_nodes, 3), bool)
+    fixed[:, np.isclose(p[:, 0], 0.0)] = True
+    tip = np.isclose(p[:, 0], length)
+    load = np.zeros((2, shell.n_nodes, 3))
+    load[:, tip, 2] = 1e-3
+    static = solve_static(shell, mat, fixed=fixed, forces=load)
+    be = BackwardEuler(ShellOperators(shell, mat), fixed=fixed, alpha=0.0, beta=0.0)
+    be.displacement = static.displacement
+    energies = [be.energy()]
+    for _ in range(20):
+        be.step(1000 * period)
+        energies.append(be.energy())
+    energies = np.array(energies)
+    assert np.all(np.isfinite(energies))
+    assert np.all(np.diff(energies) <= 1e-12 * energies[0]), energies
+    assert energies[-1] < 1e-3 * energies[0]
+
+
+# ---------------------------------------------------------------- loads and mass
+def test_area_load_and_lumped_mass_totals():
+    p, t = meshes.rectangle(4, 3, 2.0, 1.5)
+    shell = Shell.from_surface(p, t, 0.1)
+    f = shell.area_load([0.0, 1.0, -2.0])
+    assert f.shape == (2, shell.n_nodes, 3)
+    assert np.allclose(f.sum(axis=(0, 1)), [0.0, 3.0, -6.0], rtol=1e-13)
+    m = shell.lumped_mass(7.0)
+    assert m.sum() == pytest.approx(7.0 * 2.0 * 1.5 * 0.1, rel=1e-13)
+    assert np.allclose(m[0], m[1])           # flat sheet: front and back share equally
+    M = mass_matrix(m)
+    ones = np.zeros((2, shell.n_nodes, 3)); ones[0, :, 0] = 1.0   # rigid translation in md unknowns
+    v = ones.reshape(-1)
+    assert v @ (M @ v) == pytest.approx(m.sum(), rel=1e-13)
+
+
+# ---------------------------------------------------------------- validation
+def _square():
+    return meshes.rectangle(2, 2)
+
+
+@pytest.mark.parametrize("case,match", [
+    ("nan", r"points\[3, 1\] is not finite"),
+    ("shape", r"points must have shape"),
+    ("degenerate", "triangle 1"),
+    ("nonmanifold", "non-manifold|shared by"),
+    ("orientation", "orient"),
+    ("thickness", "thickness must be > 0; node 2"),
+    ("surface", "surface must be"),
+])
+def test_shell_validation(case, match):
+    p, t = _square()
+    th = 0.1
+    kw = {}
+    if case == "nan":
+        p = p.copy(); p[3, 1] = np.nan
+    elif case == "shape":
+        p = p[:, :2]
+    elif case == "degenerate":
+        p = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0]])
+        t = np.array([[0, 1, 2], [1, 3, 0]])        # triangle 1 is collinear
+    elif case == "nonmanifold":
+        p = np.vstack([p, [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
+        e = t[0, :2]
+        t = np.vstack([t, [[e[1], e[0], len(p) - 2], [e[1], e[0], len(p) - 1]]])
+    elif case == "orientation":
+        t = t.copy(); t[0] = t[0, ::-1]
+    elif case == "thickness":
+        th = np.full(len(p), 0.1); th[2] = -0.1
+    elif case == "surface":
+        kw["surface"] = "back"
+    with pytest.raises(ValueError, match=match):
+        Shell.from_surface(p, t, th, **kw)
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(E=0.0, nu=0.3), "E = 0.0"),
+    (dict(E=1.0, nu=0.5), "nu = 0.5"),
+    (dict(E=1.0, nu=-1.0), "nu = -1.0"),
+    (dict(E=np.nan, nu=0.3), "E = nan"),
+    (dict(E=1.0, nu=0.3, density=-1.0), "density"),
+])
+def test_material_validation(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        LinearElastic(**kwargs)
+
+
+def test_solve_static_validates_arrays():
+    p, t = _square()
+    shell = Shell.from_surface(p, t, 0.1)
+    mat = LinearElastic(1.0, 0.3)
+    n = shell.n_nodes
+    with pytest.raises(ValueError, match=r"fixed must have shape \(2, 9, 3\)"):
+        solve_static(shell, mat, fixed=np.zeros((n, 3), bool), forces=np.zeros((2, n, 3)))
+    f = np.zeros((2, n, 3)); f[1, 4, 2] = np.inf
+    with pytest.raises(ValueError, match="back node 4, component 2"):
+        solve_static(shell, mat, fixed=np.ones((2, n, 3), bool), forces=f)
+    with pytest.raises(ValueError, match="unknown formulation"):
+        solve_static(shell, mat, formulation="mitc9", fixed=np.ones((2, n, 3), bool),
+                     forces=np.zeros((2, n, 3)))
