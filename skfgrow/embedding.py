@@ -1,0 +1,170 @@
+"""Plastic forces and plastic embedding (thesis 3.6-3.7).
+
+The residual plastic strain of every integration point is kept as a target
+metric (see :mod:`skfgrow.shell.metric`).  One embedding step:
+
+1. residual strain  e = (g_hat - g(X)) / 2 in covariant components, rotated
+   to the lamina frames (local Cartesian, Voigt);
+2. plastic forces   f_p = sum_q B_q^T C e_q dV_q  (thesis eq. 3.13 with the
+   plastic stress);
+3. implicit step on the REST configuration (thesis eq. 3.10 with f = f_p):
+   (M + h C_damp + h^2 K) v = M v_prev + h f_p,  X <- X + h v.
+   Pinned vertices keep v = 0;
+4. the residual follows automatically: it is recomputed from the unchanged
+   target and the new rest geometry (the thesis's decrement
+   eps <- sym(eps) - (sym(R) - I) is the first-order form of this).
+
+The multiplicative-decomposition variant (:func:`multiplicative_world_step`)
+keeps the rest configuration fixed and solves the world configuration with
+the accumulated plastic strain as an eigenstrain in a corotated linear
+element -- the approach the thesis's ablation (4.6) compares against.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from time import perf_counter
+
+import numpy as np
+
+from .dynamics import mass_matrix, _solve_constrained
+from .shell.geometry import element_dofs, forces_to_mid_dir, front_back_to_mid_dir, nodal_volume_shares
+from .shell.kernels import (element_forces, element_stiffness, get_formulation, strain_displacement,
+                            tensor_to_voigt)
+from .shell.material import LinearElastic
+from .shell.metric import (assumed_metric, covariant_basis, covariant_to_local, element_frame,
+                           local_to_covariant, point_rotations)
+from .solvers import LinearSolver, SparsePattern
+
+__all__ = ["RestGeometry", "rest_geometry", "initial_target", "residual_strain",
+           "add_growth", "plastic_forces", "EmbeddingSolver", "lumped_masses"]
+
+
+@dataclass
+class RestGeometry:
+    """Element quantities of the current rest configuration.
+
+    M, D : (m, 3, 3) mid positions and directors of the element vertices.
+    geom : :class:`skfgrow.shell.kernels.ElementGeometry` (B, dV, lamina frames).
+    G : (m, 9, 3, 3) covariant basis rows at the integration points.
+    metric : (m, 9, 3, 3) assumed covariant metric.
+    frame : (m, 3, 3) element frames (rows t1, t2, n).
+    """
+
+    M: np.ndarray
+    D: np.ndarray
+    geom: object
+    G: np.ndarray
+    metric: np.ndarray
+    frame: np.ndarray
+
+
+def rest_geometry(rest, triangles, formulation="ans") -> RestGeometry:
+    """Evaluate the rest configuration ``rest`` (2, n, 3) front/back."""
+    f = get_formulation(formulation)
+    M = 0.5 * (rest[0] + rest[1])[triangles]
+    D = (rest[0] - rest[1])[triangles]
+    geom = strain_displacement(M, D, f)
+    rule = f.rule
+    G = covariant_basis(M, D, rule.xi, rule.zeta)
+    return RestGeometry(M=M, D=D, geom=geom, G=G, metric=assumed_metric(M, D, f),
+                        frame=element_frame(M))
+
+
+def initial_target(rg: RestGeometry) -> np.ndarray:
+    """Stress-free target metric: the current metric itself."""
+    return rg.metric.copy()
+
+
+def residual_strain(rg: RestGeometry, target) -> np.ndarray:
+    """Residual plastic strain (m, 9, 3, 3) in the lamina frames of the points."""
+    return covariant_to_local(0.5 * (target - rg.metric), rg.G, rg.geom.frame)
+
+
+def residual_in_element_frame(rg: RestGeometry, target) -> np.ndarray:
+    """Residual plastic strain (m, 9, 3, 3) in element-frame components."""
+    R = point_rotations(rg.geom.frame, rg.frame)
+    eps = residual_strain(rg, target)
+    return np.swapaxes(R, -1, -2) @ eps @ R
+
+
+def add_growth(rg: RestGeometry, target, increment) -> np.ndarray:
+    """Target metric after a growth increment A (m, 9, 3, 3) given in element frames.
+
+    In the local Cartesian frame of a point the target metric is
+    ``I + 2 eps_residual``; growth by the strain A maps it to
+    ``(I + A)(I + 2 eps)(I + A)``, so a stress-free sheet grown by A = g I
+    wants exactly the stretch 1 + g.
+    """
+    R = point_rotations(rg.geom.frame, rg.frame)
+    A = R @ increment @ np.swapaxes(R, -1, -2)
+    g_local = np.eye(3) + 2.0 * residual_strain(rg, target)
+    I_A = np.eye(3) + A
+    grown = I_A @ g_local @ np.swapaxes(I_A, -1, -2)
+    return local_to_covariant(grown, rg.G, rg.geom.frame)
+
+
+def plastic_forces(rg: RestGeometry, target, material: LinearElastic, formulation="ans"):
+    """Element plastic forces (m, 18) in mid/director unknowns [N]."""
+    eps = tensor_to_voigt(residual_strain(rg, target))
+    return element_forces(rg.geom, material, eps, formulation)
+
+
+def lumped_masses(rest, triangles, density: float, rule: str = "gauss") -> np.ndarray:
+    """(2, n) front/back lumped masses of the rest configuration [kg]."""
+    shares = nodal_volume_shares(rest[0], rest[1], triangles, rule)
+    n = rest.shape[1]
+    out = np.zeros((2, n))
+    for layer in range(2):
+        np.add.at(out[layer], triangles.ravel(), shares[:, layer].ravel())
+    return density * out
+
+
+class EmbeddingSolver:
+    """Advances the rest configuration under plastic forces; caches the topology.
+
+    Parameters
+    ----------
+    triangles : (m, 3) mesh topology (rebuild the solver after a remesh).
+    n_nodes : number of vertices.
+    material, formulation : element definition.
+    alpha, beta : Rayleigh damping C = alpha M + beta K (thesis code: 1.0, 0.05).
+    solver : backend for :class:`skfgrow.solvers.LinearSolver`.
+    """
+
+    def __init__(self, triangles, n_nodes, material: LinearElastic, formulation="ans", *,
+                 alpha=1.0, beta=0.05, solver="auto"):
+        self.triangles = np.asarray(triangles)
+        self.n_nodes = int(n_nodes)
+        self.material = material
+        self.formulation = get_formulation(formulation)
+        self.alpha, self.beta = float(alpha), float(beta)
+        self.pattern = SparsePattern(element_dofs(self.triangles, self.n_nodes), 6 * self.n_nodes)
+        self.linear = LinearSolver(solver)
+
+    def step(self, rest, velocity, target, h, *, pinned=None, rg: RestGeometry | None = None,
+             timings: dict | None = None):
+        """One implicit step; returns (new_rest, new_velocity, rg_old).
+
+        rest, velocity : (2, n, 3) front/back rest positions [m] and rest velocities [m/s].
+        target : (m, 9, 3, 3) target metric.
+        pinned : (n,) bool, vertices whose front and back nodes do not move.
+        """
+        n = self.n_nodes
+        f = self.formulation
+        t0 = perf_counter()
+        rg = rest_geometry(rest, self.triangles, f) if rg is None else rg
+        K = self.pattern.assemble(element_stiffness(rg.geom, self.material, f))
+        fp = self.pattern.assemble_vector(plastic_forces(rg, target, self.material, f))
+        Mm = mass_matrix(lumped_masses(rest, self.triangles, self.material.density, f.quadrature))
+        v0 = front_back_to_mid_dir(velocity).reshape(-1)
+        A = (1.0 + h * self.alpha) * Mm + (h * self.beta + h * h) * K
+        b = Mm @ v0 + h * fp
+        fixed = np.zeros((2, n, 3), bool)
+        if pinned is not None:
+            fixed[:, np.asarray(pinned, bool)] = True
+        t1 = perf_counter()
+        v1 = _solve_constrained(A, b, fixed, np.zeros((2, n, 3)), self.linear)
+        if timings is not None:
+            timings["MTXF"] = timings.get("MTXF", 0.0) + t1 - t0
+            timings["SOLV"] = timings.get("SOLV", 0.0) + perf_counter() - t1
+        return rest + h * v1, v1, rg

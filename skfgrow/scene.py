@@ -1,0 +1,300 @@
+"""A growth scene and its time loop (thesis Algorithm 1).
+
+A :class:`Scene` owns the :class:`~skfgrow.state.State` and the caches that
+depend on the topology; :meth:`Scene.step` is Algorithm 1, one stage per call:
+
+    remesh -> diffuse -> grow (absorb morphogen into the target metric)
+    -> embed (plastic forces, implicit rest update) -> world -> collide
+
+A scene switches on only what it needs: no world solve without external
+forces (the world mirrors the rest configuration, as in the thesis), no
+collision pass without contact, no remesh without a remesher.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time as _time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from . import growth as _growth
+from .diffusion import Diffusion, Source
+from .embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
+                        rest_geometry)
+from .shell.geometry import Shell
+from .shell.kernels import get_formulation
+from .shell.material import LinearElastic
+from .state import State
+
+__all__ = ["SceneConfig", "Scene", "GrowthError", "STAGES"]
+
+#: Timing columns of the thesis's Table 4.1.
+STAGES = ("DIFF", "MESH", "MTXF", "SOLV", "DECT", "RESO", "MISC")
+
+
+class GrowthError(RuntimeError):
+    """A run stopped because the state became invalid (inversion, NaN)."""
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """Time stepping and method options of a scene.
+
+    dt : mechanics time step [s] (thesis: 0.01).
+    end_time : simulated end time [s].
+    formulation : element formulation name (``"ans"`` default, ``"plain"`` = thesis element).
+    damping_alpha, damping_beta : Rayleigh damping alpha M + beta K of the
+        rest-configuration solve [1/s], [s] (thesis code: 1.0, 0.05).
+    diffusion_substeps : diffusion steps per mechanics step.
+    bend_profile : through-thickness profile of bend morphogen
+        (see :func:`skfgrow.growth.thickness_profile`).
+    output_interval : simulated time between written frames [s].
+    checkpoint_interval : steps between checkpoints (0 = only at the end).
+    solver : sparse solver backend (:class:`skfgrow.solvers.LinearSolver`).
+    """
+
+    dt: float = 0.01
+    end_time: float = 5.0
+    formulation: str = "ans"
+    damping_alpha: float = 1.0
+    damping_beta: float = 0.05
+    diffusion_substeps: int = 1
+    bend_profile: str = "antisymmetric"
+    output_interval: float = 0.1
+    checkpoint_interval: int = 100
+    solver: str = "auto"
+
+    def __post_init__(self):
+        for name in ("dt", "end_time", "output_interval"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"SceneConfig.{name} = {value!r} must be finite and > 0")
+        for name in ("damping_alpha", "damping_beta"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"SceneConfig.{name} = {value!r} must be finite and >= 0")
+        if int(self.diffusion_substeps) < 1:
+            raise ValueError("SceneConfig.diffusion_substeps must be >= 1")
+        if int(self.checkpoint_interval) < 0:
+            raise ValueError("SceneConfig.checkpoint_interval must be >= 0")
+        get_formulation(self.formulation)
+
+
+@dataclass
+class MorphogenSource:
+    """Vertices that hold species concentrations during a time window.
+
+    nodes : (n,) bool mask on the initial mesh (carried through remeshing).
+    values : dict species name -> concentration held.
+    t_start, t_end : window [s].
+    """
+
+    nodes: np.ndarray
+    values: dict
+    t_start: float = 0.0
+    t_end: float = np.inf
+
+
+class Scene:
+    """A growing sheet: geometry, material, morphogens and the time loop.
+
+    Parameters
+    ----------
+    shell : initial rest geometry.
+    material : :class:`LinearElastic` (E [Pa], nu, density [kg/m^3]).
+    species : morphogen species (:class:`skfgrow.growth.Species`).
+    sources : :class:`MorphogenSource` list.
+    initial : optional dict species name -> (n,) initial concentration.
+    pinned : optional (n,) bool, vertices held fixed.
+    polarity : growth polarity, a global 3-vector, (m, 3) or callable (see
+        :func:`skfgrow.growth.growth_frames`).
+    config : :class:`SceneConfig`.
+    imperfection : amplitude [m] of a seeded random displacement of every
+        vertex along its normal.  A perfectly flat, symmetric sheet can only
+        buckle from round-off; a small imperfection makes the buckling onset
+        reproducible.
+    seed : seed of the imperfection.
+    name : label used in outputs.
+    """
+
+    def __init__(self, shell: Shell, material: LinearElastic, species: Sequence, *,
+                 sources: Sequence[MorphogenSource] = (), initial=None, pinned=None,
+                 polarity=_growth.DEFAULT_POLARITY, config: SceneConfig = SceneConfig(),
+                 imperfection: float = 0.0, seed: int = 0, name: str = "scene"):
+        self.material = material
+        self.species = tuple(species)
+        names = [s.name for s in self.species]
+        self.config = config
+        self.name = name
+        self.polarity = polarity
+        n = shell.n_nodes
+        morph = np.zeros((n, len(self.species)))
+        for key, values in (initial or {}).items():
+            morph[:, self._species_index(key)] = np.broadcast_to(np.asarray(values, float), (n,))
+        self.source_specs = []
+        masks = []
+        for k, src in enumerate(sources):
+            mask = np.asarray(src.nodes, bool)
+            if mask.shape != (n,):
+                raise ValueError(f"sources[{k}].nodes must have shape ({n},), got {mask.shape}")
+            vals = np.full(len(self.species), np.nan)
+            for key, v in src.values.items():
+                vals[self._species_index(key)] = float(v)
+            self.source_specs.append((vals, float(src.t_start), float(src.t_end)))
+            masks.append(mask)
+        pinned = np.zeros(n, bool) if pinned is None else np.asarray(pinned, bool)
+        if pinned.shape != (n,):
+            raise ValueError(f"pinned must have shape ({n},), got {pinned.shape}")
+        rest = np.stack([shell.front, shell.back])
+        if imperfection:
+            from .mesh import vertex_normals
+            rng = np.random.default_rng(seed)
+            offset = imperfection * rng.uniform(-1.0, 1.0, n)[:, None] * vertex_normals(shell.mid, shell.triangles)
+            rest = rest + offset[None]
+        rg = rest_geometry(rest, shell.triangles, config.formulation)
+        self.state = State(rest=rest, world=rest.copy(), velocity=np.zeros_like(rest),
+                           world_velocity=np.zeros_like(rest), morphogen=morph, pinned=pinned,
+                           sources=np.array(masks, bool).reshape(len(masks), n),
+                           triangles=shell.triangles.copy(), target=initial_target(rg))
+        self.origin = shell.front.copy()
+        self.timings = {s: 0.0 for s in STAGES}
+        self._names = names
+        self._rebuild_topology(rg)
+
+    # ------------------------------------------------------------------ set-up
+    def _species_index(self, key) -> int:
+        names = [s.name for s in self.species]
+        if key not in names:
+            raise ValueError(f"unknown species {key!r}; scene has {names}")
+        return names.index(key)
+
+    def _rebuild_topology(self, rg=None):
+        """(Re)build every cache that depends only on the triangles."""
+        s = self.state
+        self._embedder = EmbeddingSolver(s.triangles, s.n_nodes, self.material, self.config.formulation,
+                                         alpha=self.config.damping_alpha, beta=self.config.damping_beta,
+                                         solver=self.config.solver)
+        self._rg = rg
+        sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(s.sources, self.source_specs)]
+        h = self.config.dt / self.config.diffusion_substeps
+        self._diffusion = Diffusion(s.rest[0], s.triangles, [sp.diffusion for sp in self.species], h,
+                                    sources)
+
+    # ------------------------------------------------------------------ Algorithm 1
+    def step(self) -> None:
+        """Advance one time step (thesis Algorithm 1)."""
+        s = self.state
+        good = s.copy()
+        try:
+            self._remesh()
+            self._diffuse()
+            self._grow()
+            self._embed()
+            self._advance_world()
+            self._collide()
+            self._check()
+        except GrowthError:
+            self.state = good
+            raise
+        s = self.state
+        s.step += 1
+        s.time = s.step * self.config.dt
+
+    def _timed(self, stage, t0):
+        self.timings[stage] += _time.perf_counter() - t0
+
+    def _remesh(self):
+        """Line 2: no remesher configured -> nothing to do (sizes are met)."""
+
+    def _diffuse(self):
+        """Line 3: morphogen diffusion on the current front surface."""
+        t0 = _time.perf_counter()
+        s = self.state
+        if np.any([sp.diffusion > 0 for sp in self.species]) or len(self.source_specs):
+            self._diffusion.update_mesh(s.rest[0])
+            h = self.config.dt / self.config.diffusion_substeps
+            t = s.time
+            for _ in range(self.config.diffusion_substeps):
+                s.morphogen = self._diffusion.step(s.morphogen, t)
+                t += h
+        self._timed("DIFF", t0)
+
+    def _grow(self):
+        """Line 4: absorb a fraction of each morphogen into the target metric."""
+        t0 = _time.perf_counter()
+        s = self.state
+        s.morphogen, absorbed = _growth.absorb(s.morphogen, self.species)
+        if np.any(absorbed):
+            rg = self._rest_geometry()
+            frames = _growth.growth_frames(rg.M, self.polarity)
+            inc = _growth.plastic_increment(absorbed, s.triangles, self.species, frames,
+                                            rule=get_formulation(self.config.formulation).quadrature,
+                                            bend_profile=self.config.bend_profile)
+            s.target = add_growth(rg, s.target, inc)
+        self._timed("MISC", t0)
+
+    def _rest_geometry(self):
+        if self._rg is None:
+            s = self.state
+            try:
+                self._rg = rest_geometry(s.rest, s.triangles, self.config.formulation)
+            except ValueError as exc:
+                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): {exc}") from None
+        return self._rg
+
+    def _embed(self):
+        """Lines 5-6: plastic forces and the implicit advance of the rest configuration."""
+        s = self.state
+        rg = self._rest_geometry()
+        s.rest, s.velocity, _ = self._embedder.step(s.rest, s.velocity, s.target, self.config.dt,
+                                                    pinned=s.pinned, rg=rg, timings=self.timings)
+        self._rg = None
+
+    def _advance_world(self):
+        """Line 7: no external forces in this scene -> the world mirrors the rest shape."""
+        t0 = _time.perf_counter()
+        s = self.state
+        s.world = s.rest.copy()
+        self._timed("MISC", t0)
+
+    def _collide(self):
+        """Line 8: no contact configured -> no collision pass."""
+
+    def _check(self):
+        s = self.state
+        try:
+            s.check_finite()
+        except FloatingPointError as exc:
+            raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): {exc}; the step was undone") from None
+        self._rest_geometry()     # raises GrowthError naming inverted elements
+
+    # ------------------------------------------------------------------ diagnostics
+    def residual_strain(self) -> np.ndarray:
+        """(m, 9, 3, 3) residual plastic strain in element frames."""
+        return residual_in_element_frame(self._rest_geometry(), self.state.target)
+
+    def point_data(self) -> dict:
+        s = self.state
+        from .mesh import vertex_normals
+        data = {sp.name: s.morphogen[:, k] for k, sp in enumerate(self.species)}
+        data["displacement"] = s.world[0] - self.origin if self.origin.shape == s.world[0].shape \
+            else np.zeros_like(s.world[0])
+        data["normal"] = vertex_normals(s.world[0], s.triangles)
+        data["pinned"] = s.pinned.astype(np.uint8)
+        return data
+
+    def cell_data(self) -> dict:
+        from .mesh import triangle_quality
+        s = self.state
+        eps = self.residual_strain()
+        mag = np.sqrt(np.einsum("eqij,eqij->eq", eps, eps)).mean(axis=1)
+        lam, mu = self.material.lame
+        tr = np.trace(eps, axis1=-2, axis2=-1)
+        sigma = 2 * mu * eps + lam * tr[..., None, None] * np.eye(3)
+        smag = np.sqrt(np.einsum("eqij,eqij->eq", sigma, sigma)).mean(axis=1)
+        return {"plastic_strain": mag, "residual_stress": smag,
+                "quality": triangle_quality(s.world[0], s.triangles)}

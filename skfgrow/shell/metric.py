@@ -1,0 +1,118 @@
+"""Covariant metrics of the solid-shell and the residual (plastic) strain they define.
+
+Growth is stored as a *target metric* per integration point: the covariant
+components ``g_hat_ij`` (3 x 3, natural coordinates xi1, xi2, zeta) that the
+rest configuration should have.  The residual plastic strain is the
+covariant Green strain of the target relative to the current rest geometry,
+
+    e_ij = (g_hat_ij - g_ij(X)) / 2,
+
+with the same assumed-strain treatment as the element (MITC3 tying of
+g_13, g_23 and vertex-line interpolation of g_33), so that its linearisation
+in X is exactly the element's strain-displacement operator.
+
+Why a metric and not the thesis's incremental decrement
+``eps <- sym(eps) - (sym(R) - I)``: metric components in natural coordinates
+are invariant under rigid motion, so the residual follows every rotation of
+the element exactly (a sheet that rolls up keeps its residual aligned), and
+the decrement is geometrically exact rather than first order, so uniform
+growth of a free sheet ends as an exact similarity.  The thesis's update is
+the first-order linearisation of this one.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .kernels import get_formulation
+from .quadrature import SHAPE_DERIVATIVES, shape_functions
+
+__all__ = ["covariant_basis", "assumed_metric", "covariant_to_local", "local_to_covariant",
+           "element_frame", "point_rotations"]
+
+_TYING = np.array([[0.5, 0.0], [0.0, 0.5], [0.5, 0.5]])
+
+
+def covariant_basis(M, D, xi, zeta):
+    """Rows G_1, G_2, G_3 (m, k, 3, 3) of wedges (mid nodes M, directors D) at k points."""
+    GM = np.einsum("ak,eax->ekx", SHAPE_DERIVATIVES, M)
+    GD = np.einsum("ak,eax->ekx", SHAPE_DERIVATIVES, D)
+    N = shape_functions(xi)
+    G = np.empty((M.shape[0], len(zeta), 3, 3))
+    G[:, :, :2] = GM[:, None] + 0.5 * np.asarray(zeta)[None, :, None, None] * GD[:, None]
+    G[:, :, 2] = 0.5 * np.einsum("ka,eax->ekx", N, D)
+    return G
+
+
+def assumed_metric(M, D, formulation="ans"):
+    """Covariant metric g_ij (m, 9, 3, 3) at the integration points.
+
+    Displacement-based components G_i . G_j, with g_13, g_23 tied (MITC3) and
+    g_33 interpolated from the vertex lines when the formulation uses them.
+    """
+    f = get_formulation(formulation)
+    rule = f.rule
+    G = covariant_basis(M, D, rule.xi, rule.zeta)
+    g = np.matmul(G, np.swapaxes(G, -1, -2))
+    if f.thickness == "ans":
+        # g_33 on vertex line a is |D_a|^2 / 4, interpolated with N_a
+        g33_vertex = 0.25 * np.einsum("eax,eax->ea", D, D)
+        g[:, :, 2, 2] = g33_vertex @ rule.N.T
+    if f.shear == "mitc3":
+        for z in np.unique(rule.zeta):
+            sel = np.nonzero(rule.zeta == z)[0]
+            Gt = covariant_basis(M, D, _TYING, np.full(3, z))
+            g13_A = np.einsum("ex,ex->e", Gt[:, 0, 0], Gt[:, 0, 2])
+            g23_B = np.einsum("ex,ex->e", Gt[:, 1, 1], Gt[:, 1, 2])
+            g13_C = np.einsum("ex,ex->e", Gt[:, 2, 0], Gt[:, 2, 2])
+            g23_C = np.einsum("ex,ex->e", Gt[:, 2, 1], Gt[:, 2, 2])
+            c = g13_C - g23_C - g13_A + g23_B
+            r, s = rule.xi[sel, 0], rule.xi[sel, 1]
+            g13 = g13_A[:, None] + c[:, None] * s[None]
+            g23 = g23_B[:, None] - c[:, None] * r[None]
+            g[:, sel, 0, 2] = g[:, sel, 2, 0] = g13
+            g[:, sel, 1, 2] = g[:, sel, 2, 1] = g23
+    return g
+
+
+def _contravariant(G):
+    return np.swapaxes(np.linalg.inv(G), -1, -2)        # rows G^i
+
+
+def covariant_to_local(e_cov, G, frame):
+    """Covariant tensor components (m, k, 3, 3) -> components in the local frames.
+
+    eps_kl = (t_k . G^i) e_ij (t_l . G^j); ``frame`` rows are (t1, t2, n).
+    """
+    T = np.matmul(frame, np.swapaxes(_contravariant(G), -1, -2))
+    return T @ e_cov @ np.swapaxes(T, -1, -2)
+
+
+def local_to_covariant(eps, G, frame):
+    """Inverse of :func:`covariant_to_local`: e_ij = (G_i . t_k) eps_kl (G_j . t_l)."""
+    S = np.matmul(G, np.swapaxes(frame, -1, -2))          # S_ik = G_i . t_k
+    return S @ eps @ np.swapaxes(S, -1, -2)
+
+
+def element_frame(M):
+    """(m, 3, 3) rows t1, t2, n of each element's frame from its mid triangle.
+
+    t1 along edge 0 -> 1, n the right-hand normal, t2 = n x t1.  Per-integration-
+    point tensors are stored in this frame (docs/conventions.md).
+    """
+    e1 = M[:, 1] - M[:, 0]
+    n = np.cross(e1, M[:, 2] - M[:, 0])
+    norm = np.linalg.norm(n, axis=1)
+    bad = np.nonzero(norm <= 0)[0]
+    if bad.size:
+        raise ValueError(f"element {bad[0]} has zero area: its frame is undefined")
+    n = n / norm[:, None]
+    t1 = e1 / np.linalg.norm(e1, axis=1)[:, None]
+    return np.stack([t1, np.cross(n, t1), n], axis=1)
+
+
+def point_rotations(point_frames, elem_frame):
+    """R (m, 9, 3, 3) taking element-frame components to point-frame components.
+
+    A tensor A_e in element-frame components has point-frame components R A_e R^T.
+    """
+    return np.matmul(point_frames, np.swapaxes(elem_frame, -1, -2)[:, None])

@@ -1,0 +1,87 @@
+"""The simulation state: every array a growth run carries, in one place.
+
+Grouped by where it lives, so that the remesher can remap every field and a
+checkpoint can save all of it:
+
+per vertex (n = number of surface vertices; index 0/1 of a leading 2 = front/back)
+    rest        (2, n, 3)  rest positions of front and back nodes [m]
+    world       (2, n, 3)  world positions [m] (mirrors ``rest`` when the scene
+                           has no external forces)
+    velocity    (2, n, 3)  rest-configuration velocity of the embedding solve [m/s]
+    world_velocity (2, n, 3) world velocity [m/s] (zero when mirrored)
+    morphogen   (n, k)     concentration of each species [1]
+    pinned      (n,)       bool, vertices whose nodes never move
+    sources     (s, n)     bool, membership of each morphogen source
+per element (m = number of triangles)
+    triangles   (m, 3)     int topology
+per integration point
+    target      (m, 9, 3, 3) target covariant metric (natural coordinates) that
+                           defines the residual plastic strain, see
+                           :mod:`skfgrow.shell.metric`
+scalars
+    time [s], step [1]
+
+Caches that depend only on the topology (sparsity pattern, factorisations,
+diffusion operators) live in the scene, are rebuilt after a topology change
+and are never saved.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+__all__ = ["State"]
+
+_ARRAYS = ("rest", "world", "velocity", "world_velocity", "morphogen", "pinned", "sources",
+           "triangles", "target")
+
+
+@dataclass
+class State:
+    rest: np.ndarray
+    world: np.ndarray
+    velocity: np.ndarray
+    world_velocity: np.ndarray
+    morphogen: np.ndarray
+    pinned: np.ndarray
+    sources: np.ndarray
+    triangles: np.ndarray
+    target: np.ndarray
+    time: float = 0.0
+    step: int = 0
+
+    @property
+    def n_nodes(self) -> int:
+        return self.rest.shape[1]
+
+    @property
+    def n_elements(self) -> int:
+        return self.triangles.shape[0]
+
+    def copy(self) -> "State":
+        kw = {f.name: getattr(self, f.name) for f in fields(self)}
+        for name in _ARRAYS:
+            kw[name] = kw[name].copy()
+        return State(**kw)
+
+    def to_arrays(self) -> tuple[dict, dict]:
+        """(arrays, meta) for :func:`skfgrow.io.save_checkpoint`."""
+        return ({name: getattr(self, name) for name in _ARRAYS},
+                {"time": float(self.time), "step": int(self.step)})
+
+    @classmethod
+    def from_arrays(cls, arrays: dict, meta: dict) -> "State":
+        missing = [name for name in _ARRAYS if name not in arrays]
+        if missing:
+            raise ValueError(f"checkpoint lacks state arrays {missing}")
+        return cls(**{name: np.asarray(arrays[name]) for name in _ARRAYS},
+                   time=float(meta["time"]), step=int(meta["step"]))
+
+    def check_finite(self) -> None:
+        """Raise FloatingPointError naming the first non-finite field and index."""
+        for name in ("rest", "world", "velocity", "world_velocity", "morphogen", "target"):
+            a = getattr(self, name)
+            bad = np.argwhere(~np.isfinite(a))
+            if bad.size:
+                raise FloatingPointError(f"non-finite {name} at index {tuple(int(i) for i in bad[0])}")
