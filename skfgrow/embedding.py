@@ -90,17 +90,19 @@ def residual_in_element_frame(rg: RestGeometry, target) -> np.ndarray:
 def add_growth(rg: RestGeometry, target, increment) -> np.ndarray:
     """Target metric after a growth increment A (m, 9, 3, 3) given in element frames.
 
-    In the local Cartesian frame of a point the target metric is
-    ``I + 2 eps_residual``; growth by the strain A maps it to
-    ``(I + A)(I + 2 eps)(I + A)``, so a stress-free sheet grown by A = g I
-    wants exactly the stretch 1 + g.
+    Growth by the small strain A stretches the target's base vectors by
+    (I + A).  In covariant form g_hat <- (I + A_m) g_hat (I + A_m)^T with the
+    mixed components (A_m)_i^k = G_i . A G^k.  Written this way the update
+    acts on the *assumed* metric itself, so isotropic growth A = a I scales
+    every component (tied ones included) by (1 + a)^2 and a stress-free
+    sheet grows into an exact similarity.
     """
     R = point_rotations(rg.geom.frame, rg.frame)
-    A = R @ increment @ np.swapaxes(R, -1, -2)
-    g_local = np.eye(3) + 2.0 * residual_strain(rg, target)
-    I_A = np.eye(3) + A
-    grown = I_A @ g_local @ np.swapaxes(I_A, -1, -2)
-    return local_to_covariant(grown, rg.G, rg.geom.frame)
+    A = R @ increment @ np.swapaxes(R, -1, -2)                   # point-frame components
+    S = np.matmul(rg.G, np.swapaxes(rg.geom.frame, -1, -2))      # S_il = G_i . t_l
+    T = np.matmul(rg.geom.frame, np.linalg.inv(rg.G))           # T_lk = t_l . G^k
+    I_Am = np.eye(3) + S @ A @ T
+    return I_Am @ target @ np.swapaxes(I_Am, -1, -2)
 
 
 def plastic_forces(rg: RestGeometry, target, material: LinearElastic, formulation="ans"):

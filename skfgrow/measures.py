@@ -1,0 +1,834 @@
+"""Shape measures of a grown sheet: height, curvatures, rolled angle, axes ratio.
+
+Every function takes a triangle surface ``(points (n, 3), triangles (m, 3))``
+-- the grown mid- or front surface -- oriented as in ``docs/conventions.md``
+(right-hand normal of ``(p0, p1, p2)`` points to the front), and returns
+floats or per-vertex / per-triangle arrays. Lengths are in the mesh's length
+unit, curvatures in 1/length, angles in radians unless a name says ``deg``.
+
+Sign convention for curvature (shared by :func:`mean_curvature`,
+:func:`shape_operators`, :func:`directional_curvature` and the signed
+:func:`rolled_angle`): a curvature is **positive where the surface bends away
+from its normal**, i.e. a sphere with outward normals has ``H = kappa = +1/R``.
+A dome grown on a sheet whose front faces ``+z`` and that bulges towards
+``+z`` therefore has positive mean curvature.
+
+Regions (the centre of the sheet, a band along its boundary, the centreline
+of a curling sheet) are selected on the **rest / template layout**, never on
+the deformed shape: the deformed shape is what is being measured, so a region
+chosen on it would move with the result. Pass the template coordinates of the
+same vertices (a remesher must carry them along as material coordinates).
+
+Definitions and references:
+
+- height ratio: see :func:`height_ratio`;
+- angle defect (discrete Gaussian curvature, Gauss-Bonnet exact on any
+  mesh): Meyer, Desbrun, Schroeder, Barr, "Discrete differential-geometry
+  operators for triangulated 2-manifolds", VisMath 2002, section 5;
+- mean curvature normal ``Delta x = -2 H n`` from the cotangent Laplacian with
+  the mixed Voronoi area of the same paper (section 3.3);
+- per-face shape operator from the vertex-normal gradient: Rusinkiewicz,
+  "Estimating curvatures and their derivatives on triangle meshes",
+  3DPVT 2004 (per face, from two edges), with the vertex normals of Max,
+  J. Graphics Tools 4(2), 1999 (exact on a sphere).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError, cKDTree
+
+from . import mesh as _mesh
+from .diffusion import cotangent_laplacian
+
+__all__ = [
+    "height_ratio",
+    "reference_plane",
+    "sheet_size",
+    "corner_angles",
+    "angle_defect",
+    "integrated_gaussian_curvature",
+    "centre_region",
+    "boundary_region",
+    "vertex_areas",
+    "mean_curvature",
+    "vertex_normals_max",
+    "shape_operators",
+    "face_normal_curvature",
+    "directional_curvature",
+    "centreline",
+    "rolled_angle",
+    "principal_axes_ratio",
+    "shape_summary",
+    "SUMMARY_KINDS",
+]
+
+SUMMARY_KINDS = ("sheet", "strip", "curl", "closed")
+
+
+# --------------------------------------------------------------------------
+# input checks
+# --------------------------------------------------------------------------
+
+def _surface(points, triangles, validate, name):
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles)
+    if validate:
+        _mesh.validate_surface(p, t, name=name)
+    return p, t.astype(np.int64, copy=False)
+
+
+def _rest(rest_points, n, name):
+    r = np.asarray(rest_points, dtype=float)
+    if r.ndim != 2 or r.shape[1] != 3:
+        raise ValueError(f"{name}: rest_points must have shape (n, 3), got {r.shape}")
+    if n is not None and r.shape[0] != n:
+        raise ValueError(f"{name}: rest_points has {r.shape[0]} rows but the surface "
+                         f"has {n} points")
+    bad = ~np.isfinite(r).all(axis=1)
+    if bad.any():
+        raise ValueError(f"{name}: rest_points row {int(np.flatnonzero(bad)[0])} is not finite")
+    return r
+
+
+def _mask(mask, n, name, what="region_mask"):
+    k = np.asarray(mask)
+    if k.shape != (n,) or k.dtype != bool:
+        raise ValueError(f"{name}: {what} must be a boolean array of shape ({n},), "
+                         f"got dtype {k.dtype} shape {k.shape}")
+    return k
+
+
+def _fraction(value, name, what):
+    value = float(value)
+    if not np.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name}: {what} must be a positive finite number, got {value!r}")
+    return value
+
+
+# --------------------------------------------------------------------------
+# reference plane, sheet size and height
+# --------------------------------------------------------------------------
+
+def _weighted_plane(x, w):
+    """Least-squares plane of points ``x (k, 3)`` with weights ``w (k,)``.
+
+    Returns ``(centre (3,), axes (3, 3), variances (3,))``: rows of ``axes``
+    are the principal directions by decreasing weighted variance, so
+    ``axes[2]`` is the plane normal.
+    """
+    w = w / w.sum()
+    c = w @ x
+    d = x - c
+    cov = (d * w[:, None]).T @ d
+    var, vec = np.linalg.eigh(cov)           # ascending
+    return c, vec[:, ::-1].T, var[::-1]
+
+
+def _boundary_weights(p, t):
+    """Boundary vertices and their weights: half the length of the two incident boundary edges.
+
+    The weights make the least-squares fit a discrete line integral along the
+    boundary, so it does not depend on how densely the boundary is meshed.
+    """
+    be = _mesh.boundary_edges(t)
+    if len(be) == 0:
+        return np.zeros(0, np.int64), np.zeros(0)
+    length = np.linalg.norm(p[be[:, 1]] - p[be[:, 0]], axis=1)
+    w = np.bincount(be.ravel(), weights=np.repeat(0.5 * length, 2), minlength=len(p))
+    idx = np.flatnonzero(w > 0)
+    return idx, w[idx]
+
+
+def reference_plane(points, triangles, *, validate=True):
+    """Plane against which the out-of-plane height of a sheet is measured.
+
+    Open surface: the weighted least-squares plane through the boundary
+    vertices (weights = boundary length per vertex). If the boundary is
+    (nearly) collinear, or the surface is closed, the principal-axes plane of
+    the whole surface (weights = one third of the incident triangle areas)
+    is used instead.
+
+    Returns
+    -------
+    centre : (3,) float
+        A point on the plane (weighted centroid; length units).
+    axes : (3, 3) float
+        Orthonormal rows: two in-plane principal directions (decreasing
+        spread) and the plane normal ``axes[2]`` (its sign is arbitrary).
+    """
+    p, t = _surface(points, triangles, validate, "reference_plane")
+    idx, w = _boundary_weights(p, t)
+    if len(idx) >= 3:
+        c, axes, var = _weighted_plane(p[idx], w)
+        if var[1] > 1e-12 * var[0]:
+            return c, axes
+    used = np.unique(t)
+    w = np.bincount(t.ravel(), weights=np.repeat(_mesh.triangle_areas(p, t), 3),
+                    minlength=len(p))[used]
+    c, axes, _ = _weighted_plane(p[used], w)
+    return c, axes
+
+
+def _min_width_2d(xy):
+    """Smallest caliper width of a planar point set ``(k, 2)``: the minimum over
+    directions of its extent. It is attained with one side of the calipers
+    flush with an edge of the convex hull, so checking hull edges suffices.
+    """
+    try:
+        hull = ConvexHull(xy)
+    except (QhullError, ValueError):
+        return 0.0                            # collinear or too few points
+    h = xy[hull.vertices]                     # counter-clockwise
+    e = np.roll(h, -1, axis=0) - h
+    normal = np.c_[e[:, 1], -e[:, 0]] / np.linalg.norm(e, axis=1)[:, None]
+    best = math.inf
+    step = max(1, 2**20 // len(h))            # bound memory to ~2**20 distances
+    for s in range(0, len(h), step):
+        # Depth of every hull vertex below edge lines s..s+step; widest per edge.
+        depth = np.abs(np.einsum("ekd,ed->ek", h[None, :, :] - h[s:s + step, None, :],
+                                 normal[s:s + step]))
+        best = min(best, float(depth.max(axis=1).min()))
+    return best
+
+
+def sheet_size(points, triangles=None, *, validate=True):
+    """Size of a sheet: its smallest caliper width in its reference plane (length units).
+
+    The points (the boundary vertices if ``triangles`` is given and the
+    surface is open, else all points) are projected onto the plane of
+    :func:`reference_plane` (principal-axes plane of the points without
+    triangles), and the minimum over in-plane directions of their extent is
+    returned. It is the side of a square, the width of a strip and the
+    diameter of a disk (``2 R cos(pi / N)`` for a regular ``N``-gon, ``N``
+    even), and it is rotation invariant.
+    """
+    if triangles is None:
+        x = np.asarray(points, dtype=float)
+        if x.ndim != 2 or x.shape[1] != 3 or len(x) == 0:
+            raise ValueError(f"sheet_size: points must have shape (n, 3), got {x.shape}")
+        c, axes, _ = _weighted_plane(x, np.ones(len(x)))
+    else:
+        p, t = _surface(points, triangles, validate, "sheet_size")
+        c, axes = reference_plane(p, t, validate=False)
+        idx, _ = _boundary_weights(p, t)
+        x = p[idx] if len(idx) >= 3 else p[np.unique(t)]
+    return _min_width_2d((x - c) @ axes[:2].T)
+
+
+def height_ratio(points, triangles, *, size=None, validate=True):
+    """Out-of-plane height of a sheet divided by its size (dimensionless).
+
+    Definition: ``height = max_i d_i - min_i d_i``, the span of the signed
+    distances ``d_i`` of all vertices from the :func:`reference_plane` (the
+    least-squares plane of the boundary), and ``size`` defaults to
+    :func:`sheet_size` of the same (deformed) surface. A flat sheet gives 0;
+    a spherical cap of height ``h`` over a disk of diameter ``L`` gives
+    ``h / L`` (its boundary circle is the plane, the apex is at ``h``); a
+    saddle counts both its rising and its falling parts.
+
+    Parameters
+    ----------
+    size : float, optional
+        Divide by this length instead (e.g. the rest size of the sheet).
+    """
+    p, t = _surface(points, triangles, validate, "height_ratio")
+    c, axes = reference_plane(p, t, validate=False)
+    d = (p[np.unique(t)] - c) @ axes[2]
+    if size is None:
+        size = sheet_size(p, t, validate=False)
+        if size <= 0.0:
+            raise ValueError("height_ratio: the sheet has zero size (collinear boundary)")
+    else:
+        size = _fraction(size, "height_ratio", "size")
+    return float((d.max() - d.min()) / size)
+
+
+# --------------------------------------------------------------------------
+# Gaussian curvature: angle defect
+# --------------------------------------------------------------------------
+
+def corner_angles(points, triangles):
+    """Interior angles ``(m, 3)`` (radians); column ``k`` is the angle at local vertex ``k``.
+
+    ``atan2(|u x v|, u . v)`` stays accurate for angles near 0 and pi.
+    """
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles, dtype=np.int64)
+    out = np.empty(t.shape)
+    for k in range(3):
+        u = p[t[:, (k + 1) % 3]] - p[t[:, k]]
+        v = p[t[:, (k + 2) % 3]] - p[t[:, k]]
+        out[:, k] = np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.sum(u * v, axis=1))
+    return out
+
+
+def angle_defect(points, triangles, *, validate=True):
+    """Per-vertex angle defect and boundary flag.
+
+    Interior vertex ``i``: ``2 pi - sum of its corner angles`` = the
+    integrated Gaussian curvature ``K_i A_i`` of its dual cell.
+    Boundary vertex: ``pi - sum of its corner angles`` = the turning
+    (integrated geodesic curvature) of the boundary there; it is **not**
+    Gaussian curvature, hence the separate flag. Discrete Gauss-Bonnet
+    holds exactly on every mesh:
+    ``sum(interior defects) + sum(boundary defects) = 2 pi chi``.
+    Unreferenced vertices get 0 and ``False``.
+
+    Returns
+    -------
+    defect : (n,) float
+        Radians.
+    on_boundary : (n,) bool
+    """
+    p, t = _surface(points, triangles, validate, "angle_defect")
+    n = len(p)
+    total = np.bincount(t.ravel(), weights=corner_angles(p, t).ravel(), minlength=n)
+    on_boundary = _mesh.boundary_vertices(t, n)
+    used = np.zeros(n, bool)
+    used[t.ravel()] = True
+    defect = np.where(on_boundary, np.pi, 2.0 * np.pi) - total
+    defect[~used] = 0.0
+    return defect, on_boundary
+
+
+def integrated_gaussian_curvature(points, triangles, region_mask=None, *, validate=True):
+    """Integrated Gaussian curvature of a region (dimensionless, radians).
+
+    The sum of the angle defects of the **interior** vertices selected by
+    ``region_mask (n,) bool`` (all vertices if None); boundary vertices are
+    skipped because their defect is boundary turning, not curvature.
+    Positive for a dome, negative for a saddle.
+    """
+    p, t = _surface(points, triangles, validate, "integrated_gaussian_curvature")
+    defect, on_boundary = angle_defect(p, t, validate=False)
+    keep = ~on_boundary
+    if region_mask is not None:
+        keep &= _mask(region_mask, len(p), "integrated_gaussian_curvature")
+    return float(defect[keep].sum())
+
+
+def centre_region(rest_points, fraction, *, centre=None, size=None):
+    """Vertices near the centre of the rest layout: ``(n,) bool``.
+
+    Selects the vertices whose rest distance from ``centre`` (default: the
+    mean of ``rest_points``) is at most ``fraction * size / 2``; ``size``
+    defaults to :func:`sheet_size` of the rest points (the side of a square
+    sheet, the width of a strip), so ``fraction = 1`` is the inscribed disk
+    of a square and ``0.5`` the disk of half its radius.
+    """
+    r = _rest(rest_points, None, "centre_region")
+    fraction = _fraction(fraction, "centre_region", "fraction")
+    if centre is None:
+        c = r.mean(axis=0)
+    else:
+        c = np.asarray(centre, dtype=float)
+        if c.shape != (3,) or not np.isfinite(c).all():
+            raise ValueError(f"centre_region: centre must be a finite (3,) array, got {centre!r}")
+    half = 0.5 * (sheet_size(r) if size is None else _fraction(size, "centre_region", "size"))
+    return np.linalg.norm(r - c, axis=1) <= fraction * half
+
+
+def _near_segments(x, a, b, radius):
+    """``(k,) bool``: points ``x (k, 3)`` within ``radius`` of some segment ``a-b (s, 3)``.
+
+    Every point of a segment is within half its length of its midpoint, so
+    only segments whose midpoint is within ``radius + max half length`` of a
+    point can be that close; a k-d tree of the midpoints finds them, and the
+    exact point-segment distance is evaluated for those pairs only.
+    """
+    ab = b - a
+    ab2 = np.sum(ab * ab, axis=1)
+    reach = radius + 0.5 * math.sqrt(float(ab2.max()))
+    pairs = cKDTree(0.5 * (a + b)).query_ball_point(x, reach)
+    counts = np.fromiter((len(q) for q in pairs), dtype=np.int64, count=len(x))
+    if counts.sum() == 0:
+        return np.zeros(len(x), bool)
+    pt = np.repeat(np.arange(len(x)), counts)
+    sg = np.fromiter((j for q in pairs for j in q), dtype=np.int64, count=int(counts.sum()))
+    ax = x[pt] - a[sg]
+    u = np.clip(np.sum(ax * ab[sg], axis=1) / np.maximum(ab2[sg], 1e-300), 0.0, 1.0)
+    d2 = np.sum((ax - u[:, None] * ab[sg]) ** 2, axis=1)
+    out = np.zeros(len(x), bool)
+    out[pt[d2 <= radius * radius]] = True
+    return out
+
+
+def boundary_region(rest_points, triangles, fraction, *, size=None):
+    """Vertices in a band along the boundary of the rest layout: ``(n,) bool``.
+
+    Selects the vertices whose rest distance to the boundary polyline is at
+    most ``fraction * size / 2`` (``size`` as in :func:`centre_region`), the
+    boundary vertices included (their defect is ignored by
+    :func:`integrated_gaussian_curvature`). A closed surface gives all False.
+    """
+    t = np.asarray(triangles, dtype=np.int64)
+    r = _rest(rest_points, None, "boundary_region")
+    fraction = _fraction(fraction, "boundary_region", "fraction")
+    be = _mesh.boundary_edges(t)
+    if len(be) == 0:
+        return np.zeros(len(r), bool)
+    half = 0.5 * (sheet_size(r) if size is None else _fraction(size, "boundary_region", "size"))
+    return _near_segments(r, r[be[:, 0]], r[be[:, 1]], fraction * half)
+
+
+# --------------------------------------------------------------------------
+# mean curvature
+# --------------------------------------------------------------------------
+
+def vertex_areas(points, triangles, kind="mixed", *, validate=True):
+    """Area per vertex ``(n,)`` (length**2); sums to the surface area.
+
+    ``"barycentric"``: one third of the incident triangle areas (the lumped
+    mass of :func:`skfgrow.diffusion.lumped_mass`). ``"mixed"``: the mixed
+    Voronoi area of Meyer et al. (2002), Fig. 4 -- the Voronoi part of each
+    non-obtuse triangle, and half / a quarter of an obtuse triangle's area
+    for its obtuse / other corners. The cotangent Laplacian divided by the
+    mixed area is a pointwise-consistent mean-curvature estimate on irregular
+    valences (icosphere level 4: 1e-5 relative error; the barycentric area
+    gives up to 14 % at the valence-5 vertices).
+    """
+    p, t = _surface(points, triangles, validate, "vertex_areas")
+    area = _mesh.triangle_areas(p, t)
+    if kind == "barycentric":
+        return np.bincount(t.ravel(), weights=np.repeat(area / 3.0, 3), minlength=len(p))
+    if kind != "mixed":
+        raise ValueError(f"vertex_areas: kind must be 'mixed' or 'barycentric', got {kind!r}")
+    ang = corner_angles(p, t)
+    cot = 1.0 / np.tan(ang)
+    obtuse = ang.max(axis=1) > 0.5 * np.pi
+    out = np.zeros(len(p))
+    for k in range(3):
+        j1, j2 = (k + 1) % 3, (k + 2) % 3
+        l1 = np.sum((p[t[:, j1]] - p[t[:, k]]) ** 2, axis=1)   # edge k-j1, opposite j2
+        l2 = np.sum((p[t[:, j2]] - p[t[:, k]]) ** 2, axis=1)   # edge k-j2, opposite j1
+        voronoi = (l1 * cot[:, j2] + l2 * cot[:, j1]) / 8.0
+        a = np.where(obtuse, np.where(ang[:, k] > 0.5 * np.pi, 0.5 * area, 0.25 * area),
+                     voronoi)
+        out += np.bincount(t[:, k], weights=a, minlength=len(p))
+    return out
+
+
+def mean_curvature(points, triangles, *, area="mixed", validate=True):
+    """Per-vertex mean curvature ``H (n,)`` (1/length), NaN on boundary and unreferenced vertices.
+
+    From the mean-curvature normal ``Delta x = -2 H n``: with the cotangent
+    Laplacian ``L`` of :func:`skfgrow.diffusion.cotangent_laplacian` (negative
+    semi-definite) and the vertex areas ``A_i`` of :func:`vertex_areas`,
+    ``H_i = -(L x)_i . n_i / (2 A_i)``, ``n_i`` the vertex normal of
+    :func:`vertex_normals_max` (``L x`` is nearly normal, so the normal
+    mostly gives the sign). ``H = (kappa_1 + kappa_2) / 2``: a sphere of
+    radius ``R`` with outward normals gives ``+1/R``, a cylinder
+    ``+1/(2R)``. On the boundary
+    ``L x`` is not a curvature (it contains the boundary's own curvature),
+    hence NaN.
+    """
+    p, t = _surface(points, triangles, validate, "mean_curvature")
+    Lx = cotangent_laplacian(p, t) @ p
+    nrm = vertex_normals_max(p, t)
+    A = vertex_areas(p, t, area, validate=False)
+    bad = _mesh.boundary_vertices(t, len(p)) | (A <= 0.0)
+    H = np.full(len(p), np.nan)
+    H[~bad] = -np.sum(Lx[~bad] * nrm[~bad], axis=1) / (2.0 * A[~bad])
+    return H
+
+
+def _mean_curvature_region(p, t, mask, area="mixed"):
+    """Area-weighted mean of ``H`` over the interior vertices in ``mask``."""
+    H = mean_curvature(p, t, area=area, validate=False)
+    A = vertex_areas(p, t, area, validate=False)
+    keep = mask & np.isfinite(H)
+    if not keep.any():
+        return math.nan
+    return float(np.sum(H[keep] * A[keep]) / np.sum(A[keep]))
+
+
+# --------------------------------------------------------------------------
+# shape operator and directional (normal) curvature
+# --------------------------------------------------------------------------
+
+def vertex_normals_max(points, triangles):
+    """Unit vertex normals ``(n, 3)`` with the weights of Max (1999); zero if unreferenced.
+
+    Each incident face contributes ``(u x v) / (|u|^2 |v|^2)``, ``u, v`` its
+    two edges from the vertex (N. Max, "Weights for computing vertex normals
+    from facet normals", J. Graphics Tools 4(2), 1999). The result is exact
+    when the vertex and its neighbours lie on a sphere (the area-weighted
+    normals of :func:`skfgrow.mesh.vertex_normals` are off by up to 0.34
+    degrees on an icosphere of level 4), which matters because curvature is
+    estimated from normal *differences* over one edge.
+    """
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles, dtype=np.int64)
+    acc = np.zeros_like(p)
+    for k in range(3):
+        u = p[t[:, (k + 1) % 3]] - p[t[:, k]]
+        v = p[t[:, (k + 2) % 3]] - p[t[:, k]]
+        w = np.cross(u, v) / (np.sum(u * u, axis=1) * np.sum(v * v, axis=1))[:, None]
+        for c in range(3):
+            acc[:, c] += np.bincount(t[:, k], weights=w[:, c], minlength=len(p))
+    length = np.linalg.norm(acc, axis=1)
+    return np.divide(acc, length[:, None], out=np.zeros_like(acc), where=length[:, None] > 0)
+
+
+def _face_frames(p, t):
+    e1 = p[t[:, 1]] - p[t[:, 0]]
+    e2 = p[t[:, 2]] - p[t[:, 0]]
+    N = _mesh.triangle_normals(p, t)
+    u = e1 / np.linalg.norm(e1, axis=1)[:, None]
+    v = np.cross(N, u)
+    return e1, e2, u, v, N
+
+
+def shape_operators(points, triangles, *, validate=True):
+    """Per-triangle shape operator ``S (m, 3, 3)`` (1/length), world coordinates.
+
+    ``S`` is fitted to the change of the vertex normals
+    (:func:`vertex_normals_max`) across the face: in the face's orthonormal
+    tangent frame ``B = [u v]`` the 2x2 map ``X`` with ``dn_k = X e_k`` for
+    two edge vectors ``e_k`` is solved exactly (the third edge is their sum,
+    so Rusinkiewicz's least-squares fit over three edges gives the same
+    result), symmetrised, and returned as ``B X_sym B^T``, so ``S N = 0``. Normal curvature along a unit tangent
+    ``d``: ``d . S d``; ``trace(S) / 2`` is the mean curvature. Faces touching
+    the boundary use one-sided (biased) vertex normals.
+    """
+    p, t = _surface(points, triangles, validate, "shape_operators")
+    nv = vertex_normals_max(p, t)
+    e1, e2, u, v, _ = _face_frames(p, t)
+    B = np.stack([u, v], axis=2)                              # (m, 3, 2)
+    E = np.stack([np.einsum("mi,mij->mj", e1, B), np.einsum("mi,mij->mj", e2, B)], axis=1)
+    dn1 = nv[t[:, 1]] - nv[t[:, 0]]
+    dn2 = nv[t[:, 2]] - nv[t[:, 0]]
+    D = np.stack([np.einsum("mi,mij->mj", dn1, B), np.einsum("mi,mij->mj", dn2, B)], axis=1)
+    # Rows: e_k^T X = dn_k^T, so dn = X^T e; X = E^-1 D.
+    X = np.linalg.solve(E, D)
+    S2 = 0.5 * (X + np.swapaxes(X, 1, 2))
+    return np.einsum("mia,mab,mjb->mij", B, S2, B)
+
+
+def _push_forward(p, t, rest, direction):
+    """World image ``F d`` of rest directions ``d (m, 3)``, ``F`` the per-face deformation gradient."""
+    r1 = rest[t[:, 1]] - rest[t[:, 0]]
+    r2 = rest[t[:, 2]] - rest[t[:, 0]]
+    w1 = p[t[:, 1]] - p[t[:, 0]]
+    w2 = p[t[:, 2]] - p[t[:, 0]]
+    # Least-squares rest-edge coordinates (a, b) of d: d ~ a r1 + b r2.
+    G = np.stack([np.c_[np.sum(r1 * r1, 1), np.sum(r1 * r2, 1)],
+                  np.c_[np.sum(r1 * r2, 1), np.sum(r2 * r2, 1)]], axis=1)
+    det = G[:, 0, 0] * G[:, 1, 1] - G[:, 0, 1] ** 2
+    flat = det <= 1e-24 * (G[:, 0, 0] + G[:, 1, 1]) ** 2
+    if flat.any():
+        k = int(np.flatnonzero(flat)[0])
+        raise ValueError(f"rest_points: triangle {k} is degenerate in the rest layout")
+    rhs = np.c_[np.sum(r1 * direction, 1), np.sum(r2 * direction, 1)]
+    ab = np.linalg.solve(G, rhs[:, :, None])[:, :, 0]
+    return ab[:, :1] * w1 + ab[:, 1:] * w2
+
+
+def face_normal_curvature(points, triangles, direction, *, rest_points=None, validate=True):
+    """Normal curvature per triangle along a tangent direction ``(m,)`` (1/length).
+
+    ``direction`` is a ``(3,)`` vector or a ``(m, 3)`` field. Without
+    ``rest_points`` it is a world direction, projected onto each face's plane
+    and normalised; with ``rest_points (n, 3)`` it is a direction of the rest
+    layout (e.g. "across the strip" = rest x), mapped to the deformed face by
+    the face's deformation gradient -- robust when the sheet has rolled far
+    from its rest orientation. NaN where the direction has (almost) no
+    in-plane component. Value: ``d . S d`` with ``S`` from
+    :func:`shape_operators`.
+    """
+    p, t = _surface(points, triangles, validate, "face_normal_curvature")
+    m = len(t)
+    d = np.asarray(direction, dtype=float)
+    if d.shape == (3,):
+        d = np.broadcast_to(d, (m, 3))
+    if d.shape != (m, 3) or not np.isfinite(d).all():
+        raise ValueError(f"face_normal_curvature: direction must be a finite (3,) or "
+                         f"({m}, 3) array, got shape {np.shape(direction)}")
+    if rest_points is not None:
+        rest = _rest(rest_points, len(p), "face_normal_curvature")
+        d = _push_forward(p, t, rest, d)
+    N = _mesh.triangle_normals(p, t)
+    scale = np.linalg.norm(d, axis=1)
+    d = d - np.sum(d * N, axis=1)[:, None] * N
+    length = np.linalg.norm(d, axis=1)
+    ok = length > 1e-8 * np.maximum(scale, 1e-300)
+    d = np.divide(d, length[:, None], out=np.zeros_like(d), where=ok[:, None])
+    kappa = np.einsum("mi,mij,mj->m", d, shape_operators(p, t, validate=False), d)
+    kappa[~ok] = np.nan
+    return kappa
+
+
+def directional_curvature(points, triangles, direction, mask=None, *, rest_points=None,
+                          validate=True):
+    """Area-weighted mean normal curvature along ``direction`` over a region (1/length).
+
+    The region is the triangles whose three vertices are all in the vertex
+    mask ``mask (n,) bool`` (all triangles if None); faces where the
+    direction is normal to the surface are skipped. Arguments as in
+    :func:`face_normal_curvature`. Signed (see the module docstring); a
+    ridge "across vs along" compares magnitudes.
+    """
+    p, t = _surface(points, triangles, validate, "directional_curvature")
+    kappa = face_normal_curvature(p, t, direction, rest_points=rest_points, validate=False)
+    faces = np.ones(len(t), bool)
+    if mask is not None:
+        faces = _mask(mask, len(p), "directional_curvature", "mask")[t].all(axis=1)
+    faces &= np.isfinite(kappa)
+    if not faces.any():
+        raise ValueError("directional_curvature: the mask selects no triangle "
+                         "(all three vertices must be in the mask)")
+    area = _mesh.triangle_areas(p, t)[faces]
+    return float(np.sum(kappa[faces] * area) / area.sum())
+
+
+# --------------------------------------------------------------------------
+# rolled angle of a curling sheet
+# --------------------------------------------------------------------------
+
+def centreline(rest_points, *, line_axis=0, line_value=0.0, path_axis=1, band=None,
+               triangles=None):
+    """Vertices on a straight line of the rest layout, ordered along it: ``(k,) int``.
+
+    Selects the vertices with ``|rest[:, line_axis] - line_value| <= band``
+    and sorts them by ``rest[:, path_axis]`` (stable). ``band`` defaults to
+    0.45 x the median rest edge length (needs ``triangles``), which on a
+    structured grid with a vertex column on the line picks that column only.
+    """
+    r = _rest(rest_points, None, "centreline")
+    for name, ax in (("line_axis", line_axis), ("path_axis", path_axis)):
+        if ax not in (0, 1, 2):
+            raise ValueError(f"centreline: {name} must be 0, 1 or 2, got {ax!r}")
+    if line_axis == path_axis:
+        raise ValueError(f"centreline: line_axis and path_axis are both {line_axis}")
+    if band is None:
+        if triangles is None:
+            raise ValueError("centreline: give band or triangles (for the default band)")
+        e, _ = _mesh.edges(np.asarray(triangles, dtype=np.int64))
+        band = 0.45 * float(np.median(np.linalg.norm(r[e[:, 1]] - r[e[:, 0]], axis=1)))
+    band = _fraction(band, "centreline", "band")
+    idx = np.flatnonzero(np.abs(r[:, line_axis] - line_value) <= band)
+    return idx[np.argsort(r[idx, path_axis], kind="stable")]
+
+
+def _end_slope(coord, theta, gap):
+    """Least-squares slope of ``theta`` vs ``coord`` over the first points within
+    ``2 gap`` (at least three, so one short step does not decide the slope)."""
+    near = coord - coord[0] <= 2.0 * max(gap, 0.0)
+    near[:3] = True
+    c, th = coord[near], theta[near]
+    c = c - c.mean()
+    denom = np.sum(c * c)
+    return 0.0 if denom == 0.0 else float(np.sum(c * (th - th.mean())) / denom)
+
+
+def rolled_angle(points, triangles, rest_points=None, *, path=None, line_axis=0,
+                 line_value=0.0, path_axis=1, band=None, signed=False, validate=True):
+    """Total turning of the surface normal along a rest-layout centreline, in degrees.
+
+    For the curling sheet (square sheet, edge ``y = -0.5`` pinned, rolling
+    about an axis parallel to it): the path runs along the rest line
+    ``x = line_value`` from the pinned to the free edge (see
+    :func:`centreline`), or is given as ordered vertex indices ``path``.
+    A flat sheet gives 0, a sheet rolled into a full cylinder 360, and the
+    count goes on past 360 for a spiral.
+
+    Method: the angles between consecutive vertex normals of the interior
+    path vertices, each signed positive where the normal turns along the
+    direction of travel (the sheet bends away from its normal) and negative
+    against it, so a wrinkle that bends back partly cancels. Boundary
+    vertex normals are one-sided (tilted by half an element towards the
+    inside), so they are not used: the turning rate at each end is
+    extrapolated (linearly in the rest path coordinate) over the gap to the
+    first / last path vertex. For a sheet bent exactly into a circular arc on
+    a structured grid the result is exact to round-off.
+
+    Returns the absolute value unless ``signed``.
+    """
+    p, t = _surface(points, triangles, validate, "rolled_angle")
+    n = len(p)
+    if path is None:
+        if rest_points is None:
+            raise ValueError("rolled_angle: give rest_points (to find the centreline) or path")
+        rest = _rest(rest_points, n, "rolled_angle")
+        path = centreline(rest, line_axis=line_axis, line_value=line_value,
+                          path_axis=path_axis, band=band, triangles=t)
+        coord = rest[path, path_axis]
+    else:
+        path = np.asarray(path)
+        if path.ndim != 1 or not np.issubdtype(path.dtype, np.integer):
+            raise ValueError(f"rolled_angle: path must be a 1-D integer array, got {path.dtype} "
+                             f"shape {path.shape}")
+        if path.size and (path.min() < 0 or path.max() >= n):
+            raise ValueError(f"rolled_angle: path index outside [0, {n})")
+        # Without rest coordinates the path coordinate is the world arc length.
+        coord = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(p[path], axis=0), axis=1))]
+    on_b = _mesh.boundary_vertices(t, n)
+    inner = np.flatnonzero(~on_b[path])
+    if len(inner) < 2:
+        raise ValueError(f"rolled_angle: the path has {len(inner)} interior vertices, "
+                         "need at least 2 (widen band or refine the mesh)")
+    nv = vertex_normals_max(p, t)[path[inner]]
+    q = p[path[inner]]
+    n0, n1 = nv[:-1], nv[1:]
+    # Angle between consecutive normals, signed by whether the normal turns
+    # towards (+) or against (-) the direction of travel. The sign is taken
+    # from the travel step, which on an irregular band may zig-zag across
+    # the line, but its component along the path is never negative because
+    # the vertices are sorted by the path coordinate.
+    turn = np.arctan2(np.linalg.norm(np.cross(n0, n1), axis=1), np.sum(n0 * n1, axis=1))
+    dtheta = turn * np.sign(np.sum((n1 - n0) * (q[1:] - q[:-1]), axis=1))
+    theta = np.r_[0.0, np.cumsum(dtheta)]
+    c = coord[inner]
+    gap0 = c[0] - coord[0]
+    gap1 = coord[-1] - c[-1]
+    total = theta[-1]
+    total += _end_slope(c, theta, gap0) * gap0
+    total += _end_slope(-c[::-1], -theta[::-1], gap1) * gap1
+    deg = math.degrees(total)
+    return deg if signed else abs(deg)
+
+
+# --------------------------------------------------------------------------
+# closed surfaces
+# --------------------------------------------------------------------------
+
+def principal_axes_ratio(points, triangles=None):
+    """Largest over smallest principal standard deviation, minus one (dimensionless).
+
+    Without ``triangles``: second moments of the points themselves (equal
+    weights). With ``triangles``: exact second moments of the piecewise
+    flat surface, ``int x x^T dA = A/12 (sum_i p_i p_i^T + s s^T)``,
+    ``s = p_0 + p_1 + p_2`` per triangle, so the result does not depend on
+    the vertex density. 0 for a sphere, ``a/c - 1`` for an ellipsoid with
+    semi-axes ``a >= b >= c`` (point version on scaled sphere points).
+    ``inf`` if the points are coplanar.
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or len(p) < 2:
+        raise ValueError(f"principal_axes_ratio: points must have shape (n >= 2, 3), got {p.shape}")
+    if triangles is None:
+        d = p - p.mean(axis=0)
+        cov = d.T @ d / len(p)
+    else:
+        p, t = _surface(p, triangles, True, "principal_axes_ratio")
+        A = _mesh.triangle_areas(p, t)
+        P = p[t]                                              # (m, 3, 3)
+        s = P.sum(axis=1)
+        first = (A[:, None] * s / 3.0).sum(axis=0) / A.sum()
+        second = (A[:, None, None] / 12.0 * (np.einsum("mki,mkj->mij", P, P)
+                                              + np.einsum("mi,mj->mij", s, s))).sum(axis=0)
+        cov = second / A.sum() - np.outer(first, first)
+    var = np.linalg.eigvalsh(cov)
+    if var[0] <= 1e-14 * var[-1]:
+        return math.inf
+    return float(math.sqrt(var[-1] / var[0]) - 1.0)
+
+
+# --------------------------------------------------------------------------
+# summary
+# --------------------------------------------------------------------------
+
+def _json_float(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def shape_summary(points, triangles, rest_points, kind="sheet", *, centre_fraction=0.5,
+                  boundary_fraction=0.2, strip_axis=None, curl_line_axis=0,
+                  curl_line_value=0.0, curl_path_axis=1):
+    """All shape measures relevant to a case, as a JSON-friendly dict.
+
+    Parameters
+    ----------
+    points, triangles : the grown surface (mid or front).
+    rest_points : (n, 3) float
+        Rest/template coordinates of the same vertices (regions are chosen
+        on them).
+    kind : {"sheet", "strip", "curl", "closed"}
+        ``"sheet"``: bulge, saddle, crater, ripples. ``"strip"``: arc ridge,
+        grooves (adds the curvatures across / along). ``"curl"``: curling
+        sheet (adds the rolled angle). ``"closed"``: fruit-like closed
+        surface.
+    centre_fraction, boundary_fraction : float
+        Region sizes, as fractions of half the rest sheet size (see
+        :func:`centre_region`, :func:`boundary_region`).
+    strip_axis : int, optional
+        Rest coordinate axis along the strip; default: the rest axis
+        (0, 1 or 2) with the largest extent. "Across" is the other in-plane
+        axis.
+    curl_line_axis, curl_line_value, curl_path_axis :
+        Rest centreline of the curling sheet (see :func:`rolled_angle`).
+
+    Returns
+    -------
+    dict
+        Always: ``kind``, ``n_vertices``, ``n_triangles``, ``area``
+        (length**2), ``gaussian_curvature_total`` (sum of interior defects,
+        rad), ``boundary_turning`` (sum of boundary defects, rad).
+        Open kinds add: ``size`` (sheet size, length), ``height`` (length),
+        ``height_ratio``, ``centre_fraction``, ``boundary_fraction``,
+        ``gaussian_curvature_centre`` and ``gaussian_curvature_boundary``
+        (integrated over the centre region / boundary band, rad),
+        ``mean_curvature_centre`` (area-weighted mean H there, 1/length).
+        ``"strip"``: ``curvature_across_centre``,
+        ``curvature_along_centre`` (signed area-weighted mean normal
+        curvatures in the centre region, rest directions pushed forward,
+        1/length). ``"curl"``: ``rolled_angle_deg``.
+        ``"closed"``: ``principal_axes_ratio`` (area-weighted),
+        ``mean_curvature_mean`` (1/length).
+        Non-finite values are written as None (strict JSON has no NaN).
+    """
+    if kind not in SUMMARY_KINDS:
+        raise ValueError(f"shape_summary: kind must be one of {SUMMARY_KINDS}, got {kind!r}")
+    p, t = _surface(points, triangles, True, "shape_summary")
+    rest = _rest(rest_points, len(p), "shape_summary")
+    defect, on_b = angle_defect(p, t, validate=False)
+    out = {
+        "kind": kind,
+        "n_vertices": int(len(np.unique(t))),
+        "n_triangles": int(len(t)),
+        "area": float(_mesh.triangle_areas(p, t).sum()),
+        "gaussian_curvature_total": float(defect[~on_b].sum()),
+        "boundary_turning": float(defect[on_b].sum()),
+    }
+    if kind == "closed":
+        H = mean_curvature(p, t, validate=False)
+        A = vertex_areas(p, t, validate=False)
+        out["principal_axes_ratio"] = principal_axes_ratio(p, t)
+        out["mean_curvature_mean"] = float(np.nansum(H * A) / A[np.isfinite(H)].sum())
+        return {k: (_json_float(v) if isinstance(v, float) else v) for k, v in out.items()}
+
+    size = sheet_size(p, t, validate=False)
+    ratio = height_ratio(p, t, validate=False) if size > 0 else math.nan
+    centre = centre_region(rest, centre_fraction)
+    band = boundary_region(rest, t, boundary_fraction)
+    out.update({
+        "size": size,
+        "height": ratio * size,
+        "height_ratio": ratio,
+        "centre_fraction": float(centre_fraction),
+        "boundary_fraction": float(boundary_fraction),
+        "gaussian_curvature_centre": float(defect[centre & ~on_b].sum()),
+        "gaussian_curvature_boundary": float(defect[band & ~on_b].sum()),
+        "mean_curvature_centre": _mean_curvature_region(p, t, centre),
+    })
+    if kind == "strip":
+        extent = rest.max(axis=0) - rest.min(axis=0)
+        along = int(np.argmax(extent)) if strip_axis is None else int(strip_axis)
+        if along not in (0, 1, 2):
+            raise ValueError(f"shape_summary: strip_axis must be 0, 1 or 2, got {strip_axis!r}")
+        others = [a for a in range(3) if a != along]
+        across = max(others, key=lambda a: extent[a])
+        e_along, e_across = np.eye(3)[along], np.eye(3)[across]
+        out["curvature_across_centre"] = directional_curvature(
+            p, t, e_across, centre, rest_points=rest, validate=False)
+        out["curvature_along_centre"] = directional_curvature(
+            p, t, e_along, centre, rest_points=rest, validate=False)
+    elif kind == "curl":
+        out["rolled_angle_deg"] = rolled_angle(
+            p, t, rest, line_axis=curl_line_axis, line_value=curl_line_value,
+            path_axis=curl_path_axis, validate=False)
+    return {k: (_json_float(v) if isinstance(v, float) else v) for k, v in out.items()}

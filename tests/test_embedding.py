@@ -1,0 +1,171 @@
+"""Plastic embedding against exact growth solutions.
+
+Oracles (shared/reference/solid-shell-accuracy.md, "Growth anchors"):
+uniform isotropic growth of a free sheet is a similarity transform, stress
+free; uniaxial growth linear through the thickness, eps(z) = kappa z, turns a
+free strip into a stress-free cylinder of curvature kappa (mid-plane strain
+(1/h) int eps dz, curvature (12/h^3) int eps z dz, both with the element's
+own 3-level quadrature: skfgrow.growth.bend_curvature).
+"""
+import numpy as np
+import pytest
+
+from skfgrow import mesh as meshes
+from skfgrow.embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
+                               rest_geometry)
+from skfgrow.growth import Species, bend_curvature, plastic_increment, thickness_profile
+from skfgrow.scene import GrowthError, MorphogenSource, Scene, SceneConfig
+from skfgrow.shell.geometry import Shell
+from skfgrow.shell.material import LinearElastic
+
+
+def _relax(rest, triangles, target, mat, steps, h=0.01, pinned=None):
+    es = EmbeddingSolver(triangles, rest.shape[1], mat)
+    v = np.zeros_like(rest)
+    for _ in range(steps):
+        rest, v, _ = es.step(rest, v, target, h, pinned=pinned)
+    return rest, v
+
+
+def _similarity_residual(A, B):
+    """max |B - (s R A + c)| / max |B| for the best similarity (Procrustes); returns (residual, s)."""
+    a, b = A - A.mean(0), B - B.mean(0)
+    U, S, Vt = np.linalg.svd(a.T @ b)
+    d = np.sign(np.linalg.det(U @ Vt))
+    S = S * [1, 1, d]
+    R = (U @ np.diag([1, 1, d]) @ Vt).T
+    s = S.sum() / (a**2).sum()
+    return np.abs(b - s * a @ R.T).max() / np.abs(b).max(), s
+
+
+def _uniform(m, tensor):
+    return np.broadcast_to(np.asarray(tensor, float), (m, 9, 3, 3)).copy()
+
+
+def test_isotropic_growth_of_flat_sheet_is_a_similarity():
+    p, t = meshes.rectangle(8, 6, 1.0, 0.75, pattern="alternate")
+    p = meshes.perturb(p, t, 0.03, seed=4)                 # irregular mesh
+    shell = Shell.from_surface(p, t, 0.04)
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    g = 0.05
+    target = add_growth(rg, initial_target(rg), _uniform(len(t), np.diag([g, g, 0.0])))
+    new, _ = _relax(rest, t, target, mat, 150)
+    mid0, mid = shell.mid, 0.5 * (new[0] + new[1])
+    res, s = _similarity_residual(mid0, mid)
+    assert res < 1e-8, res
+    assert s == pytest.approx(1 + g, rel=1e-10)
+    # in-plane growth only: the thickness is unchanged
+    assert np.allclose(np.linalg.norm(new[0] - new[1], axis=1), 0.04, rtol=1e-9)
+    # stress free
+    eps = residual_in_element_frame(rest_geometry(new, t), target)
+    assert np.abs(eps).max() < 1e-10
+
+
+def test_isotropic_growth_of_curved_sheet_is_a_similarity():
+    # a curved sheet scales as a whole only if its thickness grows too (PAR = PER = NOR);
+    # in-plane growth alone is incompatible with a constant thickness on a curved shell
+    p, t = meshes.spherical_cap(1.0, 0.7, 4)
+    p = meshes.perturb(p, t, 0.02, seed=2)
+    shell = Shell.from_surface(p, t, 0.05)
+    # light sheet: the same end state, reached in fewer relaxation steps
+    mat = LinearElastic(1e5, 0.3, density=1.0)
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    g = 0.04
+    target = add_growth(rg, initial_target(rg), _uniform(len(t), g * np.eye(3)))
+    new, _ = _relax(rest, t, target, mat, 200)
+    both0 = np.vstack([shell.front, shell.back])
+    both = np.vstack([new[0], new[1]])
+    res, s = _similarity_residual(both0, both)
+    assert res < 1e-8, res
+    assert s == pytest.approx(1 + g, rel=1e-9)
+    eps = residual_in_element_frame(rest_geometry(new, t), target)
+    assert np.abs(eps).max() < 1e-10
+
+
+@pytest.mark.parametrize("nu", [0.0, 0.33])
+def test_bend_growth_rolls_a_free_strip_into_the_predicted_cylinder(nu):
+    length, width, th = 1.0, 0.1, 0.01
+    p, t = meshes.rectangle(40, 3, length, width, pattern="alternate")
+    shell = Shell.from_surface(p, t, th)
+    # a light sheet relaxes to its stress-free shape in fewer steps (same end state)
+    mat = LinearElastic(1e5, nu, density=1.0)
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    g = 0.003
+    # uniaxial (along x = t1 of every element) bend growth: +g back, -g front
+    absorbed = np.full((len(p), 1), g)
+    species = [Species("b", 0.0, growth="PAR", subtype="bend")]
+    from skfgrow.growth import growth_frames
+    frames = growth_frames(rg.M, polarity=(1.0, 0.0, 0.0))
+    inc = plastic_increment(absorbed, t, species, frames)
+    target = add_growth(rg, initial_target(rg), inc)
+    new, _ = _relax(rest, t, target, mat, 400)
+    mid = 0.5 * (new[0] + new[1])
+    # circle through the centre line (least squares in the x-z plane)
+    x, z = mid[:, 0], mid[:, 2]
+    A = np.column_stack([x, z, np.ones_like(x)])
+    cx, cz, c = np.linalg.lstsq(A, -(x**2 + z**2), rcond=None)[0]
+    R = np.sqrt(cx**2 / 4 + cz**2 / 4 - c)
+    _, kappa = bend_curvature(g, th)
+    assert abs(1 / R / abs(kappa) - 1) <= 0.02, (1 / R, kappa)
+    assert length * abs(kappa) <= 1.0              # small total rotation, as asked
+    # bends towards the front (normal side) for +g on the back: the centre lies on +z
+    assert -cz / 2 > 0
+    eps = residual_in_element_frame(rest_geometry(new, t), target)
+    E_strain = np.abs(inc).max()
+    assert np.abs(eps).max() < 0.02 * E_strain     # (nearly) stress free
+
+
+def test_residual_strain_follows_a_rigid_rotation():
+    p, t = meshes.rectangle(6, 6, 1.0, 1.0, pattern="alternate")
+    p = meshes.perturb(p, t, 0.04, seed=1)
+    shell = Shell.from_surface(p, t, 0.03)
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    rng = np.random.default_rng(0)
+    inc = np.zeros((len(t), 9, 3, 3))
+    inc[..., 0, 0] = rng.uniform(0, 0.05, (len(t), 1))
+    inc[..., 1, 1] = 0.02
+    target = add_growth(rg, initial_target(rg), inc)
+    grown, v = _relax(rest, t, target, mat, 5)            # part-way: residual left
+    # rotate the grown sheet by 90 degrees about an oblique axis
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    Q = np.eye(3) + K + K @ K                             # Rodrigues, angle 90 degrees
+    rotated, v_rot = grown @ Q.T + [0.3, -0.2, 0.5], v @ Q.T
+    # the same further step on both (target metric is rotation invariant)
+    a, _ = _step_more(grown, v, t, target, mat)
+    b, _ = _step_more(rotated, v_rot, t, target, mat)
+    expected = a @ Q.T + [0.3, -0.2, 0.5]
+    assert np.abs(b - expected).max() <= 1e-8 * np.abs(a - grown).max() + 1e-12
+    # the increment itself is not trivially zero
+    assert np.abs(a - grown).max() > 1e-4
+
+
+def _step_more(rest, v, t, target, mat):
+    es = EmbeddingSolver(t, rest.shape[1], mat)
+    for _ in range(5):
+        rest, v, _ = es.step(rest, v, target, 0.01)
+    return rest, v
+
+
+def test_too_fast_growth_stops_with_inversion_error():
+    p, t = meshes.rectangle(6, 6, 1.0, 1.0)
+    shell = Shell.from_surface(p, t, 0.05)
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+    centre = np.linalg.norm(p[:, :2], axis=1) < 0.3
+    # absorb everything at once with an absurd gain: strains of order 100 in one step
+    sp = [Species("g", 0.0, growth="PAR", subtype="bend", absorption=1.0, gain=-400.0)]
+    scene = Scene(shell, mat, sp, initial={"g": centre.astype(float)},
+                  config=SceneConfig(dt=0.01, end_time=1.0))
+    before = scene.state.copy()
+    with pytest.raises(GrowthError, match=r"step 0 .*inverted.*elements \[") as err:
+        scene.step()
+    # the last good state is kept
+    assert np.array_equal(scene.state.rest, before.rest)
+    assert scene.state.step == 0
+    assert "t = 0" in str(err.value)
