@@ -161,6 +161,8 @@ class Scene:
                            sources=np.array(masks, bool).reshape(len(masks), n),
                            triangles=shell.triangles.copy(), target=initial_target(rg))
         self.origin = shell.front.copy()
+        #: keyword arguments of :func:`skfgrow.measures.shape_summary` for this scene
+        self.measure_options = {"kind": "sheet"}
         self.timings = {s: 0.0 for s in STAGES}
         self._names = names
         self._rebuild_topology(rg)

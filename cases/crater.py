@@ -1,0 +1,17 @@
+"""Crater (thesis 4.1, fig. A2): the bulge on a thin sheet (L/t = 1e4) forms a steep crater.
+
+Run it:  skfgrow run cases/crater.py --out runs/crater
+Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
+override any of them with ``--set key=value``.
+"""
+from skfgrow.demos import basic_shape
+
+
+def build(**overrides):
+    return basic_shape("centre", thin=True, **overrides)
+
+
+if __name__ == "__main__":
+    from skfgrow.runner import run
+
+    print(run(build(), "runs/crater")["measures"])

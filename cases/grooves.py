@@ -1,0 +1,17 @@
+"""Grooves (thesis 4.1, fig. C2): the arc ridge on a thin strip forms grooves.
+
+Run it:  skfgrow run cases/grooves.py --out runs/grooves
+Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
+override any of them with ``--set key=value``.
+"""
+from skfgrow.demos import basic_shape
+
+
+def build(**overrides):
+    return basic_shape("strip", thin=True, **overrides)
+
+
+if __name__ == "__main__":
+    from skfgrow.runner import run
+
+    print(run(build(), "runs/grooves")["measures"])

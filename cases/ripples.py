@@ -1,0 +1,17 @@
+"""Ripples (thesis 4.1, fig. B2): boundary growth on a thin sheet ripples the edge.
+
+Run it:  skfgrow run cases/ripples.py --out runs/ripples
+Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
+override any of them with ``--set key=value``.
+"""
+from skfgrow.demos import basic_shape
+
+
+def build(**overrides):
+    return basic_shape("boundary", thin=True, **overrides)
+
+
+if __name__ == "__main__":
+    from skfgrow.runner import run
+
+    print(run(build(), "runs/ripples")["measures"])

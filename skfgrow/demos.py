@@ -1,0 +1,119 @@
+"""Builders of the thesis's chapter 4 scenes; the scripts in ``cases/`` call these.
+
+Parameters follow what the thesis's code actually ran
+(shared/reference/original-code-notes.md): time step 0.01 s, Rayleigh
+damping 1.0 M + 0.05 K, density 100, Poisson ratio 0.33, morphogen absorbed
+at 0.001 of the concentration per step.  Values the thesis leaves open are
+chosen here and documented where they are set.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import mesh as meshes
+from .growth import Species
+from .scene import MorphogenSource, Scene, SceneConfig
+from .shell.geometry import Shell
+from .shell.material import LinearElastic
+
+__all__ = ["basic_shape", "curling_sheet", "THESIS_DEFAULTS"]
+
+#: Numbers the thesis's code used in every demo.
+THESIS_DEFAULTS = dict(dt=0.01, damping_alpha=1.0, damping_beta=0.05, density=100.0, nu=0.33,
+                       absorption=0.001)
+
+#: Diffusion coefficient of the growth morphogen [m^2/s]; the thesis does not
+#: state it for the basic shapes.  1e-3 spreads a source by about
+#: sqrt(2 D t) = 0.1 m over 5 s, i.e. a soft edge to the morphogen patch.
+BASIC_DIFFUSION = 1e-3
+
+
+def _config(overrides, **defaults):
+    keys = SceneConfig.__dataclass_fields__
+    cfg = {k: v for k, v in defaults.items() if k in keys}
+    cfg.update({k: v for k, v in overrides.items() if k in keys})
+    return SceneConfig(**cfg)
+
+
+def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
+    """Basic shapes of thesis 4.1.
+
+    placement : ``"centre"`` (bulge / crater), ``"boundary"`` (saddle / ripples)
+        or ``"strip"`` (arc ridge / grooves).
+    thin : the thin-sheet variant (thickness 1e-4 instead of 0.1).
+    overrides : ``n`` (squares along the short side, default 20), ``thickness``,
+        ``E``, ``diffusion``, ``source_value``, ``source_until``,
+        ``imperfection`` and any :class:`SceneConfig` field.
+    """
+    if placement not in ("centre", "boundary", "strip"):
+        raise ValueError(f"placement must be 'centre', 'boundary' or 'strip', got {placement!r}")
+    n = int(overrides.pop("n", 20))
+    if placement == "strip":
+        p, t = meshes.rectangle(4 * n, n, 4.0, 1.0, pattern="alternate")
+    else:
+        p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
+    thickness = overrides.pop("thickness", 1e-4 if thin else 0.1)
+    # thesis: E = 1e8 for the thick bulge, 1e5 otherwise
+    E = overrides.pop("E", 1e8 if (placement == "centre" and not thin) else 1e5)
+    D = overrides.pop("diffusion", BASIC_DIFFUSION)
+    value = overrides.pop("source_value", 1.0)
+    until = overrides.pop("source_until", 1.0)
+    imperfection = overrides.pop("imperfection", 1e-3 * thickness)
+    if placement == "centre":
+        nodes = np.linalg.norm(p[:, :2], axis=1) < (0.2 if thin else 0.1)
+    elif placement == "boundary":
+        nodes = meshes.boundary_vertices(t, len(p))
+    else:
+        nodes = np.abs(p[:, 1]) < 0.1
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(E, THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
+    # the thesis code adds the absorbed amount to PAR and PER: isotropic in-plane growth
+    species = [Species("growth", D, growth="ISO", subtype="stretch",
+                       absorption=THESIS_DEFAULTS["absorption"])]
+    names = {("centre", False): "bulge", ("centre", True): "crater",
+             ("boundary", False): "saddle", ("boundary", True): "ripples",
+             ("strip", False): "arc_ridge", ("strip", True): "grooves"}
+    config = _config(overrides, dt=THESIS_DEFAULTS["dt"], end_time=5.0,
+                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+                     damping_beta=THESIS_DEFAULTS["damping_beta"])
+    scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, {"growth": value}, 0.0, until)],
+                  config=config, imperfection=imperfection, name=names[placement, thin])
+    if placement == "strip":
+        scene.measure_options = {"kind": "strip", "strip_axis": 0}
+    return scene
+
+
+def curling_sheet(**overrides) -> Scene:
+    """Curling sheet of thesis 4.5: bend + shrink morphogen on one half, one edge pinned.
+
+    1 x 1 sheet, L/t = 100, E = 1e5; morphogen held at 0.4 on y > 0 while
+    t < 1 s; the edge y = -0.5 is pinned.  Two species on the same nodes: a
+    bending morphogen (back expands, front shrinks) and a stretch morphogen
+    with negative gain (shrinks), both of type PER.  The polarity is the
+    global x axis, so PER = n x x = y: the free half rolls up about an axis
+    parallel to the pinned edge.  No collisions yet: a roll past 360 degrees
+    passes through itself.
+    """
+    n = int(overrides.pop("n", 20))
+    p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
+    thickness = overrides.pop("thickness", 0.01)
+    value = overrides.pop("source_value", 0.4)
+    imperfection = overrides.pop("imperfection", 0.0)
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(overrides.pop("E", 1e5), THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
+    a = THESIS_DEFAULTS["absorption"]
+    D = overrides.pop("diffusion", 0.0)
+    species = [Species("bend", D, growth="PER", subtype="bend", absorption=a),
+               Species("shrink", D, growth="PER", subtype="stretch", absorption=a, gain=-1.0)]
+    nodes = p[:, 1] > 0.0
+    pinned = np.isclose(p[:, 1], -0.5)
+    config = _config(overrides, dt=THESIS_DEFAULTS["dt"], end_time=15.0,
+                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+                     damping_beta=THESIS_DEFAULTS["damping_beta"])
+    scene = Scene(shell, mat, species,
+                  sources=[MorphogenSource(nodes, {"bend": value, "shrink": value}, 0.0, 1.0)],
+                  pinned=pinned, polarity=(1.0, 0.0, 0.0), config=config, imperfection=imperfection,
+                  name="curling_sheet")
+    scene.measure_options = {"kind": "curl", "curl_line_axis": 0, "curl_line_value": 0.0,
+                             "curl_path_axis": 1}
+    return scene
