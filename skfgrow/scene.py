@@ -23,6 +23,7 @@ import numpy as np
 
 from . import growth as _growth
 from .diffusion import Diffusion, Source
+from .corotation import CorotatedWorld
 from .embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
                         rest_geometry)
 from .shell.geometry import Shell
@@ -31,6 +32,12 @@ from .shell.material import LinearElastic
 from .state import State
 
 __all__ = ["SceneConfig", "Scene", "GrowthError", "STAGES"]
+
+#: Step length [s] at which :attr:`Species.absorption` is the absorbed fraction.
+#: The thesis absorbs 0.001 of the morphogen per 0.01-s step; another step h
+#: absorbs 1 - (1 - a)^(h / 0.01), so the absorption *rate* does not depend on
+#: the step (needed for time-step convergence).
+ABSORPTION_REFERENCE_DT = 0.01
 
 #: Timing columns of the thesis's Table 4.1.
 STAGES = ("DIFF", "MESH", "MTXF", "SOLV", "DECT", "RESO", "MISC")
@@ -55,6 +62,13 @@ class SceneConfig:
     output_interval : simulated time between written frames [s].
     checkpoint_interval : steps between checkpoints (0 = only at the end).
     solver : sparse solver backend (:class:`skfgrow.solvers.LinearSolver`).
+    embedding : ``"embed"`` (plastic embedding: growth moves the rest
+        configuration, the thesis's method) or ``"multiplicative"`` (F = Fe Fp:
+        the rest configuration stays the template and the world is solved with
+        the accumulated plastic strain as eigenstrain; the ablation of thesis 4.6).
+    gravity : optional acceleration (3,) [m/s^2].  Only a scene with external
+        forces (gravity, or the multiplicative variant) solves the world
+        configuration; otherwise the world mirrors the rest configuration.
     """
 
     dt: float = 0.01
@@ -67,8 +81,17 @@ class SceneConfig:
     output_interval: float = 0.1
     checkpoint_interval: int = 100
     solver: str = "auto"
+    embedding: str = "embed"
+    gravity: tuple | None = None
 
     def __post_init__(self):
+        if self.embedding not in ("embed", "multiplicative"):
+            raise ValueError(f"SceneConfig.embedding must be 'embed' or 'multiplicative', "
+                             f"got {self.embedding!r}")
+        if self.gravity is not None:
+            g = np.asarray(self.gravity, float)
+            if g.shape != (3,) or not np.all(np.isfinite(g)):
+                raise ValueError(f"SceneConfig.gravity must be a finite 3-vector, got {self.gravity!r}")
         for name in ("dt", "end_time", "output_interval"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
@@ -159,12 +182,16 @@ class Scene:
         self.state = State(rest=rest, world=rest.copy(), velocity=np.zeros_like(rest),
                            world_velocity=np.zeros_like(rest), morphogen=morph, pinned=pinned,
                            sources=np.array(masks, bool).reshape(len(masks), n),
-                           triangles=shell.triangles.copy(), target=initial_target(rg))
+                           triangles=shell.triangles.copy(), target=initial_target(rg),
+                           plastic=np.zeros_like(rg.metric))
         self.origin = shell.front.copy()
         #: keyword arguments of :func:`skfgrow.measures.shape_summary` for this scene
         self.measure_options = {"kind": "sheet"}
         self.timings = {s: 0.0 for s in STAGES}
         self._names = names
+        ratio = config.dt / ABSORPTION_REFERENCE_DT
+        self._step_species = tuple(replace(sp, absorption=1.0 - (1.0 - sp.absorption) ** ratio)
+                                   for sp in self.species)
         self._rebuild_topology(rg)
 
     # ------------------------------------------------------------------ set-up
@@ -181,10 +208,20 @@ class Scene:
                                          alpha=self.config.damping_alpha, beta=self.config.damping_beta,
                                          solver=self.config.solver)
         self._rg = rg
+        self._world = None
+        if self.solves_world:
+            self._world = CorotatedWorld(s.triangles, s.n_nodes, self.material, self.config.formulation,
+                                         alpha=self.config.damping_alpha, beta=self.config.damping_beta,
+                                         solver=self.config.solver)
         sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(s.sources, self.source_specs)]
         h = self.config.dt / self.config.diffusion_substeps
         self._diffusion = Diffusion(s.rest[0], s.triangles, [sp.diffusion for sp in self.species], h,
                                     sources)
+
+    @property
+    def solves_world(self) -> bool:
+        """Whether the world configuration needs its own solve (external forces)."""
+        return self.config.embedding == "multiplicative" or self.config.gravity is not None
 
     # ------------------------------------------------------------------ Algorithm 1
     def step(self) -> None:
@@ -229,14 +266,17 @@ class Scene:
         """Line 4: absorb a fraction of each morphogen into the target metric."""
         t0 = _time.perf_counter()
         s = self.state
-        s.morphogen, absorbed = _growth.absorb(s.morphogen, self.species)
+        s.morphogen, absorbed = _growth.absorb(s.morphogen, self._step_species)
         if np.any(absorbed):
             rg = self._rest_geometry()
             frames = _growth.growth_frames(rg.M, self.polarity)
-            inc = _growth.plastic_increment(absorbed, s.triangles, self.species, frames,
+            inc = _growth.plastic_increment(absorbed, s.triangles, self._step_species, frames,
                                             rule=get_formulation(self.config.formulation).quadrature,
                                             bend_profile=self.config.bend_profile)
-            s.target = add_growth(rg, s.target, inc)
+            if self.config.embedding == "multiplicative":
+                s.plastic = s.plastic + inc          # F = Fe Fp: Fp accumulates, rest stays
+            else:
+                s.target = add_growth(rg, s.target, inc)
         self._timed("MISC", t0)
 
     def _rest_geometry(self):
@@ -251,17 +291,35 @@ class Scene:
     def _embed(self):
         """Lines 5-6: plastic forces and the implicit advance of the rest configuration."""
         s = self.state
+        if self.config.embedding == "multiplicative":
+            return                                   # the rest configuration is the fixed template
         rg = self._rest_geometry()
         s.rest, s.velocity, _ = self._embedder.step(s.rest, s.velocity, s.target, self.config.dt,
                                                     pinned=s.pinned, rg=rg, timings=self.timings)
         self._rg = None
 
     def _advance_world(self):
-        """Line 7: no external forces in this scene -> the world mirrors the rest shape."""
-        t0 = _time.perf_counter()
+        """Line 7: world configuration; mirrors the rest shape unless external forces act."""
         s = self.state
-        s.world = s.rest.copy()
-        self._timed("MISC", t0)
+        if not self.solves_world:
+            t0 = _time.perf_counter()
+            s.world = s.rest.copy()
+            self._timed("MISC", t0)
+            return
+        f_ext = None
+        if self.config.gravity is not None:
+            lumped = self._embedder_masses()
+            f_ext = lumped[..., None] * np.asarray(self.config.gravity, float)
+        plastic = s.plastic if self.config.embedding == "multiplicative" else None
+        s.world, s.world_velocity = self._world.step(s.rest, s.world, s.world_velocity, self.config.dt,
+                                                     plastic=plastic, f_ext=f_ext, pinned=s.pinned,
+                                                     timings=self.timings)
+
+    def _embedder_masses(self):
+        from .embedding import lumped_masses
+        s = self.state
+        return lumped_masses(s.rest, s.triangles, self.material.density,
+                             get_formulation(self.config.formulation).quadrature)
 
     def _collide(self):
         """Line 8: no contact configured -> no collision pass."""

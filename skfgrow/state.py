@@ -18,6 +18,8 @@ per integration point
     target      (m, 9, 3, 3) target covariant metric (natural coordinates) that
                            defines the residual plastic strain, see
                            :mod:`skfgrow.shell.metric`
+    plastic     (m, 9, 3, 3) accumulated plastic strain in rest element frames
+                           (multiplicative-decomposition variant only; else zero)
 scalars
     time [s], step [1]
 
@@ -34,7 +36,7 @@ import numpy as np
 __all__ = ["State"]
 
 _ARRAYS = ("rest", "world", "velocity", "world_velocity", "morphogen", "pinned", "sources",
-           "triangles", "target")
+           "triangles", "target", "plastic")
 
 
 @dataclass
@@ -48,6 +50,7 @@ class State:
     sources: np.ndarray
     triangles: np.ndarray
     target: np.ndarray
+    plastic: np.ndarray
     time: float = 0.0
     step: int = 0
 
@@ -80,7 +83,7 @@ class State:
 
     def check_finite(self) -> None:
         """Raise FloatingPointError naming the first non-finite field and index."""
-        for name in ("rest", "world", "velocity", "world_velocity", "morphogen", "target"):
+        for name in ("rest", "world", "velocity", "world_velocity", "morphogen", "target", "plastic"):
             a = getattr(self, name)
             bad = np.argwhere(~np.isfinite(a))
             if bad.size:

@@ -1,0 +1,4 @@
+"""``python -m skfgrow``: same as the ``skfgrow`` command."""
+from .cli import main
+
+raise SystemExit(main())

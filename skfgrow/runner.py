@@ -1,0 +1,365 @@
+"""The run driver: step a :class:`~skfgrow.scene.Scene` to an end time with output.
+
+:func:`run` owns everything around the time loop that a user expects of a
+long simulation and that the scene itself should not know about:
+
+- a frame series (``frame.pvd`` + one ``.vtu`` per frame, see
+  :class:`skfgrow.io.SeriesWriter`) at ``t = 0``, every ``output_interval``
+  and at the end;
+- ``checkpoint.npz`` every ``checkpoint_interval`` steps and at the end,
+  written atomically, from which ``resume=True`` continues **bit-identically**
+  to an uninterrupted run;
+- ``summary.json`` at the end -- also when the run fails or is interrupted --
+  with the thesis's Table 4.1 stage times and the shape measures of the final
+  state (:func:`skfgrow.measures.shape_summary`);
+- a tqdm progress bar.
+
+Schedules are integer step counts: the run takes ``round(end_time / dt)``
+steps and writes a frame whenever the step index is a multiple of
+``round(output_interval / dt)``.  Comparing float times by modulo (as the
+thesis code did) skips frames when ``t / interval`` rounds just below an
+integer.
+
+Files in ``out_dir``::
+
+    frame.pvd, frame_00000.vtu, ...   frame series (front world surface)
+    checkpoint.npz                    last checkpoint
+    summary.json                      run summary
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time as _time
+from pathlib import Path
+
+import numpy as np
+
+from .io import SeriesWriter, load_checkpoint, save_checkpoint, write_summary
+from .scene import STAGES, GrowthError
+from .state import State
+
+__all__ = ["run", "RunSetupError", "CHECKPOINT_NAME", "SUMMARY_NAME", "FRAME_NAME", "SUMMARY_KEYS",
+           "load_run_checkpoint"]
+
+CHECKPOINT_NAME = "checkpoint.npz"
+SUMMARY_NAME = "summary.json"
+FRAME_NAME = "frame"
+
+#: Keys every summary.json has.
+SUMMARY_KEYS = ("case", "status", "message", "steps", "time", "elements", "nodes", "wall_time_s",
+                "seconds_per_step", "timings_s", "timings_per_step_s", "measures")
+
+class RunSetupError(ValueError):
+    """A run could not start: bad schedule, or nothing valid to resume from."""
+
+
+#: SceneConfig fields that only schedule the run; all others change the result,
+#: so a resumed scene must agree with the checkpoint on them.
+_SCHEDULE_FIELDS = ("end_time", "output_interval", "checkpoint_interval", "solver")
+
+
+# ---------------------------------------------------------------------------
+# schedule
+# ---------------------------------------------------------------------------
+
+def _steps_for(value, dt, name, minimum):
+    """Number of steps of length ``dt`` in the time ``value`` (rounded, >= minimum)."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise RunSetupError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise RunSetupError(f"{name} = {value!r} must be finite and >= 0")
+    n = int(round(value / dt))
+    if n < minimum:
+        raise RunSetupError(f"{name} = {value!r} is shorter than {minimum} time step(s) of {dt!r} s")
+    return n
+
+
+def _check_interval(value, name):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise RunSetupError(f"{name} must be an integer number of steps >= 0, got {value!r}")
+    return int(value)
+
+
+# ---------------------------------------------------------------------------
+# checkpoints
+# ---------------------------------------------------------------------------
+
+def _config_dict(scene) -> dict:
+    return dataclasses.asdict(scene.config)
+
+
+def _save(scene, path: Path, extra: dict) -> None:
+    arrays, meta = scene.state.to_arrays()
+    arrays = {"state": arrays,
+              "origin": np.asarray(scene.origin),
+              "timings": {s: np.float64(scene.timings.get(s, 0.0)) for s in STAGES}}
+    meta = dict(meta, case=scene.name, config=_config_dict(scene), **extra)
+    save_checkpoint(path, arrays, meta)
+
+
+def load_run_checkpoint(path) -> tuple[State, np.ndarray, dict, dict]:
+    """Read a checkpoint written by :func:`run`.
+
+    Returns ``(state, origin (n0, 3), timings {stage: s}, meta)``.  Raises
+    ValueError if the file is missing, corrupt or not a run checkpoint.
+    """
+    arrays, meta = load_checkpoint(path, require=("origin",))
+    if "state" not in arrays or "timings" not in arrays:
+        raise ValueError(f"checkpoint file {str(path)!r} is not a run checkpoint (no state/timings)")
+    for key in ("step", "time", "case", "config"):
+        if key not in meta:
+            raise ValueError(f"checkpoint file {str(path)!r} has no metadata {key!r}")
+    state = State.from_arrays(arrays["state"], meta)
+    timings = {s: float(arrays["timings"].get(s, 0.0)) for s in STAGES}
+    return state, np.asarray(arrays["origin"]), timings, meta
+
+
+def _restore(scene, path: Path) -> dict:
+    """Load ``path`` into ``scene`` (state, origin, timings, caches); return its metadata."""
+    if not path.is_file():
+        raise RunSetupError(f"cannot resume: no checkpoint {str(path)!r} (run without resume first)")
+    try:
+        state, origin, timings, meta = load_run_checkpoint(path)
+    except ValueError as exc:
+        raise RunSetupError(f"cannot resume: {exc}") from None
+    if meta["case"] != scene.name:
+        raise RunSetupError(f"cannot resume: checkpoint {str(path)!r} belongs to case {meta['case']!r}, "
+                         f"not {scene.name!r}")
+    mine = _config_dict(scene)
+    differ = sorted(k for k in mine if k not in _SCHEDULE_FIELDS and meta["config"].get(k) != mine[k])
+    if differ:
+        pairs = ", ".join(f"{k}: checkpoint {meta['config'].get(k)!r} vs scene {mine[k]!r}" for k in differ)
+        raise RunSetupError(f"cannot resume from {str(path)!r}: the scene's configuration differs ({pairs})")
+    scene.state = state
+    scene.origin = origin
+    scene.timings = timings
+    # Topology caches (sparsity pattern, factorisations, diffusion operators)
+    # are never saved; rebuild them from the restored state exactly as the
+    # constructor builds them, so the next step starts from the same caches
+    # as the uninterrupted run after a topology change.
+    scene._rebuild_topology()
+    return meta
+
+
+# ---------------------------------------------------------------------------
+# summary
+# ---------------------------------------------------------------------------
+
+def _measures(scene, measures) -> dict:
+    """Shape measures of the current front surface, or ``{}`` if unavailable."""
+    if measures is False:
+        return {}
+    from .measures import shape_summary
+    if measures is None:
+        measures = getattr(scene, "measure_options", None)
+    kwargs = {"kind": measures} if isinstance(measures, str) else dict(measures or {})
+    s = scene.state
+    try:
+        return shape_summary(s.world[0], s.triangles, scene.origin, **kwargs)
+    except Exception as exc:
+        # After a remesh the template coordinates may no longer match the
+        # vertices, or a failed state may be degenerate: report it in the
+        # summary rather than lose the summary.
+        return {"error": f"{type(exc).__name__}: {exc}"}
+
+
+def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
+    s = scene.state
+    steps = int(s.step)
+    timings = {k: float(scene.timings.get(k, 0.0)) for k in STAGES}
+    per = 1.0 / steps if steps else 0.0
+    out = {
+        "case": scene.name,
+        "status": status,
+        "message": message,
+        "steps": steps,
+        "time": float(s.time),
+        "elements": int(s.n_elements),
+        "nodes": int(s.n_nodes),
+        "wall_time_s": float(wall),
+        "seconds_per_step": float(step_wall) * per,
+        "timings_s": timings,
+        "timings_per_step_s": {k: v * per for k, v in timings.items()},
+        "measures": _measures(scene, measures),
+    }
+    out.update(extra)
+    return out
+
+
+# ---------------------------------------------------------------------------
+# the driver
+# ---------------------------------------------------------------------------
+
+def _try(write) -> str:
+    """Run an output function while reporting a failure; return a note for the summary."""
+    try:
+        write()
+    except Exception as exc:      # the summary must still be written
+        return f" (writing {write.__name__} failed: {type(exc).__name__}: {exc})"
+    return ""
+
+
+def _bar(progress, total, initial, name):
+    from tqdm.auto import tqdm
+
+    # disable=None: quiet when stderr is not a terminal (batch jobs, tests).
+    return tqdm(total=total, initial=initial, desc=name, unit="step", dynamic_ncols=True,
+                disable=True if progress is False else None)
+
+
+def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_interval=None,
+        resume=False, progress=None, measures=None, callback=None) -> dict:
+    """Step ``scene`` until ``end_time``, writing frames, checkpoints and a summary.
+
+    Parameters
+    ----------
+    scene : :class:`skfgrow.scene.Scene`
+    out_dir : directory of the outputs (created); None = no files at all.
+    end_time : simulated end time [s]; default ``scene.config.end_time``.
+        The run takes ``round(end_time / dt)`` steps in total (counted from
+        ``t = 0``, also when resuming).
+    output_interval : simulated time between frames [s]; default
+        ``scene.config.output_interval``; rounded to a whole number (>= 1) of steps.
+    checkpoint_interval : steps between checkpoints, 0 = only at the end;
+        default ``scene.config.checkpoint_interval``.
+    resume : continue from ``out_dir/checkpoint.npz`` (state, origin and stage
+        timings restored, topology caches rebuilt, frames after the
+        checkpoint's time dropped).  The scene must be built as for the
+        original run; its name and every non-schedule config field must match
+        the checkpoint (ValueError otherwise).
+    progress : None/True = tqdm bar on a terminal, False = no bar.
+    measures : arguments of :func:`skfgrow.measures.shape_summary` for the
+        summary: a ``kind`` string, a dict of keyword arguments, None
+        (``kind="sheet"``) or False (no measures).
+    callback : optional ``callback(scene)`` called after every completed step
+        (for monitoring; an exception it raises ends the run like a failure,
+        a KeyboardInterrupt like Ctrl-C).
+
+    Returns
+    -------
+    dict : the summary (also written to ``out_dir/summary.json``), with keys
+        :data:`SUMMARY_KEYS` plus ``dt``, ``end_time``, ``frames``,
+        ``resumed_from_step`` and ``out_dir``.
+
+    Raises
+    ------
+    KeyboardInterrupt : after writing a checkpoint of the last completed step
+        and a summary with status ``"interrupted"``.
+    GrowthError : after writing the last good state (the scene restores it)
+        as checkpoint and final frame and a summary with status ``"failed"``.
+    Any other exception from a step is handled like a GrowthError (the state
+        from before the step is restored first).
+    """
+    cfg = scene.config
+    dt = float(cfg.dt)
+    n_end = _steps_for(cfg.end_time if end_time is None else end_time, dt, "end_time", 0)
+    every = _steps_for(cfg.output_interval if output_interval is None else output_interval, dt,
+                       "output_interval", 1)
+    ck_every = _check_interval(cfg.checkpoint_interval if checkpoint_interval is None
+                               else checkpoint_interval, "checkpoint_interval")
+    out = None if out_dir is None else Path(out_dir)
+    if resume and out is None:
+        raise RunSetupError("resume=True needs out_dir (the directory holding checkpoint.npz)")
+
+    t_start = _time.perf_counter()
+    prior_wall = prior_step_wall = 0.0
+    resumed_from = None
+    if resume:
+        meta = _restore(scene, out / CHECKPOINT_NAME)
+        prior_wall = float(meta.get("wall_time_s", 0.0))
+        prior_step_wall = float(meta.get("step_wall_s", 0.0))
+        resumed_from = int(scene.state.step)
+
+    writer = None
+    if out is not None:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            writer = (SeriesWriter(out, FRAME_NAME, resume=True, after_time=float(scene.state.time))
+                      if resume else SeriesWriter(out, FRAME_NAME))
+        except (OSError, ValueError) as exc:
+            raise RunSetupError(f"cannot write the frame series in {str(out)!r}: {exc}") from None
+    last_frame_time = writer.times[-1] if writer is not None and len(writer) else None
+    step_wall = 0.0
+
+    def wall():
+        return prior_wall + _time.perf_counter() - t_start
+
+    def frame():
+        nonlocal last_frame_time
+        s = scene.state
+        if writer is None or (last_frame_time is not None and s.time <= last_frame_time):
+            return
+        writer.write(s.time, s.world[0], s.triangles, scene.point_data(), scene.cell_data())
+        last_frame_time = float(s.time)
+
+    def checkpoint():
+        if out is not None:
+            _save(scene, out / CHECKPOINT_NAME,
+                  {"wall_time_s": wall(), "step_wall_s": prior_step_wall + step_wall})
+
+    def finish(status, message):
+        extra = {"dt": dt, "end_time": n_end * dt, "frames": 0 if writer is None else len(writer),
+                 "resumed_from_step": resumed_from, "out_dir": None if out is None else str(out)}
+        summary = _summary(scene, status, message, wall(), prior_step_wall + step_wall, measures, extra)
+        if out is not None:
+            write_summary(out / SUMMARY_NAME, summary)
+        return summary
+
+    bar = _bar(progress, n_end, min(scene.state.step, n_end), scene.name)
+    in_step = False
+    before = None
+    try:
+        if scene.state.step % every == 0:
+            frame()
+        while scene.state.step < n_end:
+            # The scene undoes a failed step itself only for GrowthError; an
+            # interrupt or another error mid-step leaves a half-updated state,
+            # so keep a copy to fall back on.
+            before = scene.state.copy()
+            in_step = True
+            t0 = _time.perf_counter()
+            scene.step()
+            step_wall += _time.perf_counter() - t0
+            in_step = False
+            k = scene.state.step
+            if callback is not None:
+                callback(scene)
+            if k % every == 0:
+                frame()
+            if ck_every and k % ck_every == 0 and k < n_end:
+                checkpoint()
+            done = k - (resumed_from or 0)
+            bar.set_postfix({"step": k, "t": f"{scene.state.time:.4g} s",
+                             "elements": scene.state.n_elements,
+                             "s/step": f"{step_wall / done:.3g}"}, refresh=False)
+            bar.update(1)
+        frame()
+        checkpoint()
+        return finish("finished", "")
+    except KeyboardInterrupt:
+        if in_step:
+            scene.state = before
+        bar.close()
+        notes = _try(checkpoint)
+        finish("interrupted", f"interrupted by the user at step {scene.state.step} "
+                              f"(t = {scene.state.time:.6g} s); continue with resume" + notes)
+        raise
+    except GrowthError as exc:
+        # Scene.step has already restored the last good state.
+        bar.close()
+        notes = _try(frame) + _try(checkpoint)
+        finish("failed", str(exc) + notes)
+        raise
+    except Exception as exc:
+        if in_step:
+            scene.state = before
+        bar.close()
+        notes = _try(frame) + _try(checkpoint)
+        where = f"step {scene.state.step + 1}" if in_step else f"after step {scene.state.step}"
+        finish("failed", f"{where}: {type(exc).__name__}: {exc}" + notes)
+        raise
+    finally:
+        bar.close()

@@ -1,0 +1,226 @@
+"""The ``skfgrow`` command line, called in-process through ``main(argv)``.
+
+A case file written by the test builds the 32-element sheet of test_runner;
+the outputs are checked against the runner's contract (summary.json, frame
+count, bit-identical resume) and the exit codes 0 / 1 / 2 / 130.
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skfgrow.cli import main, parse_overrides
+from skfgrow.io import read_pvd
+from skfgrow.runner import load_run_checkpoint
+
+CASE = textwrap.dedent('''
+    import numpy as np
+    from skfgrow import LinearElastic, Shell, mesh
+    from skfgrow.growth import Species
+    from skfgrow.scene import GrowthError, MorphogenSource, Scene, SceneConfig
+
+    MEASURES = {"kind": "sheet", "centre_fraction": 0.4}
+
+    def build(absorption=0.05, label="tiny", fail_at=None, interrupt_at=None, kill_at=None):
+        p, t = mesh.rectangle(4, 4)
+        shell = Shell.from_surface(p, t, 0.05)
+        source = np.linalg.norm(p[:, :2], axis=1) < 0.3
+        scene = Scene(shell, LinearElastic(1e4, 0.3, density=100),
+                      [Species("g", diffusion=0.01, growth="ISO", absorption=absorption)],
+                      sources=[MorphogenSource(source, {"g": 1.0})], imperfection=1e-3,
+                      config=SceneConfig(dt=0.01, end_time=0.2, output_interval=0.05,
+                                         checkpoint_interval=5), name=label)
+        check, embed = scene._check, scene._embed
+
+        def checked():
+            if fail_at is not None and scene.state.step == fail_at:
+                raise GrowthError(f"step {fail_at}: inverted element(s) [7]")
+            check()
+
+        def embedded():
+            if interrupt_at is not None and scene.state.step == interrupt_at:
+                raise KeyboardInterrupt
+            if kill_at is not None and scene.state.step == kill_at:
+                import os, signal
+                os.kill(os.getpid(), signal.SIGKILL)     # a hard kill: no clean-up runs
+            embed()
+
+        scene._check, scene._embed = checked, embedded
+        return scene
+''')
+
+
+@pytest.fixture()
+def case(tmp_path):
+    path = tmp_path / "tiny_case.py"
+    path.write_text(CASE)
+    return path
+
+
+def _summary(d):
+    return json.loads((d / "summary.json").read_text())
+
+
+def _one_error_line(err):
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("skfgrow: error:"), err
+    assert "Traceback" not in err
+
+
+def test_parse_overrides():
+    assert parse_overrides(["a=1", "b=(0, 1, 0)", "c=splu", "d=True", "e=2e-3", "f='x=y'"]) == \
+        {"a": 1, "b": (0, 1, 0), "c": "splu", "d": True, "e": 2e-3, "f": "x=y"}
+    with pytest.raises(ValueError, match="'nokey'"):
+        parse_overrides(["nokey"])
+    with pytest.raises(ValueError, match="identifier"):
+        parse_overrides(["1a=2"])
+
+
+def test_run_resume_and_default_out(case, tmp_path, capsys, monkeypatch):
+    out = tmp_path / "out"
+    rc = main(["run", str(case), "--out", str(out), "--end-time", "0.1", "--output-interval",
+               "0.05", "--checkpoint-every", "0", "--no-progress", "--set", "label='custom'",
+               "--set", "absorption=0.04"])
+    printed = capsys.readouterr().out
+    assert rc == 0
+    s = _summary(out)
+    assert (s["case"], s["status"], s["steps"], s["frames"]) == ("custom", "finished", 10, 3)
+    assert s["measures"]["centre_fraction"] == 0.4            # the case's MEASURES were used
+    assert str(out / "summary.json") in printed and "finished 10 steps" in printed
+    assert len(printed.strip().splitlines()) == 1              # one paragraph
+
+    # --resume continues to 0.2 and matches an uninterrupted CLI run bit for bit
+    assert main(["run", str(case), "--out", str(out), "--end-time", "0.2", "--resume",
+                 "--no-progress", "--set", "label='custom'", "--set", "absorption=0.04"]) == 0
+    assert "resumed from step 10" in capsys.readouterr().out
+    whole = tmp_path / "whole"
+    assert main(["run", str(case), "--out", str(whole), "--no-progress", "--set", "label='custom'",
+                 "--set", "absorption=0.04"]) == 0
+    a = load_run_checkpoint(out / "checkpoint.npz")[0].to_arrays()[0]
+    b = load_run_checkpoint(whole / "checkpoint.npz")[0].to_arrays()[0]
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    assert _summary(out)["steps"] == 20
+    assert len(read_pvd(whole / "frame.pvd")) == 5             # t = 0, 0.05, ..., 0.2 (case default)
+
+    # default output directory: runs/<case stem> under the working directory
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", str(case), "--end-time", "0.02", "--no-progress"]) == 0
+    assert _summary(tmp_path / "runs" / "tiny_case")["steps"] == 2
+
+
+def test_run_failure_exit_1(case, tmp_path, capsys):
+    out = tmp_path / "fail"
+    rc = main(["run", str(case), "--out", str(out), "--no-progress", "--set", "fail_at=6"])
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert "inverted element(s) [7]" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    s = _summary(out)
+    assert (s["status"], s["steps"]) == ("failed", 6)
+    assert load_run_checkpoint(out / "checkpoint.npz")[0].step == 6
+
+
+def test_run_interrupt_exit_130(case, tmp_path, capsys):
+    out = tmp_path / "int"
+    rc = main(["run", str(case), "--out", str(out), "--no-progress", "--set", "interrupt_at=4"])
+    assert rc == 130
+    assert "--resume" in capsys.readouterr().err
+    assert _summary(out)["status"] == "interrupted"
+    assert load_run_checkpoint(out / "checkpoint.npz")[0].step == 4
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs POSIX signals")
+def test_killed_process_resumes_bit_identically(case, tmp_path):
+    """python -m skfgrow killed with SIGKILL mid-step 8; resume from the step-5 checkpoint."""
+    import skfgrow
+
+    env = dict(os.environ, PYTHONPATH=str(Path(skfgrow.__file__).parents[1]))
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "skfgrow", "run", str(case), "--out", str(out), "--no-progress",
+           "--end-time", "0.1", "--output-interval", "0.01", "--checkpoint-every", "5"]
+    proc = subprocess.run(cmd + ["--set", "kill_at=7"], env=env, capture_output=True, timeout=120)
+    assert proc.returncode == -signal.SIGKILL
+    assert not (out / "summary.json").exists()
+    assert load_run_checkpoint(out / "checkpoint.npz")[0].step == 5
+    assert len(read_pvd(out / "frame.pvd")) == 8                 # frames of steps 0..7
+    proc = subprocess.run(cmd + ["--resume"], env=env, capture_output=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr.decode()
+    whole = tmp_path / "whole"
+    assert main(["run", str(case), "--out", str(whole), "--no-progress", "--end-time", "0.1"]) == 0
+    a = load_run_checkpoint(out / "checkpoint.npz")[0].to_arrays()[0]
+    b = load_run_checkpoint(whole / "checkpoint.npz")[0].to_arrays()[0]
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    # frames 6 and 7 of the killed run were replaced, not duplicated
+    frames = read_pvd(out / "frame.pvd")
+    assert [round(t / 0.01) for t, _ in frames] == list(range(11))
+    assert len(set(f for _, f in frames)) == 11 == len(list(out.glob("frame_*.vtu")))
+
+
+@pytest.mark.parametrize("argv, needle", [
+    ([], "required"),
+    (["run"], "required"),
+    (["run", "missing_case.py"], "does not exist"),
+    (["run", "{case}", "--set", "nokey"], "key=value"),
+    (["run", "{case}", "--set", "colour=1"], "colour"),
+    (["run", "{case}", "--end-time", "-1"], "--end-time"),
+    (["run", "{case}", "--checkpoint-every", "x"], "integer"),
+    (["run", "{case}", "--out", "{tmp}/empty", "--resume"], "no checkpoint"),
+    (["run", "{tmp}/nobuild.py"], "build"),
+    (["render", "{tmp}/nowhere"], "does not exist"),
+    (["render", "{tmp}"], ".pvd"),
+    (["render", "{tmp}", "--every", "0"], "--every"),
+    (["bogus"], "invalid choice"),
+])
+def test_bad_arguments_exit_2(argv, needle, case, tmp_path, capsys):
+    (tmp_path / "nobuild.py").write_text("X = 1\n")
+    argv = [a.format(case=case, tmp=tmp_path) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    _one_error_line(err)
+    assert needle in err
+
+
+def test_render(case, tmp_path, capsys):
+    out = tmp_path / "r"
+    assert main(["run", str(case), "--out", str(out), "--end-time", "0.1", "--output-interval",
+                 "0.02", "--no-progress"]) == 0                 # 6 frames
+    capsys.readouterr()
+    assert main(["render", str(out), "--scalars", "g", "--every", "4"]) == 0
+    assert "rendered 2 frames" in capsys.readouterr().out          # frames 0 and 4
+    pngs = sorted((out / "render").glob("frame_*.png"))
+    assert len(pngs) == 2 and (out / "render" / "series.gif").is_file()
+    assert pngs[0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["render", str(out), "--scalars", "nonexistent", "--no-gif"]) == 2
+    assert "nonexistent" in capsys.readouterr().err
+
+
+def test_verify_quick(capsys):
+    assert main(["verify", "--quick"]) == 0
+    text = capsys.readouterr().out
+    assert "simply supported" in text and "clamped" in text
+    rows = {}
+    for block, support in zip(text.split("\n\n"), ("simply_supported", "clamped")):
+        for line in block.splitlines():
+            m = re.match(r"(ans|plain)\s+(\d+)\s+(\S+)\s+(\S+)$", line)
+            if m:
+                rows[(support, m[1], int(m[2]))] = (float(m[3]), float(m[4]))
+    assert len(rows) == 12                        # 2 supports x 2 elements x 3 slenderness
+    # Kirchhoff oracle (Timoshenko & Woinowsky-Krieger table 35): the ANS element on the
+    # clamped 8x8 mesh is within 1 % at every L/t; the plain (thesis) element locks
+    # (ratio < 2 % of Kirchhoff) -- the table must show both.
+    for s in (100, 1000, 10000):
+        assert rows[("clamped", "ans", s)][1] == pytest.approx(1.0, abs=0.01)
+        assert rows[("clamped", "plain", s)][1] < 0.02
+    # the printed numbers are the verification function's, to the printed digits
+    from skfgrow.verification import square_plate
+    r = square_plate(8, 1000, "simply_supported", formulation="ans").ratio
+    assert rows[("simply_supported", "ans", 1000)][1] == pytest.approx(r, rel=1e-3)

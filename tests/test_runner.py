@@ -1,0 +1,248 @@
+"""The run driver: frame schedule, checkpoints, summary, bit-identical resume, failures.
+
+The oracle for resume and failure handling is an uninterrupted run of the same
+scene: every state array must be *bit-identical* (np.array_equal), the
+requirement of issue 3 ("--resume continues bit-identically").  Frame counts
+are checked against the integer schedule round(T / dt), which the thesis
+code's float-modulo test violated (0.3 % 0.1 != 0 in floating point).
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import meshio
+import numpy as np
+import pytest
+
+from skfgrow import LinearElastic, Shell, mesh, runner
+from skfgrow.growth import Species
+from skfgrow.io import read_pvd
+from skfgrow.runner import SUMMARY_KEYS, load_run_checkpoint, run
+from skfgrow.scene import STAGES, GrowthError, MorphogenSource, Scene, SceneConfig
+
+
+def _scene(name="tiny", dt=0.01, absorption=0.05, **config):
+    """A 4x4 sheet growing isotropically from a held source in its centre (32 elements)."""
+    p, t = mesh.rectangle(4, 4)
+    shell = Shell.from_surface(p, t, 0.05)
+    source = np.linalg.norm(p[:, :2], axis=1) < 0.3
+    cfg = dict(dt=dt, end_time=0.2, output_interval=0.05, checkpoint_interval=5)
+    cfg.update(config)
+    return Scene(shell, LinearElastic(1e4, 0.3, density=100),
+                 [Species("g", diffusion=0.01, growth="ISO", absorption=absorption)],
+                 sources=[MorphogenSource(source, {"g": 1.0})], imperfection=1e-3,
+                 config=SceneConfig(**cfg), name=name)
+
+
+def _arrays(scene):
+    return scene.state.to_arrays()[0]
+
+
+def _assert_same_state(a, b):
+    xa, xb = _arrays(a), _arrays(b)
+    assert xa.keys() == xb.keys()
+    for key in xa:
+        assert xa[key].dtype == xb[key].dtype, key
+        assert np.array_equal(xa[key], xb[key]), f"state array {key!r} differs"
+    assert (a.state.step, a.state.time) == (b.state.step, b.state.time)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """Uninterrupted 20-step run, no files; plus the state after 12 steps."""
+    full = _scene()
+    run(full, end_time=0.2, progress=False)
+    part = _scene()
+    run(part, end_time=0.12, progress=False)
+    return full, part
+
+
+def test_schedule_frames_checkpoints_and_summary(tmp_path, monkeypatch):
+    saved = []
+    original = runner._save
+    monkeypatch.setattr(runner, "_save", lambda scene, path, extra: (saved.append(scene.state.step),
+                                                                      original(scene, path, extra)))
+    scene = _scene(end_time=0.6, absorption=0.01)     # slower growth: 0.05 inverts by t = 0.36
+    summary = run(scene, tmp_path, output_interval=0.1, checkpoint_interval=25, progress=False)
+
+    # Frames at t = 0, 0.1, ..., 0.6: 7 of them (the float test (k dt) % 0.1 == 0 fails
+    # for t = 0.3, 0.5, 0.6).
+    frames = read_pvd(tmp_path / "frame.pvd")
+    assert [t for t, _ in frames] == pytest.approx([0.1 * k for k in range(7)], abs=1e-12)
+    assert sorted(tmp_path.glob("frame_*.vtu")) == [f for _, f in frames]
+    # Checkpoints every 25 steps and at the end (60 steps).
+    assert saved == [25, 50, 60]
+    state, origin, timings, meta = load_run_checkpoint(tmp_path / "checkpoint.npz")
+    assert (state.step, meta["case"], meta["config"]["dt"]) == (60, "tiny", 0.01)
+    assert np.array_equal(state.rest, scene.state.rest) and np.array_equal(origin, scene.origin)
+    assert timings == scene.timings
+
+    # The last frame is the final front world surface, exactly (binary float64 .vtu).
+    last = meshio.read(frames[-1][1])
+    assert np.array_equal(last.points, scene.state.world[0])
+    assert {"g", "displacement", "normal"} <= set(last.point_data)
+    assert {"plastic_strain", "residual_stress", "quality"} <= set(last.cell_data)
+
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    for s in (summary, on_disk):
+        assert set(SUMMARY_KEYS) <= set(s)
+        assert set(s["timings_s"]) == set(STAGES) == set(s["timings_per_step_s"])
+        assert (s["status"], s["steps"], s["elements"], s["nodes"]) == ("finished", 60, 32, 25)
+        assert s["time"] == pytest.approx(0.6, abs=1e-12)
+        for k in STAGES:
+            assert s["timings_per_step_s"][k] * 60 == pytest.approx(s["timings_s"][k], rel=1e-12)
+        # stage times are parts of the stepping time, which is part of the wall time
+        assert sum(s["timings_s"].values()) <= s["seconds_per_step"] * 60 <= s["wall_time_s"]
+        assert s["timings_s"]["DIFF"] > 0 and s["timings_s"]["SOLV"] > 0
+        assert s["measures"]["kind"] == "sheet" and s["measures"]["n_triangles"] == 32
+        assert s["frames"] == 7
+    # measures of the final front surface against a direct call (independent of the runner)
+    from skfgrow.measures import shape_summary
+    direct = shape_summary(scene.state.world[0], scene.state.triangles, scene.origin)
+    assert on_disk["measures"]["height_ratio"] == pytest.approx(direct["height_ratio"], rel=1e-12)
+
+
+def test_incommensurate_interval_and_no_output(tmp_path):
+    # 0.03 s = 3 steps: frames at steps 0, 3, ..., 18 and the end (20) -> 8 frames.
+    scene = _scene()
+    summary = run(scene, tmp_path, output_interval=0.03, progress=False)
+    steps = [round(t / 0.01) for t, _ in read_pvd(tmp_path / "frame.pvd")]
+    assert steps == [0, 3, 6, 9, 12, 15, 18, 20]
+    assert summary["frames"] == 8
+    # without out_dir: the same run, nothing written
+    other = _scene()
+    s2 = run(other, None, progress=False)
+    assert s2["steps"] == 20 and s2["out_dir"] is None and s2["frames"] == 0
+    _assert_same_state(scene, other)
+
+
+def test_resume_is_bit_identical(tmp_path, reference):
+    full, _ = reference
+    first = _scene()
+    run(first, tmp_path, end_time=0.07, progress=False)          # "killed" after 7 steps
+    t7 = load_run_checkpoint(tmp_path / "checkpoint.npz")[2]
+    # resuming to the checkpoint's own time takes no step and restores the stage timings
+    same = run(_scene(), tmp_path, end_time=0.07, resume=True, progress=False)
+    assert same["steps"] == 7 and same["timings_s"] == t7 and t7["DIFF"] > 0
+    resumed = _scene()
+    summary = run(resumed, tmp_path, resume=True, progress=False)
+    _assert_same_state(full, resumed)
+    assert np.array_equal(resumed.origin, full.origin)
+    assert (summary["resumed_from_step"], summary["steps"], summary["status"]) == (7, 20, "finished")
+    times = [t for t, _ in read_pvd(tmp_path / "frame.pvd")]
+    assert times == pytest.approx([0.0, 0.05, 0.07, 0.1, 0.15, 0.2], abs=1e-12)
+
+
+def test_ctrl_c_mid_step_checkpoints_last_complete_step(tmp_path, reference):
+    full, _ = reference
+    scene = _scene()
+    original = scene._embed
+
+    def interrupt_at_step_9():
+        # diffusion and growth of step 10 have already changed the state here
+        if scene.state.step == 9:
+            raise KeyboardInterrupt
+        original()
+
+    scene._embed = interrupt_at_step_9
+    with pytest.raises(KeyboardInterrupt):
+        run(scene, tmp_path, progress=False)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert (summary["status"], summary["steps"]) == ("interrupted", 9)
+    assert "resume" in summary["message"]
+    state, *_ = load_run_checkpoint(tmp_path / "checkpoint.npz")
+    assert state.step == 9
+    resumed = _scene()
+    run(resumed, tmp_path, resume=True, progress=False)
+    _assert_same_state(full, resumed)
+
+
+def test_ctrl_c_from_callback(tmp_path, reference):
+    full, _ = reference
+
+    def stop(scene):
+        if scene.state.step == 13:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run(_scene(), tmp_path, callback=stop, progress=False)
+    assert load_run_checkpoint(tmp_path / "checkpoint.npz")[0].step == 13
+    resumed = _scene()
+    run(resumed, tmp_path, resume=True, progress=False)
+    _assert_same_state(full, resumed)
+
+
+def test_growth_error_writes_last_good_state(tmp_path, reference):
+    _, part = reference
+    scene = _scene()
+    original = scene._check
+
+    def fail_at_step_12():
+        if scene.state.step == 12:
+            raise GrowthError("step 12 (t = 0.12 s): inverted element(s) [3]")
+        original()
+
+    scene._check = fail_at_step_12
+    with pytest.raises(GrowthError, match="inverted"):
+        run(scene, tmp_path, progress=False)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "failed" and "inverted element(s) [3]" in summary["message"]
+    assert summary["steps"] == 12
+    state, *_ = load_run_checkpoint(tmp_path / "checkpoint.npz")
+    _assert_same_state(part, scene)                     # the scene restored the state after 12 steps
+    assert np.array_equal(state.rest, part.state.rest) and state.step == 12
+    frames = read_pvd(tmp_path / "frame.pvd")
+    assert frames[-1][0] == pytest.approx(0.12, abs=1e-12)
+    assert np.array_equal(meshio.read(frames[-1][1]).points, part.state.world[0])
+
+
+def test_other_error_mid_step_restores_state(tmp_path, reference):
+    _, part = reference
+    scene = _scene()
+    original = scene._embed
+
+    def solver_breaks():
+        if scene.state.step == 12:
+            raise RuntimeError("factorisation failed")
+        original()
+
+    scene._embed = solver_breaks
+    with pytest.raises(RuntimeError, match="factorisation"):
+        run(scene, tmp_path, progress=False)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "failed"
+    assert summary["message"].startswith("step 13: RuntimeError: factorisation failed")
+    assert load_run_checkpoint(tmp_path / "checkpoint.npz")[0].step == 12
+    _assert_same_state(part, scene)          # morphogen/target of the broken step were undone
+
+
+def test_bad_arguments(tmp_path):
+    with pytest.raises(ValueError, match="no checkpoint"):
+        run(_scene(), tmp_path / "empty", resume=True, progress=False)
+    with pytest.raises(ValueError, match="needs out_dir"):
+        run(_scene(), None, resume=True)
+    with pytest.raises(ValueError, match="end_time"):
+        run(_scene(), None, end_time=-1.0)
+    with pytest.raises(ValueError, match="output_interval"):
+        run(_scene(), None, output_interval=0.001)       # shorter than dt = 0.01
+    with pytest.raises(ValueError, match="checkpoint_interval"):
+        run(_scene(), None, checkpoint_interval=2.5)
+    run(_scene(), tmp_path, end_time=0.02, progress=False)
+    with pytest.raises(ValueError, match="belongs to case 'tiny'"):
+        run(_scene(name="other"), tmp_path, resume=True, progress=False)
+    with pytest.raises(ValueError, match="dt: checkpoint 0.01 vs scene 0.02"):
+        run(_scene(dt=0.02), tmp_path, resume=True, progress=False)
+    (tmp_path / "broken").mkdir()
+    (tmp_path / "broken" / "checkpoint.npz").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="corrupt"):
+        run(_scene(), tmp_path / "broken", resume=True, progress=False)
+
+
+def test_end_time_is_rounded_to_whole_steps():
+    # 0.7 / 0.1 = 6.999999999999999 in floating point: truncation would take 6 steps.
+    assert math.floor(0.7 / 0.1) == 6
+    assert runner._steps_for(0.7, 0.1, "end_time", 0) == 7
+    # 0.104 / 0.01 -> 10 steps; the summary reports the end time actually reached
+    summary = run(_scene(), None, end_time=0.104, progress=False)
+    assert summary["steps"] == 10 and summary["end_time"] == pytest.approx(0.1, abs=1e-15)

@@ -1,0 +1,97 @@
+"""Plastic embedding against the multiplicative decomposition, and the world solve.
+
+Oracle for the strip: uniaxial bend growth g (+g back, -g front) wants a
+stress-free cylinder of curvature kappa = bend_curvature(g, t) (the element's
+own quadrature; see skfgrow.growth).  Oracle for the world solve: a cantilever
+strip under a small gravity load settles on the linear static solution.
+"""
+import numpy as np
+import pytest
+
+from skfgrow import mesh as meshes
+from skfgrow.corotation import CorotatedWorld
+from skfgrow.dynamics import solve_static
+from skfgrow.embedding import (EmbeddingSolver, add_growth, initial_target, lumped_masses,
+                               rest_geometry)
+from skfgrow.growth import Species, bend_curvature, growth_frames, plastic_increment
+from skfgrow.scene import Scene, SceneConfig
+from skfgrow.shell.geometry import Shell
+from skfgrow.shell.material import LinearElastic
+
+
+def _circle_curvature(mid):
+    x, z = mid[:, 0], mid[:, 2]
+    A = np.column_stack([x, z, np.ones_like(x)])
+    cx, cz, c = np.linalg.lstsq(A, -(x**2 + z**2), rcond=None)[0]
+    return 1.0 / np.sqrt(cx**2 / 4 + cz**2 / 4 - c)
+
+
+def _roll(method, turns, n_length=20, n_grow=100, n_relax=300):
+    length, width, th = 1.0, 0.1, 0.01
+    p, t = meshes.rectangle(n_length, 2, length, width, pattern="alternate")
+    shell = Shell.from_surface(p, t, th)
+    mat = LinearElastic(1e5, 0.0, density=1.0)
+    rest0 = np.stack([shell.front, shell.back])
+    _, k1 = bend_curvature(1.0, th)
+    g_total = turns * 2 * np.pi / (abs(k1) * length)
+    species = [Species("b", 0.0, growth="PAR", subtype="bend")]
+    absorbed = np.full((len(p), 1), g_total / n_grow)
+    if method == "embed":
+        solver = EmbeddingSolver(t, len(p), mat)
+        rest, v = rest0.copy(), np.zeros_like(rest0)
+        target = initial_target(rest_geometry(rest, t))
+        for k in range(n_grow + n_relax):
+            if k < n_grow:
+                rg = rest_geometry(rest, t)
+                inc = plastic_increment(absorbed, t, species, growth_frames(rg.M, (1.0, 0, 0)))
+                target = add_growth(rg, target, inc)
+            rest, v, _ = solver.step(rest, v, target, 0.01)
+        shape = rest
+    else:
+        world_solver = CorotatedWorld(t, len(p), mat)
+        rg0 = rest_geometry(rest0, t)
+        inc = plastic_increment(absorbed, t, species, growth_frames(rg0.M, (1.0, 0, 0)))
+        world, v = rest0.copy(), np.zeros_like(rest0)
+        plastic = np.zeros_like(inc)
+        for k in range(n_grow + n_relax):
+            if k < n_grow:
+                plastic = plastic + inc
+            world, v = world_solver.step(rest0, world, v, 0.01, plastic=plastic)
+        shape = world
+    kappa = _circle_curvature(0.5 * (shape[0] + shape[1]))
+    return kappa / (abs(k1) * g_total)
+
+
+def test_embedding_rolls_a_full_turn_exactly():
+    # one full turn of the strip, 20 elements along it: within 1 % of the predicted curvature
+    assert abs(_roll("embed", 1.0) - 1) <= 0.01
+
+
+def test_multiplicative_decomposition_drifts_on_large_growth():
+    # the same scene with a fixed rest configuration and a corotated linear world:
+    # fine for a small roll, but one turn (18 degrees per element) is off by > 10 %
+    assert abs(_roll("multiplicative", 0.25) - 1) <= 0.02
+    assert abs(_roll("multiplicative", 1.0) - 1) > 0.10
+
+
+def test_world_solve_under_gravity_settles_on_the_static_solution():
+    length, width, th = 1.0, 0.05, 0.01
+    p, t = meshes.rectangle(20, 2, length, width, pattern="alternate", center=False)
+    shell = Shell.from_surface(p, t, th)
+    mat = LinearElastic(1e6, 0.0, density=1.0)
+    pinned = np.isclose(p[:, 0], 0.0)
+    g = (0.0, 0.0, -1e-4)                       # small load: linear regime
+    scene = Scene(shell, mat, [Species("none", 0.0, absorption=0.0)], pinned=pinned,
+                  config=SceneConfig(dt=0.05, end_time=10.0, gravity=g, damping_alpha=2.0))
+    for _ in range(200):
+        scene.step()
+    lumped = lumped_masses(scene.state.rest, t, 1.0)
+    fixed = np.zeros((2, len(p), 3), bool)
+    fixed[:, pinned] = True
+    ref = solve_static(shell, mat, fixed=fixed, forces=lumped[..., None] * np.asarray(g))
+    tip = np.isclose(p[:, 0], length)
+    w = (scene.state.world - scene.state.rest)[:, tip, 2].mean()
+    w_ref = ref.displacement[:, tip, 2].mean()
+    assert w == pytest.approx(w_ref, rel=1e-3)
+    # the rest configuration is untouched (no growth), the world carries the load
+    assert np.array_equal(scene.state.rest, np.stack([shell.front, shell.back]))
