@@ -93,6 +93,12 @@ def curling_sheet(**overrides) -> Scene:
     global x axis, so PER = n x x = y: the free half rolls up about an axis
     parallel to the pinned edge.  No collisions yet: a roll past 360 degrees
     passes through itself.
+
+    Gain 0.1 (strain per absorbed unit) instead of the thesis's implicit 1:
+    with gain 1 the absorbed 0.34 of morphogen asks for a curvature
+    kappa = (10/3) sqrt(3/5) g / t = 88 1/m, a roll of 44 rad whose radius
+    (1 cm) is smaller than one element (5 cm) -- the run inverts elements near
+    t = 14 s.  Gain 0.1 gives about 270 degrees with < 0.5 rad per element.
     """
     n = int(overrides.pop("n", 20))
     p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
@@ -103,8 +109,9 @@ def curling_sheet(**overrides) -> Scene:
     mat = LinearElastic(overrides.pop("E", 1e5), THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
     a = THESIS_DEFAULTS["absorption"]
     D = overrides.pop("diffusion", 0.0)
-    species = [Species("bend", D, growth="PER", subtype="bend", absorption=a),
-               Species("shrink", D, growth="PER", subtype="stretch", absorption=a, gain=-1.0)]
+    gain = overrides.pop("gain", 0.1)
+    species = [Species("bend", D, growth="PER", subtype="bend", absorption=a, gain=gain),
+               Species("shrink", D, growth="PER", subtype="stretch", absorption=a, gain=-gain)]
     nodes = p[:, 1] > 0.0
     pinned = np.isclose(p[:, 1], -0.5)
     config = _config(overrides, dt=THESIS_DEFAULTS["dt"], end_time=15.0,

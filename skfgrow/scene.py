@@ -66,6 +66,9 @@ class SceneConfig:
         configuration, the thesis's method) or ``"multiplicative"`` (F = Fe Fp:
         the rest configuration stays the template and the world is solved with
         the accumulated plastic strain as eigenstrain; the ablation of thesis 4.6).
+    remesh : optional :class:`skfgrow.remesh.RemeshConfig`; None = no remeshing.
+    remesh_interval : simulated time between remeshes [s] (thesis demos: 0.25;
+        compared as an integer number of steps, never by a float modulo).
     gravity : optional acceleration (3,) [m/s^2].  Only a scene with external
         forces (gravity, or the multiplicative variant) solves the world
         configuration; otherwise the world mirrors the rest configuration.
@@ -83,6 +86,8 @@ class SceneConfig:
     solver: str = "auto"
     embedding: str = "embed"
     gravity: tuple | None = None
+    remesh: object = None
+    remesh_interval: float = 0.25
 
     def __post_init__(self):
         if self.embedding not in ("embed", "multiplicative"):
@@ -187,6 +192,8 @@ class Scene:
         self.origin = shell.front.copy()
         #: keyword arguments of :func:`skfgrow.measures.shape_summary` for this scene
         self.measure_options = {"kind": "sheet"}
+        #: :class:`skfgrow.remesh.RemeshReport` of every remesh call
+        self.remesh_reports = []
         self.timings = {s: 0.0 for s in STAGES}
         self._names = names
         ratio = config.dt / ABSORPTION_REFERENCE_DT
@@ -227,7 +234,7 @@ class Scene:
     def step(self) -> None:
         """Advance one time step (thesis Algorithm 1)."""
         s = self.state
-        good = s.copy()
+        good, good_origin = s.copy(), self.origin
         try:
             self._remesh()
             self._diffuse()
@@ -237,7 +244,14 @@ class Scene:
             self._collide()
             self._check()
         except GrowthError:
-            self.state = good
+            topology_changed = self.state.triangles is not good.triangles and (
+                self.state.triangles.shape != good.triangles.shape
+                or not np.array_equal(self.state.triangles, good.triangles))
+            self.state, self.origin = good, good_origin
+            if topology_changed:
+                self._rebuild_topology()
+            else:
+                self._rg = None
             raise
         s = self.state
         s.step += 1
@@ -246,8 +260,63 @@ class Scene:
     def _timed(self, stage, t0):
         self.timings[stage] += _time.perf_counter() - t0
 
+    @property
+    def remesh_every(self) -> int:
+        """Steps between remeshes (>= 1)."""
+        return max(1, int(round(self.config.remesh_interval / self.config.dt)))
+
     def _remesh(self):
-        """Line 2: no remesher configured -> nothing to do (sizes are met)."""
+        """Line 2: strain-aware remeshing, every ``remesh_every`` steps when configured."""
+        cfg = self.config.remesh
+        s = self.state
+        if cfg is None or s.step % self.remesh_every:
+            return
+        from .remesh import MeshFields, remesh
+        from .embedding import residual_strain
+        from .shell.metric import local_to_covariant
+        t0 = _time.perf_counter()
+        rg = self._rest_geometry()
+        F = rg.geom.frame                                        # (m, 9, 3, 3) rows t1, t2, n
+        Ft = np.swapaxes(F, -1, -2)
+        face_points = {"plastic": Ft @ residual_strain(rg, s.target) @ F}
+        if self.config.embedding == "multiplicative":
+            E = rg.frame[:, None]
+            face_points["accumulated"] = np.swapaxes(E, -1, -2) @ s.plastic @ E
+        vertex = {"rest_front": s.rest[0], "rest_back": s.rest[1],
+                  "world_front": s.world[0], "world_back": s.world[1],
+                  "velocity_front": s.velocity[0], "velocity_back": s.velocity[1],
+                  "world_velocity_front": s.world_velocity[0], "world_velocity_back": s.world_velocity[1],
+                  "morphogen": s.morphogen, "origin": self.origin}
+        flags = {"pinned": s.pinned}
+        flags.update({f"source{k}": mask for k, mask in enumerate(s.sources)})
+        new, report = remesh(MeshFields(s.triangles, vertex, flags, face_points), cfg)
+        self.remesh_reports.append(report)
+        if report.changed:
+            v = new.vertex
+            rest = np.stack([v["rest_front"], v["rest_back"]])
+            try:
+                rg_new = rest_geometry(rest, new.triangles, self.config.formulation)
+            except ValueError as exc:
+                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): remeshing produced {exc}") from None
+            Fn = rg_new.geom.frame
+            eps = Fn @ new.face_points["plastic"] @ np.swapaxes(Fn, -1, -2)
+            target = rg_new.metric + 2.0 * local_to_covariant(eps, rg_new.G, Fn)
+            plastic = np.zeros_like(target)
+            if "accumulated" in new.face_points:
+                E = rg_new.frame[:, None]
+                plastic = E @ new.face_points["accumulated"] @ np.swapaxes(E, -1, -2)
+            sources = np.array([new.flags[f"source{k}"] for k in range(len(s.sources))], bool)
+            self.state = State(rest=rest, world=np.stack([v["world_front"], v["world_back"]]),
+                               velocity=np.stack([v["velocity_front"], v["velocity_back"]]),
+                               world_velocity=np.stack([v["world_velocity_front"], v["world_velocity_back"]]),
+                               morphogen=v["morphogen"].reshape(len(rest[0]), -1),
+                               pinned=new.flags["pinned"],
+                               sources=sources.reshape(len(s.sources), len(rest[0])),
+                               triangles=new.triangles, target=target, plastic=plastic,
+                               time=s.time, step=s.step)
+            self.origin = v["origin"]
+            self._rebuild_topology(rg_new)
+        self._timed("MESH", t0)
 
     def _diffuse(self):
         """Line 3: morphogen diffusion on the current front surface."""

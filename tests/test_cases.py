@@ -1,0 +1,59 @@
+"""The thesis's basic shapes and curling sheet, run from their case scripts.
+
+Assertions are on summary.json as the runner writes it (issue 3, "Basic shapes").
+Qualitative oracles: Gauss's theorema egregium -- centre growth of a flat sheet
+must produce positive Gaussian curvature (a dome), boundary growth negative
+(a saddle); a strip grown along its middle band forms a ridge curved across
+the strip.  The curling sheet must roll at least half a turn.
+"""
+import json
+
+import numpy as np
+import pytest
+
+from skfgrow.cli import load_case
+from skfgrow.runner import run
+
+pytestmark = pytest.mark.slow
+
+
+def _run(case, tmp_path, **overrides):
+    module = load_case(f"cases/{case}.py")
+    scene = module.build(**overrides)
+    out = tmp_path / case
+    run(scene, out, progress=False, checkpoint_interval=0)
+    return json.loads((out / "summary.json").read_text())
+
+
+def test_bulge_grows_a_dome(tmp_path):
+    s = _run("bulge", tmp_path)
+    m = s["measures"]
+    assert s["status"] == "finished"
+    assert m["gaussian_curvature_centre"] > 0
+    assert m["height_ratio"] >= 0.05
+
+
+def test_saddle_has_negative_centre_curvature(tmp_path):
+    s = _run("saddle", tmp_path)
+    assert s["measures"]["gaussian_curvature_centre"] < 0
+
+
+def test_arc_ridge_is_curved_across_the_strip(tmp_path):
+    s = _run("arc_ridge", tmp_path)
+    m = s["measures"]
+    assert abs(m["curvature_across_centre"]) >= 3 * abs(m["curvature_along_centre"])
+
+
+def test_curling_sheet_rolls_half_a_turn(tmp_path):
+    s = _run("curling_sheet", tmp_path)
+    assert s["measures"]["rolled_angle_deg"] >= 180.0
+
+
+@pytest.mark.parametrize("case,key,tol", [("bulge", "height_ratio", 0.02),
+                                          ("curling_sheet", "rolled_angle_deg", 0.03)])
+def test_halving_the_time_step(tmp_path, case, key, tol):
+    # time-step convergence on a 10 x 10 mesh (the same scene at a quarter of the
+    # elements; the test is about the time discretisation)
+    a = _run(case, tmp_path / "a", n=10)["measures"][key]
+    b = _run(case, tmp_path / "b", n=10, dt=0.005)["measures"][key]
+    assert abs(b - a) <= tol * abs(b), (a, b)
