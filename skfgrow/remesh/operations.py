@@ -1,0 +1,770 @@
+"""Mesh modification (thesis 3.8.2): batched splits, flips and collapses.
+
+Operations run in rounds. Each round rebuilds the adjacency
+(:func:`~skfgrow.remesh.topology.build_topology`), evaluates the candidates
+vectorised and applies a maximal independent set of them at once
+(:func:`~skfgrow.remesh.topology.select_independent`: no two splits or flips
+touch a common face, no two collapses a common vertex of their patches).
+
+- split: edges of size > 1, by longest-edge propagation (only edges longest
+  in both their faces, in each face's metric, are bisected), so children keep
+  a bounded shape quality; largest first;
+- flip: the anisotropic Delaunay criterion of the thesis (Bossen-Heckbert),
+  never on boundary edges, only on nearly planar quads, never creating an
+  existing edge, an inverted or (unless it improves the smallest angle) a
+  small face; followed after every split or collapse round, bounded rounds;
+- collapse: edges of size <= 1 - h whose collapse creates no edge of size
+  > 1 - h, no inverted face (rest and world), no face below the area limit or
+  the aspect limit (unless the patch was worse), keeps the surface manifold
+  (link condition), and removes no corner, flagged vertex or boundary vertex
+  except along a boundary edge; endpoint or midpoint variants.
+
+State carried by :class:`WorkMesh` (all plain arrays):
+
+- vertex data ``V (n, K)``: every float vertex field side by side (rest and
+  world positions first); new vertices get the mean of their two parents;
+- vertex flags ``(n, F)``: a vertex with any flag (or a boundary corner) is
+  never removed; a midpoint has a flag iff both parents have it;
+- face sizing ``S (m, 3, 3)`` (tangent tensors from the analysis): split
+  children inherit it, flipped faces get the area-weighted mean, faces
+  changed by a collapse keep their own. Vertex sizing ``T`` is recomputed from
+  it every round (area-weighted, as in the analysis) for splits and
+  collapses, so that the final mesh conforms to the vertex sizing the next
+  analysis gives; flips use a per-vertex copy frozen for the pass;
+- optional conserved face data ``D (m, 9, C)`` (``transfer="conservative"``):
+  split children inherit it exactly (a midpoint split halves a triangle's
+  area), flip and collapse patches receive the patch total of
+  ``area * level mean`` spread uniformly over the new faces;
+- provenance ``vorig``/``forig`` (index in the pass input, -1 when changed)
+  and per-vertex dirty marks, so that candidates are re-evaluated only near
+  changes.
+
+Areas, normals and aspect checks use the rest front positions (material
+space) and, for inversion, flatness and area, the world front positions too.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import RemeshConfig
+from .sizing import edge_sizes, vertex_tensors
+from .topology import build_topology, select_independent
+
+__all__ = ["WorkMesh", "refine", "coarsen", "flip_until_stable", "metric_quality"]
+
+_RF = slice(0, 3)     # rest front columns of V
+_WF = slice(6, 9)     # world front columns of V
+_SQRT3_12 = 12.0 * np.sqrt(3.0)
+#: relative slack of size thresholds: sizes within it of a threshold (often
+#: exactly 1 in exact arithmetic on structured meshes) are decided the same
+#: way for mirror-image edges, whatever their rounding.
+_EPS = 1e-9
+
+
+def _cross_tri(p0, p1, p2):
+    return np.cross(p1 - p0, p2 - p0)
+
+
+def _unit(v):
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
+
+
+def _min_angle(p0, p1, p2):
+    """Smallest interior angle (radians) of triangles ``p* (r, 3)``."""
+    out = np.full(len(p0), np.pi)
+    for a, b, c in ((p0, p1, p2), (p1, p2, p0), (p2, p0, p1)):
+        u, v = _unit(b - a), _unit(c - a)
+        out = np.minimum(out, np.arccos(np.clip(np.sum(u * v, axis=1), -1.0, 1.0)))
+    return out
+
+
+_SYM = ([0, 4, 8, 1, 2, 5])     # xx, yy, zz, xy, xz, yz of a flattened 3x3
+
+
+def quad6(d, T6):
+    """``d^T T d`` for ``d (r, 3)`` and packed symmetric ``T6 (r, 6)`` (see :data:`_SYM`)."""
+    return (T6[:, 0] * d[:, 0] ** 2 + T6[:, 1] * d[:, 1] ** 2 + T6[:, 2] * d[:, 2] ** 2
+            + 2.0 * (T6[:, 3] * d[:, 0] * d[:, 1] + T6[:, 4] * d[:, 0] * d[:, 2]
+                     + T6[:, 5] * d[:, 1] * d[:, 2]))
+
+
+def quad(d, T):
+    """Quadratic forms ``d_r^T T_r d_r`` for ``d (r, 3)``, ``T (r, 3, 3)``."""
+    return np.sum((T @ d[:, :, None])[:, :, 0] * d, axis=1)
+
+
+def metric_quality(p0, p1, p2, T):
+    """Metric-space quality ``12 sqrt(3) A_M / P_M**2`` of triangles.
+
+    ``p* (r, 3)`` rest positions, ``T (r, 3, 3)`` the sizing tensor of each
+    triangle. With edge vectors ``e1 = p1 - p0``, ``e2 = p2 - p0`` and their
+    metric Gram matrix ``G``, ``A_M = sqrt(det G) / 2`` (the metric
+    restricted to the triangle's plane) and the side lengths are
+    ``sqrt(G11)``, ``sqrt(G22)``, ``sqrt(G11 + G22 - 2 G12)``.
+    """
+    e1, e2 = p1 - p0, p2 - p0
+    Te1 = (T @ e1[:, :, None])[:, :, 0]
+    g11 = np.sum(Te1 * e1, axis=1)
+    g12 = np.sum(Te1 * e2, axis=1)
+    g22 = quad(e2, T)
+    area = 0.5 * np.sqrt(np.maximum(g11 * g22 - g12 ** 2, 0.0))
+    per = np.sqrt(np.maximum(g11, 0)) + np.sqrt(np.maximum(g22, 0)) \
+        + np.sqrt(np.maximum(g11 + g22 - 2 * g12, 0))
+    return np.divide(_SQRT3_12 * area, per ** 2, out=np.zeros_like(area), where=per > 0)
+
+
+class WorkMesh:
+    """Mutable state of one remeshing pass (private to the remesher)."""
+
+    def __init__(self, tris, V, flags, S, D=None):
+        """``tris (m, 3)``, packed vertex data ``V (n, K)`` (rest front, rest back, world
+        front, world back first), ``flags (n, F)`` bool, face sizing ``S (m, 3, 3)``,
+        optional conserved face data ``D (m, 9, C)``."""
+        self.tris = np.array(tris, dtype=np.int64)
+        self.V = np.array(V, dtype=float)
+        n, m = len(self.V), len(self.tris)
+        self.flags = np.zeros((n, 0), bool) if flags is None else np.array(flags, dtype=bool)
+        self.S = np.array(S, dtype=float).reshape(m, 3, 3)
+        self.D = None if D is None else np.array(D, dtype=float)
+        self.vorig = np.arange(n)
+        self.forig = np.arange(m)
+        # Vertices whose neighbourhood changed since collapses (column 0) and
+        # flips (column 1) were last evaluated there; candidates elsewhere
+        # keep their verdict and are skipped.
+        self.dirty = np.ones((n, 2), dtype=bool)
+        self.splits = self.flips = self.collapses = self.rounds = 0
+        self.rejected = {}
+        self.topo = None
+        self._geometry()
+        # Flips judge quads with a per-vertex metric frozen for the pass
+        # (new vertices get their parents' mean), as ARCSim does: with the
+        # recomputed metric, which flips themselves perturb, strongly
+        # anisotropic sizing can make an edge flip back and forth.
+        self.Tflip = self.T.copy()
+        self.corner = np.zeros(n, dtype=bool)      # set by mark_corners
+        self.straight = np.zeros(n, dtype=bool)
+
+    # ---------------------------------------------------------------- state
+    @property
+    def n(self):
+        return len(self.V)
+
+    @property
+    def m(self):
+        return len(self.tris)
+
+    @property
+    def rest(self):
+        return self.V[:, _RF]
+
+    @property
+    def world(self):
+        return self.V[:, _WF]
+
+    @property
+    def changed(self):
+        return bool(self.splits or self.flips or self.collapses)
+
+    def _geometry(self):
+        """Rebuild adjacency, face areas/normals and vertex sizing."""
+        t = self.tris
+        self.topo = build_topology(t, self.n)
+        X, W = self.rest, self.world
+        cr = _cross_tri(X[t[:, 0]], X[t[:, 1]], X[t[:, 2]])
+        cw = _cross_tri(W[t[:, 0]], W[t[:, 1]], W[t[:, 2]])
+        self.area = 0.5 * np.linalg.norm(cr, axis=1)
+        self.area_w = 0.5 * np.linalg.norm(cw, axis=1)
+        self.nrm = _unit(cr)
+        self.nrm_w = _unit(cw)
+        vn = np.empty((self.n, 3))
+        idx = t.ravel()
+        for c in range(3):
+            vn[:, c] = np.bincount(idx, weights=np.repeat(cr[:, c], 3), minlength=self.n)
+        self.vnrm = _unit(vn)
+        self.T = vertex_tensors(X, t, self.S, self.area, self.vnrm)
+        self.T6 = self.T.reshape(-1, 9)[:, _SYM]
+        e = self.topo.edges
+        du = X[e[:, 1]] - X[e[:, 0]]
+        self.size = np.sqrt(np.maximum(0.5 * quad6(du, self.T6[e[:, 0]] + self.T6[e[:, 1]]), 0.0))
+
+    def mark_corners(self, angle):
+        """Flag boundary corners (turning angle >= ``angle``) and pinched boundary vertices."""
+        topo, t = self.topo, self.tris
+        h = topo.half[topo.boundary_edge, 0]
+        f, c = h // 3, h % 3
+        a, b = t[f, c], t[f, (c + 1) % 3]
+        out_count = np.bincount(a, minlength=self.n)
+        nxt = np.full(self.n, -1)
+        prv = np.full(self.n, -1)
+        nxt[a] = b
+        prv[b] = a
+        bv = np.flatnonzero(out_count == 1)
+        bv = bv[prv[bv] >= 0]
+        X = self.rest
+        d1 = _unit(X[bv] - X[prv[bv]])
+        d2 = _unit(X[nxt[bv]] - X[bv])
+        turn = np.arccos(np.clip(np.sum(d1 * d2, axis=1), -1.0, 1.0))
+        # inclusive with slack: a polygon turning by exactly ``angle`` (a 36-gon
+        # for 10 degrees) keeps all its corners whatever the rounding
+        self.corner[bv[turn > angle - 1e-9]] = True
+        self.corner[out_count > 1] = True
+        # boundary vertices on straight stretches: merging two of them keeps
+        # the polyline exactly (the midpoint lies on the same line)
+        self.straight = np.zeros(self.n, dtype=bool)
+        self.straight[bv[turn <= 1e-8]] = True
+
+    @property
+    def removable(self):
+        return ~(self.corner | self.flags.any(axis=1))
+
+    # ------------------------------------------------------------- helpers
+    def _dirty_ring(self, col):
+        """Dirty mask of column ``col`` grown by one ring; the column is then cleared."""
+        d = self.dirty[:, col]
+        e = self.topo.edges
+        # (bincount, not d2[e0] |= ..., which keeps only the last of repeated indices)
+        hits = np.bincount(e[:, 0], weights=d[e[:, 1]], minlength=self.n) \
+            + np.bincount(e[:, 1], weights=d[e[:, 0]], minlength=self.n)
+        d2 = d | (hits > 0)
+        self.dirty[:, col] = False
+        return d2
+
+    def _tie_keys(self, edges):
+        """Tie-break key in [-1, 1) for edges ``(k, 2)``: a hash of the distances
+        ``|x - c|`` of the edge midpoint from the centre ``c`` of the rest bounding
+        box along each axis (quantised to 2**-24 of the extent).
+
+        It is invariant under mirrors about the coordinate planes through ``c``
+        (mirror images stay tied, so symmetric meshes stay symmetric) but varies
+        from edge to edge like a random number, so that regular meshes, whose
+        candidates all tie on size, still get many local winners per round (a
+        smooth key such as the distance from the centre would let only a few
+        win: a wavefront).
+        """
+        X = self.rest
+        lo, hi = X.min(axis=0), X.max(axis=0)
+        extent = max(float(np.max(hi - lo)), 1e-300)
+        off = np.abs(0.5 * (X[edges[:, 0]] + X[edges[:, 1]]) - 0.5 * (lo + hi)) / extent
+        q = np.round(off * 2.0 ** 24).astype(np.int64)
+        h = (q[:, 0] * 73856093) ^ (q[:, 1] * 19349663) ^ (q[:, 2] * 83492791)
+        h = (h ^ (h >> 13)) * 1274126177
+        h = (h ^ (h >> 16)) & 0x7FFFFFFF
+        return [h / 2.0 ** 30 - 1.0]
+
+    def _half_vertices(self, h):
+        f, c = h // 3, h % 3
+        t = self.tris
+        return f, t[f, c], t[f, (c + 1) % 3], t[f, (c + 2) % 3]
+
+    def _append_vertices(self, a, b):
+        """Append midpoints of vertex pairs ``(a, b)``; return their indices."""
+        k = len(a)
+        new = np.arange(self.n, self.n + k)
+        self.V = np.concatenate([self.V, 0.5 * (self.V[a] + self.V[b])])
+        self.flags = np.concatenate([self.flags, self.flags[a] & self.flags[b]])
+        self.corner = np.concatenate([self.corner, np.zeros(k, bool)])
+        # a midpoint of a boundary edge between straight vertices is straight
+        self.straight = np.concatenate([self.straight, self.straight[a] & self.straight[b]])
+        self.vorig = np.concatenate([self.vorig, np.full(k, -1)])
+        self.dirty = np.concatenate([self.dirty, np.ones((k, 2), bool)])
+        self.Tflip = np.concatenate([self.Tflip, 0.5 * (self.Tflip[a] + self.Tflip[b])])
+        return new
+
+    def _level_means(self, faces):
+        return self.D[faces].reshape(len(faces), 3, 3, -1).mean(axis=2)   # (r, 3, C)
+
+    def _redistribute(self, old_faces, old_patch, old_area, new_faces, new_patch, new_area, npatch):
+        """Give ``new_faces`` the patch totals of ``area * level mean`` of ``old_faces``."""
+        if self.D is None:
+            return
+        lm = self._level_means(old_faces) * old_area[:, None, None]
+        C = lm.shape[2]
+        tot = np.zeros((npatch, 3, C))
+        np.add.at(tot, old_patch, lm)
+        anew = np.bincount(new_patch, weights=new_area, minlength=npatch)
+        val = tot / anew[:, None, None]
+        self.D[new_faces] = np.repeat(val[new_patch], 3, axis=1)
+
+    # --------------------------------------------------------------- split
+    def _face_longest(self):
+        """Per face: mask ``(m, 3)`` of its longest edges in the face's own metric.
+
+        The face metric is the mean of its three vertex tensors, so within a
+        face the choice is that of longest-edge bisection in a uniform metric
+        (Rivara), whose children keep a bounded shape quality. Near-ties
+        (1e-9 relative) all count as longest.
+        """
+        t, X = self.tris, self.rest
+        Tf = self.T[t].mean(axis=1)
+        L = np.empty((self.m, 3))
+        for c in range(3):
+            d = X[t[:, (c + 1) % 3]] - X[t[:, c]]
+            L[:, c] = quad(d, Tf)
+        return L >= L.max(axis=1, keepdims=True) * (1.0 - 1e-9)
+
+    def split_round(self):
+        """Bisect an independent set of edges, refining every edge of size > 1.
+
+        Longest-edge propagation (LEPP): a face with an edge of size > 1 asks
+        for its longest edge to be split; if that edge is not also the longest
+        of the face across it, that face joins the request, and so on. Only
+        *terminal* edges (longest in all their faces) are split, largest
+        size first, on faces no other split of the round touches.
+        """
+        topo, s = self.topo, self.size
+        te = topo.tri_edges
+        need = np.zeros(self.m, dtype=bool)
+        big = s > 1.0 + _EPS
+        if not big.any():
+            return 0
+        need[np.any(big[te], axis=1)] = True
+        longest = self._face_longest()                      # (m, 3)
+        half = topo.half
+        face_of = np.where(half >= 0, half // 3, -1)         # (k, 2)
+        slot_of = np.where(half >= 0, half % 3, 0)
+        is_long = np.zeros((len(s), 2), dtype=bool)         # edge longest in that side's face
+        for side in (0, 1):
+            has = face_of[:, side] >= 0
+            is_long[has, side] = longest[face_of[has, side], slot_of[has, side]]
+        has_face = face_of >= 0
+        for _ in range(10 * self.m + 1):
+            desired = np.zeros(len(s), dtype=bool)
+            for side in (0, 1):
+                has = has_face[:, side]
+                desired[has] |= need[face_of[has, side]] & is_long[has, side]
+            # a desired edge that is not longest in the face across: refine that face first
+            grow = desired[:, None] & has_face & ~is_long
+            new_need = need.copy()
+            new_need[face_of[grow]] = True
+            if np.array_equal(new_need, need):
+                break
+            need = new_need
+        terminal = desired & np.all(is_long | ~has_face, axis=1)
+        cand = np.flatnonzero(terminal)
+        if len(cand) == 0:
+            return 0
+        half = half[cand]
+        item = np.repeat(np.arange(len(cand)), 2)
+        res = (half // 3).ravel()
+        ok = half.ravel() >= 0
+        sel = select_independent(-s[cand], item[ok], res[ok], self.m, fallback=True,
+                                 secondary=self._tie_keys(topo.edges[cand]))
+        E = cand[sel]
+        half = half[sel]
+        a, b = topo.edges[E, 0], topo.edges[E, 1]
+        mid = self._append_vertices(a, b)
+        new_tris, new_S, new_D, changed = [], [], [], []
+        for side in (0, 1):
+            h = half[:, side]
+            has = h >= 0
+            f, x, y, o = self._half_vertices(h[has])
+            mm = mid[has]
+            new_tris.append(np.c_[mm, y, o])
+            self.tris[f] = np.c_[x, mm, o]
+            new_S.append(self.S[f])
+            if self.D is not None:
+                new_D.append(self.D[f])
+            changed.append(f)
+        m0 = self.m
+        self.tris = np.concatenate([self.tris] + new_tris)
+        self.S = np.concatenate([self.S] + new_S)
+        if self.D is not None:
+            self.D = np.concatenate([self.D] + new_D)
+        changed = np.concatenate(changed)
+        self.forig[changed] = -1
+        self.forig = np.concatenate([self.forig, np.full(self.m - m0, -1)])
+        self.dirty[self.tris[changed].ravel()] = True
+        self.dirty[self.tris[m0:].ravel()] = True
+        self.splits += len(E)
+        self.rounds += 1
+        self._geometry()
+        return len(E)
+
+    # ---------------------------------------------------------------- flip
+    def flip_round(self, config: RemeshConfig):
+        """Flip an independent set of edges violating the anisotropic Delaunay criterion."""
+        topo = self.topo
+        d2 = self._dirty_ring(1)
+        e = topo.edges
+        inner = np.flatnonzero(~topo.boundary_edge & (d2[e[:, 0]] | d2[e[:, 1]]))
+        if len(inner) == 0:
+            return 0
+        h0, h1 = topo.half[inner, 0], topo.half[inner, 1]
+        f0, x, z, w = self._half_vertices(h0)
+        f1, z1, x1, y = self._half_vertices(h1)
+        X, T = self.rest, self.Tflip
+        # Bossen-Heckbert: flip when the metric angles at y and w (opposite
+        # the edge) sum to more than pi, i.e. sin(a_y + a_w) < 0. Each angle
+        # is measured in the plane of its own face with the mean sizing of the
+        # four vertices; sines come from metric Gram determinants, their sign
+        # from the orientation about the mean normal (scale-free form of the
+        # thesis criterion).
+        nq = self.nrm[f0] + self.nrm[f1]
+        Tm = 0.25 * (T[x] + T[z] + T[w] + T[y])
+
+        def angle(u, v):
+            Tu = (Tm @ u[:, :, None])[:, :, 0]
+            guu, guv, gvv = np.sum(Tu * u, axis=1), np.sum(Tu * v, axis=1), quad(v, Tm)
+            nn = np.sqrt(np.maximum(guu * gvv, 1e-300))
+            sgn = np.sign(np.sum(np.cross(u, v) * nq, axis=1))
+            return sgn * np.sqrt(np.maximum(guu * gvv - guv ** 2, 0.0)) / nn, guv / nn
+
+        sa, ca = angle(X[z] - X[y], X[x] - X[y])
+        sb, cb = angle(X[x] - X[w], X[z] - X[w])
+        sine = sa * cb + ca * sb
+        cand = sine < -config.flip_tolerance
+        cand &= (w != y) & ~topo.has_edge(w, y)
+        if not cand.any():
+            return 0
+        idx = np.flatnonzero(cand)
+        f0, f1, x, z, w, y, sine = f0[idx], f1[idx], x[idx], z[idx], w[idx], y[idx], sine[idx]
+        W = self.world
+        ok = np.ones(len(idx), dtype=bool)
+        t = self.tris
+        # Flipping a non-planar quad changes the surface (a ridge becomes a
+        # valley), in rest and in world space: only nearly planar quads flip.
+        cos_max = np.cos(config.flip_max_dihedral)
+        ok &= np.sum(self.nrm[f0] * self.nrm[f1], axis=1) >= cos_max
+        ok &= np.sum(self.nrm_w[f0] * self.nrm_w[f1], axis=1) >= cos_max
+        for P, nrm, area in ((X, self.nrm, self.area), (W, self.nrm_w, self.area_w)):
+            new_faces = ((w, x, y), (y, z, w))
+            cr = [_cross_tri(P[u], P[v], P[q]) for u, v, q in new_faces]
+            for cc in cr:
+                nn = _unit(cc)
+                ok &= np.sum(nn * nrm[f0], axis=1) > config.normal_dot_min
+                ok &= np.sum(nn * nrm[f1], axis=1) > config.normal_dot_min
+            # Small faces: allowed only if the flip raises the smallest angle
+            # (a Euclidean Delaunay flip always does, Lawson); relative slack so
+            # that equal-area flips (parallelograms) do not hinge on rounding.
+            amin_new = np.minimum(*(0.5 * np.linalg.norm(cc, axis=1) for cc in cr))
+            limit = np.minimum(config.area_min, np.minimum(area[f0], area[f1])) * (1.0 - 1e-9)
+            ang_new = np.minimum(*(_min_angle(P[u], P[v], P[q]) for u, v, q in new_faces))
+            ang_old = np.minimum(*(_min_angle(P[t[g, 0]], P[t[g, 1]], P[t[g, 2]]) for g in (f0, f1)))
+            ok &= (amin_new >= limit) | (ang_new > ang_old)
+        s_old = edge_sizes(X, np.c_[x, z], T)
+        s_new = edge_sizes(X, np.c_[w, y], T)
+        ok &= s_new <= np.maximum(1.0, s_old) * (1 + _EPS)
+        if not ok.any():
+            return 0
+        keep = np.flatnonzero(ok)
+        f0, f1, x, z, w, y, sine = (v[keep] for v in (f0, f1, x, z, w, y, sine))
+        item = np.r_[np.arange(len(keep)), np.arange(len(keep))]
+        sel = select_independent(sine, item, np.r_[f0, f1], self.m)
+        # valid flips that lost to a neighbour are retried next round
+        self.dirty[np.r_[x[~sel], z[~sel]], 1] = True
+        if not sel.any():
+            return 0
+        f0, f1, x, z, w, y = (v[sel] for v in (f0, f1, x, z, w, y))
+        k = len(f0)
+        a0, a1_ = self.area[f0], self.area[f1]
+        S_mean = (self.S[f0] * a0[:, None, None] + self.S[f1] * a1_[:, None, None]) \
+            / (a0 + a1_)[:, None, None]
+        old_faces = np.r_[f0, f1]
+        old_area = np.r_[a0, a1_]
+        self.tris[f0] = np.c_[w, x, y]
+        self.tris[f1] = np.c_[y, z, w]
+        self.S[f0] = S_mean
+        self.S[f1] = S_mean
+        if self.D is not None:
+            Xr = self.rest
+            new_area = 0.5 * np.linalg.norm(_cross_tri(*(Xr[self.tris[old_faces, j]] for j in range(3))),
+                                            axis=1)
+            patch = np.r_[np.arange(k), np.arange(k)]
+            # _redistribute reads the old values before writing the same slots.
+            self._redistribute(old_faces, patch, old_area, old_faces, patch, new_area, k)
+        self.forig[old_faces] = -1
+        self.dirty[np.r_[x, y, z, w]] = True   # both columns
+        self.flips += k
+        self.rounds += 1
+        self._geometry()
+        return k
+
+    # ------------------------------------------------------------ collapse
+    def collapse_round(self, config: RemeshConfig):
+        """Collapse an independent set of admissible short edges (shortest first).
+
+        Candidates are edges of size <= 1 - h (collapsing a longer edge would
+        practically always create a new edge longer than that) near vertices
+        whose neighbourhood changed since their last evaluation. Admissible:
+        see :meth:`_evaluate_collapses`. Conflicts: two collapses may not share
+        a vertex of their patches (the faces around the removed vertices).
+        """
+        topo, t = self.topo, self.tris
+        limit = 1.0 - config.hysteresis
+        dirty2 = self._dirty_ring(0)
+        e = topo.edges
+        cand = np.flatnonzero((self.size <= limit * (1 + _EPS)) & (dirty2[e[:, 0]] | dirty2[e[:, 1]]))
+        if len(cand) == 0:
+            return 0
+        rem = self.removable
+        bv, be = topo.boundary_vertex, topo.boundary_edge
+        a, b = e[cand, 0], e[cand, 1]
+        # Directed candidates i -> j (endpoint: i removed, j kept) and, in
+        # midpoint mode, merges of two removable vertices into their midpoint
+        # (interior edges, or boundary edges on a straight stretch, so that
+        # the polyline is kept exactly); a boundary vertex only moves along a
+        # boundary edge.
+        both = np.zeros(len(cand), dtype=bool)
+        if config.collapse == "midpoint":
+            st = self.straight
+            both = rem[a] & rem[b] & ((~bv[a] & ~bv[b]) | (be[cand] & st[a] & st[b]))
+        ci, cj, cedge, cmid = [a[both]], [b[both]], [cand[both]], [np.ones(both.sum(), bool)]
+        for i, j in ((a, b), (b, a)):
+            ok = rem[i] & (~bv[i] | be[cand]) & ~both
+            ci.append(i[ok])
+            cj.append(j[ok])
+            cedge.append(cand[ok])
+            cmid.append(np.zeros(ok.sum(), bool))
+        ci, cj, cedge, cmid = (np.concatenate(v) for v in (ci, cj, cedge, cmid))
+        if len(ci) == 0:
+            return 0
+        valid, quality, owner, faces = self._evaluate_collapses(ci, cj, cedge, cmid, config)
+        if not valid.any():
+            return 0
+        # One candidate per edge: the direction giving the better worst face.
+        vi = np.flatnonzero(valid)
+        order = np.lexsort((vi, -quality[vi], cedge[vi]))
+        vi = vi[order]
+        first = np.r_[True, cedge[vi][1:] != cedge[vi][:-1]]
+        vi = vi[first]
+        pick = np.zeros(len(ci), bool)
+        pick[vi] = True
+        in_pick = pick[owner]
+        pos = np.full(len(ci), -1)
+        pos[vi] = np.arange(len(vi))
+        c_owner = pos[owner[in_pick]]
+        c_faces = faces[in_pick]
+        claim_item = np.repeat(c_owner, 3)
+        claim_res = t[c_faces].ravel()
+        # Shortest first, but only coarsely (size bins of ratio 2**(1/4)),
+        # ordered within a bin by a mirror-invariant hash: a strict order on a
+        # smoothly varying size field would let only its few local minima win
+        # each round. Tied conflicting candidates (mirror images) are
+        # deferred; only the endpoint mode, which cannot preserve symmetry
+        # anyway, breaks ties by index when nothing else can progress.
+        s_vi = np.maximum(self.size[cedge[vi]], 1e-300)
+        prio = np.floor(4.0 * np.log2(s_vi)) + 0.45 * self._tie_keys(topo.edges[cedge[vi]])[0]
+        sel = select_independent(prio, claim_item, claim_res, self.n,
+                                 fallback=config.collapse == "endpoint")
+        if not sel.any():
+            return 0
+        # Valid but beaten candidates are retried next round.
+        lost = vi[~sel]
+        self.dirty[ci[lost], 0] = True
+        self.dirty[cj[lost], 0] = True
+        chosen = vi[sel]
+        self._apply_collapses(ci[chosen], cj[chosen], cmid[chosen], c_owner, c_faces, sel)
+        self.collapses += len(chosen)
+        self.rounds += 1
+        self._geometry()
+        return len(chosen)
+
+    def _patch_faces(self, ci, cj, cmid):
+        """Faces changed or removed by each candidate: ``(owner, face)`` grouped by owner."""
+        topo = self.topo
+        oi, fi = topo.star(ci)
+        if not cmid.any():
+            return oi, fi
+        mids = np.flatnonzero(cmid)
+        oj, fj = topo.star(cj[mids])
+        oj = mids[oj]
+        t = self.tris[fj]
+        not_shared = ~np.any(t == ci[oj][:, None], axis=1)
+        owner = np.r_[oi, oj[not_shared]]
+        face = np.r_[fi, fj[not_shared]]
+        order = np.argsort(owner, kind="stable")
+        return owner[order], face[order]
+
+    def _evaluate_collapses(self, ci, cj, cedge, cmid, config):
+        """Admissibility of collapse candidates, cheapest tests first.
+
+        Returns ``(valid (c,), worst new-face quality (c,), owner (r,), face (r,))``
+        where ``(owner, face)`` lists the patch faces of the valid candidates.
+        Rejection counts per test accumulate in ``self.rejected``.
+        """
+        topo, t = self.topo, self.tris
+        X, W, T = self.rest, self.world, self.T
+        c = len(ci)
+        quality = np.full(c, np.inf)
+        deg, bvx = topo.degree, topo.boundary_vertex
+        # -- topology: the vertices opposite the edge lose an edge, a
+        # tetrahedron-like pair must not fold, a merged vertex needs valence.
+        h = topo.half[cedge]
+        opp = np.full((c, 2), -1)
+        bad = np.zeros(c, dtype=bool)
+        for side in (0, 1):
+            hs = h[:, side]
+            has = hs >= 0
+            opp[has, side] = t[hs[has] // 3, (hs[has] % 3 + 2) % 3]
+            ov = np.maximum(opp[:, side], 0)
+            bad |= has & (deg[ov] < np.where(bvx[ov], 3, 4))
+        bad |= ~bvx[ci] & ~bvx[cj] & (deg[ci] == 3) & (deg[cj] == 3)
+        bad |= cmid & (deg[ci] + deg[cj] - 4 < 3)
+        self._count("valence", bad)
+        idx = np.flatnonzero(~bad)
+        # Target state: j for endpoint collapses, the midpoint for merges.
+        Xt = np.where(cmid[:, None], 0.5 * (X[ci] + X[cj]), X[cj])
+        Wt = np.where(cmid[:, None], 0.5 * (W[ci] + W[cj]), W[cj])
+        Tt = np.where(cmid[:, None, None], 0.5 * (T[ci] + T[cj]), T[cj])
+
+        def rows(idx):
+            o, f = self._patch_faces(ci[idx], cj[idx], cmid[idx])
+            o = idx[o]
+            tf = t[f]
+            i, j = ci[o], cj[o]
+            removed = np.any(tf == i[:, None], axis=1) & np.any(tf == j[:, None], axis=1)
+            keep = ~removed
+            o, f, tk = o[keep], f[keep], tf[keep]
+            moved = (tk == ci[o][:, None]) | (cmid[o][:, None] & (tk == cj[o][:, None]))
+            return o, f, tk, moved
+
+        # -- new edges from the target to the rim (the neighbours of i, and
+        # of j for merges): size limit with hysteresis, and the link condition
+        # (a rim vertex adjacent to both ends must be opposite the edge,
+        # otherwise the collapse pinches the surface).
+        T6 = self.T6
+        Tt6 = np.where(cmid[:, None], 0.5 * (T6[ci] + T6[cj]), T6[cj])
+        ro, rv = topo.ring(ci[idx])
+        ro = idx[ro]
+        if cmid[idx].any():
+            mids = idx[cmid[idx]]
+            ro2, rv2 = topo.ring(cj[mids])
+            ro, rv = np.r_[ro, mids[ro2]], np.r_[rv, rv2]
+        keep = (rv != ci[ro]) & (rv != cj[ro])
+        ro, rv = ro[keep], rv[keep]
+        s_new = np.sqrt(np.maximum(0.5 * quad6(X[rv] - Xt[ro], Tt6[ro] + T6[rv]), 0.0))
+        fail = s_new > (1.0 - config.hysteresis) * (1 + _EPS)
+        self._count("size", fail, ro, c)
+        bad[ro[fail]] = True
+        rest_rows = ~bad[ro]
+        ro, rv = ro[rest_rows], rv[rest_rows]
+        is_opp = (rv == opp[ro, 0]) | (rv == opp[ro, 1])
+        link_bad = ~is_opp & topo.has_edge(rv, ci[ro]) & topo.has_edge(rv, cj[ro])
+        self._count("link", link_bad, ro, c)
+        bad[ro[link_bad]] = True
+        o, f, tk, moved = rows(np.flatnonzero(~bad))
+        # -- geometry of the new faces in rest and world space: no inversion,
+        # no face below the area limit (unless it was smaller before).
+        for name, P, Pt, nrm, area in (("rest", X, Xt, self.nrm, self.area),
+                                       ("world", W, Wt, self.nrm_w, self.area_w)):
+            q = np.where(moved[:, :, None], Pt[o][:, None, :], P[tk])
+            cr = _cross_tri(q[:, 0], q[:, 1], q[:, 2])
+            ar = 0.5 * np.linalg.norm(cr, axis=1)
+            fail = np.sum(_unit(cr) * nrm[f], axis=1) <= config.normal_dot_min
+            # relative slack so that mirror-image candidates are judged alike
+            fail |= ar < np.minimum(config.area_min, area[f]) * (1.0 - 1e-9)
+            self._count(name + "_geometry", fail, o, c)
+            bad[o[fail]] = True
+        # -- metric quality of the new faces, unless the patch was worse before.
+        keep_rows = ~bad[o]
+        o, f, tk, moved = o[keep_rows], f[keep_rows], tk[keep_rows], moved[keep_rows]
+        q = np.where(moved[:, :, None], Xt[o][:, None, :], X[tk])
+        Tq = (T[tk].sum(axis=1) + Tt[o] - T[tk[moved]]) / 3.0
+        np.minimum.at(quality, o, metric_quality(q[:, 0], q[:, 1], q[:, 2], Tq))
+        idx = np.flatnonzero(~bad)
+        oa, fa = self._patch_faces(ci[idx], cj[idx], cmid[idx])
+        oa = idx[oa]
+        tfa = t[fa]
+        old_q = metric_quality(X[tfa[:, 0]], X[tfa[:, 1]], X[tfa[:, 2]], T[tfa].mean(axis=1))
+        worst_old = np.full(c, np.inf)
+        np.minimum.at(worst_old, oa, old_q)
+        fail = ~bad & (quality < config.aspect_min) & (quality < worst_old - 1e-9)
+        self._count("quality", fail)
+        bad |= fail
+        valid_rows = ~bad[oa]
+        return ~bad, quality, oa[valid_rows], fa[valid_rows]
+
+    def _count(self, name, fail, owner=None, c=None):
+        """Accumulate the number of candidates a test rejected (diagnostics)."""
+        if owner is None:
+            k = int(np.count_nonzero(fail))
+        else:
+            k = int(np.count_nonzero(np.bincount(owner[fail], minlength=c)))
+        self.rejected[name] = self.rejected.get(name, 0) + k
+
+    def _apply_collapses(self, i, j, mid, c_owner, c_faces, sel):
+        """Apply chosen collapses; ``(c_owner, c_faces)`` their patches, ``sel`` the chosen mask."""
+        t = self.tris
+        n0 = self.n
+        vmap = np.arange(n0)
+        vmap[i[~mid]] = j[~mid]
+        if mid.any():
+            newv = self._append_vertices(i[mid], j[mid])
+            vmap = np.r_[vmap, newv]
+            vmap[i[mid]] = newv
+            vmap[j[mid]] = newv
+        # Patch faces of the chosen collapses.
+        sel_idx = np.flatnonzero(sel)
+        pos = np.full(len(sel), -1)
+        pos[sel_idx] = np.arange(len(sel_idx))
+        in_sel = sel[c_owner]
+        patch = pos[c_owner[in_sel]]
+        pfaces = c_faces[in_sel]
+        old_area = self.area[pfaces]
+        t_new = vmap[t]
+        degenerate = (t_new[:, 0] == t_new[:, 1]) | (t_new[:, 1] == t_new[:, 2]) | \
+            (t_new[:, 2] == t_new[:, 0])
+        alive = ~degenerate[pfaces]
+        Xn = self.V[:, _RF]
+        q = Xn[t_new[pfaces[alive]]]
+        new_area = 0.5 * np.linalg.norm(_cross_tri(q[:, 0], q[:, 1], q[:, 2]), axis=1)
+        self.tris = t_new
+        self._redistribute(pfaces, patch, old_area, pfaces[alive], patch[alive], new_area,
+                           len(sel_idx))
+        self.forig[pfaces] = -1
+        self.dirty[t_new[pfaces[alive]].ravel()] = True
+        keepf = ~degenerate
+        self.tris = self.tris[keepf]
+        self.S = self.S[keepf]
+        self.forig = self.forig[keepf]
+        if self.D is not None:
+            self.D = self.D[keepf]
+        # drop exactly the collapsed vertices (unreferenced input vertices stay)
+        used = np.ones(self.n, dtype=bool)
+        used[i] = False
+        used[j[mid]] = False
+        newidx = np.cumsum(used) - 1
+        self.tris = newidx[self.tris]
+        self.V = self.V[used]
+        self.flags = self.flags[used]
+        self.corner = self.corner[used]
+        self.straight = self.straight[used]
+        self.vorig = self.vorig[used]
+        self.dirty = self.dirty[used]
+        self.Tflip = self.Tflip[used]
+
+
+def flip_until_stable(work: WorkMesh, config: RemeshConfig):
+    """Flip rounds until none fires or ``max_flip_rounds``; returns the count."""
+    total = 0
+    if not config.flip:
+        return 0
+    for _ in range(config.max_flip_rounds):
+        k = work.flip_round(config)
+        total += k
+        if k == 0:
+            break
+    return total
+
+
+def refine(work: WorkMesh, config: RemeshConfig):
+    """Split rounds (each followed by flips) until no edge has size > 1."""
+    flip_until_stable(work, config)
+    if not config.split:
+        return
+    for _ in range(config.max_rounds):
+        if work.split_round() == 0:
+            break
+        flip_until_stable(work, config)
+
+
+def coarsen(work: WorkMesh, config: RemeshConfig):
+    """Collapse rounds (each followed by flips) until nothing collapses."""
+    if config.collapse == "none":
+        return
+    for _ in range(config.max_rounds):
+        if work.collapse_round(config) == 0:
+            break
+        flip_until_stable(work, config)

@@ -1,0 +1,130 @@
+"""The remesh driver: analysis, operations, transfer (thesis Algorithm 2).
+
+One *pass* is: analyse the current mesh (:func:`~skfgrow.remesh.sizing.analyse`),
+refine (split rounds, each followed by flips) then coarsen (collapse rounds,
+each followed by flips), then transfer the face fields. Passes repeat on
+their own output until one changes nothing (``max_passes`` bounds them), so
+that the returned mesh is a fixed point of analysis + operations and a second
+call with the same state changes nothing.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+
+import numpy as np
+
+from .config import REQUIRED_VERTEX_FIELDS, MeshFields, RemeshConfig, RemeshReport
+from .operations import WorkMesh, coarsen, refine
+from .sizing import face_tensors
+from .transfer import (idw_transfer, integration_points, pack_face_points,
+                       unpack_face_points)
+
+__all__ = ["remesh", "remesh_pass"]
+
+
+def _pack_vertex(fields: MeshFields):
+    names = list(REQUIRED_VERTEX_FIELDS) + [k for k in fields.vertex if k not in REQUIRED_VERTEX_FIELDS]
+    n = fields.n_vertices
+    cols, layout, offset = [], [], 0
+    for name in names:
+        arr = np.asarray(fields.vertex[name], dtype=float)
+        flat = arr.reshape(n, -1)
+        layout.append((name, arr.shape[1:], offset, offset + flat.shape[1]))
+        offset += flat.shape[1]
+        cols.append(flat)
+    flag_names = list(fields.flags)
+    flags = np.stack([np.asarray(fields.flags[k], bool) for k in flag_names], axis=1) \
+        if flag_names else np.zeros((n, 0), bool)
+    return np.concatenate(cols, axis=1), layout, flags, flag_names
+
+
+def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, previous=None):
+    """One analysis + operations + transfer pass; returns ``(new_fields, work)``.
+
+    ``new_fields`` is None when the pass changed nothing. ``previous`` is the
+    :class:`WorkMesh` of the pass that produced ``fields``: then flips and
+    collapses are only re-evaluated near vertices whose faces that pass
+    changed or whose sizing the new analysis changed (elsewhere the verdicts
+    of the previous pass stand).
+    """
+    t0 = time.perf_counter()
+    fields.validate()
+    S, _, _ = face_tensors(fields, config)
+    V, vlayout, flags, flag_names = _pack_vertex(fields)
+    D = layout = None
+    if config.transfer == "conservative" and fields.face_points:
+        D, layout = pack_face_points(fields.face_points, fields.n_faces)
+    # the work mesh computes the rest of the analysis: vertex sizing, edge sizes
+    work = WorkMesh(fields.triangles, V, flags, S, D)
+    work.mark_corners(config.corner_angle)
+    t1 = time.perf_counter()
+    if previous is not None:
+        changed = np.zeros(work.n, dtype=bool)
+        changed[previous.tris[previous.forig < 0].ravel()] = True
+        changed |= previous.vorig < 0
+        scale = np.abs(previous.T).max()
+        # relative test per vertex, far above rounding so mirror images agree
+        norm = np.abs(previous.T).max(axis=(1, 2))
+        changed |= np.abs(work.T - previous.T).max(axis=(1, 2)) > 1e-9 * norm + 1e-15 * scale
+        work.dirty[:] = changed[:, None]
+    refine(work, config)
+    coarsen(work, config)
+    t2 = time.perf_counter()
+    report.analysis_time += t1 - t0
+    report.operations_time += t2 - t1
+    report.passes += 1
+    report.splits += work.splits
+    report.flips += work.flips
+    report.collapses += work.collapses
+    report.rounds += work.rounds
+    for key, count in work.rejected.items():
+        report.rejected[key] = report.rejected.get(key, 0) + count
+    if not work.changed:
+        return None, work
+    n = work.n
+    vertex = {name: np.ascontiguousarray(work.V[:, a:b]).reshape((n,) + tuple(shape))
+              for name, shape, a, b in vlayout}
+    flag_dict = {name: work.flags[:, k].copy() for k, name in enumerate(flag_names)}
+    tris = work.tris.copy()
+    if D is not None:
+        face_points = unpack_face_points(work.D, layout)
+    elif fields.face_points:
+        old = integration_points(fields.vertex["rest_front"], fields.vertex["rest_back"],
+                                 fields.triangles)
+        new = integration_points(vertex["rest_front"], vertex["rest_back"], tris)
+        face_points = idw_transfer(old, fields.face_points, new, work.forig, config.idw_neighbours)
+    else:
+        face_points = {}
+    report.transfer_time += time.perf_counter() - t2
+    return MeshFields(tris, vertex, flag_dict, face_points), work
+
+
+def remesh(fields: MeshFields, config: RemeshConfig):
+    """Adaptive remeshing of thesis 3.8; returns ``(new_fields, report)``.
+
+    The input is never modified; the output is a new :class:`MeshFields`
+    (a deep copy when nothing changed). ``report.vertex_origin`` and
+    ``report.face_origin`` map output entities to unchanged input ones.
+    """
+    fields.validate()
+    report = RemeshReport()
+    current = fields
+    vorig = np.arange(fields.n_vertices)
+    forig = np.arange(fields.n_faces)
+    work = None
+    for _ in range(config.max_passes):
+        new, work = remesh_pass(current, config, report, work)
+        if new is None:
+            break
+        report.changed = True
+        vorig = np.where(work.vorig >= 0, vorig[np.maximum(work.vorig, 0)], -1)
+        forig = np.where(work.forig >= 0, forig[np.maximum(work.forig, 0)], -1)
+        current = new
+    if current is fields:
+        current = copy.deepcopy(fields)
+        current.triangles = np.array(current.triangles)
+    report.vertex_origin = vorig
+    report.face_origin = forig
+    return current, report
