@@ -111,6 +111,49 @@ def plastic_forces(rg: RestGeometry, target, material: LinearElastic, formulatio
     return element_forces(rg.geom, material, eps, formulation)
 
 
+def geometric_stiffness(rg: RestGeometry, target, material: LinearElastic, formulation="ans",
+                        *, tension_only: bool = True) -> np.ndarray:
+    """Initial-stress (geometric) stiffness (m, 18, 18) of the residual stress field.
+
+    K_AB = sum_q (grad phi_A . sigma_q grad phi_B) dV_q I_3 with the elastic stress
+    sigma = -C e of the residual strain e.  For thin sheets the tension that
+    growth leaves in a sheet makes its bending and tilting modes far stiffer
+    than the material stiffness alone says; an implicit step that leaves this
+    out treats that stiffness explicitly and blows up (director tilt, then
+    inverted wedges) once h^2 K_geo / M is large.  Only the tensile part of
+    the stress is kept (``tension_only``) so the system stays positive
+    definite; compression is what drives buckling and stays explicit.  The
+    geometric stiffness changes the iteration, not the fixed point.
+    """
+    f = get_formulation(formulation)
+    rule = f.rule
+    eps = tensor_to_voigt(residual_strain(rg, target))
+    C = material.voigt_shell() if f.constitutive == "shell" else material.voigt_3d()
+    sig_v = -np.einsum("rs,eqs->eqr", C, eps)
+    sig = np.empty(sig_v.shape[:-1] + (3, 3))
+    sig[..., 0, 0], sig[..., 1, 1], sig[..., 2, 2] = sig_v[..., 0], sig_v[..., 1], sig_v[..., 2]
+    sig[..., 0, 1] = sig[..., 1, 0] = sig_v[..., 3]
+    sig[..., 1, 2] = sig[..., 2, 1] = sig_v[..., 4]
+    sig[..., 0, 2] = sig[..., 2, 0] = sig_v[..., 5]
+    if tension_only:
+        w, V = np.linalg.eigh(sig)
+        sig = (V * np.maximum(w, 0.0)[..., None, :]) @ np.swapaxes(V, -1, -2)
+    # shape-function gradients of the 6 mid/director unknowns in the lamina frames
+    from .shell.quadrature import SHAPE_DERIVATIVES
+    psi = np.zeros((rule.zeta.size, 6, 3))
+    psi[:, :3, :2] = SHAPE_DERIVATIVES
+    psi[:, 3:, :2] = 0.5 * rule.zeta[:, None, None] * SHAPE_DERIVATIVES
+    psi[:, 3:, 2] = 0.5 * rule.N
+    T = np.matmul(rg.geom.frame, np.linalg.inv(rg.G))          # T_lk = t_l . G^k
+    grad = np.einsum("qak,eqlk->eqal", psi, T)                  # (m, 9, 6, 3) local gradients
+    k = np.einsum("eqal,eqlj,eqbj,eq->eab", grad, sig, grad, rg.geom.dV)
+    m = k.shape[0]
+    K = np.zeros((m, 6, 3, 6, 3))
+    for c in range(3):
+        K[:, :, c, :, c] = k
+    return K.reshape(m, 18, 18)
+
+
 def lumped_masses(rest, triangles, density: float, rule: str = "gauss") -> np.ndarray:
     """(2, n) front/back lumped masses of the rest configuration [kg]."""
     shares = nodal_volume_shares(rest[0], rest[1], triangles, rule)
@@ -131,10 +174,13 @@ class EmbeddingSolver:
     material, formulation : element definition.
     alpha, beta : Rayleigh damping C = alpha M + beta K (thesis code: 1.0, 0.05).
     solver : backend for :class:`skfgrow.solvers.LinearSolver`.
+    geometric : add the tensile geometric stiffness of the residual stress to
+        the step matrix (:func:`geometric_stiffness`; needed for thin sheets).
     """
 
     def __init__(self, triangles, n_nodes, material: LinearElastic, formulation="ans", *,
-                 alpha=1.0, beta=0.05, solver="auto"):
+                 alpha=1.0, beta=0.05, solver="auto", geometric: bool = True):
+        self.geometric = bool(geometric)
         self.triangles = np.asarray(triangles)
         self.n_nodes = int(n_nodes)
         self.material = material
@@ -155,7 +201,10 @@ class EmbeddingSolver:
         f = self.formulation
         t0 = perf_counter()
         rg = rest_geometry(rest, self.triangles, f) if rg is None else rg
-        K = self.pattern.assemble(element_stiffness(rg.geom, self.material, f))
+        Ke = element_stiffness(rg.geom, self.material, f)
+        if self.geometric:
+            Ke = Ke + geometric_stiffness(rg, target, self.material, f)
+        K = self.pattern.assemble(Ke)
         fp = self.pattern.assemble_vector(plastic_forces(rg, target, self.material, f))
         Mm = mass_matrix(lumped_masses(rest, self.triangles, self.material.density, f.quadrature))
         v0 = front_back_to_mid_dir(velocity).reshape(-1)
