@@ -20,9 +20,9 @@ from time import perf_counter
 
 import numpy as np
 
-from .dynamics import _solve_constrained, mass_matrix
+from .dynamics import implicit_velocity, mass_matrix, pinned_mask
 from .embedding import lumped_masses, rest_geometry
-from .shell.geometry import element_dofs, front_back_to_mid_dir
+from .shell.geometry import element_dofs, forces_to_mid_dir, front_back_to_mid_dir
 from .shell.kernels import element_forces, element_stiffness, get_formulation, tensor_to_voigt
 from .shell.material import LinearElastic
 from .shell.metric import point_rotations
@@ -121,17 +121,11 @@ class CorotatedWorld:
         K = self.pattern.assemble(Ke)
         f = self.pattern.assemble_vector(f_glob)
         if f_ext is not None:
-            from .shell.geometry import forces_to_mid_dir
             f = f + forces_to_mid_dir(f_ext).reshape(-1)
-        M = self.mass
         v0 = front_back_to_mid_dir(velocity).reshape(-1)
-        A = (1.0 + h * self.alpha) * M + (h * self.beta + h * h) * K
-        b = M @ v0 + h * f
-        fixed = np.zeros((2, n, 3), bool)
-        if pinned is not None:
-            fixed[:, np.asarray(pinned, bool)] = True
         t1 = perf_counter()
-        v1 = _solve_constrained(A, b, fixed, np.zeros((2, n, 3)), self.linear)
+        v1 = implicit_velocity(self.mass, K, v0, f, h, self.alpha, self.beta, pinned_mask(pinned, n),
+                               self.linear)
         if timings is not None:
             timings["MTXF"] = timings.get("MTXF", 0.0) + t1 - t0
             timings["SOLV"] = timings.get("SOLV", 0.0) + perf_counter() - t1

@@ -176,6 +176,26 @@ def _solve_constrained(A, b_md, fixed, prescribed, solver):
     return _y_to_fb(y, mixed).reshape(2, n, 3)
 
 
+def pinned_mask(pinned, n: int) -> np.ndarray:
+    """(2, n, 3) fixed mask of vertices whose front and back nodes are pinned."""
+    fixed = np.zeros((2, n, 3), bool)
+    if pinned is not None:
+        fixed[:, np.asarray(pinned, bool)] = True
+    return fixed
+
+
+def implicit_velocity(M, K, v0, f, h, alpha, beta, fixed, solver):
+    """New velocity (2, n, 3) of one backward-Euler step (thesis eq. 3.10).
+
+    ``(M + h (alpha M + beta K) + h^2 K) v1 = M v0 + h f`` in mid/director
+    unknowns; ``v0`` and ``f`` are flat mid/director vectors, ``fixed`` a
+    (2, n, 3) front/back mask of zero velocities.
+    """
+    A = (1.0 + h * alpha) * M + (h * beta + h * h) * K
+    b = M @ v0 + h * f
+    return _solve_constrained(A, b, fixed, np.zeros(fixed.shape), solver)
+
+
 def solve_static(shell: Shell, material: LinearElastic, *, formulation="ans", fixed, forces,
                  prescribed=None, solver="auto") -> StaticResult:
     """Linear static solve K u = f of a solid-shell sheet.
@@ -246,9 +266,7 @@ class BackwardEuler:
         u0 = front_back_to_mid_dir(self.displacement).reshape(-1)
         v0 = front_back_to_mid_dir(self.velocity).reshape(-1)
         f = np.zeros(6 * n) if f_ext is None else forces_to_mid_dir(_check_nodal("f_ext", f_ext, n)).reshape(-1)
-        A = (1.0 + h * self.alpha) * M + (h * self.beta + h * h) * K
-        b = M @ v0 + h * (f - K @ u0)
-        v1 = _solve_constrained(A, b, self.fixed, np.zeros((2, n, 3)), self.solver)
+        v1 = implicit_velocity(M, K, v0, f - K @ u0, h, self.alpha, self.beta, self.fixed, self.solver)
         if not np.all(np.isfinite(v1)):
             raise FloatingPointError("backward Euler produced non-finite velocities")
         self.velocity = v1

@@ -26,7 +26,7 @@ from time import perf_counter
 
 import numpy as np
 
-from .dynamics import mass_matrix, _solve_constrained
+from .dynamics import implicit_velocity, mass_matrix, pinned_mask
 from .shell.geometry import element_dofs, forces_to_mid_dir, front_back_to_mid_dir, nodal_volume_shares
 from .shell.kernels import (element_forces, element_stiffness, get_formulation, strain_displacement,
                             tensor_to_voigt)
@@ -208,13 +208,9 @@ class EmbeddingSolver:
         fp = self.pattern.assemble_vector(plastic_forces(rg, target, self.material, f))
         Mm = mass_matrix(lumped_masses(rest, self.triangles, self.material.density, f.quadrature))
         v0 = front_back_to_mid_dir(velocity).reshape(-1)
-        A = (1.0 + h * self.alpha) * Mm + (h * self.beta + h * h) * K
-        b = Mm @ v0 + h * fp
-        fixed = np.zeros((2, n, 3), bool)
-        if pinned is not None:
-            fixed[:, np.asarray(pinned, bool)] = True
         t1 = perf_counter()
-        v1 = _solve_constrained(A, b, fixed, np.zeros((2, n, 3)), self.linear)
+        v1 = implicit_velocity(Mm, K, v0, fp, h, self.alpha, self.beta, pinned_mask(pinned, n),
+                               self.linear)
         if timings is not None:
             timings["MTXF"] = timings.get("MTXF", 0.0) + t1 - t0
             timings["SOLV"] = timings.get("SOLV", 0.0) + perf_counter() - t1

@@ -150,12 +150,16 @@ def rectangle(nx, ny, lx=1.0, ly=1.0, pattern="right", center=True):
     return points, _grid_triangles(nx, ny, pattern)
 
 
-def _tangent_frames(normals):
+def tangent_frames(normals):
     """Two unit tangents ``(t1, t2)`` per unit normal, each ``(n, 3)``.
+
+    A zero normal (an unreferenced vertex) gets the xy plane.
 
     For a normal exactly ``+-z`` this gives ``t1 = x`` and ``t2 = +-y`` so
     flat meshes stay exactly flat.
     """
+    normals = np.array(normals, dtype=float)
+    normals[np.linalg.norm(normals, axis=1) == 0] = (0.0, 0.0, 1.0)
     helper = np.zeros_like(normals)
     use_x = np.abs(normals[:, 0]) < 0.9
     helper[use_x, 0] = 1.0
@@ -209,7 +213,7 @@ def perturb(points, triangles, amount, seed=0, keep_boundary=True):
     normals = vertex_normals(points, triangles)
     lonely = np.linalg.norm(normals, axis=1) == 0.0
     normals[lonely] = (0.0, 0.0, 1.0)           # unreferenced: any plane
-    t1, t2 = _tangent_frames(normals)
+    t1, t2 = tangent_frames(normals)
     offset = (radius * np.cos(phi))[:, None] * t1 + (radius * np.sin(phi))[:, None] * t2
     if keep_boundary:
         offset[boundary_vertices(triangles, n)] = 0.0

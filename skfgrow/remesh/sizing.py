@@ -35,6 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..mesh import tangent_frames as _mesh_tangent_frames
+
 from .. import mesh as _mesh
 from .config import MeshFields, RemeshConfig
 
@@ -67,21 +69,9 @@ class Sizing:
 
 
 def tangent_frames(normals):
-    """Orthonormal tangent bases ``(n, 3, 2)`` for unit normals ``(n, 3)``.
-
-    A zero normal (unreferenced vertex) gets the xy plane.
-    """
-    nrm = np.array(normals, dtype=float)
-    zero = np.linalg.norm(nrm, axis=1) == 0
-    nrm[zero] = (0.0, 0.0, 1.0)
-    helper = np.zeros_like(nrm)
-    use_x = np.abs(nrm[:, 0]) < 0.9
-    helper[use_x, 0] = 1.0
-    helper[~use_x, 1] = 1.0
-    t1 = helper - np.sum(helper * nrm, axis=1)[:, None] * nrm
-    t1 /= np.linalg.norm(t1, axis=1)[:, None]
-    t2 = np.cross(nrm, t1)
-    return np.stack([t1, t2], axis=2)
+    """Orthonormal tangent bases ``(n, 3, 2)`` for unit normals ``(n, 3)``
+    (the two tangents of :func:`skfgrow.mesh.tangent_frames` as columns)."""
+    return np.stack(_mesh_tangent_frames(normals), axis=2)
 
 
 def face_frames(points, triangles):
