@@ -24,7 +24,8 @@ Backends (``LinearSolver(method=...)``):
   SuiteSparse 5.12). Symbolic analysis reused; pivots checked.
 - "pardiso": pypardiso (MKL, ~0.9 GB), optional. Symbolic analysis reused;
   failures reported by PARDISO's error codes (no pivot access).
-- "splu": SuperLU, symmetric mode; pivots checked; always available.
+- "splu": SuperLU, symmetric mode; ordering reused; pivots checked; always
+  available.
 - "spsolve": plain scipy LU with partial pivoting; always available, no
   reuse, detects only exact singularity and non-finite solutions (it
   accepts indefinite matrices).
@@ -52,8 +53,10 @@ __all__ = [
 
 _I32_MAX = np.iinfo(np.int32).max
 
-#: Backends tried by ``method="auto"``, fastest first. Order measured in
-#: benchmarks/solvers.py (docs/benchmarks_solvers.md); spsolve always works.
+#: Backends tried by ``method="auto"``, fastest first by the per-step cost
+#: (refactorisation with a reused analysis + one solve) at 60k-150k dofs,
+#: measured by benchmarks/solvers.py (docs/benchmarks_solvers.md).
+#: splu and spsolve (scipy) always work.
 PREFERENCE = ("pardiso", "cholmod", "splu", "spsolve")
 
 
@@ -236,9 +239,10 @@ class SparsePattern:
     def assemble(self, Ke) -> sp.csr_matrix:
         """Assemble element matrices ``Ke`` (m, k, k) into a CSR matrix (n_dofs, n_dofs).
 
-        ``np.add.at`` with the precomputed scatter map was measured faster than
-        ``np.bincount`` (which converts the map to intp each call) and than a
-        precomputed summation matrix (twice the memory), see the benchmark.
+        ``np.add.at`` on the int32 scatter map runs as fast as ``np.bincount``
+        (about 1.1 µs per 18-dof element), which would need an intp copy of
+        the map (twice the memory); scipy's COO -> CSR conversion is 5-10x
+        slower (docs/benchmarks_solvers.md).
         """
         Ke = np.asarray(Ke, dtype=np.float64)
         m, k = self.element_dofs.shape
@@ -428,7 +432,8 @@ class SolverOptions:
         "splu" or "spsolve".
     reuse_symbolic : bool
         Repeat only the numeric factorisation while the CSR pattern is
-        unchanged (cholmod, pardiso). Default True.
+        unchanged (cholmod, pardiso; splu keeps its fill-reducing ordering).
+        Default True.
     singular_tol : float
         A factorisation whose smallest pivot is <= singular_tol times the
         largest is reported as numerically singular (dimensionless; pivots
@@ -505,35 +510,66 @@ class _SpsolveBackend(_Backend):
 
 
 class _SpluBackend(_Backend):
-    """SuperLU in symmetric mode: diagonal pivots, MMD on A^T + A.
+    """SuperLU in symmetric mode: diagonal pivots, MMD ordering of A^T + A.
 
-    Reusing the ordering (perm_c of a first factorisation, applied as a
-    symmetric permutation with permc_spec="NATURAL") was measured and did
-    not save time (the MMD ordering is a few percent of the factorisation),
-    so each factorisation is a fresh splu; see docs/benchmarks_solvers.md.
+    The first factorisation of a pattern orders with MMD_AT_PLUS_A; its
+    column permutation is then kept, and later matrices of the same pattern
+    are permuted symmetrically (a precomputed gather) and factored with
+    permc_spec="NATURAL". Same fill; skipping the ordering saved 11-17 % CPU
+    time per refactorisation at 15k-60k dofs (docs/benchmarks_solvers.md).
     """
 
     name = "splu"
+    reuses_symbolic = True
+
+    def analyze(self, A):
+        self._perm = None  # symmetric permutation, known after the first factor
+        self._Ap = self._gather = None
+
+    @staticmethod
+    def _splu(M, permc_spec):
+        return spla.splu(M, permc_spec=permc_spec, diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+
+    def _keep_ordering(self, A, lu):
+        # column j of A Pc is column argsort(perm_c)[j]; entry slots of
+        # A[p][:, p] found by permuting a matrix that holds its own slot numbers
+        p = np.argsort(lu.perm_c)
+        marker = sp.csr_matrix(
+            (np.arange(1, A.nnz + 1, dtype=np.float64), A.indices, A.indptr), shape=A.shape
+        )
+        Ap = marker[p][:, p].tocsc()
+        Ap.sort_indices()
+        self._gather = (Ap.data - 1).astype(_index_dtype(A.nnz))
+        self._Ap = Ap
+        self._perm = p
 
     def factor(self, A):
+        permuted = self._perm is not None and self.options.reuse_symbolic
         try:
-            lu = spla.splu(
-                A.T.tocsc(),
-                permc_spec="MMD_AT_PLUS_A",
-                diag_pivot_thresh=0.0,
-                options=dict(SymmetricMode=True),
-            )
+            if permuted:
+                # a symmetric matrix: CSR rows of A[p][:, p] are its CSC columns
+                self._Ap.data = A.data[self._gather]
+                lu = self._splu(self._Ap, "NATURAL")
+            else:
+                lu = self._splu(A.T.tocsc(), "MMD_AT_PLUS_A")
         except RuntimeError as exc:  # "Factor is exactly singular"
             raise SolverError(self.name, f"factorisation failed: {exc}") from exc
         # symmetric pivoting keeps U = D L^T, so diag(U) are the LDL^T pivots
-        # (reading them costs ~1% of the factorisation)
+        # (reading them costs ~1 % of the factorisation)
         if not np.array_equal(lu.perm_r, lu.perm_c):
             raise SolverError(self.name, "SuperLU left the diagonal: matrix is not positive definite")
         _check_pivots(self.name, lu.U.diagonal(), self.options.singular_tol)
+        if not permuted and self.options.reuse_symbolic and self._perm is None:
+            self._keep_ordering(A, lu)
         self._lu = lu
+        self._permuted = permuted
 
     def solve(self, b):
-        return self._lu.solve(b)
+        if not self._permuted:
+            return self._lu.solve(b)
+        x = np.empty_like(b)
+        x[self._perm] = self._lu.solve(np.ascontiguousarray(b[self._perm]))
+        return x
 
 
 class _CholmodBackend(_Backend):

@@ -191,7 +191,7 @@ def test_refactor_with_same_pattern_reuses_symbolic(shell_system, method):
     np.testing.assert_allclose(x2, fresh, rtol=0, atol=1e-12 * abs(fresh).max())
     assert np.linalg.norm(A2 @ x2 - b) <= 1e-10 * np.linalg.norm(b)
     assert solver.n_factorizations == 2
-    assert solver.n_analyses == (1 if method in ("cholmod", "pardiso") else 2)
+    assert solver.n_analyses == (2 if method == "spsolve" else 1)
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -236,6 +236,16 @@ def test_singular_and_indefinite_raise(method):
     # indefinite with a full diagonal: eigenvalues in [-3.5, 4.5]
     with pytest.raises(SolverError, match="positive definite"):
         LinearSolver(method).factorize(L - 3.5 * sp.eye(n)).solve(b)
+    # ... also when it arrives as a refactorisation of an SPD pattern
+    solver = LinearSolver(method).factorize((L + 0.5 * sp.eye(n)).tocsr())
+    with pytest.raises(SolverError, match="positive definite"):
+        solver.factorize((L - 3.5 * sp.eye(n)).tocsr())
+    assert solver.n_analyses == 1
+    with pytest.raises(SolverError, match="before"):
+        solver.solve(b)  # the failed factorisation is not used
+    A = (L + 0.5 * sp.eye(n)).tocsr()  # and the solver recovers on the same pattern
+    x = solver.factorize(A).solve(b)
+    assert np.linalg.norm(A @ x - b) <= 1e-10 * np.linalg.norm(b)
 
 
 def test_solve_before_factorize_and_residual_check():
