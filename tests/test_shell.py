@@ -256,3 +256,37 @@ def test_solve_static_validates_arrays():
     with pytest.raises(ValueError, match="unknown formulation"):
         solve_static(shell, mat, formulation="mitc9", fixed=np.ones((2, n, 3), bool),
                      forces=np.zeros((2, n, 3)))
+
+
+# ---------------------------------------------------------------- fast kernel against the direct construction
+def _curved_wedges():
+    rng = np.random.default_rng(5)
+    p, t = meshes.rectangle(6, 5, 1.0, 0.8, pattern="alternate")
+    p = meshes.perturb(p, t, 0.03, seed=5)
+    p[:, 2] = 0.15 * np.sin(2 * p[:, 0]) * np.cos(p[:, 1])
+    d = meshes.vertex_normals(p, t) * 0.05 + 0.01 * rng.standard_normal(p.shape)   # non-normal directors
+    return p[t], d[t]
+
+
+@pytest.mark.parametrize("formulation", ["plain", "ans"])
+def test_batched_kernel_equals_direct_construction(formulation):
+    # the batched, cache-blocked kernel against the plain per-point construction it replaced
+    M, D = _curved_wedges()
+    mat = LinearElastic(1e4, 0.3)
+    fast = kernels.strain_displacement(M, D, formulation)
+    ref = kernels._strain_displacement_reference(M, D, formulation)
+    assert np.abs(fast.B - ref.B).max() <= 1e-13 * np.abs(ref.B).max()
+    K_fast = kernels.element_stiffness(fast, mat, formulation)
+    K_ref = kernels.element_stiffness(ref, mat, formulation)     # explicit-B general path
+    assert np.abs(K_fast - K_ref).max() <= 1e-13 * np.abs(K_ref).max()
+
+
+@pytest.mark.parametrize("formulation", ["plain", "ans"])
+def test_numba_kernel_equals_numpy(formulation):
+    nb = pytest.importorskip("skfgrow.shell._numba_kernels")
+    if not nb.AVAILABLE:
+        pytest.skip("numba not installed")
+    M, D = _curved_wedges()
+    mat = LinearElastic(1e4, 0.3)
+    K = kernels.element_stiffness(kernels.strain_displacement(M, D, formulation), mat, formulation)
+    assert np.abs(nb.element_stiffness(M, D, mat, formulation) - K).max() <= 1e-12 * np.abs(K).max()

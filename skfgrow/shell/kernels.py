@@ -30,10 +30,22 @@ rotated into a local orthonormal lamina frame ``(t1, t2, n)`` in Voigt form
 
 With all of these switched off (formulation ``"plain"``) the kernel is the
 thesis's element and equals the scikit-fem form in :mod:`skfgrow.shell.forms`.
+
+Speed (benchmarks/assembly.py, docs/benchmarks_element.md).  Every covariant
+strain component is linear in the element's rest vectors with constant
+coefficients: dN is constant, so G_1, G_2 depend on the Gauss level only and
+G_3 on the in-plane point only, and the in-plane strains of a level are the
+same at its three points.  The lamina frame makes t_k . G^i lower triangular,
+so the tensor rotation has 20 instead of 36 terms.  Work is done in batches
+of :data:`BATCH` elements so that intermediates stay in cache, and
+:class:`ElementGeometry` builds its full ``B`` (0.4 GB at 50k elements) only
+when it is read: :func:`element_stiffness` and :func:`element_forces` rebuild
+B batch by batch instead.  The direct, unbatched construction is kept as
+:func:`_strain_displacement_reference`, the oracle of the batched one.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -103,7 +115,10 @@ def get_formulation(formulation) -> Formulation:
                          f"choose one of {sorted(FORMULATIONS)}") from None
 
 
-@dataclass
+#: Elements per batch: a batch's B (9 x 6 x 18 doubles per element) then stays in L2.
+BATCH = 256
+
+
 class ElementGeometry:
     """Per-element, per-point quantities of a batch of wedges (rest configuration).
 
@@ -111,12 +126,63 @@ class ElementGeometry:
     dV : (m, 9) volume weights det(J) w [m^3].
     frame : (m, 9, 3, 3) rows t1, t2, n of the lamina frame at each point.
     shear_factor : (m,) transverse-shear scaling (1 when unstabilised).
+
+    :func:`strain_displacement` keeps the rest vectors (M, D) and builds ``B``
+    on first access (then caches it); the stiffness and force kernels rebuild
+    it batch by batch (:meth:`batches`), so it never has to be held in full.
+    Constructing one from an explicit ``B`` (the original fields) still works.
     """
 
-    B: np.ndarray
-    dV: np.ndarray
-    frame: np.ndarray
-    shear_factor: np.ndarray
+    def __init__(self, B=None, dV=None, frame=None, shear_factor=None, *,
+                 M=None, D=None, formulation=None):
+        if B is None and (M is None or D is None or formulation is None):
+            raise ValueError("ElementGeometry needs B, or the rest vectors M, D and a formulation")
+        self._B = B
+        self.dV = dV
+        self.frame = frame
+        self.shear_factor = shear_factor
+        self._M, self._D = M, D
+        self._formulation = None if formulation is None else get_formulation(formulation)
+
+    @property
+    def B(self) -> np.ndarray:
+        if self._B is None:
+            B = np.empty((self.n_elements, 9, 6, 18))
+            for s0, s1, Bb in self.batches():
+                B[s0:s1] = Bb
+            self._B = B
+        return self._B
+
+    @B.setter
+    def B(self, value):
+        # an explicitly set B is what the kernels must use: forget the rest vectors
+        self._B = value
+        self._M = self._D = None
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.dV.shape[0])
+
+    def batches(self, size: int | None = None):
+        """Yield ``(start, stop, B[start:stop])`` over the elements.
+
+        Slices the cached full B where it exists, else rebuilds each batch into
+        one reused buffer (valid until the next iteration).
+        """
+        size = BATCH if size is None else int(size)
+        m = self.n_elements
+        if self._B is not None:
+            for s0 in range(0, m, size):
+                yield s0, min(m, s0 + size), self._B[s0:s0 + size]
+            return
+        f = self._formulation
+        zl, xi = _rule_structure(f.rule)
+        buf = np.empty((min(size, m), 9, 6, 18))
+        for s0 in range(0, m, size):
+            s1 = min(m, s0 + size)
+            Bb = buf[:s1 - s0]
+            _batch_B(self._M[s0:s1], self._D[s0:s1], f, zl, xi, Bb)
+            yield s0, s1, Bb
 
 
 def _unit(v):
@@ -230,8 +296,229 @@ def _assumed_minus_displacement(M, D, G, psi, rule, f):
     return corr
 
 
+def _rule_structure(rule: ShellQuadrature):
+    """(zeta of the 3 levels (3,), the 3 in-plane points (3, 2)) of a 3 x 3 rule."""
+    if not (np.array_equal(rule.level, np.repeat(np.arange(3), 3))
+            and np.array_equal(rule.inplane, np.tile(np.arange(3), 3))):
+        raise ValueError("the shell rule must be ordered q = 3 * level + inplane")
+    return rule.zeta[::3].copy(), rule.xi[:3].copy()
+
+
+def _level_basis(M, D, zl, xi):
+    """Covariant basis split by what it depends on.
+
+    Returns G0, G1 (mb, 3 levels, 3): in-plane vectors per Gauss level (dN is
+    constant, so they do not depend on the in-plane point); G2 (mb, 3 points, 3):
+    the thickness vector per in-plane point (it does not depend on zeta).
+    """
+    GM = M[:, 1:] - M[:, :1]
+    GD = D[:, 1:] - D[:, :1]
+    hz = 0.5 * zl[None, :, None]
+    G0 = GM[:, None, 0] + hz * GD[:, None, 0]
+    G1 = GM[:, None, 1] + hz * GD[:, None, 1]
+    G2 = np.matmul(0.5 * shape_functions(xi), D)
+    return G0, G1, G2
+
+
+def _norm(v):
+    return np.sqrt(np.einsum("...i,...i->...", v, v))
+
+
+def _batch_covariant(M, D, f: Formulation, zl, xi):
+    """Covariant strain rows and frame rotation of one batch (see :func:`_batch_B`).
+
+    Returns T00, T10, T11 (mb, 3 l, 1, 1), T20, T21, T22 (mb, 3 l, 3 j, 1) and the
+    covariant rows e00, e11, e01 (mb, 3 l, 1, 18), e22 (mb, 1, 3 j, 18),
+    e02, e12 (mb, 3 l, 3 j, 18) over the flat 18 = (A, c) unknown axis.
+
+    Covariant components e_ij (with the assumed ones substituted) are rotated
+    to the lamina frame, eps_kl = T_ki T_lj e_ij with T_ki = t_k . G^i.  Since
+    t1 || G_1 and n || G^3, T is lower triangular, and its in-plane block
+    depends on the level only:  T00 = 1/|G1|, T10 = -G1.G2 / (|G1| |G1 x G2|),
+    T11 = |G1| / |G1 x G2|.
+
+    Every covariant row is an outer product of a constant coefficient over
+    the 6 unknowns A and a geometric vector over the 3 components c; both are
+    expanded once to the flat 18 = (A, c) axis ("x" arrays) so that all the
+    arithmetic runs along contiguous rows of 18.
+    """
+    mb = M.shape[0]
+    dN = SHAPE_DERIVATIVES
+    G0, G1, G2 = _level_basis(M, D, zl, xi)
+    c12 = _cross(G0, G1)
+    a12, l0 = _norm(c12), _norm(G0)
+    n = c12 / a12[..., None]
+    inv = 1.0 / np.einsum("eli,eji->elj", c12, G2)            # 1 / det J, (mb, 3 l, 3 j)
+    T00 = 1.0 / l0
+    T10 = -np.einsum("eli,eli->el", G0, G1) / (l0 * a12)
+    T11 = l0 / a12
+    T20 = np.einsum("eli,eji->elj", _cross(n, G1), G2) * inv     # n . (G2 x G3) / det J
+    T21 = np.einsum("eli,eji->elj", _cross(G0, n), G2) * inv     # n . (G3 x G1) / det J
+    T22 = a12[:, :, None] * inv
+
+    def x(v):                      # (..., 3 c) -> (..., 18): v[c] at every (A, c)
+        return np.tile(v, 6)
+
+    def coef(k):                   # (..., 6 A) -> (..., 18): k[A] at every (A, c)
+        return np.repeat(k, 3, axis=-1)
+
+    # psi_{A,a} per level: dN for mid unknowns, zeta/2 dN for directors
+    s = np.ones((3, 6))
+    s[:, 3:] = 0.5 * zl[:, None]
+    k0 = coef(s * np.tile(dN[:, 0], 2))                       # (3 l, 18)
+    k1 = coef(s * np.tile(dN[:, 1], 2))
+    G0x, G1x = x(G0), x(G1)                                   # (mb, 3 l, 18)
+    e00 = k0 * G0x
+    e11 = k1 * G1x
+    e01 = 0.5 * (k1 * G0x + k0 * G1x)
+    # psi_{A,3}: 0 for mid unknowns, N_a / 2 for directors
+    Nj = shape_functions(xi)                                  # (3 j, 3 a)
+    w2 = np.zeros((3, 18))
+    w2[:, 9:] = coef(0.5 * Nj)
+    G2x = x(G2)                                               # (mb, 3 j, 18)
+    # thickness strain, in-plane point only
+    if f.thickness == "ans":
+        # E_33 on the vertex lines, (D_a / 2) . (d_a / 2), interpolated with N_a
+        e22 = np.zeros((mb, 3, 18))
+        e22[:, :, 9:] = (0.5 * w2[:, 9:]) * D.reshape(mb, 1, 9)
+    else:
+        e22 = w2 * G2x
+    # transverse shears e_a3 = 1/2 (G_a psi_{A,3} + G_3 psi_{A,a})
+    if f.shear == "mitc3":
+        Nt = shape_functions(_TYING)
+        wt = np.zeros((3, 18))
+        wt[:, 9:] = coef(0.5 * Nt)
+        G2t = x(np.matmul(0.5 * Nt, D))                       # G_3 at the tying points
+        def ea3(Gax, k, p):
+            return 0.5 * (wt[p] * Gax + k * G2t[:, None, p])  # (mb, 3 l, 18)
+        e13A, e23B = ea3(G0x, k0, 0), ea3(G1x, k1, 1)
+        c = ea3(G0x, k0, 2) - ea3(G1x, k1, 2) - e13A + e23B
+        c = c[:, :, None]
+        e02 = e13A[:, :, None] + c * xi[None, None, :, 1, None]
+        e12 = e23B[:, :, None] - c * xi[None, None, :, 0, None]
+    else:
+        e02 = 0.5 * (w2[None, None] * G0x[:, :, None] + k0[None, :, None] * G2x[:, None])
+        e12 = 0.5 * (w2[None, None] * G1x[:, :, None] + k1[None, :, None] * G2x[:, None])
+    T00, T10, T11 = (t[:, :, None, None] for t in (T00, T10, T11))
+    return (T00, T10, T11, T20[..., None], T21[..., None], T22[..., None],
+            e00[:, :, None], e11[:, :, None], e01[:, :, None], e22[:, None], e02, e12)
+
+
+def _transverse_rows(a, b, cc, e00, e11, e01, e22, e02, e12):
+    """f_2j = T_2i e_ij (j = 0, 1, 2): the third row of T applied first."""
+    y = a * e00 + b * e01 + cc * e02
+    z = a * e01 + b * e11 + cc * e12
+    w = a * e02 + b * e12 + cc * e22
+    return y, z, w
+
+
+def _batch_B(M, D, f: Formulation, zl, xi, out):
+    """Write the (mb, 9, 6, 18) strain-displacement operators of one batch into ``out``.
+
+    eps_kl = T_ki T_lj e_ij with T lower triangular (see :func:`_batch_covariant`).
+    """
+    mb = M.shape[0]
+    T00, T10, T11, a, b, cc, e00, e11, e01, e22, e02, e12 = _batch_covariant(M, D, f, zl, xi)
+    B = out.reshape(mb, 3, 3, 6, 18)
+    y, z, w = _transverse_rows(a, b, cc, e00, e11, e01, e22, e02, e12)
+    B[:, :, :, 2] = a * y + b * z + cc * w
+    B[:, :, :, 4] = (2.0 * T10) * y + (2.0 * T11) * z
+    B[:, :, :, 5] = (2.0 * T00) * y
+    B[:, :, :, 0] = (T00 * T00) * e00
+    B[:, :, :, 1] = (T10 * T10) * e00 + (T11 * T11) * e11 + (2.0 * T10 * T11) * e01
+    B[:, :, :, 3] = (2.0 * T00) * (T10 * e00 + T11 * e01)
+
+
+_IN_PLANE, _TRANSVERSE = [0, 1, 3], [2, 4, 5]
+
+
+def _splits_by_rows(C) -> bool:
+    """True if C couples neither {e11, e22, g12} with {e33, g23, g13} nor the latter among themselves."""
+    return (not np.any(C[np.ix_(_IN_PLANE, _TRANSVERSE)])
+            and not np.any(C[np.ix_(_TRANSVERSE, _TRANSVERSE)] - np.diag(np.diag(C)[_TRANSVERSE])))
+
+
+def _batch_weighted_rows(M, D, f: Formulation, zl, xi, dV, sf, C, out):
+    """Rows X (mb, 36, 18) with K_e = X^T X, for a C that :func:`_splits_by_rows`.
+
+    The in-plane rows (e11, e22, g12) are the same at the three points of a
+    level, so their share of K is B_l^T C B_l summed over dV of the level:
+    3 x 3 rows weighted by the Cholesky factor of that block of C.  The other
+    three rows meet a diagonal C and are scaled by sqrt(C_rr dV_q) per point
+    (27 rows).  36 rows instead of 54, no separate C B pass, no full B.
+    """
+    mb = M.shape[0]
+    T00, T10, T11, a, b, cc, e00, e11, e01, e22, e02, e12 = _batch_covariant(M, D, f, zl, xi)
+    d = dV.reshape(mb, 3, 3)
+    s2 = np.sqrt(C[2, 2] * d)[..., None]
+    s4 = np.sqrt(C[4, 4] * d * sf[:, None, None])[..., None]
+    s5 = np.sqrt(C[5, 5] * d * sf[:, None, None])[..., None]
+    y, z, w = _transverse_rows(a, b, cc, e00, e11, e01, e22, e02, e12)
+    Xp = out[:, 9:].reshape(mb, 3, 3, 3, 18)
+    Xp[:, :, :, 0] = (a * s2) * y + (b * s2) * z + (cc * s2) * w
+    Xp[:, :, :, 1] = (2.0 * T10 * s4) * y + (2.0 * T11 * s4) * z
+    Xp[:, :, :, 2] = (2.0 * T00 * s5) * y
+    # in-plane rows per level, then sqrt(sum_j dV) L^T
+    T00, T10, T11 = T00[:, :, 0], T10[:, :, 0], T11[:, :, 0]    # (mb, 3 l, 1)
+    e00, e11, e01 = e00[:, :, 0], e11[:, :, 0], e01[:, :, 0]    # (mb, 3 l, 18)
+    r0 = (T00 * T00) * e00
+    r1 = (T10 * T10) * e00 + (T11 * T11) * e11 + (2.0 * T10 * T11) * e01
+    r3 = (2.0 * T00) * (T10 * e00 + T11 * e01)
+    rows = (r0, r1, r3)
+    Lt = np.linalg.cholesky(C[np.ix_(_IN_PLANE, _IN_PLANE)]).T
+    sw = np.sqrt(d.sum(axis=2))[:, :, None]                   # (mb, 3 l, 1)
+    Xl = out[:, :9].reshape(mb, 3, 3, 18)
+    for k in range(3):
+        acc = Lt[k, k] * rows[k]
+        for r in range(k + 1, 3):
+            if Lt[k, r]:
+                acc = acc + Lt[k, r] * rows[r]
+        Xl[:, :, k] = sw * acc
+
+
 def strain_displacement(M, D, formulation="ans") -> ElementGeometry:
     """Strain-displacement operators of wedges with mid nodes M and directors D.
+
+    Parameters
+    ----------
+    M : (m, 3, 3) rest mid-surface positions of the triangle vertices [m].
+    D : (m, 3, 3) rest directors (front - back) at the vertices [m].
+    formulation : name or :class:`Formulation`.
+
+    The strains are the covariant components in the wedge's natural
+    coordinates (assumed ones substituted where the formulation says so),
+    rotated into the lamina frame.  ``B`` is built lazily, see
+    :class:`ElementGeometry`; ``dV``, ``frame`` and ``shear_factor`` at once.
+    Raises ValueError naming the elements whose rest wedge is inverted.
+    """
+    f = get_formulation(formulation)
+    rule = f.rule
+    M = np.ascontiguousarray(M, dtype=np.float64)
+    D = np.ascontiguousarray(D, dtype=np.float64)
+    if M.ndim != 3 or M.shape[1:] != (3, 3) or D.shape != M.shape:
+        raise ValueError(f"M and D must both have shape (m, 3, 3), got {M.shape} and {D.shape}")
+    m = M.shape[0]
+    zl, xi = _rule_structure(rule)
+    G0, G1, G2 = _level_basis(M, D, zl, xi)
+    c12 = _cross(G0, G1)
+    detJ = np.einsum("eli,eji->elj", c12, G2).reshape(m, 9)
+    if np.any(detJ <= 0):
+        bad = np.unique(np.nonzero(detJ <= 0)[0])
+        raise ValueError(f"inverted or degenerate wedge(s) in the rest configuration: "
+                         f"elements {bad[:10].tolist()}{' ...' if bad.size > 10 else ''}")
+    n = c12 / _norm(c12)[..., None]
+    t1 = G0 / _norm(G0)[..., None]
+    frame = np.repeat(np.stack([t1, _cross(n, t1), n], axis=-2), 3, axis=1)   # level-only
+    return ElementGeometry(dV=detJ * rule.weight, frame=frame,
+                           shear_factor=_shear_factor(M, D, f.shear_stabilization),
+                           M=M, D=D, formulation=f)
+
+
+def _strain_displacement_reference(M, D, formulation="ans") -> ElementGeometry:
+    """Direct, unbatched construction of :func:`strain_displacement`: its oracle.
+
+    Slow (broadcasts over tiny trailing axes and 0.4 GB temporaries at 50k
+    elements); kept only to check the batched kernel against.
 
     Parameters
     ----------
@@ -295,19 +582,67 @@ def _material_matrices(geom: ElementGeometry, material: LinearElastic, formulati
     """Per-element constitutive matrices (m, 6, 6) including the shear scaling."""
     f = get_formulation(formulation)
     C = material.voigt_shell() if f.constitutive == "shell" else material.voigt_3d()
-    Ce = np.broadcast_to(C, (geom.B.shape[0], 6, 6)).copy()
+    Ce = np.broadcast_to(C, (geom.n_elements, 6, 6)).copy()
     Ce[:, 4, 4] *= geom.shear_factor
     Ce[:, 5, 5] *= geom.shear_factor
     return Ce
 
 
+def _apply_material(C, Bb, w, ws, out):
+    """out[:, q, r] = sum_s C_rs w_q B[:, q, s] for one batch (C's zeros skipped).
+
+    C : (6, 6).  Bb, out : (mb, 9, 6, 18).  w : (mb, 9, 1) weights; ws : the
+    same times the shear factor, used for the transverse-shear diagonal (4, 4), (5, 5).
+    """
+    tmp = np.empty(Bb.shape[:2] + Bb.shape[3:])
+    for r in range(6):
+        first = True
+        for s in np.flatnonzero(C[r]):
+            weight = (ws if r == s and r >= 4 else w) * C[r, s]
+            if first:
+                np.multiply(weight, Bb[:, :, s], out=out[:, :, r])
+                first = False
+            else:
+                np.multiply(weight, Bb[:, :, s], out=tmp)
+                out[:, :, r] += tmp
+        if first:
+            out[:, :, r] = 0.0
+
+
 def element_stiffness(geom: ElementGeometry, material: LinearElastic, formulation="ans"):
-    """Element stiffness matrices (m, 18, 18) in mid/director unknowns [N/m]."""
-    Ce = _material_matrices(geom, material, formulation)
+    """Element stiffness matrices (m, 18, 18) in mid/director unknowns [N/m].
+
+    ``K = sum_q B_q^T C B_q dV_q``, batch by batch so that a batch's operators
+    stay in cache.  With the plane-stress lamina law (``"ans"``) and a geometry
+    from :func:`strain_displacement`, ``K = X^T X`` with 36 weighted rows per
+    element (:func:`_batch_weighted_rows`); otherwise B, C B and B^T (C B).
+    """
+    f = get_formulation(formulation)
+    C = material.voigt_shell() if f.constitutive == "shell" else material.voigt_3d()
     m, nq = geom.dV.shape
-    CB = np.matmul(Ce[:, None] * geom.dV[:, :, None, None], geom.B)     # (m, 9, 6, 18)
-    return np.matmul(geom.B.reshape(m, nq * 6, 18).transpose(0, 2, 1),
-                     CB.reshape(m, nq * 6, 18))
+    K = np.empty((m, 18, 18))
+    if geom._M is not None and _splits_by_rows(C):
+        # plane-stress lamina law: in-plane rows per level, no full B (see _batch_weighted_rows)
+        fg = geom._formulation
+        zl, xi = _rule_structure(fg.rule)
+        X = np.empty((min(BATCH, m), 36, 18))
+        for s0 in range(0, m, BATCH):
+            s1 = min(m, s0 + BATCH)
+            Xb = X[:s1 - s0]
+            _batch_weighted_rows(geom._M[s0:s1], geom._D[s0:s1], fg, zl, xi, geom.dV[s0:s1],
+                                 geom.shear_factor[s0:s1], C, Xb)
+            np.matmul(Xb.transpose(0, 2, 1), Xb, out=K[s0:s1])
+        return K
+    CB = None
+    for s0, s1, Bb in geom.batches():
+        mb = s1 - s0
+        if CB is None or CB.shape[0] != mb:
+            CB = np.empty((mb, nq, 6, 18))
+        w = geom.dV[s0:s1, :, None]
+        _apply_material(C, Bb, w, w * geom.shear_factor[s0:s1, None, None], CB)
+        np.matmul(Bb.reshape(mb, nq * 6, 18).transpose(0, 2, 1), CB.reshape(mb, nq * 6, 18),
+                  out=K[s0:s1])
+    return K
 
 
 def element_forces(geom: ElementGeometry, material: LinearElastic, strain, formulation="ans"):
@@ -320,9 +655,17 @@ def element_forces(geom: ElementGeometry, material: LinearElastic, strain, formu
     strain = np.asarray(strain, dtype=float)
     if strain.ndim == 4:
         strain = tensor_to_voigt(strain)
+    m, nq = geom.dV.shape
+    if strain.shape != (m, nq, 6):
+        raise ValueError(f"strain must have shape ({m}, {nq}, 6) or ({m}, {nq}, 3, 3), got {strain.shape}")
     Ce = _material_matrices(geom, material, formulation)
-    stress = np.einsum("ers,eqs->eqr", Ce, strain) * geom.dV[:, :, None]
-    return np.einsum("eqrk,eqr->ek", geom.B, stress)
+    stress = np.matmul(Ce[:, None], strain[..., None])[..., 0] * geom.dV[:, :, None]   # (m, 9, 6)
+    out = np.empty((m, 18))
+    for s0, s1, Bb in geom.batches():
+        mb = s1 - s0
+        np.matmul(stress[s0:s1].reshape(mb, 1, nq * 6), Bb.reshape(mb, nq * 6, 18),
+                  out=out[s0:s1, None, :])
+    return out
 
 
 def tensor_to_voigt(t):
