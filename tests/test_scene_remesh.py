@@ -1,0 +1,65 @@
+"""Remeshing inside the time loop (thesis Algorithm 1, line 2).
+
+Checks: the remesh interval is an integer number of steps (the thesis code's
+float modulo skipped a quarter of its remeshes); every state array follows the
+new topology; total morphogen (lumped-mass weighted, thesis 3.4) is carried
+across a remesh within 1 % (issue 4's conservation target); the residual
+plastic strain, carried as global tensors, keeps its integral within 2 % (IDW).
+"""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from skfgrow.demos import basic_shape
+from skfgrow.diffusion import lumped_mass
+from skfgrow.embedding import residual_strain
+from skfgrow.remesh import RemeshConfig
+from skfgrow.shell.geometry import nodal_volume_shares
+
+
+def _scene(interval=0.03):
+    return basic_shape("centre", n=8, end_time=0.3, remesh_interval=interval,
+                       remesh=RemeshConfig(size_min=0.04, size_max=0.1))
+
+
+def test_remesh_interval_counts_steps():
+    # 0.03 s with dt = 0.01 s is exactly every 3 steps, never skipped by round-off
+    assert _scene(0.03).remesh_every == 3
+    assert _scene(0.07).remesh_every == 7
+
+
+def test_remesh_in_the_loop_carries_every_field():
+    # grow on the initial mesh first, so the remesh has morphogen and residual to carry
+    scene = basic_shape("centre", n=8, end_time=0.3)
+    for _ in range(6):
+        scene.step()
+    scene.config = replace(scene.config, remesh=RemeshConfig(size_min=0.04, size_max=0.1),
+                           remesh_interval=0.03)
+    s = scene.state
+    before_total = (lumped_mass(s.rest[0], s.triangles)[:, None] * s.morphogen).sum(axis=0)
+    rg = scene._rest_geometry()
+    eps = residual_strain(rg, s.target)
+    vol = rg.geom.dV
+    before_plastic = np.einsum("eq,eqij->ij", vol, np.swapaxes(rg.geom.frame, -1, -2) @ eps @ rg.geom.frame)
+    m0 = s.n_elements
+    scene._remesh()                               # step 6 is a remesh step
+    s = scene.state
+    assert scene.remesh_reports and scene.remesh_reports[-1].changed
+    assert s.n_elements != m0
+    n, m = s.n_nodes, s.n_elements
+    assert s.rest.shape == s.world.shape == s.velocity.shape == (2, n, 3)
+    assert s.morphogen.shape[0] == n and s.pinned.shape == (n,) and s.sources.shape[1] == n
+    assert s.target.shape == s.plastic.shape == (m, 9, 3, 3)
+    assert scene.origin.shape == (n, 3)
+    after_total = (lumped_mass(s.rest[0], s.triangles)[:, None] * s.morphogen).sum(axis=0)
+    assert np.allclose(after_total, before_total, rtol=0.01)
+    rg = scene._rest_geometry()
+    eps = residual_strain(rg, s.target)
+    after_plastic = np.einsum("eq,eqij->ij", rg.geom.dV,
+                              np.swapaxes(rg.geom.frame, -1, -2) @ eps @ rg.geom.frame)
+    assert np.abs(after_plastic - before_plastic).max() <= 0.02 * np.abs(before_plastic).max()
+    # and the loop goes on with the new topology; the MESH column is filled in
+    for _ in range(3):
+        scene.step()
+    assert scene.timings["MESH"] > 0
