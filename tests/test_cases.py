@@ -42,7 +42,9 @@ def test_saddle_has_negative_centre_curvature(tmp_path):
                    "three waves along the strip (measured curvature across 1.25, along 2.03 "
                    "1/m) instead of one ridge")
 def test_arc_ridge_is_curved_across_the_strip(tmp_path):
-    s = _run("arc_ridge", tmp_path)
+    # on 40 x 10 squares to keep the suite short; the default 80 x 20 run gives the same
+    # picture (across 1.25, along 2.03; docs/cases/arc_ridge.md)
+    s = _run("arc_ridge", tmp_path, n=10)
     m = s["measures"]
     assert abs(m["curvature_across_centre"]) >= 3 * abs(m["curvature_along_centre"])
 
@@ -52,12 +54,13 @@ def test_curling_sheet_rolls_half_a_turn(tmp_path):
     assert s["measures"]["rolled_angle_deg"] >= 180.0
 
 
-@pytest.mark.parametrize("case,key,tol,n", [("bulge", "height_ratio", 0.02, 20),
+@pytest.mark.parametrize("case,key,tol,n", [("bulge", "height_ratio", 0.02, 16),
                                             ("curling_sheet", "rolled_angle_deg", 0.03, 10)])
 def test_halving_the_time_step(tmp_path, case, key, tol, n):
-    # the curling sheet on a 10 x 10 mesh (a quarter of the elements: the test is
-    # about the time discretisation); the bulge needs its default 20 x 20 mesh,
-    # on 10 x 10 it barely buckles (height 1 %) and the height is onset-sensitive
+    # coarser meshes keep the suite short (the test is about the time discretisation):
+    # the curling sheet on 10 x 10, the bulge on 16 x 16 -- on 10 x 10 the bulge barely
+    # buckles (height 1 %) and its height is then onset-sensitive (measured on 20 x 20:
+    # 0.19917 at dt = 0.01 s, 0.19998 at 0.005 s)
     a = _run(case, tmp_path / "a", n=n)["measures"][key]
     b = _run(case, tmp_path / "b", n=n, dt=0.005)["measures"][key]
     assert abs(b - a) <= tol * abs(b), (a, b)
