@@ -517,6 +517,9 @@ class _SpluBackend(_Backend):
     are permuted symmetrically (a precomputed gather) and factored with
     permc_spec="NATURAL". Same fill; skipping the ordering saved 11-17 % CPU
     time per refactorisation at 15k-60k dofs (docs/benchmarks_solvers.md).
+    The first factorisation of a pattern is repeated through the permuted
+    path so that all factorisations of a pattern are bit-for-bit consistent
+    (needed for bit-identical resume).
     """
 
     name = "splu"
@@ -561,6 +564,11 @@ class _SpluBackend(_Backend):
         _check_pivots(self.name, lu.U.diagonal(), self.options.singular_tol)
         if not permuted and self.options.reuse_symbolic and self._perm is None:
             self._keep_ordering(A, lu)
+            # factor once more through the permuted path, so that every
+            # factorisation of this pattern -- the first one included -- runs the
+            # same arithmetic: a run resumed from a checkpoint (which starts with
+            # a fresh solver) then stays bit-identical to an uninterrupted run
+            return self.factor(A)
         self._lu = lu
         self._permuted = permuted
 
