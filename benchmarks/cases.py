@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT))
 from skfgrow.cli import load_case                   # noqa: E402
 from skfgrow.render import render_surface            # noqa: E402
 from skfgrow.runner import run                       # noqa: E402
-from skfgrow.scene import STAGES                     # noqa: E402
+from skfgrow.scene import STAGES, GrowthError        # noqa: E402
 
 CASES = ["bulge", "saddle", "arc_ridge", "crater", "ripples", "grooves", "curling_sheet"]
 
@@ -36,7 +36,10 @@ def run_case(case: str) -> dict:
     module = load_case(str(ROOT / "cases" / f"{case}.py"))
     scene = module.build()
     out = ROOT / "runs" / case
-    summary = run(scene, out, progress=False)
+    try:
+        summary = run(scene, out, progress=False)
+    except GrowthError:
+        summary = json.loads((out / "summary.json").read_text())
     s = scene.state
     img = ROOT / "docs" / "img" / "cases" / f"{case}.png"
     img.parent.mkdir(parents=True, exist_ok=True)
@@ -48,7 +51,7 @@ def run_case(case: str) -> dict:
 
 
 def write_page(case, module, summary):
-    doc = (module.__doc__ or "").strip().splitlines()
+    doc = (module.__doc__ or "").strip().split("\n\nRun it:")[0]
     m = summary["measures"]
     rows = "\n".join(f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |"
                      for k, v in m.items())
@@ -56,11 +59,13 @@ def write_page(case, module, summary):
     trow = " | ".join(f"{per_step.get(k, 0.0) * 1e3:.1f}" for k in STAGES)
     text = f"""# {case}
 
-{doc[0] if doc else ''}
+{doc}
 
 ![{case}](../img/cases/{case}.png)
 
 Run it: `skfgrow run cases/{case}.py --out runs/{case}` (then `skfgrow render runs/{case}`).
+
+Status: **{summary['status']}** {summary.get('message') or ''}
 
 {summary['steps']} steps to t = {summary['time']:g} s, {summary['elements']} elements,
 {summary['seconds_per_step']:.3f} s per step ({platform.processor() or platform.machine()}, 2 cores,
@@ -86,6 +91,12 @@ Thesis (Java, i7-7700K): {THESIS_TIMINGS.get(case, 'not reported for this demo')
 
 
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["--pages-only"]:
+        # rewrite the pages from the last runs' summaries, without running
+        for case in sys.argv[2:] or CASES:
+            module = load_case(str(ROOT / "cases" / f"{case}.py"))
+            write_page(case, module, json.loads((ROOT / "runs" / case / "summary.json").read_text()))
+        sys.exit(0)
     for case in sys.argv[1:] or CASES:
         s = run_case(case)
         print(case, json.dumps({k: s[k] for k in ("steps", "elements", "seconds_per_step")}),

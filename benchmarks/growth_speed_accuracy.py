@@ -21,9 +21,9 @@ sys.path.insert(0, str(ROOT))
 from skfgrow.demos import basic_shape     # noqa: E402
 from skfgrow.measures import shape_summary  # noqa: E402
 
-MESHES = (8, 12, 16, 20)
-STEPS = (0.02, 0.01, 0.005)
-REFERENCE = (28, 0.005)
+MESHES = (8, 12, 16)
+STEPS = (0.02, 0.01)
+REFERENCE = (20, 0.005)
 
 
 def bulge(n, dt):

@@ -1,5 +1,9 @@
 """Crater (thesis 4.1, fig. A2): the bulge on a thin sheet (L/t = 1e4) forms a steep crater.
 
+On its fixed 20 x 20 mesh this thin sheet (L/t = 1e4) is under-resolved: its
+wrinkle wavelength is far below the element size, so it folds at the grid
+scale (see the picture).  Adaptive remeshing (issue 4) is what this case needs.
+
 Run it:  skfgrow run cases/crater.py --out runs/crater
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
 override any of them with ``--set key=value``.
