@@ -20,13 +20,12 @@ from time import perf_counter
 
 import numpy as np
 
-from .dynamics import implicit_velocity, mass_matrix, pinned_mask
+from .dynamics import TopologySolver, implicit_velocity, mass_matrix, pinned_mask
 from .embedding import lumped_masses, rest_geometry
-from .shell.geometry import element_dofs, forces_to_mid_dir, front_back_to_mid_dir
-from .shell.kernels import element_forces, element_stiffness, get_formulation, tensor_to_voigt
+from .shell.geometry import forces_to_mid_dir, front_back_to_mid_dir
+from .shell.kernels import element_forces, element_stiffness, tensor_to_voigt
 from .shell.material import LinearElastic
 from .shell.metric import point_rotations
-from .solvers import LinearSolver, SparsePattern
 
 __all__ = ["element_rotations", "CorotatedWorld"]
 
@@ -54,7 +53,7 @@ def element_rotations(rest, world, triangles) -> np.ndarray:
     return R
 
 
-class CorotatedWorld:
+class CorotatedWorld(TopologySolver):
     """Backward-Euler world solve with corotated linear solid-shells.
 
     Parameters
@@ -66,13 +65,8 @@ class CorotatedWorld:
 
     def __init__(self, triangles, n_nodes, material: LinearElastic, formulation="ans", *,
                  alpha=1.0, beta=0.05, solver="auto"):
-        self.triangles = np.asarray(triangles)
-        self.n_nodes = int(n_nodes)
-        self.material = material
-        self.formulation = get_formulation(formulation)
-        self.alpha, self.beta = float(alpha), float(beta)
-        self.pattern = SparsePattern(element_dofs(self.triangles, self.n_nodes), 6 * self.n_nodes)
-        self.linear = LinearSolver(solver)
+        super().__init__(triangles, n_nodes, material, formulation, alpha=alpha, beta=beta,
+                         solver=solver)
         self._rest_key = None
 
     def _prepare(self, rest):

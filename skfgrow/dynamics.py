@@ -23,7 +23,7 @@ from .shell.kernels import element_stiffness, get_formulation, strain_displaceme
 from .shell.material import LinearElastic
 from .solvers import LinearSolver, SparsePattern
 
-__all__ = ["StaticResult", "ShellOperators", "solve_static", "solve_basis",
+__all__ = ["TopologySolver", "implicit_velocity", "pinned_mask", "StaticResult", "ShellOperators", "solve_static", "solve_basis",
            "BackwardEuler", "mass_matrix", "kinetic_energy", "strain_energy"]
 
 
@@ -194,6 +194,33 @@ def implicit_velocity(M, K, v0, f, h, alpha, beta, fixed, solver):
     A = (1.0 + h * alpha) * M + (h * beta + h * h) * K
     b = M @ v0 + h * f
     return _solve_constrained(A, b, fixed, np.zeros(fixed.shape), solver)
+
+
+class TopologySolver:
+    """What an implicit step caches for one mesh topology.
+
+    The sparsity pattern of the 18-dof wedges and a direct solver that keeps
+    its symbolic analysis while the pattern is unchanged; build a new one
+    after a remesh.  Base of :class:`skfgrow.embedding.EmbeddingSolver` and
+    :class:`skfgrow.corotation.CorotatedWorld`.
+
+    Parameters
+    ----------
+    triangles : (m, 3) topology; n_nodes : number of vertices.
+    material, formulation : element definition.
+    alpha, beta : Rayleigh damping C = alpha M + beta K [1/s], [s].
+    solver : backend for :class:`skfgrow.solvers.LinearSolver`.
+    """
+
+    def __init__(self, triangles, n_nodes, material, formulation="ans", *,
+                 alpha=1.0, beta=0.05, solver="auto"):
+        self.triangles = np.asarray(triangles)
+        self.n_nodes = int(n_nodes)
+        self.material = material
+        self.formulation = get_formulation(formulation)
+        self.alpha, self.beta = float(alpha), float(beta)
+        self.pattern = SparsePattern(element_dofs(self.triangles, self.n_nodes), 6 * self.n_nodes)
+        self.linear = LinearSolver(solver)
 
 
 def solve_static(shell: Shell, material: LinearElastic, *, formulation="ans", fixed, forces,

@@ -26,14 +26,13 @@ from time import perf_counter
 
 import numpy as np
 
-from .dynamics import implicit_velocity, mass_matrix, pinned_mask
-from .shell.geometry import element_dofs, forces_to_mid_dir, front_back_to_mid_dir, nodal_volume_shares
+from .dynamics import TopologySolver, implicit_velocity, mass_matrix, pinned_mask
+from .shell.geometry import front_back_to_mid_dir, nodal_volume_shares
 from .shell.kernels import (element_forces, element_stiffness, get_formulation, strain_displacement,
                             tensor_to_voigt)
 from .shell.material import LinearElastic
 from .shell.metric import (assumed_metric, covariant_basis, covariant_to_local, element_frame,
-                           local_to_covariant, point_rotations)
-from .solvers import LinearSolver, SparsePattern
+                           point_rotations)
 
 __all__ = ["RestGeometry", "rest_geometry", "initial_target", "residual_strain",
            "add_growth", "plastic_forces", "EmbeddingSolver", "lumped_masses"]
@@ -164,7 +163,7 @@ def lumped_masses(rest, triangles, density: float, rule: str = "gauss") -> np.nd
     return density * out
 
 
-class EmbeddingSolver:
+class EmbeddingSolver(TopologySolver):
     """Advances the rest configuration under plastic forces; caches the topology.
 
     Parameters
@@ -180,14 +179,9 @@ class EmbeddingSolver:
 
     def __init__(self, triangles, n_nodes, material: LinearElastic, formulation="ans", *,
                  alpha=1.0, beta=0.05, solver="auto", geometric: bool = True):
+        super().__init__(triangles, n_nodes, material, formulation, alpha=alpha, beta=beta,
+                         solver=solver)
         self.geometric = bool(geometric)
-        self.triangles = np.asarray(triangles)
-        self.n_nodes = int(n_nodes)
-        self.material = material
-        self.formulation = get_formulation(formulation)
-        self.alpha, self.beta = float(alpha), float(beta)
-        self.pattern = SparsePattern(element_dofs(self.triangles, self.n_nodes), 6 * self.n_nodes)
-        self.linear = LinearSolver(solver)
 
     def step(self, rest, velocity, target, h, *, pinned=None, rg: RestGeometry | None = None,
              timings: dict | None = None):

@@ -12,11 +12,8 @@ collision pass without contact, no remesh without a remesher.
 """
 from __future__ import annotations
 
-import json
-import os
 import time as _time
-from dataclasses import asdict, dataclass, field, replace
-from pathlib import Path
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
