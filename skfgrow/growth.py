@@ -50,6 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .shell.quadrature import ShellQuadrature, shell_quadrature
+from .shell.metric import element_frame
 
 __all__ = ["Species", "GROWTH_TYPES", "SUBTYPES", "BEND_PROFILES",
            "absorb", "growth_frames", "thickness_profile", "plastic_increment",
@@ -207,27 +208,6 @@ def _unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def _element_frame(M):
-    """Rows [t1, t2, n] (m, 3, 3) of the element frame of ``docs/conventions.md``.
-
-    Private copy of the lead's ``kernels.element_frame`` (same definition).
-    """
-    e1 = M[:, 1] - M[:, 0]
-    e2 = M[:, 2] - M[:, 0]
-    c = np.cross(e1, e2)
-    ce = np.linalg.norm(c, axis=-1)
-    scale = np.maximum(np.linalg.norm(e1, axis=-1), np.linalg.norm(e2, axis=-1))
-    bad = ~(ce > 1e-14 * scale**2)
-    if bad.any():
-        idx = np.nonzero(bad)[0]
-        raise ValueError(f"M: degenerate (zero-area) element(s) {idx[:10].tolist()}"
-                         f"{' ...' if idx.size > 10 else ''}")
-    t1 = _unit(e1)
-    n = c / ce[:, None]
-    t2 = np.cross(n, t1)
-    return np.stack([t1, t2, n], axis=1)
-
-
 def _check_M(M):
     M = np.asarray(M, dtype=float)
     if M.ndim != 3 or M.shape[1:] != (3, 3):
@@ -291,7 +271,7 @@ def growth_frames(M, polarity=DEFAULT_POLARITY, *, tol: float = 1e-6):
     M = _check_M(M)
     if not (np.isfinite(tol) and 0 < tol < 1):
         raise ValueError(f"tol must lie in (0, 1), got {tol!r}")
-    frame = _element_frame(M)                                  # (m, 3, 3)
+    frame = element_frame(M)                                   # (m, 3, 3)
     p = _polarity_field(M, polarity)
     c = np.einsum("eij,ej->ei", frame, p)[:, :2]               # in-plane components
     length = np.linalg.norm(c, axis=1)

@@ -100,11 +100,14 @@ def element_frame(M):
     point tensors are stored in this frame (docs/conventions.md).
     """
     e1 = M[:, 1] - M[:, 0]
-    n = np.cross(e1, M[:, 2] - M[:, 0])
+    e2 = M[:, 2] - M[:, 0]
+    n = np.cross(e1, e2)
     norm = np.linalg.norm(n, axis=1)
-    bad = np.nonzero(norm <= 0)[0]
+    scale = np.maximum(np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1))
+    bad = np.nonzero(~(norm > 1e-14 * scale**2))[0]
     if bad.size:
-        raise ValueError(f"element {bad[0]} has zero area: its frame is undefined")
+        raise ValueError(f"M: degenerate (zero-area) element(s) {bad[:10].tolist()}"
+                         f"{' ...' if bad.size > 10 else ''}: the element frame is undefined")
     n = n / norm[:, None]
     t1 = e1 / np.linalg.norm(e1, axis=1)[:, None]
     return np.stack([t1, np.cross(n, t1), n], axis=1)
