@@ -310,15 +310,12 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
 
     bar = _bar(progress, n_end, min(scene.state.step, n_end), scene.name)
     in_step = False
-    before = None
     try:
         if scene.state.step % every == 0:
             frame()
         while scene.state.step < n_end:
-            # The scene undoes a failed step itself only for GrowthError; an
-            # interrupt or another error mid-step leaves a half-updated state,
-            # so keep a copy to fall back on.
-            before = scene.state.copy()
+            # Scene.step restores the last complete step itself when anything
+            # raises mid-step, so no copy is kept here.
             in_step = True
             t0 = _time.perf_counter()
             scene.step()
@@ -340,8 +337,6 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         checkpoint()
         return finish("finished", "")
     except KeyboardInterrupt:
-        if in_step:
-            scene.state = before
         bar.close()
         notes = _try(checkpoint)
         finish("interrupted", f"interrupted by the user at step {scene.state.step} "
@@ -354,8 +349,6 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         finish("failed", str(exc) + notes)
         raise
     except Exception as exc:
-        if in_step:
-            scene.state = before
         bar.close()
         notes = _try(frame) + _try(checkpoint)
         where = f"step {scene.state.step + 1}" if in_step else f"after step {scene.state.step}"

@@ -229,7 +229,11 @@ class Scene:
 
     # ------------------------------------------------------------------ Algorithm 1
     def step(self) -> None:
-        """Advance one time step (thesis Algorithm 1)."""
+        """Advance one time step (thesis Algorithm 1).
+
+        If anything raises during the step (GrowthError, KeyboardInterrupt, ...)
+        the state of the last complete step is restored before re-raising.
+        """
         s = self.state
         good, good_origin = s.copy(), self.origin
         try:
@@ -240,7 +244,9 @@ class Scene:
             self._advance_world()
             self._collide()
             self._check()
-        except GrowthError:
+        except BaseException:
+            # any failure or interrupt mid-step (GrowthError, Ctrl-C, a solver
+            # error) leaves the scene at the last complete step
             topology_changed = self.state.triangles is not good.triangles and (
                 self.state.triangles.shape != good.triangles.shape
                 or not np.array_equal(self.state.triangles, good.triangles))
