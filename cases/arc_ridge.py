@@ -1,8 +1,15 @@
-"""Arc ridge (thesis 4.1, fig. C1): a band of morphogen along a thick strip grows a ridge.
+"""Arc ridge (thesis 4.1, fig. C1): a band of morphogen across a thick strip grows an arched ridge.
 
-Not yet the thesis's shape: the middle band buckles into about three waves
-along the strip (curvature across 1.25, along 2.03 1/m in the middle), not one
-ridge -- an open target (tests/test_cases.py records it).
+Layout of the thesis code: a 1 x 4 plane (20 x 80 squares), morphogen held on
+|y| < 0.1, a band across the middle of the long strip.  The band grows, the
+ungrown halves compress it along its length (x), and it arches into one
+ridge along the band: an elongated bulge.
+
+Not yet the target shape of issue 3 (curvature across the ridge >= 3x that
+along it in the middle): at the default settings the centre region gives
+1.86 across vs 2.06 along (1/m) and the crest row 3.0 vs 1.9 -- the ridge is
+arched along the band about as strongly as it is curved across it.  Open
+target, recorded in tests/test_cases.py.
 
 Run it:  skfgrow run cases/arc_ridge.py --out runs/arc_ridge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);

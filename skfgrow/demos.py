@@ -16,7 +16,7 @@ from .scene import MorphogenSource, Scene, SceneConfig
 from .shell.geometry import Shell
 from .shell.material import LinearElastic
 
-__all__ = ["basic_shape", "curling_sheet", "THESIS_DEFAULTS"]
+__all__ = ["basic_shape", "curling_sheet", "ripple_cascade", "THESIS_DEFAULTS"]
 
 #: Numbers the thesis's code used in every demo.
 THESIS_DEFAULTS = dict(dt=0.01, damping_alpha=1.0, damping_beta=0.05, density=100.0, nu=0.33,
@@ -49,7 +49,10 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
         raise ValueError(f"placement must be 'centre', 'boundary' or 'strip', got {placement!r}")
     n = int(overrides.pop("n", 20))
     if placement == "strip":
-        p, t = meshes.rectangle(4 * n, n, 4.0, 1.0, pattern="alternate")
+        # thesis: a 1 x 4 plane (20 x 80 squares), morphogen on |y| < 0.1 -- a band
+        # across the middle of the long strip, so the band (length 1) is
+        # compressed along x by the ungrown halves and arches into one ridge
+        p, t = meshes.rectangle(n, 4 * n, 1.0, 4.0, pattern="alternate")
     else:
         p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
     thickness = overrides.pop("thickness", 1e-4 if thin else 0.1)
@@ -124,3 +127,59 @@ def curling_sheet(**overrides) -> Scene:
     scene.measure_options = {"kind": "curl", "curl_line_axis": 0, "curl_line_value": 0.0,
                              "curl_path_axis": 1}
     return scene
+
+
+def ripple_cascade(**overrides) -> Scene:
+    """Ripple cascade of thesis 4.2 (and the sheet of the ablation, 4.6).
+
+    A 2 x 1 sheet of 16 x 8 squares (256 elements), thickness 1e-3
+    (L/t = 2000), E = 1e5 (the thesis code; its text says 1e6).  Morphogen
+    is held at 1.0 on the edge y = -0.5 for the whole run and barely diffuses
+    (D = 1e-5); it grows the sheet along that edge only (type PER with the
+    default polarity y, i.e. along x), so the edge lengthens, buckles into
+    ripples, and the ripples ripple again.  Adaptive remeshing (sizes
+    0.01-1.0, every 0.25 s) refines where the sheet bends and strains.
+
+    overrides : ``nx``, ``ny`` (squares, default 16 x 8), ``thickness``,
+        ``E``, ``diffusion``, ``source_value``, ``imperfection``, ``remesh``
+        (a :class:`skfgrow.remesh.RemeshConfig`, None = fixed mesh) and any
+        :class:`SceneConfig` field.
+    """
+    from .remesh import RemeshConfig
+    nx, ny = int(overrides.pop("nx", 16)), int(overrides.pop("ny", 8))
+    p, t = meshes.rectangle(nx, ny, 2.0, 1.0, pattern="alternate")
+    thickness = overrides.pop("thickness", 1e-3)
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(overrides.pop("E", 1e5), THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
+    species = [Species("growth", overrides.pop("diffusion", 1e-5), growth="PER", subtype="stretch",
+                       absorption=THESIS_DEFAULTS["absorption"])]
+    edge = np.isclose(p[:, 1], -0.5)
+    value = overrides.pop("source_value", 1.0)
+    imperfection = overrides.pop("imperfection", 1e-3 * thickness)
+    overrides.setdefault("remesh", RemeshConfig(size_min=0.01, size_max=1.0))
+    config = _config(overrides, dt=THESIS_DEFAULTS["dt"], end_time=20.0, remesh_interval=0.25,
+                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+                     damping_beta=THESIS_DEFAULTS["damping_beta"])
+    scene = Scene(shell, mat, species, sources=[MorphogenSource(edge, {"growth": value})],
+                  config=config, imperfection=imperfection, name="ripple_cascade")
+    grown_edge = {"line_axis": 1, "line_value": -0.5, "path_axis": 0}
+    scene.measure_options = {"kind": "sheet", "edge": grown_edge}
+    add_edge_probes(scene, grown_edge)
+    return scene
+
+
+def add_edge_probes(scene: Scene, edge: dict) -> None:
+    """Record the ripple count and height of a grown edge at every frame.
+
+    Adds ``edge_extrema`` and ``edge_height`` to ``scene.probes`` (see
+    :func:`skfgrow.measures.edge_ripples`); the runner writes their series
+    into ``summary.json["history"]``, from which the ripple generations are
+    read (count at first buckling vs at the end).
+    """
+    from .measures import edge_ripples
+
+    def ripples(s):
+        return edge_ripples(s.state.world[0], s.state.triangles, s.origin, **edge)
+
+    scene.probes["edge_extrema"] = lambda s: ripples(s)[0]
+    scene.probes["edge_height"] = lambda s: ripples(s)[1]

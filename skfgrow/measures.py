@@ -61,6 +61,9 @@ __all__ = [
     "centreline",
     "rolled_angle",
     "principal_axes_ratio",
+    "edge_profile",
+    "count_extrema",
+    "edge_ripples",
     "shape_summary",
     "SUMMARY_KINDS",
 ]
@@ -738,7 +741,7 @@ def _json_float(x):
 
 def shape_summary(points, triangles, rest_points, kind="sheet", *, centre_fraction=0.5,
                   boundary_fraction=0.2, strip_axis=None, curl_line_axis=0,
-                  curl_line_value=0.0, curl_path_axis=1):
+                  curl_line_value=0.0, curl_path_axis=1, edge=None):
     """All shape measures relevant to a case, as a JSON-friendly dict.
 
     Parameters
@@ -761,6 +764,9 @@ def shape_summary(points, triangles, rest_points, kind="sheet", *, centre_fracti
         axis.
     curl_line_axis, curl_line_value, curl_path_axis :
         Rest centreline of the curling sheet (see :func:`rolled_angle`).
+    edge : dict, optional
+        Keyword arguments of :func:`edge_ripples` for a grown edge (ripple
+        cascade); adds ``edge_extrema`` and ``edge_height`` (length).
 
     Returns
     -------
@@ -815,6 +821,8 @@ def shape_summary(points, triangles, rest_points, kind="sheet", *, centre_fracti
         "gaussian_curvature_boundary": float(defect[band & ~on_b].sum()),
         "mean_curvature_centre": _mean_curvature_region(p, t, centre),
     })
+    if edge is not None:
+        out["edge_extrema"], out["edge_height"] = edge_ripples(p, t, rest, **edge)
     if kind == "strip":
         extent = rest.max(axis=0) - rest.min(axis=0)
         along = int(np.argmax(extent)) if strip_axis is None else int(strip_axis)
@@ -832,3 +840,78 @@ def shape_summary(points, triangles, rest_points, kind="sheet", *, centre_fracti
             p, t, rest, line_axis=curl_line_axis, line_value=curl_line_value,
             path_axis=curl_path_axis, validate=False)
     return {k: (_json_float(v) if isinstance(v, float) else v) for k, v in out.items()}
+
+
+# --------------------------------------------------------------------------
+# ripples along an edge
+# --------------------------------------------------------------------------
+
+def edge_profile(points, triangles, rest_points, *, line_axis=1, line_value=-0.5, path_axis=0,
+                 tol=1e-9):
+    """Boundary vertices on a straight rest edge, ordered along it: ``(k,) int``.
+
+    Selects the boundary vertices whose rest coordinate ``line_axis`` equals
+    ``line_value`` (within ``tol`` times the rest extent) and sorts them by
+    rest coordinate ``path_axis``.  Remeshing keeps boundary vertices on the
+    old boundary polyline and gives split vertices the mean of their parents'
+    rest coordinates, so the selection follows the refined edge.
+    """
+    p, t = _surface(points, triangles, False, "edge_profile")
+    r = _rest(rest_points, len(p), "edge_profile")
+    for name, ax in (("line_axis", line_axis), ("path_axis", path_axis)):
+        if ax not in (0, 1, 2):
+            raise ValueError(f"edge_profile: {name} must be 0, 1 or 2, got {ax!r}")
+    extent = float(np.ptp(r, axis=0).max()) or 1.0
+    on_edge = _mesh.boundary_vertices(t, len(p)) & (np.abs(r[:, line_axis] - line_value) <= tol * extent)
+    idx = np.flatnonzero(on_edge)
+    if len(idx) < 3:
+        raise ValueError(f"edge_profile: only {len(idx)} boundary vertices lie on the rest line "
+                         f"x[{line_axis}] = {line_value}")
+    return idx[np.argsort(r[idx, path_axis], kind="stable")]
+
+
+def count_extrema(values, threshold):
+    """Interior turning points of a sequence, with hysteresis ``threshold`` (>= 0).
+
+    A maximum (minimum) counts once the sequence has fallen (risen) by more
+    than ``threshold`` after it and had risen (fallen) by more than
+    ``threshold`` before it, so noise below the threshold does not count and
+    the two ends never count.  Returns an int.
+    """
+    v = np.asarray(values, dtype=float)
+    if v.ndim != 1 or not np.all(np.isfinite(v)):
+        raise ValueError("count_extrema: values must be a finite 1-d sequence")
+    if not (np.isfinite(threshold) and threshold >= 0):
+        raise ValueError(f"count_extrema: threshold must be finite and >= 0, got {threshold!r}")
+    count, direction = 0, 0            # +1 rising, -1 falling, 0 undecided
+    low = high = v[0] if len(v) else 0.0
+    for x in v[1:]:
+        if direction >= 0 and x > high:
+            high = x
+        if direction <= 0 and x < low:
+            low = x
+        if direction >= 0 and high - x > threshold:
+            count += direction == 1        # a maximum after a rise
+            direction, low = -1, x
+        elif direction <= 0 and x - low > threshold:
+            count += direction == -1       # a minimum after a fall
+            direction, high = 1, x
+    return int(count)
+
+
+def edge_ripples(points, triangles, rest_points, *, relative_threshold=0.05, height_axis=2,
+                 **edge):
+    """Ripples of a grown edge: ``(extrema, height)``.
+
+    ``extrema`` is :func:`count_extrema` of the out-of-plane coordinate
+    ``points[:, height_axis]`` along :func:`edge_profile` ``(**edge)``, with
+    a hysteresis of ``relative_threshold`` times the profile's height range,
+    so ripples on ripples count as long as they are at least that tall;
+    ``height`` (length) is that range.  A flat edge gives ``(0, 0.0)``.
+    """
+    idx = edge_profile(points, triangles, rest_points, **edge)
+    z = np.asarray(points, float)[idx, height_axis]
+    height = float(np.ptp(z))
+    if height == 0.0:
+        return 0, 0.0
+    return count_extrema(z, relative_threshold * height), height

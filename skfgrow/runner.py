@@ -11,7 +11,8 @@ long simulation and that the scene itself should not know about:
   to an uninterrupted run;
 - ``summary.json`` at the end -- also when the run fails or is interrupted --
   with the thesis's Table 4.1 stage times and the shape measures of the final
-  state (:func:`skfgrow.measures.shape_summary`);
+  state (:func:`skfgrow.measures.shape_summary`), and under ``history`` the
+  values of the scene's probes (``Scene.probes``) at every frame time;
 - a tqdm progress bar.
 
 Schedules are integer step counts: the run takes ``round(end_time / dt)``
@@ -283,12 +284,32 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
             raise RunSetupError(f"cannot write the frame series in {str(out)!r}: {exc}") from None
     last_frame_time = writer.times[-1] if writer is not None and len(writer) else None
     step_wall = 0.0
+    # probe series (Scene.probes) at every frame time; a resumed run keeps the
+    # rows up to its checkpoint, so the series match an uninterrupted run
+    history = [row for row in (meta.get("history", []) if resume else [])
+               if row["time"] <= float(scene.state.time)]
+
+    def record():
+        probes = getattr(scene, "probes", None) or {}
+        t = float(scene.state.time)
+        if not probes or (history and t <= history[-1]["time"]):
+            return
+        row = {"time": t, "step": int(scene.state.step)}
+        for name, probe in probes.items():
+            try:
+                value = float(probe(scene))
+                row[name] = value if np.isfinite(value) else None
+            except Exception as exc:     # a probe must never end a run
+                row[name] = None
+                row.setdefault("errors", {})[name] = f"{type(exc).__name__}: {exc}"
+        history.append(row)
 
     def wall():
         return prior_wall + _time.perf_counter() - t_start
 
     def frame():
         nonlocal last_frame_time
+        record()
         s = scene.state
         if writer is None or (last_frame_time is not None and s.time <= last_frame_time):
             return
@@ -298,11 +319,13 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
     def checkpoint():
         if out is not None:
             _save(scene, out / CHECKPOINT_NAME,
-                  {"wall_time_s": wall(), "step_wall_s": prior_step_wall + step_wall})
+                  {"wall_time_s": wall(), "step_wall_s": prior_step_wall + step_wall,
+                   "history": history})
 
     def finish(status, message):
         extra = {"dt": dt, "end_time": n_end * dt, "frames": 0 if writer is None else len(writer),
-                 "resumed_from_step": resumed_from, "out_dir": None if out is None else str(out)}
+                 "resumed_from_step": resumed_from, "out_dir": None if out is None else str(out),
+                 "history": history}
         summary = _summary(scene, status, message, wall(), prior_step_wall + step_wall, measures, extra)
         if out is not None:
             write_summary(out / SUMMARY_NAME, summary)

@@ -191,6 +191,10 @@ class Scene:
         self.measure_options = {"kind": "sheet"}
         #: :class:`skfgrow.remesh.RemeshReport` of every remesh call
         self.remesh_reports = []
+        #: name -> ``probe(scene) -> float``: scalar measures that
+        #: :func:`skfgrow.runner.run` records at every frame time into
+        #: ``summary.json["history"]`` (e.g. the ripple count of a growing edge)
+        self.probes = {}
         self.timings = {s: 0.0 for s in STAGES}
         self._names = names
         ratio = config.dt / ABSORPTION_REFERENCE_DT

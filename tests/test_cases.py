@@ -38,12 +38,12 @@ def test_saddle_has_negative_centre_curvature(tmp_path):
     assert s["measures"]["gaussian_curvature_centre"] < 0
 
 
-@pytest.mark.xfail(strict=True, reason="target not met yet: the middle band buckles into about "
-                   "three waves along the strip (measured curvature across 1.25, along 2.03 "
-                   "1/m) instead of one ridge")
+@pytest.mark.xfail(strict=True, reason="target not met yet: the band arches along its length about "
+                   "as strongly as it curves across (default 20 x 80: across 1.86, along 2.06 1/m "
+                   "in the centre; 10 x 40: 1.57 / 1.81)")
 def test_arc_ridge_is_curved_across_the_strip(tmp_path):
-    # on 40 x 10 squares to keep the suite short; the default 80 x 20 run gives the same
-    # picture (across 1.25, along 2.03; docs/cases/arc_ridge.md)
+    # on 10 x 40 squares to keep the suite short; the default 20 x 80 run gives the same
+    # picture (across 1.86, along 2.06; docs/cases/arc_ridge.md)
     s = _run("arc_ridge", tmp_path, n=10)
     m = s["measures"]
     assert abs(m["curvature_across_centre"]) >= 3 * abs(m["curvature_along_centre"])

@@ -285,3 +285,42 @@ def test_bad_input_is_named():
         S.face_normal_curvature(p, t, [1.0, 0.0])
     with pytest.raises(ValueError, match="triangle 0"):
         S.angle_defect(p, np.r_[[[0, 0, 1]], t])
+
+
+# ---------------------------------------------------------------------------
+# ripples along a grown edge (ripple cascade, issue 4)
+# ---------------------------------------------------------------------------
+
+def test_count_extrema_of_a_sine_and_its_noise():
+    from skfgrow.measures import count_extrema
+    x = np.linspace(0.0, 1.0, 401)
+    # sin(2 pi k x) on [0, 1] has 2k interior turning points (k maxima, k minima)
+    for k in (1, 3, 7):
+        assert count_extrema(np.sin(2 * np.pi * k * x), 0.05) == 2 * k
+    # noise below the hysteresis never counts; above it, it does
+    rng = np.random.default_rng(0)
+    noisy = np.sin(2 * np.pi * 3 * x) + 0.01 * rng.standard_normal(len(x))
+    assert count_extrema(noisy, 0.05) == 6
+    assert count_extrema(noisy, 0.0) > 6
+    # a second generation: small ripples on big ones add turning points
+    cascade = np.sin(2 * np.pi * 2 * x) + 0.2 * np.sin(2 * np.pi * 20 * x)
+    assert count_extrema(cascade, 0.05) > 2 * count_extrema(np.sin(2 * np.pi * 2 * x), 0.05)
+    with pytest.raises(ValueError, match="threshold"):
+        count_extrema(x, -1.0)
+
+
+def test_edge_ripples_on_a_rippled_edge():
+    from skfgrow.measures import edge_ripples
+    p, t = M.rectangle(64, 8, 2.0, 1.0)
+    rest = p.copy()
+    grown = p.copy()
+    # 5 full waves along the edge y = -0.5, decaying into the sheet: 10 turning points
+    decay = np.exp(-(p[:, 1] + 0.5) / 0.1)
+    grown[:, 2] = 0.03 * np.sin(2 * np.pi * 5 * (p[:, 0] + 1.0) / 2.0) * decay
+    count, height = edge_ripples(grown, t, rest, line_axis=1, line_value=-0.5, path_axis=0)
+    assert count == 10
+    assert height == pytest.approx(0.06, rel=0.01)
+    # a flat edge has no ripples
+    assert edge_ripples(p, t, rest, line_axis=1, line_value=-0.5, path_axis=0) == (0, 0.0)
+    with pytest.raises(ValueError, match="boundary vertices"):
+        edge_ripples(grown, t, rest, line_axis=1, line_value=0.123, path_axis=0)

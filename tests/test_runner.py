@@ -246,3 +246,29 @@ def test_end_time_is_rounded_to_whole_steps():
     # 0.104 / 0.01 -> 10 steps; the summary reports the end time actually reached
     summary = run(_scene(), None, end_time=0.104, progress=False)
     assert summary["steps"] == 10 and summary["end_time"] == pytest.approx(0.1, abs=1e-15)
+
+
+def _probed(**config):
+    scene = _scene(**config)
+    # a probe of the state (height of the sheet) and one that fails: the run must go on
+    scene.probes = {"height": lambda s: float(np.ptp(s.state.world[0][:, 2])),
+                    "broken": lambda s: 1.0 / 0.0}
+    return scene
+
+
+def test_probe_history_at_frames_and_across_resume(tmp_path):
+    # oracle: an uninterrupted run; frames every 5 steps of 20 -> rows at steps 0, 5, 10, 15, 20
+    full = run(_probed(), tmp_path / "full", progress=False)
+    rows = full["history"]
+    assert [r["step"] for r in rows] == [0, 5, 10, 15, 20]
+    assert all(r["broken"] is None and "ZeroDivisionError" in r["errors"]["broken"] for r in rows)
+    assert rows[0]["height"] < rows[-1]["height"]
+    assert json.loads((tmp_path / "full" / "summary.json").read_text())["history"] == rows
+    # stop after 12 steps (checkpoint at 10), resume to the end: the same series
+    part = tmp_path / "part"
+    run(_probed(), part, end_time=0.12, progress=False)
+    resumed = run(_probed(), part, end_time=0.2, resume=True, progress=False)
+    # like the frame series, the history keeps the interrupted run's last frame (step 12)
+    assert [r["step"] for r in resumed["history"]] == [0, 5, 10, 12, 15, 20]
+    same = [r["height"] for r in resumed["history"] if r["step"] != 12]
+    assert same == [r["height"] for r in rows]
