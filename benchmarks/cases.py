@@ -1,6 +1,7 @@
 """Run every case at its default settings and write its docs page and picture.
 
     python benchmarks/cases.py [case ...]
+    python benchmarks/cases.py --pages-only [case ...]   # pages and pictures from runs/<case>/
 
 For each case: runs/<case>/ (frames, checkpoint, summary.json),
 docs/img/cases/<case>.png (final world shape coloured by the first
@@ -21,33 +22,85 @@ sys.path.insert(0, str(ROOT))
 
 from skfgrow.cli import load_case                   # noqa: E402
 from skfgrow.render import render_surface            # noqa: E402
-from skfgrow.runner import run                       # noqa: E402
+from skfgrow.runner import load_run_checkpoint, run  # noqa: E402
 from skfgrow.scene import STAGES, GrowthError        # noqa: E402
 
-CASES = ["bulge", "saddle", "arc_ridge", "crater", "ripples", "grooves", "curling_sheet"]
+CASES = ["bulge", "saddle", "arc_ridge", "crater", "ripples", "grooves", "curling_sheet",
+         "ripple_cascade", "delicate_wrinkle", "fruit", "ablation"]
 
 #: Thesis Table 4.1 (i7-7700K, seconds per frame), where the thesis reports the case.
 THESIS_TIMINGS = {
-    "curling_sheet": "1k elements: 0.18-2.15 s per frame",
+    "curling_sheet": "1k elements: 0.18-2.15 s per frame (with collisions)",
+    "ripple_cascade": ("18k / 36k / 51k elements: 1.32 / 2.99 / 3.75 s per frame "
+                       "(MESH 0.21 / 0.52 / 1.16, MTXF 0.30 / 0.67 / 0.89, SOLV 0.34 / 0.72 / 1.06); "
+                       "80 min for 2000 frames"),
+    "delicate_wrinkle": ("4k / 14k / 30k elements: 1.11 / 2.32 / 3.60 s per frame "
+                         "(MESH 0.92 / 1.65 / 1.55); 8 min for 300 frames"),
+    "fruit": ("10k / 23k / 32k elements: 0.83 / 1.52 / 2.92 s per frame "
+              "(MESH 0.19 / 0.30 / 0.67); 46 min for 2000 frames"),
 }
 
 
 def run_case(case: str) -> dict:
     module = load_case(str(ROOT / "cases" / f"{case}.py"))
+    if case == "ablation":
+        return run_ablation(module)
     scene = module.build()
     out = ROOT / "runs" / case
     try:
         summary = run(scene, out, progress=False)
     except GrowthError:
         summary = json.loads((out / "summary.json").read_text())
-    s = scene.state
+    render_picture(case, scene, scene.state)
+    write_page(case, module, summary)
+    return summary
+
+
+def render_picture(case, scene, s):
+    """docs/img/cases/<case>.png: final world shape coloured by the first morphogen."""
     img = ROOT / "docs" / "img" / "cases" / f"{case}.png"
     img.parent.mkdir(parents=True, exist_ok=True)
     scalars = s.morphogen[:, 0] if s.morphogen.shape[1] else None
+    remeshed = scene.config.remesh is not None
     render_surface(s.world[0], s.triangles, scalars, path=img, title=f"{case}, t = {s.time:g} s",
-                   camera="iso", window_size=(900, 650), scalar_name=scene.species[0].name)
-    write_page(case, module, summary)
-    return summary
+                   camera="iso", window_size=(900, 650), scalar_name=scene.species[0].name,
+                   show_edges=remeshed)
+
+
+def run_ablation(module) -> dict:
+    """The four ablation runs, their 4-panel figure and one page with a row per run."""
+    out = ROOT / "runs" / "ablation"
+    img = ROOT / "docs" / "img" / "cases" / "ablation.png"
+    summaries = module.run_all(out, figure=img)
+    write_ablation_page(module, summaries)
+    return summaries["D"]
+
+
+def write_ablation_page(module, summaries):
+    doc = (module.__doc__ or "").strip().split("\n\nOne run:")[0]
+    rows = "\n".join(
+        f"| {module.TITLES[v]} | {s['status']} | {s['elements']} | {s['measures'].get('edge_extrema')} | "
+        f"{(s['measures'].get('edge_height') or float('nan')):.4g} | {s['seconds_per_step']:.3f} | "
+        f"{s['wall_time_s']:.0f} |" for v, s in summaries.items())
+    text = f"""# ablation
+
+{doc}
+
+![ablation](../img/cases/ablation.png)
+
+World shape (red), rest shape (cyan) and rest topology (grey) of each run at the end.
+
+Run it: `python cases/ablation.py runs/ablation` (all four and the figure), or one run with
+`skfgrow run cases/ablation.py --set variant="'D'" --out runs/ablation/D`.
+
+| run | status | elements | edge turning points | edge height | s per step | wall s |
+|---|---|---|---|---|---|---|
+{rows}
+
+Thesis (4.6): A one arc, B several arcs, C bends at an even greater frequency, D bends within
+bends (the ripple cascade); timings not reported.
+"""
+    (ROOT / "docs" / "cases" / "ablation.md").write_text(text)
 
 
 def write_page(case, module, summary):
@@ -57,6 +110,16 @@ def write_page(case, module, summary):
                      for k, v in m.items())
     per_step = summary["timings_per_step_s"]
     trow = " | ".join(f"{per_step.get(k, 0.0) * 1e3:.1f}" for k in STAGES)
+    history = summary.get("history") or []
+    series = ""
+    if history:
+        names = [k for k in history[0] if k not in ("time", "step", "errors")]
+        step = max(1, len(history) // 12)
+        picked = history[::step] + ([history[-1]] if (len(history) - 1) % step else [])
+        lines = "\n".join("| " + " | ".join([f"{r['time']:g}"] + [
+            "" if r.get(k) is None else f"{r[k]:.4g}" for k in names]) + " |" for r in picked)
+        series = (f"\n## Probes over time (summary.json history)\n\n| t (s) | {' | '.join(names)} |\n"
+                  f"|{'---|' * (len(names) + 1)}\n{lines}\n")
     text = f"""# {case}
 
 {doc}
@@ -82,7 +145,7 @@ machine shared while measured).
 | {' | '.join(STAGES)} |
 |{'---|' * len(STAGES)}
 | {trow} |
-
+{series}
 Thesis (Java, i7-7700K): {THESIS_TIMINGS.get(case, 'not reported for this demo')}.
 """
     page = ROOT / "docs" / "cases" / f"{case}.md"
@@ -95,6 +158,13 @@ if __name__ == "__main__":
         # rewrite the pages from the last runs' summaries, without running
         for case in sys.argv[2:] or CASES:
             module = load_case(str(ROOT / "cases" / f"{case}.py"))
+            if case == "ablation":
+                write_ablation_page(module, {v: json.loads(
+                    (ROOT / "runs" / "ablation" / v / "summary.json").read_text()) for v in module.VARIANTS})
+                continue
+            # the picture from the run's last checkpoint (runs/<case>/ of any earlier run)
+            state = load_run_checkpoint(ROOT / "runs" / case / "checkpoint.npz")[0]
+            render_picture(case, module.build(), state)
             write_page(case, module, json.loads((ROOT / "runs" / case / "summary.json").read_text()))
         sys.exit(0)
     for case in sys.argv[1:] or CASES:
