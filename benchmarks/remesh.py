@@ -94,6 +94,25 @@ def timed(f, cfg, repeats):
             "report": rows[0][4], "faces_out": rows[0][5]}
 
 
+def cascade_share(path):
+    """Lines on remeshing's share of the ripple cascade's run time (from its summary.json)."""
+    import json
+    if not os.path.isfile(path):
+        return ["Ripple cascade share: no run yet (`python benchmarks/cases.py ripple_cascade`).", ""]
+    s = json.load(open(path))
+    t = s["timings_s"]
+    total = sum(t.values())
+    share = t["MESH"] / total if total else float("nan")
+    print(f"ripple cascade: MESH {t['MESH']:.1f} s of {total:.1f} s staged ({share:.1%})")
+    return [f"### Share of the ripple cascade's run time ({s['steps']} steps, {s['elements']} elements at "
+            f"the end, `runs/ripple_cascade/summary.json`)", "",
+            "| stage | s | share |", "|---|---|---|"] + [
+            f"| {k} | {v:.1f} | {v / total:.1%} |" for k, v in t.items() if v > 0] + [
+            f"| total (staged) | {total:.1f} | |", "",
+            f"Remeshing takes {share:.1%} of the staged time (target <= 15 %; wall time "
+            f"{s['wall_time_s']:.0f} s including output).", ""]
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="10k only, 1 repeat")
@@ -141,6 +160,8 @@ def main():
                          f"{d['operations']:.2f} | {d['transfer']:.2f} | {r.splits} | {r.flips} | "
                          f"{r.collapses} | {r.passes} |")
     lines += ["", "Target: <= 3 s per remesh at 50k faces (the thesis's Java remesher: ~29 s at 51k).", ""]
+    lines += cascade_share(os.path.join(os.path.dirname(__file__), "..", "runs", "ripple_cascade",
+                                        "summary.json"))
     with open(args.out, "w") as fh:
         fh.write("\n".join(lines))
     print("wrote", os.path.abspath(args.out))

@@ -23,7 +23,7 @@ import numpy as np
 
 from .io import _check_surface, read_pvd
 
-__all__ = ["render_surface", "render_series", "render_panels", "RenderedSeries"]
+__all__ = ["render_surface", "render_series", "render_panels", "render_world_rest_panels", "RenderedSeries"]
 
 _CAMERAS = ("iso", "top", "side")
 _SURFACE_COLOR = "lightsteelblue"
@@ -487,6 +487,83 @@ def render_panels(
                 plotter.add_text(str(title), position="upper_left", font_size=10, color=_TEXT_COLOR)
             _place_camera(plotter.renderer, shared_bounds if common_scale else _union_bounds([pts]),
                           camera)
+        plotter.screenshot(str(path))
+    finally:
+        plotter.close()
+    return path
+
+
+def render_world_rest_panels(runs: Sequence[tuple], path, *, panel_size=(500, 600)) -> Path:
+    """The thesis's ablation figure (4.6): world shape, rest shape and rest topology per run.
+
+    Parameters
+    ----------
+    runs
+        Sequence of ``(world (n, 3), rest (n, 3), triangles (m, 3), title)``:
+        the world and rest front surfaces of one run's final state.  Each
+        becomes one panel, left to right: the world shape (red) on top, the
+        rest shape (cyan) below it and the rest topology (grey wire frame,
+        flattened onto the rest sheet's plane) at the bottom, stacked along
+        -y with a gap of 30 % of the sheet's width, seen from above and
+        in front.  All panels share one camera so their scales compare.
+    path
+        PNG file to write.
+    """
+    if not runs:
+        raise ValueError("runs is empty")
+    checked = []
+    for k, item in enumerate(runs):
+        if len(item) != 4:
+            raise ValueError(f"runs[{k}] must be (world points, rest points, triangles, title)")
+        world, rest, tri, title = item
+        try:
+            world, tri = _check_surface(world, tri)
+            rest, _ = _check_surface(rest, tri)
+        except ValueError as e:
+            raise ValueError(f"runs[{k}]: {e}") from e
+        checked.append((world, rest, tri, title))
+    pw, ph = _check_window_size(panel_size)
+    width = max(float(np.ptp(np.concatenate([w[:, 1], r[:, 1]]))) for w, r, _, _ in checked) or 1.0
+    gap = 1.3 * width
+
+    def stacked(points, level):
+        p = points - points.mean(axis=0)
+        p[:, 1] -= level * gap
+        return p
+
+    pv = _pyvista()
+    layers = []
+    for world, rest, tri, title in checked:
+        flat = rest.copy()
+        flat[:, 2] = rest[:, 2].mean()
+        layers.append((stacked(world, 0), stacked(rest, 1), stacked(flat, 2), tri, title))
+    bounds = _union_bounds([p for layer in layers for p in layer[:3]])
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    plotter = pv.Plotter(off_screen=True, shape=(1, len(layers)),
+                         window_size=(len(layers) * pw, ph), border=False)
+    try:
+        plotter.set_background(_BACKGROUND)
+        for k, (world, rest, flat, tri, title) in enumerate(layers):
+            plotter.subplot(0, k)
+            plotter.add_mesh(pv.PolyData.from_regular_faces(world, tri), color="#d1495b",
+                             smooth_shading=False, lighting=True)
+            plotter.add_mesh(pv.PolyData.from_regular_faces(rest, tri), color="#66c7d9",
+                             smooth_shading=False, lighting=True)
+            plotter.add_mesh(pv.PolyData.from_regular_faces(flat, tri), style="wireframe",
+                             color="#808080", line_width=1)
+            if title:
+                plotter.add_text(str(title), position="upper_left", font_size=10, color=_TEXT_COLOR)
+            _place_camera(plotter.renderer, bounds, "top")
+            # tilt the top view towards -y, so the stack reads top to bottom and
+            # the out-of-plane shape shows
+            cam = plotter.renderer.camera
+            centre = np.asarray(cam.focal_point)
+            distance = float(np.linalg.norm(np.asarray(cam.position) - centre))
+            direction = np.array([0.2, -0.55, 1.0]) / np.linalg.norm([0.2, -0.55, 1.0])
+            cam.position = tuple(centre + distance * direction)
+            cam.up = (0.0, 1.0, 0.0)
+            plotter.renderer.reset_camera_clipping_range()
         plotter.screenshot(str(path))
     finally:
         plotter.close()

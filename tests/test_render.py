@@ -153,3 +153,24 @@ def test_render_panels(tmp_path):
         render_panels(meshes + meshes[:1], tmp_path / "p.png", shape=(2, 2))
     with pytest.raises(ValueError, match=r"meshes\[1\]"):
         render_panels([meshes[0], (dome, tri, np.zeros(3), "bad")], tmp_path / "p.png")
+
+
+def test_render_world_rest_panels(tmp_path):
+    from skfgrow.render import render_world_rest_panels
+    rest, triangles = _square()
+    world, _ = _dome()
+    size, img = _rgb(render_world_rest_panels([(world, rest, triangles, "A"), (world, rest, triangles, "B")],
+                                              tmp_path / "abl.png", panel_size=(300, 400)))
+    assert size == (600, 400)
+    # each panel shows the red world shape (red clearly above blue) and the cyan rest shape
+    # (blue and green above red), with the world shape above the rest shape
+    red = (img[..., 0] - img[..., 2] > 60)
+    cyan = (img[..., 2] - img[..., 0] > 60) & (img[..., 1] - img[..., 0] > 60)
+    for k in range(2):
+        r, c = red[:, 300 * k:300 * (k + 1)], cyan[:, 300 * k:300 * (k + 1)]
+        assert r.sum() > 500 and c.sum() > 500
+        assert np.flatnonzero(r.any(axis=1)).mean() < np.flatnonzero(c.any(axis=1)).mean()
+    with pytest.raises(ValueError, match="runs\\[0\\]"):
+        render_world_rest_panels([(world, rest[:-1], triangles, "A")], tmp_path / "bad.png")
+    with pytest.raises(ValueError, match="empty"):
+        render_world_rest_panels([], tmp_path / "bad.png")
