@@ -40,14 +40,31 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
 
     placement : ``"centre"`` (bulge / crater), ``"boundary"`` (saddle / ripples)
         or ``"strip"`` (arc ridge / grooves).
-    thin : the thin-sheet variant (thickness 1e-4 instead of 0.1).
-    overrides : ``n`` (squares along the short side, default 20), ``thickness``,
-        ``E``, ``diffusion``, ``source_value``, ``source_until``,
-        ``imperfection`` and any :class:`SceneConfig` field.
+    thin : the thin-sheet variant (thickness 1e-4 instead of 0.1).  A thin
+        sheet starts coarse (default ``n`` 10) and refines adaptively (thesis
+        3.8): remeshing every 0.25 s with edge lengths in [0.01, 0.1] (the
+        thesis's sizes) and a strong plastic-strain metric, so that the
+        compressed regions refine before they buckle.
+    overrides : ``n`` (squares along the short side, default 20, thin 10),
+        ``thickness``, ``E``, ``diffusion``, ``source_value``, ``source_until``,
+        ``imperfection``, for thin sheets ``size_min``, ``size_max``,
+        ``refine_plastic`` (:class:`skfgrow.remesh.RemeshConfig`), and any
+        :class:`SceneConfig` field (``remesh=None`` switches remeshing off).
     """
     if placement not in ("centre", "boundary", "strip"):
         raise ValueError(f"placement must be 'centre', 'boundary' or 'strip', got {placement!r}")
-    n = int(overrides.pop("n", 20))
+    n = int(overrides.pop("n", 10 if thin else 20))
+    remeshing = {}
+    if thin:
+        from .remesh import RemeshConfig
+        # every 0.25 s as in the thesis's paper demos (its code's default 0.03 s
+        # multiplies the remeshing cost by 8 for the same sizes); plastic-strain
+        # metric s_max = 0.001: target edge s_max / |residual strain|, so a region
+        # compressed by 5 % asks for 0.02 before it buckles (the thesis text's
+        # 1.0 would not refine it at all; its code's compression weight: 0.01)
+        remeshing = dict(remesh_interval=0.25, remesh=RemeshConfig(
+            size_min=float(overrides.pop("size_min", 0.01)), size_max=float(overrides.pop("size_max", 0.1)),
+            refine_plastic=float(overrides.pop("refine_plastic", 0.001))))
     if placement == "strip":
         # thesis: a 1 x 4 plane (20 x 80 squares), morphogen on |y| < 0.1 -- a band
         # across the middle of the long strip, so the band (length 1) is
@@ -78,7 +95,7 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
              ("strip", False): "arc_ridge", ("strip", True): "grooves"}
     config = _config(overrides, dt=THESIS_DEFAULTS["dt"], end_time=5.0,
                      damping_alpha=THESIS_DEFAULTS["damping_alpha"],
-                     damping_beta=THESIS_DEFAULTS["damping_beta"])
+                     damping_beta=THESIS_DEFAULTS["damping_beta"], **remeshing)
     scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, {"growth": value}, 0.0, until)],
                   config=config, imperfection=imperfection, name=names[placement, thin])
     if placement == "strip":
@@ -162,7 +179,9 @@ def ripple_cascade(**overrides) -> Scene:
                      damping_beta=THESIS_DEFAULTS["damping_beta"])
     scene = Scene(shell, mat, species, sources=[MorphogenSource(edge, {"growth": value})],
                   config=config, imperfection=imperfection, name="ripple_cascade")
-    grown_edge = {"line_axis": 1, "line_value": -0.5, "path_axis": 0}
+    # a ripple counts once it is 10 sheet thicknesses tall (well above the
+    # imperfection and mesh noise, small against the first ripples)
+    grown_edge = {"line_axis": 1, "line_value": -0.5, "path_axis": 0, "threshold": 10 * thickness}
     scene.measure_options = {"kind": "sheet", "edge": grown_edge}
     add_edge_probes(scene, grown_edge)
     return scene

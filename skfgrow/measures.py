@@ -64,6 +64,7 @@ __all__ = [
     "edge_profile",
     "count_extrema",
     "edge_ripples",
+    "ripple_generations",
     "shape_summary",
     "SUMMARY_KINDS",
 ]
@@ -899,19 +900,110 @@ def count_extrema(values, threshold):
     return int(count)
 
 
-def edge_ripples(points, triangles, rest_points, *, relative_threshold=0.05, height_axis=2,
-                 **edge):
+def edge_ripples(points, triangles, rest_points, *, threshold=None, relative_threshold=0.05,
+                 height_axis=2, **edge):
     """Ripples of a grown edge: ``(extrema, height)``.
 
     ``extrema`` is :func:`count_extrema` of the out-of-plane coordinate
     ``points[:, height_axis]`` along :func:`edge_profile` ``(**edge)``, with
-    a hysteresis of ``relative_threshold`` times the profile's height range,
-    so ripples on ripples count as long as they are at least that tall;
-    ``height`` (length) is that range.  A flat edge gives ``(0, 0.0)``.
+    a hysteresis of ``threshold`` (length; e.g. a few sheet thicknesses, so a
+    ripple counts once it is that tall whatever the size of the ripples it
+    sits on) or, if None, ``relative_threshold`` times the profile's height
+    range; ``height`` (length) is that range.  A flat edge gives ``(0, 0.0)``.
     """
     idx = edge_profile(points, triangles, rest_points, **edge)
     z = np.asarray(points, float)[idx, height_axis]
     height = float(np.ptp(z))
     if height == 0.0:
         return 0, 0.0
-    return count_extrema(z, relative_threshold * height), height
+    hysteresis = relative_threshold * height if threshold is None else float(threshold)
+    return count_extrema(z, hysteresis), height
+
+
+# --------------------------------------------------------------------------
+# mesh resolution (adaptive remeshing)
+# --------------------------------------------------------------------------
+
+def element_density(triangles, rest_points, region_mask):
+    """Elements per unit rest area of a region (1/length**2).
+
+    The region is the set of faces whose three vertices lie in
+    ``region_mask (n,) bool`` (e.g. :func:`centre_region`,
+    :func:`boundary_region`); its density is their number over their total
+    area in the rest / template layout ``rest_points (n, 3)``, i.e. the
+    reciprocal of their mean material area. A remesher that refines a region
+    raises it there. ``nan`` for an empty region.
+    """
+    t = np.asarray(triangles, dtype=np.int64)
+    r = _rest(rest_points, None, "element_density")
+    if t.ndim != 2 or t.shape[1] != 3 or (t.size and (t.min() < 0 or t.max() >= len(r))):
+        raise ValueError(f"element_density: triangles must be an (m, 3) array indexing "
+                         f"rest_points ({len(r)}), got {t.shape}")
+    mask = _mask(region_mask, len(r), "element_density")
+    faces = np.all(mask[t], axis=1)
+    area = float(_mesh.triangle_areas(r, t[faces]).sum())
+    return float(faces.sum() / area) if area > 0 else math.nan
+
+
+def element_density_ratio(triangles, rest_points, *, centre_fraction=0.5, boundary_fraction=0.2):
+    """Element density (:func:`element_density`) of the centre region over that of the
+    boundary band (dimensionless), regions as in :func:`shape_summary`.
+
+    ``> 1`` where a remesher refined the centre more than the boundary; 1 on
+    a uniform mesh. ``nan`` if either region is empty.
+    """
+    r = _rest(rest_points, None, "element_density_ratio")
+    centre = centre_region(r, centre_fraction)
+    band = boundary_region(r, triangles, boundary_fraction)
+    return element_density(triangles, r, centre) / element_density(triangles, r, band)
+
+
+def ripple_generations(history, *, buckle_height, extrema_key="edge_extrema",
+                       height_key="edge_height"):
+    """Ripple generations of a grown edge from a run's probe history.
+
+    ``history`` is ``summary.json["history"]`` (rows with ``time`` and the
+    probes of :func:`skfgrow.demos.add_edge_probes`).  First buckling is the
+    first row whose edge height reaches ``buckle_height`` (length); returns a
+    dict with ``buckling_time`` (s), ``extrema_at_buckling``,
+    ``extrema_final`` and their ``ratio`` (>= 2 means the ripples rippled
+    again at least once more often than they first formed), or raises
+    ValueError if the edge never buckles.
+    """
+    rows = [r for r in history if r.get(extrema_key) is not None and r.get(height_key) is not None]
+    first = next((r for r in rows if r[height_key] >= buckle_height), None)
+    if first is None:
+        raise ValueError(f"ripple_generations: the edge never reaches the buckling height {buckle_height}")
+    final = rows[-1]
+    n0, n1 = int(first[extrema_key]), int(final[extrema_key])
+    return {"buckling_time": float(first["time"]), "extrema_at_buckling": n0, "extrema_final": n1,
+            "ratio": n1 / n0 if n0 else float("inf")}
+
+
+def navel_depth(points, axis=1):
+    """Mean depth of the two polar navels of a closed surface along ``axis`` (length).
+
+    For each pole (the ``+axis`` and ``-axis`` halves of the surface, split
+    at the mean ``axis`` coordinate), the depth is the surface's furthest
+    extent along that direction minus the extent of its vertex nearest the
+    axis line (through the mean point), i.e. how far the pole has sunk below
+    the surrounding rim. 0 for a convex surface of revolution about
+    ``axis`` (the pole is its extreme point), positive for a dimpled one
+    (a biconcave, red-blood-cell-like shape); vertices only, no interpolation.
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or len(p) < 4:
+        raise ValueError(f"navel_depth: points must have shape (n >= 4, 3), got {p.shape}")
+    if axis not in (0, 1, 2):
+        raise ValueError(f"navel_depth: axis must be 0, 1 or 2, got {axis!r}")
+    d = p - p.mean(axis=0)
+    h = d[:, axis]
+    radial = np.linalg.norm(np.delete(d, axis, axis=1), axis=1)
+    depths = []
+    for sign in (1.0, -1.0):
+        half = sign * h > 0
+        if not half.any():
+            raise ValueError("navel_depth: the surface has no vertex on one side of its mean")
+        hs = sign * h[half]
+        depths.append(float(hs.max() - hs[np.argmin(radial[half])]))
+    return 0.5 * (depths[0] + depths[1])

@@ -320,7 +320,24 @@ def test_edge_ripples_on_a_rippled_edge():
     count, height = edge_ripples(grown, t, rest, line_axis=1, line_value=-0.5, path_axis=0)
     assert count == 10
     assert height == pytest.approx(0.06, rel=0.01)
+    # an absolute hysteresis: ripples 6 cm tall count at 1 cm, not at 7 cm
+    edge = dict(line_axis=1, line_value=-0.5, path_axis=0)
+    assert edge_ripples(grown, t, rest, threshold=0.01, **edge)[0] == 10
+    assert edge_ripples(grown, t, rest, threshold=0.07, **edge)[0] == 0
     # a flat edge has no ripples
     assert edge_ripples(p, t, rest, line_axis=1, line_value=-0.5, path_axis=0) == (0, 0.0)
     with pytest.raises(ValueError, match="boundary vertices"):
         edge_ripples(grown, t, rest, line_axis=1, line_value=0.123, path_axis=0)
+
+
+def test_ripple_generations_from_a_history():
+    from skfgrow.measures import ripple_generations
+    history = [{"time": 0.0, "step": 0, "edge_extrema": 0, "edge_height": 0.0},
+               {"time": 0.5, "step": 50, "edge_extrema": 9, "edge_height": 0.001},
+               {"time": 1.0, "step": 100, "edge_extrema": 13, "edge_height": 0.03},
+               {"time": 2.0, "step": 200, "edge_extrema": 30, "edge_height": 0.2}]
+    g = ripple_generations(history, buckle_height=0.01)
+    assert (g["buckling_time"], g["extrema_at_buckling"], g["extrema_final"]) == (1.0, 13, 30)
+    assert g["ratio"] == pytest.approx(30 / 13)
+    with pytest.raises(ValueError, match="never"):
+        ripple_generations(history, buckle_height=1.0)
