@@ -174,7 +174,13 @@ def ripple_cascade(**overrides) -> Scene:
     value = overrides.pop("source_value", 1.0)
     imperfection = overrides.pop("imperfection", 1e-3 * thickness)
     overrides.setdefault("remesh", RemeshConfig(size_min=0.01, size_max=1.0))
-    config = _config(overrides, dt=THESIS_DEFAULTS["dt"], end_time=20.0, remesh_interval=0.25,
+    # dt = 0.04 s (the thesis: 0.01 s) keeps the 20-s run within 15 minutes here;
+    # absorption is converted per step, so the growth per second is the thesis's.
+    # Measured at t = 5 s, dt 0.01 vs 0.04: edge height 0.220 vs 0.239 (9 %), 19 vs
+    # 13 turning points -- the first ripples' number depends on the step (the
+    # wavelength is picked during the fast buckling), the cascade itself does not.
+    config = _config(overrides, dt=0.04, end_time=20.0, remesh_interval=0.25, output_interval=0.48,
+                     checkpoint_interval=50,
                      damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                      damping_beta=THESIS_DEFAULTS["damping_beta"])
     scene = Scene(shell, mat, species, sources=[MorphogenSource(edge, {"growth": value})],
