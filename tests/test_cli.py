@@ -175,6 +175,9 @@ def test_killed_process_resumes_bit_identically(case, tmp_path):
     (["run", "{case}", "--checkpoint-every", "x"], "integer"),
     (["run", "{case}", "--out", "{tmp}/empty", "--resume"], "no checkpoint"),
     (["run", "{tmp}/nobuild.py"], "build"),
+    # the real cases reject options they do not know instead of running another scene
+    (["run", "cases/bulge.py", "--set", "nn=3"], "unknown option(s) ['nn']"),
+    (["run", "cases/ripple_cascade.py", "--set", "dtt=0.1"], "unknown option(s) ['dtt']"),
     (["render", "{tmp}/nowhere"], "does not exist"),
     (["render", "{tmp}"], ".pvd"),
     (["render", "{tmp}", "--every", "0"], "--every"),
