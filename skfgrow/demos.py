@@ -29,9 +29,19 @@ BASIC_DIFFUSION = 1e-3
 
 
 def _config(overrides, **defaults):
+    """SceneConfig from a builder's defaults and the user's remaining overrides.
+
+    The builders pop the overrides they understand first; anything left that
+    is not a SceneConfig field is a typo or an option of another case, and
+    silently ignoring it would run a different scene than asked for.
+    """
     keys = SceneConfig.__dataclass_fields__
+    unknown = sorted(k for k in overrides if k not in keys)
+    if unknown:
+        raise ValueError(f"unknown option(s) {unknown}: neither a parameter of this case nor a "
+                         f"SceneConfig field ({', '.join(sorted(keys))})")
     cfg = {k: v for k, v in defaults.items() if k in keys}
-    cfg.update({k: v for k, v in overrides.items() if k in keys})
+    cfg.update(overrides)
     return SceneConfig(**cfg)
 
 
