@@ -22,8 +22,13 @@ sys.path.insert(0, str(ROOT))
 
 from skfgrow.demos import basic_shape     # noqa: E402
 from skfgrow.scene import STAGES          # noqa: E402
+from skfgrow.solvers import LinearSolver  # noqa: E402
 
 SIZES = (22, 70)
+#: The same script before the step-cost work (commit 957996a, loaded machine), for comparison.
+BEFORE = {968: (0.158, 0.083, 0.048, 0.018), 9800: (1.394, 0.811, 0.266, 0.149)}
+SAME_PROCESS = ("968 elements 0.113 -> 0.044 s (2.5x), 9800 elements 1.157 -> 0.437 s (2.7x; "
+                "MTXF 0.711 -> 0.169, SOLV 0.142 -> 0.123, DIFF 0.125 -> 0.063, MISC 0.099 -> 0.046)")
 THESIS = ("Thesis Table 4.1 (Java, i7-7700K, s per frame): curling sheet 1k elements 0.18-2.15; "
           "delicate wrinkle 4k/14k/30k 1.11/2.32/3.60; fruit 10k/23k/32k 0.83/1.52/2.92; "
           "ripple cascade 18k/36k/51k 1.32/2.99/3.75.")
@@ -42,27 +47,39 @@ def measure(n, repeats=3, steps=10, warmup=3):
         totals.append((time.perf_counter() - t0) / steps)
         per_stage.append({k: (scene.timings[k] - before[k]) / steps for k in STAGES})
     med = {k: float(np.median([p[k] for p in per_stage])) for k in STAGES}
-    return scene.state.n_elements, float(np.median(totals)), med
+    return scene.state.n_elements, float(np.median(totals)), med, LinearSolver(scene.config.solver).method
 
 
 def main():
     rows = []
+    solver = ""
     for n in SIZES:
-        m, total, med = measure(n)
+        m, total, med, solver = measure(n)
         rest = total - sum(med.values())
         rows.append(f"| {m} | {total:.3f} | " + " | ".join(f"{med[k]:.3f}" for k in STAGES)
                     + f" | {rest:.3f} |")
         print(rows[-1], flush=True)
+    threads = os.environ.get("OPENBLAS_NUM_THREADS") or os.environ.get("OMP_NUM_THREADS") or "default"
+    before = "; ".join(f"{m} elements {t:.3f} s (MTXF {a:.3f}, SOLV {b:.3f}, DIFF {c:.3f})"
+                       for m, (t, a, b, c) in BEFORE.items())
     text = ["## Growth step cost (bulge scene, s per step)", "",
             f"Machine: {platform.machine()}, {os.cpu_count()} cores, shared while measured; "
+            f"BLAS threads: {threads}; sparse solver: {solver}; numpy kernels (no numba); "
             "median of 3 × 10 steps.", "",
             "| elements | total | " + " | ".join(STAGES) + " | unaccounted |",
             "|---" * (len(STAGES) + 3) + "|", *rows, "",
+            f"Before the step-cost work (same script, commit 957996a, a busier machine): {before}. "
+            "Old and new code stepping alternately in one process (3 rounds, median): "
+            f"{SAME_PROCESS}.", "",
             THESIS, "",
-            "MTXF = rest geometry, stiffness and plastic forces; SOLV = sparse factor + solve; "
-            "DIFF = surface operators + diffusion solve; MISC = growth (absorption, frames, "
-            "target update) and the mirrored world; DECT/RESO = collisions (not used); "
-            "MESH = remeshing (not configured in this scene)."]
+            "MTXF = residual strain, element stiffness and plastic forces (one pass over the "
+            "element batches), tensile geometric stiffness, scatter into the cached CSR pattern "
+            "and lumped masses; SOLV = step matrix in the pattern, sparse factor + solve; "
+            "DIFF = surface operators (scikit-fem, topology cached) + diffusion solve; "
+            "MISC = growth (absorption, frames, target update) and the mirrored world; "
+            "unaccounted = the rest geometry of the new configuration (the scene's inversion "
+            "check; the next step reuses it), the state copy and checks; DECT/RESO = collisions "
+            "(not used); MESH = remeshing (not configured in this scene)."]
     (ROOT / "docs" / "step_cost.md").write_text("\n".join(text) + "\n")
 
 

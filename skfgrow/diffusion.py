@@ -85,10 +85,9 @@ def cotangent_laplacian(points, triangles):
 
 @BilinearForm
 def _tangential_stiffness(u, v, w):
-    # Surface gradient = 3D gradient minus its component along the facet normal.
-    gu = u.grad - dot(u.grad, w.n) * w.n
-    gv = v.grad - dot(v.grad, w.n) * w.n
-    return dot(gu, gv)
+    # Surface gradients (3D gradient minus its normal component), dotted:
+    # (gu - (gu.n) n) . (gv - (gv.n) n) = gu.gv - (gu.n)(gv.n) for a unit n.
+    return dot(u.grad, v.grad) - dot(u.grad, w.n) * dot(v.grad, w.n)
 
 
 def surface_operators(points, triangles, *, validate=True):
@@ -116,42 +115,104 @@ def surface_operators(points, triangles, *, validate=True):
     t = np.asarray(triangles)
     if validate:
         _mesh.validate_surface(p, t, name="surface_operators")
-    t = t.astype(np.int64)
-    n, m = len(p), len(t)
+    return _SurfaceLayer(p, t).operators(p)
 
-    # Thin wedge layer behind the surface: surface = bottom cap (nodes 0..n-1),
-    # offset copy = top cap (nodes n..2n-1). The thickness only has to keep
-    # the tetrahedra non-degenerate; the facet integral does not depend on it.
-    thickness = 0.1 * _mesh.edge_lengths(p, t).mean()
-    back = p - thickness * _mesh.vertex_normals(p, t)
-    wedges = MeshWedge1(np.ascontiguousarray(np.r_[p, back].T),
-                        np.ascontiguousarray(np.r_[t.T, t.T + n]))
-    tets = wedges.to_meshtet()
 
-    # to_meshtet cuts wedge (b0 b1 b2 t0 t1 t2) into (b0 b1 b2 t0), (b1 b2 t0 t1),
-    # (b2 t0 t1 t2): the bottom triangle is a facet of the first tetrahedron,
-    # and it is the only kind of facet with all three nodes on the surface.
-    facets = tets.facets
-    on_surface = np.flatnonzero((facets < n).all(axis=0))
-    found = np.sort(facets[:, on_surface].T, axis=1)
-    expected = np.sort(t, axis=1)
-    if len(on_surface) != m or not np.array_equal(
-            found[np.lexsort(found.T[::-1])], expected[np.lexsort(expected.T[::-1])]):
-        raise RuntimeError("wedge-to-tetrahedron split did not keep the surface "
-                           "triangles as facets (scikit-fem changed to_meshtet?)")
+class _SurfaceLayer:
+    """The wedge layer of :func:`surface_operators`, split into tetrahedra, for one topology.
 
-    basis = FacetBasis(tets, ElementTetP1(), facets=on_surface)
-    stiffness = _tangential_stiffness.assemble(basis)[:n, :n]
-    # Tetrahedron node i is surface vertex i, so the block maps directly.
-    # Exact symmetry and zero row sums (conservation) up to round-off in
-    # the off-diagonals only.
-    off = -stiffness.tocoo()
-    keep = off.row != off.col
-    off = sp.coo_matrix((off.data[keep], (off.row[keep], off.col[keep])), shape=(n, n)).tocsr()
-    off = 0.5 * (off + off.T)
-    laplacian = (off - sp.diags(np.asarray(off.sum(axis=1)).ravel())).tocsr()
-    laplacian.sum_duplicates()
-    return lumped_mass(p, t), laplacian
+    Thin wedge layer behind the surface: surface = bottom cap (nodes 0..n-1),
+    offset copy = top cap (nodes n..2n-1); ``to_meshtet`` cuts wedge
+    (b0 b1 b2 t0 t1 t2) into (b0 b1 b2 t0), (b1 b2 t0 t1), (b2 t0 t1 t2), so
+    the bottom triangle is a facet of the first tetrahedron, and it is the
+    only kind of facet with all three nodes on the surface.
+
+    The tetrahedra, their facets (a sort of 12 m node triples, the largest
+    cost of a fresh mesh) and the surface facets depend on the triangles
+    only and are kept; :meth:`operators` gives scikit-fem a mesh on the new
+    points that already knows them, so only the geometry (mapping, basis,
+    assembly) is evaluated again.
+    """
+
+    def __init__(self, points, triangles):
+        t = np.asarray(triangles).astype(np.int64)
+        self.n, self.m = len(points), len(t)
+        self.triangles = t
+        tets = MeshWedge1(self._layer_points(points),
+                          np.ascontiguousarray(np.r_[t.T, t.T + self.n])).to_meshtet()
+        n = self.n
+        facets = tets.facets
+        on_surface = np.flatnonzero((facets < n).all(axis=0))
+        found = np.sort(facets[:, on_surface].T, axis=1)
+        expected = np.sort(t, axis=1)
+        if len(on_surface) != self.m or not np.array_equal(
+                found[np.lexsort(found.T[::-1])], expected[np.lexsort(expected.T[::-1])]):
+            raise RuntimeError("wedge-to-tetrahedron split did not keep the surface "
+                               "triangles as facets (scikit-fem changed to_meshtet?)")
+        self._mesh_type = type(tets)
+        self._tets = tets.t
+        self._entities = {"_facets": tets.facets, "_t2f": tets.t2f, "_f2t": tets.f2t}
+        self.on_surface = on_surface
+        self._used = np.unique(t)
+
+    def check_geometry(self, points, name="surface_operators"):
+        """The geometric part of :func:`skfgrow.mesh.validate_surface` (same messages).
+
+        The topological checks (indices, manifold edges, orientation) hold for
+        the triangles this layer was built from; only finite coordinates and
+        non-degenerate triangles can change with the points.
+        """
+        p = np.asarray(points)
+        if p.shape != (self.n, 3) or not np.issubdtype(p.dtype, np.floating):
+            raise ValueError(f"{name}: points must be a floating ({self.n}, 3) array, got "
+                             f"{p.dtype} {p.shape}")
+        finite = np.isfinite(p).all(axis=1)
+        if not finite.all():
+            v = int(np.flatnonzero(~finite)[0])
+            raise ValueError(f"{name}: vertex {v} has non-finite coordinates {p[v]}")
+        used = p[self._used]
+        diag2 = float(np.sum((used.max(axis=0) - used.min(axis=0)) ** 2))
+        area = _mesh.triangle_areas(p, self.triangles)
+        degenerate = area <= 1e-14 * diag2
+        if degenerate.any():
+            k = int(np.flatnonzero(degenerate)[0])
+            raise ValueError(f"{name}: triangle {k} is degenerate (area {area[k]:.3e})")
+
+    def _layer_points(self, p):
+        # The thickness only has to keep the tetrahedra non-degenerate; the
+        # facet integral does not depend on it.
+        t = self.triangles
+        thickness = 0.1 * _mesh.edge_lengths(p, t).mean()
+        back = p - thickness * _mesh.vertex_normals(p, t)
+        return np.ascontiguousarray(np.r_[p, back].T)
+
+    def _mesh(self, p):
+        tets = self._mesh_type(self._layer_points(p), self._tets, validate=False)
+        # topology-only entities of scikit-fem's mesh (lazily built and cached
+        # under these names); if a version names them differently it simply
+        # builds them again
+        for name, value in self._entities.items():
+            setattr(tets, name, value)
+        return tets
+
+    def operators(self, points):
+        """(mass (n,), laplacian (n, n) CSR) on ``points`` (n, 3); see :func:`surface_operators`."""
+        p = np.asarray(points, dtype=float)
+        n = self.n
+        # P1 gradients and the facet normal are constant on a facet: the
+        # one-point rule (intorder 0) integrates the form exactly
+        basis = FacetBasis(self._mesh(p), ElementTetP1(), facets=self.on_surface, intorder=0)
+        stiffness = _tangential_stiffness.assemble(basis)[:n, :n]
+        # Tetrahedron node i is surface vertex i, so the block maps directly.
+        # Exact symmetry and zero row sums (conservation) up to round-off in
+        # the off-diagonals only.
+        off = -stiffness.tocoo()
+        keep = off.row != off.col
+        off = sp.coo_matrix((off.data[keep], (off.row[keep], off.col[keep])), shape=(n, n)).tocsr()
+        off = 0.5 * (off + off.T)
+        laplacian = (off - sp.diags(np.asarray(off.sum(axis=1)).ravel())).tocsr()
+        laplacian.sum_duplicates()
+        return lumped_mass(p, self.triangles), laplacian
 
 
 @dataclass(frozen=True, eq=False)
@@ -247,6 +308,8 @@ class Diffusion:
         self.max_factorizations = int(max_factorizations)
         self._cache = OrderedDict()
         self.n_factorizations = 0       # total splu calls, for inspection
+        self._layer = None
+        self.triangles = np.asarray(triangles, dtype=np.int64)
         self.update_mesh(points, triangles)
 
     @staticmethod
@@ -270,10 +333,18 @@ class Diffusion:
         Call this after every deformation so diffusion acts on the current
         surface. Clears the cached factorisations.
         """
-        if triangles is None:
-            triangles = self.triangles
-        self.mass, self.laplacian = surface_operators(points, triangles)
-        self.triangles = np.asarray(triangles, dtype=np.int64)
+        p = np.asarray(points, dtype=float)
+        same = self._layer is not None and (triangles is None or (
+            np.shape(triangles) == self.triangles.shape and np.array_equal(triangles, self.triangles)))
+        t = self.triangles if triangles is None else np.asarray(triangles)
+        if same and self._layer.n == len(p):
+            self._layer.check_geometry(p)
+        else:
+            # the wedge layer's topology is built (and fully validated) once per triangle set
+            _mesh.validate_surface(p, t, name="surface_operators")
+            self._layer = _SurfaceLayer(p, t)
+        self.mass, self.laplacian = self._layer.operators(p)
+        self.triangles = np.asarray(t, dtype=np.int64)
         self._cache.clear()
         n = len(self.mass)
         lonely = np.flatnonzero(self.mass == 0.0)

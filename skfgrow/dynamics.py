@@ -221,6 +221,63 @@ class TopologySolver:
         self.alpha, self.beta = float(alpha), float(beta)
         self.pattern = SparsePattern(element_dofs(self.triangles, self.n_nodes), 6 * self.n_nodes)
         self.linear = LinearSolver(solver)
+        self._mass_slots = None
+
+    def mass_slots(self) -> np.ndarray:
+        """(4, 3n) slots in the pattern's ``data`` of the mass-matrix entries.
+
+        Rows of :func:`mass_matrix`'s four diagonals: (mid, mid), (mid, dir),
+        (dir, mid), (dir, dir) of every vertex component.  A vertex's front and
+        back nodes are in every element that holds it, so they are in the
+        stiffness pattern, and the step matrix needs no sparse sum.
+        """
+        if self._mass_slots is None:
+            p = self.pattern
+            n3 = 3 * self.n_nodes
+            i = np.arange(n3)
+            rows = np.concatenate([i, i, i + n3, i + n3])
+            cols = np.concatenate([i, i + n3, i, i + n3])
+            # rows are sorted and so are the columns within a row: (row, col) keys are sorted
+            keys = (np.repeat(np.arange(p.n_dofs, dtype=np.int64), np.diff(p.indptr)) * p.n_dofs
+                    + p.indices)
+            want = rows.astype(np.int64) * p.n_dofs + cols
+            slots = np.minimum(np.searchsorted(keys, want), keys.size - 1)
+            if not np.array_equal(keys[slots], want):
+                raise ValueError("the stiffness pattern lacks a mass-matrix entry (a vertex in no element?)")
+            self._mass_slots = slots.reshape(4, n3)
+        return self._mass_slots
+
+    def implicit_velocity(self, lumped, K, v0, f, h, pinned=None) -> np.ndarray:
+        """:func:`implicit_velocity` with the mass ``lumped`` (2, n) and ``K`` on this pattern.
+
+        ``(M + h (alpha M + beta K) + h^2 K) v1 = M v0 + h f`` in mid/director
+        unknowns, v = 0 on the ``pinned`` (n,) vertices; ``K`` a CSR matrix of
+        :attr:`pattern`, ``v0``, ``f`` flat (6n,).  Returns (2, n, 3) front/back.
+        The step matrix is formed in the pattern's ``data`` (no sparse sum, no
+        pattern change, so the solver always reuses its analysis) and the
+        pinned rows are dropped with the pattern's cached
+        :class:`~skfgrow.solvers.DirichletReduction`.  Same values as
+        :func:`implicit_velocity`.
+        """
+        n = self.n_nodes
+        alpha, beta = self.alpha, self.beta
+        mf = np.repeat(lumped[0], 3)
+        mb = np.repeat(lumped[1], 3)
+        diag = (mf + mb, 0.5 * (mf - mb), 0.5 * (mf - mb), 0.25 * (mf + mb))
+        data = (h * beta + h * h) * K.data
+        slots = self.mass_slots()
+        for k in range(4):
+            data[slots[k]] += (1.0 + h * alpha) * diag[k]
+        A = self.pattern.matrix(data)
+        vm, vd = v0[:3 * n], v0[3 * n:]
+        b = np.concatenate([diag[0] * vm + diag[1] * vd, diag[2] * vm + diag[3] * vd]) + h * f
+        fixed = pinned_mask(pinned, n)
+        if fixed.any():
+            red = self.pattern.reduction(fixed.reshape(-1))
+            y = red.expand(self.linear.factorize(red.matrix(A)).solve(red.rhs(A, b)))
+        else:
+            y = self.linear.factorize(A).solve(b)
+        return mid_dir_to_front_back(y.reshape(2, n, 3))
 
 
 def solve_static(shell: Shell, material: LinearElastic, *, formulation="ans", fixed, forces,

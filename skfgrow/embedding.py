@@ -21,20 +21,22 @@ element -- the approach the thesis's ablation (4.6) compares against.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from time import perf_counter
 
 import numpy as np
 
-from .dynamics import TopologySolver, implicit_velocity, mass_matrix, pinned_mask
+from .dynamics import TopologySolver
 from .shell.geometry import front_back_to_mid_dir, nodal_volume_shares
-from .shell.kernels import (element_forces, element_stiffness, get_formulation, strain_displacement,
-                            tensor_to_voigt)
+from .shell.kernels import (_cross, _dot, _level_basis, _norm, _psi, _pull_back, _rotation_terms,
+                            _rule_structure, element_forces,
+                            element_stiffness_and_forces, get_formulation, strain_displacement,
+                            voigt_to_tensor)
 from .shell.material import LinearElastic
-from .shell.metric import (assumed_metric, covariant_basis, covariant_to_local, element_frame,
-                           point_rotations)
+from .shell.metric import element_frame, level_metric, point_rotations
+from .shell.quadrature import shell_quadrature
 
-__all__ = ["RestGeometry", "rest_geometry", "initial_target", "residual_strain",
+__all__ = ["RestGeometry", "rest_geometry", "initial_target", "residual_strain", "residual_voigt",
            "add_growth", "plastic_forces", "EmbeddingSolver", "lumped_masses"]
 
 
@@ -47,6 +49,10 @@ class RestGeometry:
     G : (m, 9, 3, 3) covariant basis rows at the integration points.
     metric : (m, 9, 3, 3) assumed covariant metric.
     frame : (m, 3, 3) element frames (rows t1, t2, n).
+
+    :attr:`rotation` (the lamina-frame rotation T_ki = t_k . G^i) is derived
+    on first use and kept: the residual strain, the growth update and the
+    geometric stiffness of one step all need it.
     """
 
     M: np.ndarray
@@ -55,6 +61,43 @@ class RestGeometry:
     G: np.ndarray
     metric: np.ndarray
     frame: np.ndarray
+    _rotation: tuple | None = field(default=None, init=False, repr=False, compare=False)
+    #: set by :func:`rest_geometry`: G_1, G_2 and the lamina frames per level, G_3 per point
+    _levels: bool = field(default=False, init=False, repr=False, compare=False)
+
+    @property
+    def rotation(self) -> tuple:
+        """Non-zero entries (T00, T10, T11, T20, T21, T22), each (m, 9), of T_ki = t_k . G^i.
+
+        T is lower triangular because the lamina frame has t1 || G_1 and
+        n || G_1 x G_2 (the formulas of :func:`skfgrow.shell.kernels._rotation_terms`).
+        """
+        if self._rotation is None and getattr(self.geom, "_M", None) is not None:
+            # per level / in-plane point, with the element kernels' own formulas
+            zl, xi = _rule_structure(self.geom._formulation.rule)
+            T00, T10, T11, T20, T21, T22 = _rotation_terms(*_level_basis(self.M, self.D, zl, xi))
+            m = self.M.shape[0]
+            self._rotation = tuple(np.repeat(t, 3, axis=1) for t in (T00, T10, T11)) + tuple(
+                t.reshape(m, 9) for t in (T20, T21, T22))
+        if self._rotation is None:
+            G0, G1, G2 = (np.ascontiguousarray(self.G[:, :, i]) for i in range(3))
+            c12 = _cross(G0, G1)
+            a12, l0 = _norm(c12), _norm(G0)
+            n = c12 / a12[..., None]
+            inv = 1.0 / _dot(c12, G2)                                 # 1 / det J
+            self._rotation = (1.0 / l0, -_dot(G0, G1) / (l0 * a12), l0 / a12,
+                              _dot(_cross(n, G1), G2) * inv,           # n . (G2 x G3) / det J
+                              _dot(_cross(G0, n), G2) * inv,           # n . (G3 x G1) / det J
+                              a12 * inv)
+        return self._rotation
+
+    def rotation_matrix(self) -> np.ndarray:
+        """T (m, 9, 3, 3) with T[e, q, k, i] = t_k . G^i (see :attr:`rotation`)."""
+        T00, T10, T11, T20, T21, T22 = self.rotation
+        T = np.zeros(self.G.shape)
+        T[..., 0, 0], T[..., 1, 0], T[..., 1, 1] = T00, T10, T11
+        T[..., 2, 0], T[..., 2, 1], T[..., 2, 2] = T20, T21, T22
+        return T
 
 
 def rest_geometry(rest, triangles, formulation="ans") -> RestGeometry:
@@ -63,10 +106,11 @@ def rest_geometry(rest, triangles, formulation="ans") -> RestGeometry:
     M = 0.5 * (rest[0] + rest[1])[triangles]
     D = (rest[0] - rest[1])[triangles]
     geom = strain_displacement(M, D, f)
-    rule = f.rule
-    G = covariant_basis(M, D, rule.xi, rule.zeta)
-    return RestGeometry(M=M, D=D, geom=geom, G=G, metric=assumed_metric(M, D, f),
-                        frame=element_frame(M))
+    # one covariant basis (per level / per in-plane point) for G and the metric
+    G, metric = level_metric(M, D, f)
+    rg = RestGeometry(M=M, D=D, geom=geom, G=G, metric=metric, frame=element_frame(M))
+    rg._levels = True
+    return rg
 
 
 def initial_target(rg: RestGeometry) -> np.ndarray:
@@ -74,9 +118,42 @@ def initial_target(rg: RestGeometry) -> np.ndarray:
     return rg.metric.copy()
 
 
+def _push_forward(rotation, e):
+    """Lamina-frame engineering Voigt (m, 9, 6) of covariant tensors e (m, 9, 3, 3).
+
+    eps_kl = T_ki T_lj e_ij with T lower triangular (``rotation`` =
+    :attr:`RestGeometry.rotation`); only the symmetric part of e counts, as in
+    the full product T e T^T followed by :func:`tensor_to_voigt`.
+    """
+    T00, T10, T11, T20, T21, T22 = rotation
+    e00, e11, e22 = e[..., 0, 0], e[..., 1, 1], e[..., 2, 2]
+    e01 = 0.5 * (e[..., 0, 1] + e[..., 1, 0])
+    e12 = 0.5 * (e[..., 1, 2] + e[..., 2, 1])
+    e02 = 0.5 * (e[..., 0, 2] + e[..., 2, 0])
+    # rows w_k = (T e)_k
+    w00, w01, w02 = T00 * e00, T00 * e01, T00 * e02
+    w10, w11, w12 = T10 * e00 + T11 * e01, T10 * e01 + T11 * e11, T10 * e02 + T11 * e12
+    w20 = T20 * e00 + T21 * e01 + T22 * e02
+    w21 = T20 * e01 + T21 * e11 + T22 * e12
+    w22 = T20 * e02 + T21 * e12 + T22 * e22
+    out = np.empty(e.shape[:-2] + (6,))
+    out[..., 0] = w00 * T00
+    out[..., 1] = w10 * T10 + w11 * T11
+    out[..., 2] = w20 * T20 + w21 * T21 + w22 * T22
+    out[..., 3] = 2.0 * (w00 * T10 + w01 * T11)
+    out[..., 4] = 2.0 * (w10 * T20 + w11 * T21 + w12 * T22)
+    out[..., 5] = 2.0 * (w00 * T20 + w01 * T21 + w02 * T22)
+    return out
+
+
+def residual_voigt(rg: RestGeometry, target) -> np.ndarray:
+    """Residual plastic strain (m, 9, 6), engineering Voigt in the lamina frames of the points."""
+    return _push_forward(rg.rotation, 0.5 * (target - rg.metric))
+
+
 def residual_strain(rg: RestGeometry, target) -> np.ndarray:
     """Residual plastic strain (m, 9, 3, 3) in the lamina frames of the points."""
-    return covariant_to_local(0.5 * (target - rg.metric), rg.G, rg.geom.frame)
+    return voigt_to_tensor(residual_voigt(rg, target))
 
 
 def residual_in_element_frame(rg: RestGeometry, target) -> np.ndarray:
@@ -96,18 +173,166 @@ def add_growth(rg: RestGeometry, target, increment) -> np.ndarray:
     every component (tied ones included) by (1 + a)^2 and a stress-free
     sheet grows into an exact similarity.
     """
-    R = point_rotations(rg.geom.frame, rg.frame)
-    A = R @ increment @ np.swapaxes(R, -1, -2)                   # point-frame components
-    S = np.matmul(rg.G, np.swapaxes(rg.geom.frame, -1, -2))      # S_il = G_i . t_l
-    T = np.matmul(rg.geom.frame, np.linalg.inv(rg.G))           # T_lk = t_l . G^k
-    I_Am = np.eye(3) + S @ A @ T
-    return I_Am @ target @ np.swapaxes(I_Am, -1, -2)
+    # A_m = (G F^T) (R A R^T) (F G^-1) with the point-frame components R A R^T,
+    # R = F E^T; F^T F = I leaves (G E^T) A (E G^-1), and E G^-1 = (E F^T) T
+    # with the lower-triangular T = F G^-1 of the rest geometry.
+    G, F = rg.G, rg.geom.frame
+    m = G.shape[0]
+    E = rg.frame[:, None]                                         # (m, 1, 3, 3)
+    Et = np.ascontiguousarray(np.swapaxes(rg.frame, -1, -2))
+    if rg._levels:
+        # G_1, G_2 and the lamina frames depend on the level only, G_3 on the
+        # in-plane point only: 9 distinct rows of G . E^T, E F^T once per level
+        rows = np.concatenate([G[:, 0::3, 0], G[:, 0::3, 1], G[:, :3, 2]], axis=1)   # (m, 9, 3)
+        U = np.matmul(rows, Et).reshape(m, 3, 3, 3)                # (m, row kind, l or j, 3)
+        GE = np.empty((m, 3, 3, 3, 3))
+        GE[:, :, :, 0] = U[:, 0, :, None]
+        GE[:, :, :, 1] = U[:, 1, :, None]
+        GE[:, :, :, 2] = U[:, 2, None, :]
+        GE = GE.reshape(m, 9, 3, 3)
+        EF = np.matmul(E, np.swapaxes(F[:, 0::3], -1, -2))[:, :, None]   # (m, 3 l, 1, 3, 3)
+        ET = np.matmul(EF, rg.rotation_matrix().reshape(m, 3, 3, 3, 3)).reshape(m, 9, 3, 3)
+    else:
+        GE = np.matmul(G, Et[:, None])                             # G_i . e_l
+        ET = np.matmul(point_rotations(F, rg.frame).swapaxes(-1, -2), rg.rotation_matrix())
+    I_Am = GE @ increment @ ET
+    I_Am[..., 0, 0] += 1.0
+    I_Am[..., 1, 1] += 1.0
+    I_Am[..., 2, 2] += 1.0
+    # a contiguous transpose: numpy's stacked matmul is ~2x slower on a strided operand
+    return I_Am @ target @ np.ascontiguousarray(np.swapaxes(I_Am, -1, -2))
 
 
 def plastic_forces(rg: RestGeometry, target, material: LinearElastic, formulation="ans"):
     """Element plastic forces (m, 18) in mid/director unknowns [N]."""
-    eps = tensor_to_voigt(residual_strain(rg, target))
-    return element_forces(rg.geom, material, eps, formulation)
+    return element_forces(rg.geom, material, residual_voigt(rg, target), formulation)
+
+
+#: Relative eigenvalue gap below which :func:`_tension_part` hands a tensor to LAPACK.
+_TENSION_GAP = 1e-3
+
+
+def _tension_part(sig):
+    """Positive part (..., 6) of symmetric 3 x 3 tensors given in Voigt order (..., 6).
+
+    Tensor (not engineering) shears.  numpy's batched ``eigh`` costs ~1-2 us
+    per 3 x 3, and nearly every point of a grown sheet is indefinite (in-plane
+    tension beside compression), so the spectrum is computed in closed form:
+    eigenvalues by the trigonometric formula, then the one eigenvector whose
+    eigenvalue has the odd sign (cofactor column of S - w I, Rayleigh-quotient
+    eigenvalue), and P = w v v^T (one positive) or S - w v v^T (two).  Both
+    are accurate to round-off times |S| / gap, where gap separates the odd
+    eigenvalue from the others; tensors with a gap below ``_TENSION_GAP`` |S|
+    go to ``eigh``.
+    """
+    shape = sig.shape
+    s = np.asarray(sig, dtype=float).reshape(-1, 6)
+    scale = np.abs(s).max(axis=1)
+    scale[scale == 0] = 1.0                         # zero tensors: all eigenvalues 0, P = 0
+    a00, a11, a22, a01, a12, a02 = (s / scale[:, None]).T.copy()     # contiguous components
+    q = (a00 + a11 + a22) / 3.0
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    off = a01 * a01 + a12 * a12 + a02 * a02
+    p = np.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off) / 6.0)
+    det = (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+           + a02 * (a01 * a12 - b11 * a02))
+    p3 = 2.0 * p ** 3
+    r = np.divide(det, p3, out=np.zeros_like(det), where=p3 > 0)
+    phi = np.arccos(np.clip(r, -1.0, 1.0)) / 3.0
+    w1 = q + 2.0 * p * np.cos(phi)                                  # largest
+    w3 = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)              # smallest
+    w2 = 3.0 * q - w1 - w3
+    # w3 > w2 can happen by round-off when the two are nearly equal: test w3 first
+    allpos = w3 > 0                                 # P = S
+    one = (w1 > 0) & (w2 <= 0) & ~allpos            # one positive eigenvalue: P = w1 v1 v1^T
+    two = (w2 > 0) & ~allpos                        # two: P = S - w3 v3 v3^T
+    gap = np.where(one, w1 - w2, w2 - w3)
+    lapack = (one | two) & ~(gap > _TENSION_GAP * np.maximum(p, np.abs(q)))
+    w = np.where(one, w1, w3)
+    # eigenvector of w: the largest cofactor column of S - w I (S - w I is singular)
+    c00, c11, c22 = a00 - w, a11 - w, a22 - w
+    x0, y0, z0 = a01 * a12 - a02 * c11, a02 * a01 - c00 * a12, c00 * c11 - a01 * a01
+    x1, y1, z1 = a01 * c22 - a02 * a12, a02 * a02 - c00 * c22, c00 * a12 - a01 * a02
+    x2, y2, z2 = c11 * c22 - a12 * a12, a12 * a02 - a01 * c22, a01 * a12 - c11 * a02
+    n0, n1, n2 = x0 * x0 + y0 * y0 + z0 * z0, x1 * x1 + y1 * y1 + z1 * z1, x2 * x2 + y2 * y2 + z2 * z2
+    pick0 = (n0 >= n1) & (n0 >= n2)
+    pick1 = ~pick0 & (n1 >= n2)
+    nmax = np.maximum(np.maximum(n0, n1), n2)
+    inv = 1.0 / np.sqrt(np.maximum(nmax, np.finfo(float).tiny))
+    v0 = np.where(pick0, x0, np.where(pick1, x1, x2)) * inv
+    v1 = np.where(pick0, y0, np.where(pick1, y1, y2)) * inv
+    v2 = np.where(pick0, z0, np.where(pick1, z1, z2)) * inv
+    wr = (a00 * v0 * v0 + a11 * v1 * v1 + a22 * v2 * v2
+          + 2.0 * (a01 * v0 * v1 + a12 * v1 * v2 + a02 * v0 * v2)) * scale   # Rayleigh quotient
+    # P = keep S + sign w v v^T: keep S where two or three eigenvalues are positive
+    keep = (two | allpos).astype(float)
+    wr *= np.where(one, 1.0, np.where(two, -1.0, 0.0))
+    out = np.empty_like(s)
+    for k, vv in enumerate((v0 * v0, v1 * v1, v2 * v2, v0 * v1, v1 * v2, v0 * v2)):
+        out[:, k] = keep * s[:, k] + wr * vv
+    if lapack.any():
+        S = voigt_to_tensor(s[lapack] * [1, 1, 1, 2, 2, 2])
+        ev, V = np.linalg.eigh(S)
+        P = (V * np.maximum(ev, 0.0)[..., None, :]) @ np.swapaxes(V, -1, -2)
+        out[lapack] = np.stack([P[:, 0, 0], P[:, 1, 1], P[:, 2, 2], P[:, 0, 1], P[:, 1, 2], P[:, 0, 2]],
+                               axis=-1)
+    return out.reshape(shape)
+
+
+def _tension_part_eigh(sig):
+    """Reference of :func:`_tension_part` by LAPACK (tests and benchmarks)."""
+    S = voigt_to_tensor(np.asarray(sig, dtype=float) * [1, 1, 1, 2, 2, 2])
+    ev, V = np.linalg.eigh(S)
+    P = (V * np.maximum(ev, 0.0)[..., None, :]) @ np.swapaxes(V, -1, -2)
+    return np.stack([P[..., 0, 0], P[..., 1, 1], P[..., 2, 2], P[..., 0, 1], P[..., 1, 2], P[..., 0, 2]],
+                    axis=-1)
+
+
+def _gradient_products(rule) -> np.ndarray:
+    """P (9 q, 6 r, 6 a, 6 b) with sum_r S_qr P_qrab = psi_qa . S_q psi_qb.
+
+    psi (9, 6, 3) are the natural-coordinate derivatives of the 6 mid/director
+    shape functions; S_q a symmetric tensor in covariant-basis components
+    given in Voigt order (tensor, not engineering, shears).
+    """
+    psi = _psi(rule.N, rule.zeta)
+    P = np.empty((psi.shape[0], 6, 6, 6))
+    for r, (i, j) in enumerate(((0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (0, 2))):
+        P[:, r] = psi[:, :, None, i] * psi[:, None, :, j]
+        if i != j:
+            P[:, r] += psi[:, :, None, j] * psi[:, None, :, i]
+    return P
+
+
+def _geometric_blocks(rg: RestGeometry, eps, material: LinearElastic, f, tension_only=True):
+    """k (m, 6, 6): the node-pair factors of the geometric stiffness (K = k x I_3).
+
+    ``eps`` (m, 9, 6) residual strain (engineering Voigt, lamina frames).
+    grad_A . sigma grad_B = psi_A . (T^T sigma T) psi_B with the lamina-frame
+    gradients grad_A = T psi_A, so the stress is pulled back to covariant
+    components once per point and k is one product with a constant matrix.
+    """
+    rule = f.rule
+    C = material.voigt_shell() if f.constitutive == "shell" else material.voigt_3d()
+    sig = -np.einsum("rs,eqs->eqr", C, eps)
+    if tension_only:
+        sig = _tension_part(sig)
+    S = _pull_back(*rg.rotation, tuple(sig[..., r] for r in range(6)))
+    dV = rg.geom.dV
+    Sv = np.stack([c * dV for c in S], axis=-1)                  # (m, 9, 6) times dV
+    m = Sv.shape[0]
+    # einsum, not a BLAS product: multithreaded BLAS calls between the kernels
+    # slowed the following sparse factorisation several-fold on a busy machine
+    return np.einsum("ek,kab->eab", Sv.reshape(m, -1), _gradient_products(rule).reshape(-1, 6, 6))
+
+
+def _add_node_blocks(K, k):
+    """K (m, 18, 18) += k (m, 6, 6) x I_3 in place."""
+    m = K.shape[0]
+    K5 = K.reshape(m, 6, 3, 6, 3)
+    for c in range(3):
+        K5[:, :, c, :, c] += k
+    return K
 
 
 def geometric_stiffness(rg: RestGeometry, target, material: LinearElastic, formulation="ans",
@@ -125,42 +350,31 @@ def geometric_stiffness(rg: RestGeometry, target, material: LinearElastic, formu
     geometric stiffness changes the iteration, not the fixed point.
     """
     f = get_formulation(formulation)
-    rule = f.rule
-    eps = tensor_to_voigt(residual_strain(rg, target))
-    C = material.voigt_shell() if f.constitutive == "shell" else material.voigt_3d()
-    sig_v = -np.einsum("rs,eqs->eqr", C, eps)
-    sig = np.empty(sig_v.shape[:-1] + (3, 3))
-    sig[..., 0, 0], sig[..., 1, 1], sig[..., 2, 2] = sig_v[..., 0], sig_v[..., 1], sig_v[..., 2]
-    sig[..., 0, 1] = sig[..., 1, 0] = sig_v[..., 3]
-    sig[..., 1, 2] = sig[..., 2, 1] = sig_v[..., 4]
-    sig[..., 0, 2] = sig[..., 2, 0] = sig_v[..., 5]
-    if tension_only:
-        w, V = np.linalg.eigh(sig)
-        sig = (V * np.maximum(w, 0.0)[..., None, :]) @ np.swapaxes(V, -1, -2)
-    # shape-function gradients of the 6 mid/director unknowns in the lamina frames
-    from .shell.quadrature import SHAPE_DERIVATIVES
-    psi = np.zeros((rule.zeta.size, 6, 3))
-    psi[:, :3, :2] = SHAPE_DERIVATIVES
-    psi[:, 3:, :2] = 0.5 * rule.zeta[:, None, None] * SHAPE_DERIVATIVES
-    psi[:, 3:, 2] = 0.5 * rule.N
-    T = np.matmul(rg.geom.frame, np.linalg.inv(rg.G))          # T_lk = t_l . G^k
-    grad = np.einsum("qak,eqlk->eqal", psi, T)                  # (m, 9, 6, 3) local gradients
-    k = np.einsum("eqal,eqlj,eqbj,eq->eab", grad, sig, grad, rg.geom.dV)
-    m = k.shape[0]
-    K = np.zeros((m, 6, 3, 6, 3))
-    for c in range(3):
-        K[:, :, c, :, c] = k
-    return K.reshape(m, 18, 18)
+    k = _geometric_blocks(rg, residual_voigt(rg, target), material, f, tension_only)
+    return _add_node_blocks(np.zeros((k.shape[0], 18, 18)), k)
 
 
 def lumped_masses(rest, triangles, density: float, rule: str = "gauss") -> np.ndarray:
     """(2, n) front/back lumped masses of the rest configuration [kg]."""
     shares = nodal_volume_shares(rest[0], rest[1], triangles, rule)
-    n = rest.shape[1]
+    return _lump(shares, triangles, rest.shape[1], density)
+
+
+def _lump(shares, triangles, n, density):
     out = np.zeros((2, n))
     for layer in range(2):
         np.add.at(out[layer], triangles.ravel(), shares[:, layer].ravel())
     return density * out
+
+
+def _volume_shares(dV, rule: str = "gauss") -> np.ndarray:
+    """(m, 2, 3) front/back shape-function integrals from the volume weights dV (m, 9)
+    (as :func:`skfgrow.shell.geometry.nodal_volume_shares`, without a second
+    evaluation of the covariant basis)."""
+    q = shell_quadrature(rule)
+    front_w = 0.5 * (1 + q.zeta)[:, None] * q.N
+    back_w = 0.5 * (1 - q.zeta)[:, None] * q.N
+    return np.stack([np.einsum("eq,qa->ea", dV, front_w), np.einsum("eq,qa->ea", dV, back_w)], axis=1)
 
 
 class EmbeddingSolver(TopologySolver):
@@ -195,16 +409,16 @@ class EmbeddingSolver(TopologySolver):
         f = self.formulation
         t0 = perf_counter()
         rg = rest_geometry(rest, self.triangles, f) if rg is None else rg
-        Ke = element_stiffness(rg.geom, self.material, f)
+        eps = residual_voigt(rg, target)
+        Ke, fe = element_stiffness_and_forces(rg.geom, self.material, eps, f)
         if self.geometric:
-            Ke = Ke + geometric_stiffness(rg, target, self.material, f)
+            _add_node_blocks(Ke, _geometric_blocks(rg, eps, self.material, f))
         K = self.pattern.assemble(Ke)
-        fp = self.pattern.assemble_vector(plastic_forces(rg, target, self.material, f))
-        Mm = mass_matrix(lumped_masses(rest, self.triangles, self.material.density, f.quadrature))
+        fp = self.pattern.assemble_vector(fe)
+        lumped = _lump(_volume_shares(rg.geom.dV, f.quadrature), self.triangles, n, self.material.density)
         v0 = front_back_to_mid_dir(velocity).reshape(-1)
         t1 = perf_counter()
-        v1 = implicit_velocity(Mm, K, v0, fp, h, self.alpha, self.beta, pinned_mask(pinned, n),
-                               self.linear)
+        v1 = self.implicit_velocity(lumped, K, v0, fp, h, pinned)
         if timings is not None:
             timings["MTXF"] = timings.get("MTXF", 0.0) + t1 - t0
             timings["SOLV"] = timings.get("SOLV", 0.0) + perf_counter() - t1

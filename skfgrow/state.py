@@ -85,6 +85,8 @@ class State:
         """Raise FloatingPointError naming the first non-finite field and index."""
         for name in ("rest", "world", "velocity", "world_velocity", "morphogen", "target", "plastic"):
             a = getattr(self, name)
+            if np.isfinite(a).all():          # the common case; argwhere only to name the culprit
+                continue
             bad = np.argwhere(~np.isfinite(a))
             if bad.size:
                 raise FloatingPointError(f"non-finite {name} at index {tuple(int(i) for i in bad[0])}")

@@ -226,3 +226,36 @@ def test_operators_independent_of_orientation():
     m2, L2 = surface_operators(p, t[:, ::-1])
     np.testing.assert_allclose(m2, m1, rtol=1e-15)
     assert rel_diff(L2, L1) < 1e-12
+
+
+def test_update_mesh_reuses_topology_and_matches_fresh_operators():
+    # oracle: surface_operators on the same points (a fresh wedge layer) and the cotangent formula
+    p, t = bumpy_sheet()
+    d = Diffusion(p, t, [1.0], dt=0.01)
+    layer = d._layer
+    q = p + 0.05 * np.sin(p[:, [1, 2, 0]])
+    d.update_mesh(q)
+    assert d._layer is layer                      # same triangles: topology kept
+    mass, L = surface_operators(q, t)
+    np.testing.assert_allclose(d.mass, mass, rtol=1e-15)
+    assert rel_diff(d.laplacian, L) < 1e-14
+    assert rel_diff(d.laplacian, cotangent_laplacian(q, t)) < 1e-12
+    # new triangles rebuild the layer
+    t2 = t[:, [1, 2, 0]]
+    d.update_mesh(q, t2)
+    assert d._layer is not layer
+    assert rel_diff(d.laplacian, cotangent_laplacian(q, t2)) < 1e-12
+
+
+def test_update_mesh_checks_the_new_geometry():
+    # a reused layer still rejects non-finite points and collapsed triangles by index
+    p, t = bumpy_sheet()
+    d = Diffusion(p, t, [1.0], dt=0.01)
+    q = p.copy()
+    q[5, 1] = np.nan
+    with pytest.raises(ValueError, match="surface_operators: vertex 5 has non-finite"):
+        d.update_mesh(q)
+    q = p.copy()
+    q[t[7]] = q[t[7, 0]]                       # triangle 7 collapses to a point
+    with pytest.raises(ValueError, match=r"surface_operators: triangle \d+ is degenerate"):
+        d.update_mesh(q)

@@ -169,3 +169,106 @@ def test_too_fast_growth_stops_with_inversion_error():
     assert np.array_equal(scene.state.rest, before.rest)
     assert scene.state.step == 0
     assert "t = 0" in str(err.value)
+
+
+# ---------------------------------------------------------------- fast paths against direct formulas
+def _grown_geometry():
+    p, t = meshes.rectangle(5, 4, 1.0, 0.8, pattern="alternate")
+    p = meshes.perturb(p, t, 0.03, seed=8)
+    p[:, 2] = 0.1 * np.sin(2 * p[:, 0])
+    shell = Shell.from_surface(p, t, 0.05)
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    rng = np.random.default_rng(9)
+    A = rng.normal(scale=0.02, size=(len(t), 9, 3, 3))
+    target = add_growth(rg, initial_target(rg), 0.5 * (A + np.swapaxes(A, -1, -2)))
+    return rest, t, rg, target
+
+
+def _direct_residual(rg, target):
+    # eps = T e T^T with T = F G^-1 from a LAPACK inverse (the formula before the fast path)
+    T = np.matmul(rg.geom.frame, np.linalg.inv(rg.G))
+    return T @ (0.5 * (target - rg.metric)) @ np.swapaxes(T, -1, -2)
+
+
+def test_residual_strain_equals_full_rotation():
+    from skfgrow.embedding import residual_strain
+    _, _, rg, target = _grown_geometry()
+    ref = _direct_residual(rg, target)
+    assert np.abs(ref).max() > 1e-3
+    assert np.abs(residual_strain(rg, target) - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+def test_add_growth_equals_direct_formula():
+    # oracle: I + S A T with S = G F^T, A = R inc R^T, T = F G^-1 (LAPACK inverse)
+    from skfgrow.shell.metric import point_rotations
+    _, _, rg, target = _grown_geometry()
+    inc = np.random.default_rng(4).normal(scale=0.01, size=target.shape)
+    R = point_rotations(rg.geom.frame, rg.frame)
+    S = np.matmul(rg.G, np.swapaxes(rg.geom.frame, -1, -2))
+    T = np.matmul(rg.geom.frame, np.linalg.inv(rg.G))
+    I_Am = np.eye(3) + S @ (R @ inc @ np.swapaxes(R, -1, -2)) @ T
+    ref = I_Am @ target @ np.swapaxes(I_Am, -1, -2)
+    new = add_growth(rg, target, inc)
+    assert np.abs((new - target) - (ref - target)).max() <= 1e-12 * np.abs(ref - target).max()
+    rg._levels = False                            # the general path (no per-level structure)
+    new = add_growth(rg, target, inc)
+    assert np.abs((new - target) - (ref - target)).max() <= 1e-12 * np.abs(ref - target).max()
+
+
+def test_tension_part_equals_lapack():
+    # oracle: LAPACK eigh, P = V max(w, 0) V^T; includes near-repeated spectra across 0
+    from skfgrow.embedding import _tension_part, _tension_part_eigh
+    rng = np.random.default_rng(2)
+    Q, _ = np.linalg.qr(rng.standard_normal((400, 3, 3)))
+    cases = [rng.standard_normal((2000, 6)), np.zeros((3, 6))]
+    for w in ([1, 1e-9, -1], [1, -1e-12, -2e-12], [1, 1 - 1e-7, -1], [1e-3, -1e-3 + 1e-12, -1e-3],
+              [1, 0, 0], [0, 0, -1], [2, 2, 2], [1e-200, -1e-200, 0]):
+        S = (Q * np.array(w, float)) @ np.swapaxes(Q, -1, -2)
+        cases.append(np.stack([S[:, 0, 0], S[:, 1, 1], S[:, 2, 2], S[:, 0, 1], S[:, 1, 2], S[:, 0, 2]], -1))
+    for sig in cases:
+        scale = np.maximum(np.abs(sig).max(axis=-1, keepdims=True), 1e-300)
+        err = np.abs(_tension_part(sig) - _tension_part_eigh(sig)) / scale
+        assert err.max() <= 1e-13, err.max()
+
+
+def test_geometric_stiffness_equals_direct_formula():
+    # oracle: K_AB = sum_q dV grad_A . sigma+ grad_B I_3 with grad = psi T^T, T = F G^-1,
+    # sigma+ from LAPACK eigh (the formula before the covariant pull-back)
+    from skfgrow.embedding import _tension_part_eigh, geometric_stiffness
+    from skfgrow.shell.kernels import _psi, tensor_to_voigt, voigt_to_tensor
+    _, t, rg, target = _grown_geometry()
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+    rule = rg.geom._formulation.rule
+    eps = tensor_to_voigt(_direct_residual(rg, target))
+    sig = voigt_to_tensor(_tension_part_eigh(-eps @ mat.voigt_shell().T) * [1, 1, 1, 2, 2, 2])
+    T = np.matmul(rg.geom.frame, np.linalg.inv(rg.G))
+    grad = np.einsum("qak,eqlk->eqal", _psi(rule.N, rule.zeta), T)
+    k = np.einsum("eqal,eqlj,eqbj,eq->eab", grad, sig, grad, rg.geom.dV)
+    ref = np.einsum("eab,cd->eacbd", k, np.eye(3)).reshape(len(t), 18, 18)
+    K = geometric_stiffness(rg, target, mat)
+    assert np.abs(ref).max() > 0
+    assert np.abs(K - ref).max() <= 1e-11 * np.abs(ref).max()
+
+
+def test_solver_step_equals_general_implicit_velocity():
+    # oracle: dynamics.implicit_velocity (sparse sum M + K, fancy-indexed Dirichlet rows)
+    from skfgrow.dynamics import implicit_velocity, mass_matrix, pinned_mask
+    from skfgrow.embedding import lumped_masses
+    from skfgrow.shell.kernels import element_stiffness
+    from skfgrow.solvers import LinearSolver
+    rest, t, rg, target = _grown_geometry()
+    n = rest.shape[1]
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+    es = EmbeddingSolver(t, n, mat)
+    K = es.pattern.assemble(element_stiffness(rg.geom, mat))
+    lumped = lumped_masses(rest, t, mat.density)
+    rng = np.random.default_rng(6)
+    v0, f = rng.standard_normal(6 * n), rng.standard_normal(6 * n)
+    for pinned in (None, np.arange(n) < 4):
+        ref = implicit_velocity(mass_matrix(lumped), K, v0, f, 0.01, es.alpha, es.beta,
+                                pinned_mask(pinned, n), LinearSolver("splu"))
+        got = es.implicit_velocity(lumped, K, v0, f, 0.01, pinned)
+        assert np.abs(got - ref).max() <= 1e-10 * np.abs(ref).max()
+        if pinned is not None:
+            assert not np.any(got[:, pinned])

@@ -290,3 +290,48 @@ def test_numba_kernel_equals_numpy(formulation):
     mat = LinearElastic(1e4, 0.3)
     K = kernels.element_stiffness(kernels.strain_displacement(M, D, formulation), mat, formulation)
     assert np.abs(nb.element_stiffness(M, D, mat, formulation) - K).max() <= 1e-12 * np.abs(K).max()
+
+
+# ---------------------------------------------------------------- fused stiffness + forces, rotation, metric
+@pytest.mark.parametrize("formulation", ["plain", "ans"])
+def test_stiffness_and_forces_equal_the_separate_kernels(formulation):
+    # oracle: element_stiffness and element_forces (themselves checked against the
+    # direct construction and the scikit-fem form above); "ans" takes the fused
+    # covariant-contraction path, "plain" (3D law) the fallback
+    M, D = _curved_wedges()
+    mat = LinearElastic(1e4, 0.3)
+    geom = kernels.strain_displacement(M, D, formulation)
+    strain = np.random.default_rng(3).standard_normal((len(M), 9, 6))
+    K, f = kernels.element_stiffness_and_forces(geom, mat, strain, formulation)
+    K_ref = kernels.element_stiffness(geom, mat, formulation)
+    f_ref = kernels.element_forces(geom, mat, strain, formulation)
+    assert np.abs(K - K_ref).max() <= 1e-13 * np.abs(K_ref).max()
+    assert np.abs(f - f_ref).max() <= 1e-12 * np.abs(f_ref).max()
+    with pytest.raises(ValueError, match="strain must have shape"):
+        kernels.element_stiffness_and_forces(geom, mat, strain[:, :3], formulation)
+
+
+def test_lamina_rotation_is_frame_times_inverse_basis():
+    # oracle: T_ki = t_k . G^i with the contravariant basis from a LAPACK inverse
+    from skfgrow.shell.metric import covariant_basis
+    M, D = _curved_wedges()
+    f = kernels.get_formulation("ans")
+    geom = kernels.strain_displacement(M, D, f)
+    G = covariant_basis(M, D, f.rule.xi, f.rule.zeta)
+    ref = np.matmul(geom.frame, np.linalg.inv(G))
+    T = kernels.lamina_rotation(M, D, f)
+    assert np.abs(T - ref).max() <= 1e-12 * np.abs(ref).max()
+    assert not np.any(T[..., 0, 1:]) and not np.any(T[..., 1, 2])     # exactly lower triangular
+
+
+@pytest.mark.parametrize("formulation", ["plain", "ans"])
+def test_level_metric_equals_point_by_point_metric(formulation):
+    # oracle: covariant_basis / assumed_metric, which evaluate every point separately
+    from skfgrow.shell.metric import assumed_metric, covariant_basis, level_metric
+    M, D = _curved_wedges()
+    f = kernels.get_formulation(formulation)
+    G, g = level_metric(M, D, f)
+    G_ref = covariant_basis(M, D, f.rule.xi, f.rule.zeta)
+    g_ref = assumed_metric(M, D, f)
+    assert np.abs(G - G_ref).max() <= 1e-15 * np.abs(G_ref).max()
+    assert np.abs(g - g_ref).max() <= 1e-14 * np.abs(g_ref).max()

@@ -53,7 +53,8 @@ from .material import LinearElastic
 from .quadrature import SHAPE_DERIVATIVES, ShellQuadrature, shape_functions, shell_quadrature
 
 __all__ = ["Formulation", "FORMULATIONS", "get_formulation", "ElementGeometry",
-           "element_geometry", "element_stiffness", "element_forces",
+           "element_geometry", "element_stiffness", "element_forces", "element_stiffness_and_forces",
+           "lamina_rotation",
            "strain_displacement", "front_back_transform", "to_front_back",
            "VOIGT_PAIRS"]
 
@@ -324,7 +325,71 @@ def _norm(v):
     return np.sqrt(np.einsum("...i,...i->...", v, v))
 
 
-def _batch_covariant(M, D, f: Formulation, zl, xi):
+def _rotation_terms(G0, G1, G2):
+    """Non-zero entries of T_ki = t_k . G^i (lower triangular) from the level basis.
+
+    G0, G1 (m, 3 l, 3), G2 (m, 3 j, 3) as returned by :func:`_level_basis`.
+    Returns T00, T10, T11 (m, 3 l) and T20, T21, T22 (m, 3 l, 3 j).
+    """
+    # dot products by components: einsum's generic loops are slower on these short axes
+    def dot(u, v):
+        return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1] + u[..., 2] * v[..., 2]
+    c12 = _cross(G0, G1)
+    a12, l0 = np.sqrt(dot(c12, c12)), np.sqrt(dot(G0, G0))
+    n = c12 / a12[..., None]
+    G2j = G2[:, None]                                          # (m, 1, 3 j, 3)
+    inv = 1.0 / dot(c12[:, :, None], G2j)                      # 1 / det J, (m, 3 l, 3 j)
+    T00 = 1.0 / l0
+    T10 = -dot(G0, G1) / (l0 * a12)
+    T11 = l0 / a12
+    T20 = dot(_cross(n, G1)[:, :, None], G2j) * inv            # n . (G2 x G3) / det J
+    T21 = dot(_cross(G0, n)[:, :, None], G2j) * inv            # n . (G3 x G1) / det J
+    T22 = a12[:, :, None] * inv
+    return T00, T10, T11, T20, T21, T22
+
+
+def lamina_rotation(M, D, formulation="ans") -> np.ndarray:
+    """T (m, 9, 3, 3) with T[e, q, k, i] = t_k . G^i at the integration points.
+
+    The rotation from covariant tensor components to the lamina frames
+    (eps_kl = T_ki T_lj e_ij) that the element kernels use; lower triangular
+    because t1 || G_1 and n || G^3, and computed from the same formulas, so
+    strains rotated with it match the element's B to the last bit.
+    """
+    f = get_formulation(formulation)
+    zl, xi = _rule_structure(f.rule)
+    M = np.asarray(M, dtype=float)
+    D = np.asarray(D, dtype=float)
+    T00, T10, T11, T20, T21, T22 = _rotation_terms(*_level_basis(M, D, zl, xi))
+    m = M.shape[0]
+    T = np.zeros((m, 3, 3, 3, 3))
+    T[:, :, :, 0, 0] = T00[:, :, None]
+    T[:, :, :, 1, 0] = T10[:, :, None]
+    T[:, :, :, 1, 1] = T11[:, :, None]
+    T[:, :, :, 2, 0] = T20
+    T[:, :, :, 2, 1] = T21
+    T[:, :, :, 2, 2] = T22
+    return T.reshape(m, 9, 3, 3)
+
+
+def _tied_rows(D, G0x, G1x, k0, k1):
+    """MITC3 rows e13 at A, e23 at B and c = e13(C) - e23(C) - e13(A) + e23(B), (mb, 3 l, 18).
+
+    The assumed shears of the points are e13 = e13(A) + c s, e23 = e23(B) - c r.
+    """
+    Nt = shape_functions(_TYING)
+    wt = np.zeros((3, 18))
+    wt[:, 9:] = np.repeat(0.5 * Nt, 3, axis=-1)
+    G2t = np.tile(np.matmul(0.5 * Nt, D), 6)                   # G_3 at the tying points
+
+    def ea3(Gax, k, p):
+        return 0.5 * (wt[p] * Gax + k * G2t[:, None, p])      # (mb, 3 l, 18)
+    e13A, e23B = ea3(G0x, k0, 0), ea3(G1x, k1, 1)
+    c = ea3(G0x, k0, 2) - ea3(G1x, k1, 2) - e13A + e23B
+    return e13A, e23B, c
+
+
+def _batch_covariant(M, D, f: Formulation, zl, xi, level_rows=False):
     """Covariant strain rows and frame rotation of one batch (see :func:`_batch_B`).
 
     Returns T00, T10, T11 (mb, 3 l, 1, 1), T20, T21, T22 (mb, 3 l, 3 j, 1) and the
@@ -345,16 +410,7 @@ def _batch_covariant(M, D, f: Formulation, zl, xi):
     mb = M.shape[0]
     dN = SHAPE_DERIVATIVES
     G0, G1, G2 = _level_basis(M, D, zl, xi)
-    c12 = _cross(G0, G1)
-    a12, l0 = _norm(c12), _norm(G0)
-    n = c12 / a12[..., None]
-    inv = 1.0 / np.einsum("eli,eji->elj", c12, G2)            # 1 / det J, (mb, 3 l, 3 j)
-    T00 = 1.0 / l0
-    T10 = -np.einsum("eli,eli->el", G0, G1) / (l0 * a12)
-    T11 = l0 / a12
-    T20 = np.einsum("eli,eji->elj", _cross(n, G1), G2) * inv     # n . (G2 x G3) / det J
-    T21 = np.einsum("eli,eji->elj", _cross(G0, n), G2) * inv     # n . (G3 x G1) / det J
-    T22 = a12[:, :, None] * inv
+    T00, T10, T11, T20, T21, T22 = _rotation_terms(G0, G1, G2)
 
     def x(v):                      # (..., 3 c) -> (..., 18): v[c] at every (A, c)
         return np.tile(v, 6)
@@ -385,14 +441,9 @@ def _batch_covariant(M, D, f: Formulation, zl, xi):
         e22 = w2 * G2x
     # transverse shears e_a3 = 1/2 (G_a psi_{A,3} + G_3 psi_{A,a})
     if f.shear == "mitc3":
-        Nt = shape_functions(_TYING)
-        wt = np.zeros((3, 18))
-        wt[:, 9:] = coef(0.5 * Nt)
-        G2t = x(np.matmul(0.5 * Nt, D))                       # G_3 at the tying points
-        def ea3(Gax, k, p):
-            return 0.5 * (wt[p] * Gax + k * G2t[:, None, p])  # (mb, 3 l, 18)
-        e13A, e23B = ea3(G0x, k0, 0), ea3(G1x, k1, 1)
-        c = ea3(G0x, k0, 2) - ea3(G1x, k1, 2) - e13A + e23B
+        e13A, e23B, c = _tied_rows(D, G0x, G1x, k0, k1)
+        if level_rows:
+            return (T00, T10, T11, T20, T21, T22), (e00, e01, e11, e13A, e23B, c), e22
         c = c[:, :, None]
         e02 = e13A[:, :, None] + c * xi[None, None, :, 1, None]
         e12 = e23B[:, :, None] - c * xi[None, None, :, 0, None]
@@ -417,9 +468,13 @@ def _batch_B(M, D, f: Formulation, zl, xi, out):
 
     eps_kl = T_ki T_lj e_ij with T lower triangular (see :func:`_batch_covariant`).
     """
-    mb = M.shape[0]
-    T00, T10, T11, a, b, cc, e00, e11, e01, e22, e02, e12 = _batch_covariant(M, D, f, zl, xi)
-    B = out.reshape(mb, 3, 3, 6, 18)
+    _fill_B(_batch_covariant(M, D, f, zl, xi), out)
+
+
+def _fill_B(cov, out):
+    """B (mb, 9, 6, 18) into ``out`` from the terms of :func:`_batch_covariant`."""
+    T00, T10, T11, a, b, cc, e00, e11, e01, e22, e02, e12 = cov
+    B = out.reshape(out.shape[0], 3, 3, 6, 18)
     y, z, w = _transverse_rows(a, b, cc, e00, e11, e01, e22, e02, e12)
     B[:, :, :, 2] = a * y + b * z + cc * w
     B[:, :, :, 4] = (2.0 * T10) * y + (2.0 * T11) * z
@@ -446,9 +501,16 @@ def _batch_weighted_rows(M, D, f: Formulation, zl, xi, dV, sf, C, out):
     3 x 3 rows weighted by the Cholesky factor of that block of C.  The other
     three rows meet a diagonal C and are scaled by sqrt(C_rr dV_q) per point
     (27 rows).  36 rows instead of 54, no separate C B pass, no full B.
+    (With MITC3 and the vertex-line e33, :func:`_batch_level_rows` builds the
+    same rows faster.)
     """
-    mb = M.shape[0]
-    T00, T10, T11, a, b, cc, e00, e11, e01, e22, e02, e12 = _batch_covariant(M, D, f, zl, xi)
+    _weighted_rows(_batch_covariant(M, D, f, zl, xi), dV, sf, C, out)
+
+
+def _weighted_rows(cov, dV, sf, C, out):
+    """:func:`_batch_weighted_rows` from the terms of :func:`_batch_covariant`."""
+    T00, T10, T11, a, b, cc, e00, e11, e01, e22, e02, e12 = cov
+    mb = out.shape[0]
     d = dV.reshape(mb, 3, 3)
     s2 = np.sqrt(C[2, 2] * d)[..., None]
     s4 = np.sqrt(C[4, 4] * d * sf[:, None, None])[..., None]
@@ -615,7 +677,8 @@ def element_stiffness(geom: ElementGeometry, material: LinearElastic, formulatio
     ``K = sum_q B_q^T C B_q dV_q``, batch by batch so that a batch's operators
     stay in cache.  With the plane-stress lamina law (``"ans"``) and a geometry
     from :func:`strain_displacement`, ``K = X^T X`` with 36 weighted rows per
-    element (:func:`_batch_weighted_rows`); otherwise B, C B and B^T (C B).
+    element (:func:`_batch_level_rows` for MITC3 with the vertex-line e33, else
+    :func:`_batch_weighted_rows`); otherwise B, C B and B^T (C B).
     """
     f = get_formulation(formulation)
     C = material.voigt_shell() if f.constitutive == "shell" else material.voigt_3d()
@@ -626,11 +689,12 @@ def element_stiffness(geom: ElementGeometry, material: LinearElastic, formulatio
         fg = geom._formulation
         zl, xi = _rule_structure(fg.rule)
         X = np.empty((min(BATCH, m), 36, 18))
+        rows = _batch_level_rows if _level_rows_apply(fg, C) else _batch_weighted_rows
         for s0 in range(0, m, BATCH):
             s1 = min(m, s0 + BATCH)
             Xb = X[:s1 - s0]
-            _batch_weighted_rows(geom._M[s0:s1], geom._D[s0:s1], fg, zl, xi, geom.dV[s0:s1],
-                                 geom.shear_factor[s0:s1], C, Xb)
+            rows(geom._M[s0:s1], geom._D[s0:s1], fg, zl, xi, geom.dV[s0:s1],
+                 geom.shear_factor[s0:s1], C, Xb)
             np.matmul(Xb.transpose(0, 2, 1), Xb, out=K[s0:s1])
         return K
     CB = None
@@ -643,6 +707,185 @@ def element_stiffness(geom: ElementGeometry, material: LinearElastic, formulatio
         np.matmul(Bb.reshape(mb, nq * 6, 18).transpose(0, 2, 1), CB.reshape(mb, nq * 6, 18),
                   out=K[s0:s1])
     return K
+
+
+def _level_rows_apply(f: Formulation, C) -> bool:
+    """Whether :func:`_batch_level_rows` applies: MITC3 shear, vertex-line e33, plane-stress law."""
+    return f.shear == "mitc3" and f.thickness == "ans" and _splits_by_rows(C)
+
+
+def _batch_level_rows(M, D, f: Formulation, zl, xi, dV, sf, C, out, stress=None, forces=None):
+    """Weighted rows X (mb, 36, 18) with K_e = X^T X as a product Gamma Q per level.
+
+    With MITC3 shear and the vertex-line thickness strain every covariant row
+    of a point is a combination of nine rows per Gauss level, Q_l =
+    [e00, e01, e11, e13(A), e23(B), c, e33_0, e33_1, e33_2] (the first six
+    constant over the level, e33_j constant over the levels):
+    e13 = e13(A) + c s_j, e23 = e23(B) - c r_j.  The 12 weighted rows of a
+    level (3 in-plane rows, as in :func:`_batch_weighted_rows`, and 3
+    transverse rows at each of its 3 points) are then X_l = Gamma_l Q_l with
+    a small coefficient matrix Gamma_l (12 x 9) per level: one batched
+    product instead of full-width arithmetic on every point's rows.
+
+    If ``stress`` (mb, 9, 6) is given, ``forces`` (mb, 18) receives B^T stress
+    (see :func:`_batch_forces`), contracted on the same nine rows.
+    """
+    (T00, T10, T11, T20, T21, T22), rows, e22 = _batch_covariant(M, D, f, zl, xi, level_rows=True)
+    mb = M.shape[0]
+    Q = np.empty((mb, 3, 9, 18))
+    for k, r in enumerate(rows):
+        Q[:, :, k] = r
+    Q[:, :, 6:] = e22[:, None]
+    r_, s_ = xi[:, 0], xi[:, 1]                               # in-plane points (r_j, s_j)
+    d = dV.reshape(mb, 3, 3)
+    s2 = np.sqrt(C[2, 2] * d)
+    s4 = np.sqrt(C[4, 4] * d * sf[:, None, None])
+    s5 = np.sqrt(C[5, 5] * d * sf[:, None, None])
+    a, b, cc = T20, T21, T22                                  # (mb, 3 l, 3 j)
+    A0, A1, A2 = T00[:, :, None], T10[:, :, None], T11[:, :, None]
+    # coefficients over Q of f_2j rows y = T_2i e_i0, z = T_2i e_i1, w = T_2i e_i2 (mb, 3 l, 3 j, 9)
+    y = np.zeros((mb, 3, 3, 9))
+    z = np.zeros((mb, 3, 3, 9))
+    w = np.zeros((mb, 3, 3, 9))
+    y[..., 0], y[..., 1], y[..., 3], y[..., 5] = a, b, cc, cc * s_
+    z[..., 1], z[..., 2], z[..., 4], z[..., 5] = a, b, cc, -cc * r_
+    w[..., 3], w[..., 4], w[..., 5] = a, b, a * s_ - b * r_
+    for j in range(3):
+        w[:, :, j, 6 + j] = cc[:, :, j]
+    Gam = np.empty((mb, 3, 12, 9))
+    Gt = Gam[:, :, 3:].reshape(mb, 3, 3, 3, 9)               # (l, j, row 2 | 4 | 5, k)
+    Gt[:, :, :, 0] = s2[..., None] * (a[..., None] * y + b[..., None] * z + cc[..., None] * w)
+    Gt[:, :, :, 1] = s4[..., None] * (2.0 * A1[..., None] * y + 2.0 * A2[..., None] * z)
+    Gt[:, :, :, 2] = s5[..., None] * (2.0 * A0[..., None] * y)
+    # in-plane rows e11, e22, g12 of a level over (e00, e01, e11), weighted by sqrt(sum_j dV) L^T
+    T00, T10, T11 = T00[..., None], T10[..., None], T11[..., None]
+    zero = np.zeros_like(T00)
+    ip = (np.concatenate([T00 * T00, zero, zero], axis=-1),
+          np.concatenate([T10 * T10, 2.0 * T10 * T11, T11 * T11], axis=-1),
+          np.concatenate([2.0 * T00 * T10, 2.0 * T00 * T11, zero], axis=-1))   # (mb, 3 l, 3)
+    Lt = np.linalg.cholesky(C[np.ix_(_IN_PLANE, _IN_PLANE)]).T
+    sw = np.sqrt(d.sum(axis=2))[:, :, None]
+    Gam[:, :, :3, 3:] = 0.0
+    for k in range(3):
+        acc = Lt[k, k] * ip[k]
+        for r in range(k + 1, 3):
+            if Lt[k, r]:
+                acc = acc + Lt[k, r] * ip[r]
+        Gam[:, :, k, :3] = sw * acc
+    np.matmul(Gam, Q, out=out.reshape(mb, 3, 12, 18))
+    if stress is not None:
+        st = stress.reshape(mb, 3, 3, 6)
+        S00, S11, S22, S01, S12, S02 = _pull_back(A0, A1, A2, a, b, cc, tuple(st[..., r] for r in range(6)))
+        phi = np.empty((mb, 3, 9))
+        phi[..., 0] = S00.sum(axis=2)
+        phi[..., 1] = 2.0 * S01.sum(axis=2)
+        phi[..., 2] = S11.sum(axis=2)
+        phi[..., 3] = 2.0 * S02.sum(axis=2)
+        phi[..., 4] = 2.0 * S12.sum(axis=2)
+        phi[..., 5] = 2.0 * (S02 @ s_ - S12 @ r_)
+        phi[..., 6:] = S22
+        np.matmul(phi.reshape(mb, 1, 27), Q.reshape(mb, 27, 18), out=forces[:, None])
+
+
+def _weighted_stress(geom: ElementGeometry, C, strain):
+    """C strain dV (m, 9, 6) with the shear scaling on the transverse-shear rows.
+
+    Only for a C whose shear rows 4, 5 are diagonal (:func:`_splits_by_rows`).
+    """
+    stress = np.einsum("rs,eqs->eqr", C, strain)
+    stress[..., 4:] *= geom.shear_factor[:, None, None]
+    stress *= geom.dV[:, :, None]
+    return stress
+
+
+def _pull_back(T00, T10, T11, T20, T21, T22, s):
+    """Covariant-basis components S = T^T sigma T of symmetric tensors.
+
+    T entries as from :func:`_rotation_terms` (any shapes that broadcast);
+    ``s`` is the tuple (s00, s11, s22, s01, s12, s02) of lamina-frame
+    components.  Returns (S00, S11, S22, S01, S12, S02).  With T lower
+    triangular, T^T sigma T costs 27 products instead of 54.
+    """
+    s00, s11, s22, s01, s12, s02 = s
+    # v_j = sigma u_j with u_j the columns of T: u_0 = (T00, T10, T20), u_1 = (0, T11, T21), u_2 = (0, 0, T22)
+    v20, v21, v22 = T22 * s02, T22 * s12, T22 * s22
+    v10, v11, v12 = T11 * s01 + T21 * s02, T11 * s11 + T21 * s12, T11 * s12 + T21 * s22
+    v00 = T00 * s00 + T10 * s01 + T20 * s02
+    v01 = T00 * s01 + T10 * s11 + T20 * s12
+    v02 = T00 * s02 + T10 * s12 + T20 * s22
+    return (T00 * v00 + T10 * v01 + T20 * v02,
+            T11 * v11 + T21 * v12,
+            T22 * v22,
+            T00 * v10 + T10 * v11 + T20 * v12,
+            T11 * v21 + T21 * v22,
+            T00 * v20 + T10 * v21 + T20 * v22)
+
+
+def _batch_forces(cov, stress, out):
+    """f = B^T stress (mb, 18) of one batch, contracted in covariant components.
+
+    ``stress`` (mb, 9, 6) engineering-Voigt stress times the volume weight.
+    The strain power sigma : d eps equals S^ij d e_ij with S = T^T sigma T, so
+    the forces are the covariant rows of :func:`_batch_covariant` weighted by
+    S (summed over the points where a row is constant) -- B is never formed.
+    """
+    T00, T10, T11, T20, T21, T22, e00, e11, e01, e22, e02, e12 = cov
+    mb = stress.shape[0]
+    st = stress.reshape(mb, 3, 3, 6)
+    S00, S11, S22, S01, S12, S02 = _pull_back(T00[..., 0], T10[..., 0], T11[..., 0], T20[..., 0],
+                                              T21[..., 0], T22[..., 0],
+                                              tuple(st[..., r] for r in range(6)))
+    # rows constant over the in-plane points (e00, e11, e01) or the levels (e22)
+    np.einsum("el,elx->ex", S00.sum(axis=2), e00[:, :, 0], out=out)
+    out += np.einsum("el,elx->ex", S11.sum(axis=2), e11[:, :, 0])
+    out += np.einsum("el,elx->ex", 2.0 * S01.sum(axis=2), e01[:, :, 0])
+    out += np.einsum("ej,ejx->ex", S22.sum(axis=1), e22[:, 0])
+    out += np.einsum("elj,eljx->ex", 2.0 * S02, e02)
+    out += np.einsum("elj,eljx->ex", 2.0 * S12, e12)
+
+
+def element_stiffness_and_forces(geom: ElementGeometry, material: LinearElastic, strain,
+                                 formulation="ans"):
+    """:func:`element_stiffness` and :func:`element_forces` in one pass over the batches.
+
+    Returns ``(K (m, 18, 18) [N/m], f (m, 18) [N])``; ``strain`` as for
+    :func:`element_forces`.  A growth step needs both for the same geometry:
+    with the plane-stress lamina law each batch's covariant rows are built
+    once and serve the 36 weighted rows of K (``K = X^T X``, see
+    :func:`_batch_level_rows` and :func:`_batch_weighted_rows`) and the
+    forces, contracted in covariant components (:func:`_batch_forces`), so B
+    is never formed; otherwise the two functions run one after the other.
+    Equal to them to round-off.
+    """
+    f = get_formulation(formulation)
+    C = material.voigt_shell() if f.constitutive == "shell" else material.voigt_3d()
+    strain = np.asarray(strain, dtype=float)
+    if strain.ndim == 4:
+        strain = tensor_to_voigt(strain)
+    m, nq = geom.dV.shape
+    if strain.shape != (m, nq, 6):
+        raise ValueError(f"strain must have shape ({m}, {nq}, 6) or ({m}, {nq}, 3, 3), got {strain.shape}")
+    if geom._M is None or not _splits_by_rows(C):
+        return element_stiffness(geom, material, f), element_forces(geom, material, strain, f)
+    fg = geom._formulation
+    zl, xi = _rule_structure(fg.rule)
+    stress = _weighted_stress(geom, C, strain)
+    K = np.empty((m, 18, 18))
+    fe = np.empty((m, 18))
+    X = np.empty((min(BATCH, m), 36, 18))
+    level = _level_rows_apply(fg, C)
+    for s0 in range(0, m, BATCH):
+        s1 = min(m, s0 + BATCH)
+        Xb = X[:s1 - s0]
+        if level:
+            _batch_level_rows(geom._M[s0:s1], geom._D[s0:s1], fg, zl, xi, geom.dV[s0:s1],
+                              geom.shear_factor[s0:s1], C, Xb, stress[s0:s1], fe[s0:s1])
+        else:
+            cov = _batch_covariant(geom._M[s0:s1], geom._D[s0:s1], fg, zl, xi)
+            _weighted_rows(cov, geom.dV[s0:s1], geom.shear_factor[s0:s1], C, Xb)
+            _batch_forces(cov, stress[s0:s1], fe[s0:s1])
+        np.matmul(Xb.transpose(0, 2, 1), Xb, out=K[s0:s1])
+    return K, fe
 
 
 def element_forces(geom: ElementGeometry, material: LinearElastic, strain, formulation="ans"):

@@ -23,10 +23,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernels import get_formulation
+from .kernels import _level_basis, _rule_structure, get_formulation
 from .quadrature import SHAPE_DERIVATIVES, shape_functions
 
-__all__ = ["covariant_basis", "assumed_metric", "covariant_to_local", "local_to_covariant",
+__all__ = ["covariant_basis", "assumed_metric", "level_metric", "covariant_to_local", "local_to_covariant",
            "element_frame", "point_rotations"]
 
 _TYING = np.array([[0.5, 0.0], [0.0, 0.5], [0.5, 0.5]])
@@ -72,6 +72,60 @@ def assumed_metric(M, D, formulation="ans"):
             g[:, sel, 0, 2] = g[:, sel, 2, 0] = g13
             g[:, sel, 1, 2] = g[:, sel, 2, 1] = g23
     return g
+
+
+def _dot3(a, b):
+    """a . b over the last axis (3) by components (broadcasting, faster than einsum here)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def level_metric(M, D, formulation="ans"):
+    """(G, g): covariant basis rows and assumed metric (m, 9, 3, 3) at the integration points.
+
+    The same values as :func:`covariant_basis` and :func:`assumed_metric` (to
+    round-off), built from what they depend on: G_1, G_2 on the Gauss level
+    only, G_3 on the in-plane point only (dN is constant), so each dot
+    product is taken once per level or point and the MITC3 tying values once
+    per level.
+    """
+    f = get_formulation(formulation)
+    rule = f.rule
+    zl, xi = _rule_structure(rule)
+    M = np.asarray(M, dtype=float)
+    D = np.asarray(D, dtype=float)
+    m = M.shape[0]
+    G0, G1, G2 = _level_basis(M, D, zl, xi)                  # (m, 3 l, 3), (m, 3 j, 3)
+    G = np.empty((m, 3, 3, 3, 3))
+    G[:, :, :, 0] = G0[:, :, None]
+    G[:, :, :, 1] = G1[:, :, None]
+    G[:, :, :, 2] = G2[:, None]
+    g = np.empty((m, 3, 3, 3, 3))
+    g[:, :, :, 0, 0] = _dot3(G0, G0)[:, :, None]
+    g[:, :, :, 1, 1] = _dot3(G1, G1)[:, :, None]
+    g[:, :, :, 0, 1] = g[:, :, :, 1, 0] = _dot3(G0, G1)[:, :, None]
+    if f.thickness == "ans":
+        # g_33 on vertex line a is |D_a|^2 / 4, interpolated with N_a
+        d2 = 0.25 * _dot3(D, D)                               # (m, 3 a)
+        N = shape_functions(xi)
+        g33 = d2[:, None, 0] * N[:, 0] + d2[:, None, 1] * N[:, 1] + d2[:, None, 2] * N[:, 2]
+    else:
+        g33 = _dot3(G2, G2)
+    g[:, :, :, 2, 2] = g33[:, None]
+    if f.shear == "mitc3":
+        Nt = 0.5 * shape_functions(_TYING)
+        # G_3 at the tying points A, B, C: (m, 3 c)
+        G2t = [Nt[k, 0] * D[:, 0] + Nt[k, 1] * D[:, 1] + Nt[k, 2] * D[:, 2] for k in range(3)]
+        g13_A = _dot3(G0, G2t[0][:, None])                    # (m, 3 l)
+        g23_B = _dot3(G1, G2t[1][:, None])
+        c = _dot3(G0, G2t[2][:, None]) - _dot3(G1, G2t[2][:, None]) - g13_A + g23_B
+        g13 = g13_A[:, :, None] + c[:, :, None] * xi[None, None, :, 1]
+        g23 = g23_B[:, :, None] - c[:, :, None] * xi[None, None, :, 0]
+    else:
+        g13 = _dot3(G0[:, :, None], G2[:, None])
+        g23 = _dot3(G1[:, :, None], G2[:, None])
+    g[:, :, :, 0, 2] = g[:, :, :, 2, 0] = g13
+    g[:, :, :, 1, 2] = g[:, :, :, 2, 1] = g23
+    return G.reshape(m, 9, 3, 3), g.reshape(m, 9, 3, 3)
 
 
 def _contravariant(G):
