@@ -56,15 +56,28 @@ def run_case(case: str) -> dict:
     return summary
 
 
+#: cases whose morphogen sits on a few vertices: colour the picture by height instead
+PICTURE_BY_HEIGHT = {"ripple_cascade", "delicate_wrinkle"}
+
+
 def render_picture(case, scene, s):
-    """docs/img/cases/<case>.png: final world shape coloured by the first morphogen."""
+    """docs/img/cases/<case>.png: final world shape coloured by the first morphogen
+    (or by height); remeshed cases also get <case>_mesh.png, the rest mesh seen from above."""
     img = ROOT / "docs" / "img" / "cases" / f"{case}.png"
     img.parent.mkdir(parents=True, exist_ok=True)
-    scalars = s.morphogen[:, 0] if s.morphogen.shape[1] else None
+    if case in PICTURE_BY_HEIGHT:
+        scalars, name = s.world[0][:, 2], "height"
+    else:
+        scalars = s.morphogen[:, 0] if s.morphogen.shape[1] else None
+        name = scene.species[0].name
     remeshed = scene.config.remesh is not None
     render_surface(s.world[0], s.triangles, scalars, path=img, title=f"{case}, t = {s.time:g} s",
-                   camera="iso", window_size=(900, 650), scalar_name=scene.species[0].name,
-                   show_edges=remeshed)
+                   camera="iso", window_size=(900, 650), scalar_name=name,
+                   show_edges=remeshed and s.n_elements < 6000)
+    if remeshed:
+        render_surface(s.rest[0], s.triangles, None, path=img.with_name(f"{case}_mesh.png"),
+                       title=f"{case}: rest mesh, {s.n_elements} elements", camera="top",
+                       window_size=(900, 650), show_edges=True)
 
 
 def run_ablation(module) -> dict:
@@ -110,6 +123,8 @@ def write_page(case, module, summary):
                      for k, v in m.items())
     per_step = summary["timings_per_step_s"]
     trow = " | ".join(f"{per_step.get(k, 0.0) * 1e3:.1f}" for k in STAGES)
+    mesh_png = ROOT / "docs" / "img" / "cases" / f"{case}_mesh.png"
+    mesh_picture = f"\n![{case} mesh](../img/cases/{case}_mesh.png)\n" if mesh_png.exists() else ""
     history = summary.get("history") or []
     series = ""
     if history:
@@ -125,7 +140,7 @@ def write_page(case, module, summary):
 {doc}
 
 ![{case}](../img/cases/{case}.png)
-
+{mesh_picture}
 Run it: `skfgrow run cases/{case}.py --out runs/{case}` (then `skfgrow render runs/{case}`).
 
 Status: **{summary['status']}** {summary.get('message') or ''}
