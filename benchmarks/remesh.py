@@ -113,9 +113,38 @@ def cascade_share(path):
             f"{s['wall_time_s']:.0f} s including output).", ""]
 
 
+def checkpoint_input(path):
+    """``(fields, config)`` of the in-loop remesh of a saved ripple-cascade run state
+    (``runs/.../checkpoint.npz``), as ``Scene._remesh`` builds them."""
+    import skfgrow.remesh as R
+    from skfgrow.cli import load_case
+    from skfgrow.runner import load_run_checkpoint
+    sc = load_case(os.path.join(os.path.dirname(__file__), "..", "cases", "ripple_cascade.py")).build()
+    st, origin, _, _ = load_run_checkpoint(path)
+    sc.state, sc.origin = st, origin
+    sc._rebuild_topology()
+    st.step = sc.remesh_every * 100
+    captured = {}
+    real = R.remesh
+
+    def capture(fields, config):
+        captured["input"] = (fields, config)
+        raise StopIteration             # only the input is wanted here
+    R.remesh = capture
+    try:
+        sc._remesh()
+    except StopIteration:
+        pass
+    finally:
+        R.remesh = real
+    return captured["input"]
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="10k only, 1 repeat")
+    ap.add_argument("--checkpoint", action="append", default=[],
+                    help="also time the in-loop remesh of this ripple-cascade checkpoint.npz (repeatable)")
     ap.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "..", "docs",
                                                   "benchmarks_remesh.md"))
     args = ap.parse_args()
@@ -138,6 +167,15 @@ def main():
               f"transfer {frame['transfer']:.2f}; {r.splits} splits, {r.flips} flips, "
               f"{r.collapses} collapses, {r.passes} passes); idle {idle['total']:.2f} s; "
               f"cold {cold['total']:.2f} s -> {cold['faces_out']} faces")
+    in_loop = []
+    for path in args.checkpoint:
+        f, cfg = checkpoint_input(path)
+        d = timed(f, cfg, max(repeats, 3))
+        in_loop.append((path, f.n_faces, d))
+        r = d["report"]
+        print(f"{path}: {f.n_faces} faces; in-loop remesh {d['total']:.2f} s (analysis {d['analysis']:.2f}, "
+              f"operations {d['operations']:.2f}, transfer {d['transfer']:.2f}; {r.splits} splits, "
+              f"{r.flips} flips, {r.collapses} collapses, {r.rounds} rounds, {r.passes} passes)")
     lines = [
         "## Remeshing (skfgrow.remesh)",
         "",
@@ -160,6 +198,14 @@ def main():
                          f"{d['operations']:.2f} | {d['transfer']:.2f} | {r.splits} | {r.flips} | "
                          f"{r.collapses} | {r.passes} |")
     lines += ["", "Target: <= 3 s per remesh at 50k faces (the thesis's Java remesher: ~29 s at 51k).", ""]
+    if in_loop:
+        lines += ["### In-loop remesh of ripple-cascade states (`--checkpoint`, median of 3)", "",
+                  "| checkpoint | faces | total s | analysis s | operations s | transfer s | rounds | passes |",
+                  "|---|---|---|---|---|---|---|---|"]
+        lines += [f"| `{path}` | {n} | {d['total']:.2f} | {d['analysis']:.2f} | {d['operations']:.2f} | "
+                  f"{d['transfer']:.2f} | {d['report'].rounds} | {d['report'].passes} |"
+                  for path, n, d in in_loop]
+        lines.append("")
     lines += cascade_share(os.path.join(os.path.dirname(__file__), "..", "runs", "ripple_cascade",
                                         "summary.json"))
     with open(args.out, "w") as fh:

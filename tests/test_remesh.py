@@ -545,3 +545,197 @@ def test_bad_meshes_raise_value_error_naming_culprit():
         t3 = np.r_[t, [[0, 5, 16]]]                # a third face on edge (0, 5)
         p3 = np.r_[p, [[-0.3, -0.3, 0.3]]]
         remesh(MeshFields(t3, make_fields(p3, t3).vertex), cfg)
+
+
+# ------------------------------------------------------------------ wedge validity
+
+def _tilted(direction_deg):
+    """Unit director at ``direction_deg`` from +z, tilted towards +x."""
+    a = np.radians(direction_deg)
+    return np.array([np.sin(a), 0.0, np.cos(a)])
+
+
+def test_wedge_cosine_is_the_director_angle_of_a_flat_wedge():
+    # Oracle: for a flat triangle whose three directors are equal, every level
+    # surface is the triangle translated, so G0 x G1 is the face normal and G2
+    # the director: the cosine is exactly cos(tilt) (1 untilted, -1 reversed).
+    from skfgrow.remesh.operations import wedge_cosine
+    front = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    for tilt in (0.0, 30.0, 80.0, 180.0):
+        back = front - 0.01 * _tilted(tilt)
+        q = wedge_cosine(front[None], back[None])
+        np.testing.assert_allclose(q, np.cos(np.radians(tilt)), atol=1e-12)
+    # a zero-area wedge is reported as invalid, never NaN
+    flat = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
+    assert wedge_cosine(flat[None], (flat - [0, 0, 0.01])[None])[0] == -np.inf
+
+
+def test_remesher_never_creates_wedges_the_kernel_rejects():
+    # One corner director tilted by 110 deg: the wedge is valid at its own 9
+    # integration points (the kernel accepts it) but not everywhere inside;
+    # plain bisection of its edges samples the inverted part (negative control
+    # below, by direct construction). The remesher must refuse such splits,
+    # and its output must pass the element kernel's check.
+    from skfgrow.remesh.operations import wedge_cosine
+    from skfgrow.shell.kernels import strain_displacement
+    p, t = sheet(2, pattern="right")
+    normal = np.array([0.0, 0.0, 1.0])
+    directors = np.tile(normal, (len(p), 1)) * THICK
+    centre = int(np.argmin(np.linalg.norm(p, axis=1)))          # the interior vertex
+    directors[centre] = THICK * _tilted(110.0)
+    f, b = p, p - directors
+    vertex = {"rest_front": f, "rest_back": b, "world_front": f.copy(), "world_back": b.copy()}
+    fields = MeshFields(t, vertex)
+    mid, dirs = 0.5 * (f + b), f - b
+    strain_displacement(mid[t], dirs[t])                         # valid input
+    # negative control: bisecting an edge at the tilted vertex inverts a child
+    face = int(np.flatnonzero(np.any(t == centre, axis=1))[0])
+    k = int(np.flatnonzero(t[face] == centre)[0])
+    i, j, o = t[face, k], t[face, (k + 1) % 3], t[face, (k + 2) % 3]
+    fm, bm = 0.5 * (f[i] + f[j]), 0.5 * (b[i] + b[j])
+    child_f, child_b = np.array([f[i], fm, f[o]]), np.array([b[i], bm, b[o]])
+    assert wedge_cosine(child_f[None], child_b[None])[0] < 0
+    cfg = RemeshConfig(size_min=0.05, size_max=0.2, refine_angle=None, refine_plastic=None,
+                       refine_velocity=None)
+    new, rep = remesh(fields, cfg)
+    assert rep.splits > 0 and rep.rejected.get("split_wedge", 0) > 0
+    v, tn = new.vertex, new.triangles
+    q = wedge_cosine(v["rest_front"][tn], v["rest_back"][tn])
+    assert np.all(q > 0)
+    strain_displacement(0.5 * (v["rest_front"] + v["rest_back"])[tn],
+                        (v["rest_front"] - v["rest_back"])[tn])
+
+
+# ------------------------------------------------------------------ incremental updates
+# The inner loop of the remesher updates its adjacency, geometry and sizing
+# incrementally and reuses the previous pass's analysis. Oracle: the same
+# quantities computed from scratch; the results must agree bit for bit
+# (np.array_equal), since any rounding difference could flip a decision.
+
+_TOPO_FIELDS = ("edges", "keys", "tri_edges", "half", "boundary_edge", "boundary_vertex",
+                "degree", "corner", "vf_ptr", "vf_face", "vv_ptr", "vv_nbr")
+
+
+def _assert_topology_equal(a, b):
+    assert a.n == b.n
+    for name in _TOPO_FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.dtype == y.dtype and x.shape == y.shape and np.array_equal(x, y), name
+
+
+@pytest.mark.parametrize("name, collapse, transfer", [("random_bent", "midpoint", "conservative"),
+                                                      ("random_coarsen", "endpoint", "idw")])
+def test_incremental_geometry_equals_full_recomputation(monkeypatch, name, collapse, transfer):
+    from skfgrow.remesh import operations as O
+    full = O.WorkMesh._geometry
+    calls = {"split_flip": 0, "collapse": 0}
+
+    def checked(self, *args, **kwargs):
+        full(self, *args, **kwargs)
+        if not (args or kwargs):
+            return
+        calls["collapse" if kwargs.get("face_keep") is not None else "split_flip"] += 1
+        ref = copy.copy(self)
+        ref.area = ref.topo = None
+        full(ref)                                   # from scratch
+        for arr in O.WorkMesh._FACE_ARRAYS + O.WorkMesh._VERTEX_ARRAYS + ("size",):
+            assert np.array_equal(getattr(self, arr), getattr(ref, arr)), arr
+        _assert_topology_equal(self.topo, ref.topo)
+
+    monkeypatch.setattr(O.WorkMesh, "_geometry", checked)
+    old, kw, _ = SCENARIOS[name]()
+    remesh(old, RemeshConfig(collapse=collapse, transfer=transfer, **kw))
+    assert calls["split_flip"] >= 5 and calls["collapse"] >= 1
+
+
+def test_later_passes_reuse_the_analysis_bit_for_bit(monkeypatch):
+    # Passes after the first recompute the analysis, adjacency, geometry and
+    # integration points only near the faces the previous pass changed.
+    from skfgrow.remesh import operations as O
+    from skfgrow.remesh import remesher as R
+    old, kw, _ = SCENARIOS["random_bent"]()
+    cfg = RemeshConfig(collapse="endpoint", **kw)
+    original = R.remesh_pass
+    passes = {"fast": [], "slow": []}
+
+    def recorded(run, scratch):
+        def remesh_pass(fields, config, report, previous=None):
+            if previous is not None and scratch:
+                previous._points = previous._S0 = None      # no reused points, full analysis
+            new, work = original(fields, config, report, previous)
+            # the analysis each pass starts from, and its final sizing
+            passes[run].append((work._S0, work.Tflip, work.T, work.size))
+            return new, work
+        return remesh_pass
+
+    monkeypatch.setattr(R, "remesh_pass", recorded("fast", False))
+    fast, rep = remesh(old, cfg)
+    assert rep.passes >= 2
+    monkeypatch.setattr(R, "remesh_pass", recorded("slow", True))
+    monkeypatch.setattr(O.WorkMesh, "_adopt_geometry", lambda self, other, resized=None: False)
+    slow, rep2 = remesh(old, cfg)
+    for a, b in zip(passes["fast"], passes["slow"], strict=True):
+        assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert (rep.splits, rep.flips, rep.collapses, rep.rounds, rep.passes) == \
+        (rep2.splits, rep2.flips, rep2.collapses, rep2.rounds, rep2.passes)
+    assert np.array_equal(fast.triangles, slow.triangles)
+    for k in slow.vertex:
+        assert np.array_equal(fast.vertex[k], slow.vertex[k]), k
+    assert np.array_equal(fast.face_points["plastic"], slow.face_points["plastic"])
+
+
+def test_update_topology_falls_back_to_the_checks_of_a_full_build():
+    # A rewrite that makes an edge shared by three faces must raise the same
+    # ValueError as build_topology (update_topology defers to it).
+    from skfgrow.remesh.topology import build_topology, update_topology
+    p, t = sheet(3, "right")
+    topo = build_topology(t, len(p))
+    # unchanged mesh, one face "rewritten" with itself: identical adjacency
+    _assert_topology_equal(update_topology(topo, t, len(p), [4]), topo)
+    bad = t.copy()
+    e = topo.edges[~topo.boundary_edge][0]
+    other = [v for v in range(len(p)) if v not in e and not np.any(np.all(np.isin(t, [*e, v]), axis=1))][0]
+    bad[0] = [e[0], e[1], other]
+    with pytest.raises(ValueError, match="non-manifold|orientation"):
+        build_topology(bad, len(p))
+    with pytest.raises(ValueError, match="non-manifold|orientation"):
+        update_topology(topo, bad, len(p), [0])
+
+
+def test_fast_kernels_equal_their_plain_forms():
+    # Oracle: the straightforward formulations (stable argsort, the full
+    # analysis, np.cross / np.linalg.norm loops over the 9 wedge points).
+    from skfgrow.remesh.operations import _XI, _ZETA, wedge_cosine
+    from skfgrow.remesh.sizing import face_tensors, vertex_tensors
+    from skfgrow.remesh.topology import _stable_argsort
+    rng = np.random.default_rng(3)
+    for r, bound in ((1000, 40), (50000, 2 ** 40), (7, 1)):
+        key = rng.integers(0, bound, r)
+        assert np.array_equal(_stable_argsort(key, bound), np.argsort(key, kind="stable"))
+    front = rng.normal(size=(300, 3, 3))
+    back = front - 0.1 * rng.normal(size=(300, 3, 3))
+    back[0] = front[0]                                  # degenerate: -inf
+    Mid, D = 0.5 * (front + back), front - back
+    plain = np.full(300, np.inf)
+    for z in _ZETA:
+        c = np.cross(Mid[:, 1] - Mid[:, 0] + 0.5 * z * (D[:, 1] - D[:, 0]),
+                     Mid[:, 2] - Mid[:, 0] + 0.5 * z * (D[:, 2] - D[:, 0]))
+        for xi, eta in _XI:
+            g = 0.5 * ((1 - xi - eta) * D[:, 0] + xi * D[:, 1] + eta * D[:, 2])
+            den = np.linalg.norm(c, axis=1) * np.linalg.norm(g, axis=1)
+            cos = np.divide(np.sum(c * g, axis=1), den, out=np.full(300, -np.inf), where=den > 0)
+            plain = np.minimum(plain, cos)
+    assert np.array_equal(wedge_cosine(front, back), plain) and plain[0] == -np.inf
+    f, kw, _ = SCENARIOS["random_bent"]()
+    cfg = RemeshConfig(**kw)
+    S, U, Mf = face_tensors(f, cfg)
+    rows = np.sort(rng.choice(f.n_faces, 40, replace=False))
+    S2, U2, M2 = face_tensors(f, cfg, rows)
+    assert np.array_equal(S2, S[rows]) and np.array_equal(U2, U[rows]) and np.array_equal(M2, Mf[rows])
+    X, t = f.vertex["rest_front"], f.triangles
+    T = vertex_tensors(X, t, S)
+    verts = np.unique(t[rows])
+    around = np.flatnonzero(np.isin(t, verts).any(axis=1))
+    Tr = vertex_tensors(X, t[around], S[around], M.triangle_areas(X, t)[around],
+                        M.vertex_normals(X, t), rows=verts)
+    assert np.array_equal(Tr, T[verts])

@@ -91,6 +91,15 @@ class RemeshConfig:
         may be removed along a boundary edge, which shortcuts the polyline by
         at most ``|edge| * sin(corner_angle)``; surviving and new boundary
         vertices always lie on the old polyline.
+    wedge_min : float
+        Smallest cosine, at the element's integration points, between a
+        wedge's level-surface normal and its thickness direction (the sign of
+        its Jacobian; see :func:`skfgrow.remesh.operations.wedge_cosine`) that
+        splits, flips and collapses may create, in rest and world space,
+        unless the faces they replace were worse (never below 0, which the
+        element kernels reject). Directors (front - back) tilt against the
+        faces of a sharply folded thin sheet; its front triangles alone do not
+        show an inverted wedge.
     normal_dot_min : float
         A collapse or flip is refused if a changed face's unit normal (rest or
         world) has a dot product below this with its normal before.
@@ -127,6 +136,7 @@ class RemeshConfig:
     area_min_factor: float = 0.01
     corner_angle: float = float(np.radians(10.0))
     normal_dot_min: float = 0.0
+    wedge_min: float = 0.1
     max_rounds: int = 200
     max_flip_rounds: int = 20
     max_passes: int = 6
@@ -163,6 +173,8 @@ class RemeshConfig:
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"RemeshConfig.{name} must be >= 0, got {v!r}")
+        if not (0.0 <= self.wedge_min < 1.0):
+            raise ValueError(f"RemeshConfig.wedge_min must lie in [0, 1), got {self.wedge_min!r}")
         if not (-1.0 <= self.normal_dot_min < 1.0):
             raise ValueError(f"RemeshConfig.normal_dot_min must lie in [-1, 1), got {self.normal_dot_min!r}")
 

@@ -1,10 +1,17 @@
 """Mesh modification (thesis 3.8.2): batched splits, flips and collapses.
 
-Operations run in rounds. Each round rebuilds the adjacency
-(:func:`~skfgrow.remesh.topology.build_topology`), evaluates the candidates
-vectorised and applies a maximal independent set of them at once
+Operations run in rounds. Each round evaluates the candidates vectorised
+and applies a maximal independent set of them at once
 (:func:`~skfgrow.remesh.topology.select_independent`: no two splits or flips
-touch a common face, no two collapses a common vertex of their patches).
+touch a common face, no two collapses a common vertex of their patches), then
+brings the adjacency and geometry up to date (:meth:`WorkMesh._geometry`):
+after splits and flips the adjacency is updated
+(:func:`~skfgrow.remesh.topology.update_topology`), after collapses rebuilt
+(:func:`~skfgrow.remesh.topology.build_topology`); face areas, normals and
+wedge cosines are recomputed for the changed faces only, vertex normals and
+sizing at their vertices, edge sizes at the edges there, each bit for bit
+what a full recomputation gives, so that a round costs about the number of
+changed faces rather than the mesh size.
 
 - split: edges of size > 1, by longest-edge propagation (only edges longest
   in both their faces, in each face's metric, are bisected), so children keep
@@ -49,12 +56,14 @@ import numpy as np
 
 from .config import RemeshConfig
 from .sizing import edge_sizes, vertex_tensors
-from .topology import build_topology, select_independent
+from .topology import build_topology, select_independent, update_topology
 
 __all__ = ["WorkMesh", "refine", "coarsen", "flip_until_stable", "metric_quality"]
 
 _RF = slice(0, 3)     # rest front columns of V
+_RB = slice(3, 6)     # rest back columns of V
 _WF = slice(6, 9)     # world front columns of V
+_WB = slice(9, 12)    # world back columns of V
 _SQRT3_12 = 12.0 * np.sqrt(3.0)
 #: relative slack of size thresholds: sizes within it of a threshold (often
 #: exactly 1 in exact arithmetic on structured meshes) are decided the same
@@ -62,8 +71,20 @@ _SQRT3_12 = 12.0 * np.sqrt(3.0)
 _EPS = 1e-9
 
 
+def _cross(a, b):
+    """Row-wise cross products of ``(r, 3)`` arrays: the same operations as
+    :func:`numpy.cross`, without its overhead on small batches."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    out = np.empty((len(a), 3))
+    out[:, 0] = a1 * b2 - a2 * b1
+    out[:, 1] = a2 * b0 - a0 * b2
+    out[:, 2] = a0 * b1 - a1 * b0
+    return out
+
+
 def _cross_tri(p0, p1, p2):
-    return np.cross(p1 - p0, p2 - p0)
+    return _cross(p1 - p0, p2 - p0)
 
 
 def _unit(v):
@@ -95,6 +116,50 @@ def quad(d, T):
     return np.sum((T @ d[:, :, None])[:, :, 0] * d, axis=1)
 
 
+#: integration points of the wedge elements (docs/conventions.md): through-thickness
+#: levels and in-plane barycentric points (xi, eta)
+_ZETA = (-np.sqrt(0.6), 0.0, np.sqrt(0.6))
+_XI = ((1 / 6, 1 / 6), (2 / 3, 1 / 6), (1 / 6, 2 / 3))
+# shape-function weights (vertex, 1, point, 1) and half level offsets (level, 1) of wedge_cosine
+_XW = np.array([[1 - xi - eta for xi, eta in _XI], [xi for xi, _ in _XI],
+                [eta for _, eta in _XI]])[:, None, :, None]
+_HZ = np.array([0.5 * z for z in _ZETA])[:, None]
+
+
+def wedge_cosine(front, back):
+    """Smallest cosine, over the 9 integration points, between the level-surface
+    normal ``G0 x G1`` and the thickness direction ``G2`` of linear wedges.
+
+    ``front, back (r, 3, 3)``: front and back node positions of each wedge's
+    three vertices. The wedge maps ``x = sum_k N_k (M_k + zeta/2 D_k)`` with
+    mid nodes ``M = (f + b)/2`` and directors ``D = f - b``; its Jacobian
+    ``det J = (G0 x G1) . G2`` is positive at an integration point iff the
+    cosine is. The element kernels reject a rest wedge with ``det J <= 0`` at
+    any of its points (:func:`skfgrow.shell.kernels.strain_displacement`), so a
+    remeshing operation must not create one: a front triangle's orientation
+    alone does not show it when the directors are tilted (a sharply folded
+    thin sheet), and a child of a split samples the parent wedge at new points.
+    Degenerate wedges give ``-inf``.
+    """
+    # All 9 points at once, component-major arrays and written-out cross and
+    # dot products and norms: the same floating-point operations in the same
+    # order as np.cross / np.sum / np.linalg.norm on (r, 3) rows, without
+    # their overhead on the small batches of candidate faces.
+    M = (0.5 * (front + back)).transpose(1, 2, 0)[:, :, None, :]     # (vertex, xyz, 1, r)
+    D = (front - back).transpose(1, 2, 0)[:, :, None, :]
+    a1, a2 = M[1] - M[0], M[2] - M[0]                                 # (xyz, 1, r)
+    d1, d2 = D[1] - D[0], D[2] - D[0]
+    g2 = 0.5 * (_XW[0] * D[0] + _XW[1] * D[1] + _XW[2] * D[2])         # (xyz, point, r)
+    gn = np.sqrt(g2[0] * g2[0] + g2[1] * g2[1] + g2[2] * g2[2])        # (point, r)
+    u, v = a1 + _HZ * d1, a2 + _HZ * d2                               # (xyz, level, r)
+    c = (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+    cn = np.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])              # (level, r)
+    den = cn[:, None] * gn[None]                                      # (level, point, r)
+    dot = c[0][:, None] * g2[0][None] + c[1][:, None] * g2[1][None] + c[2][:, None] * g2[2][None]
+    cos = np.divide(dot, den, out=np.full(den.shape, -np.inf), where=den > 0)
+    return cos.min(axis=(0, 1)) if cos.shape[2] else np.full(0, np.inf)
+
+
 def metric_quality(p0, p1, p2, T):
     """Metric-space quality ``12 sqrt(3) A_M / P_M**2`` of triangles.
 
@@ -118,10 +183,13 @@ def metric_quality(p0, p1, p2, T):
 class WorkMesh:
     """Mutable state of one remeshing pass (private to the remesher)."""
 
-    def __init__(self, tris, V, flags, S, D=None):
+    def __init__(self, tris, V, flags, S, D=None, previous=None, resized=None):
         """``tris (m, 3)``, packed vertex data ``V (n, K)`` (rest front, rest back, world
         front, world back first), ``flags (n, F)`` bool, face sizing ``S (m, 3, 3)``,
-        optional conserved face data ``D (m, 9, C)``."""
+        optional conserved face data ``D (m, 9, C)``; ``previous``: the work mesh of the
+        pass that produced this mesh, whose adjacency and face geometry are reused,
+        and with it ``resized``: the faces whose ``S`` may differ from ``previous.S``
+        (None: all), the only ones near which the vertex sizing is recomputed."""
         self.tris = np.array(tris, dtype=np.int64)
         self.V = np.array(V, dtype=float)
         n, m = len(self.V), len(self.tris)
@@ -137,7 +205,12 @@ class WorkMesh:
         self.splits = self.flips = self.collapses = self.rounds = 0
         self.rejected = {}
         self.topo = None
-        self._geometry()
+        # set by the remesher for the next pass: the analysis ``S`` this pass
+        # started from, the input's face count per vertex, the output's
+        # integration points
+        self._S0 = self._valence0 = self._points = None
+        if not self._adopt_geometry(previous, resized):
+            self._geometry()
         # Flips judge quads with a per-vertex metric frozen for the pass
         # (new vertices get their parents' mean), as ARCSim does: with the
         # recomputed metric, which flips themselves perturb, strongly
@@ -167,27 +240,184 @@ class WorkMesh:
     def changed(self):
         return bool(self.splits or self.flips or self.collapses)
 
-    def _geometry(self):
-        """Rebuild adjacency, face areas/normals and vertex sizing."""
+    _FACE_ARRAYS = ("_cr", "area", "area_w", "nrm", "nrm_w", "wedge", "_L")
+    _VERTEX_ARRAYS = ("vnrm", "T", "T6")
+
+    def _geometry(self, faces=None, face_keep=None, vertex_keep=None, vertices=None):
+        """Rebuild adjacency, face areas/normals/wedges and vertex sizing.
+
+        Without arguments everything is computed from scratch. After an
+        operation (vertices never move, so only faces whose vertices changed
+        change shape): ``faces`` lists the faces (current numbering) that are
+        new or whose vertices changed; ``face_keep`` (previous ``m``,) and
+        ``vertex_keep`` (previous ``n`` plus appended vertices,) mark the rows
+        of the per-face and per-vertex arrays that survive, appended faces and
+        vertices get new rows. Face geometry is then recomputed for
+        ``faces`` only, vertex normals and sizing at their vertices (and
+        ``vertices``) only, each summed over the incident faces in ascending
+        order as :func:`numpy.bincount` over all faces does, so the result
+        equals the full computation bit for bit at the cost of the changed
+        faces; likewise the edge sizes at the edges touching those vertices.
+        The adjacency is updated (:func:`update_topology`) after splits and
+        flips, rebuilt after collapses (which renumber everything).
+        """
         t = self.tris
-        self.topo = build_topology(t, self.n)
+        old_topo, old_size = self.topo, getattr(self, "size", None)
+        if faces is not None and old_topo is not None and face_keep is None and vertex_keep is None:
+            # splits and flips: faces rewritten or appended, numbering kept
+            self.topo = update_topology(old_topo, t, self.n, faces)
+        else:
+            self.topo = build_topology(t, self.n)
         X, W = self.rest, self.world
-        cr = _cross_tri(X[t[:, 0]], X[t[:, 1]], X[t[:, 2]])
-        cw = _cross_tri(W[t[:, 0]], W[t[:, 1]], W[t[:, 2]])
-        self.area = 0.5 * np.linalg.norm(cr, axis=1)
-        self.area_w = 0.5 * np.linalg.norm(cw, axis=1)
-        self.nrm = _unit(cr)
-        self.nrm_w = _unit(cw)
-        vn = np.empty((self.n, 3))
-        idx = t.ravel()
+        full = faces is None or getattr(self, "area", None) is None
+        m, n = self.m, self.n
+        if full:
+            F = np.arange(m)
+            for name in self._FACE_ARRAYS:
+                setattr(self, name, np.empty((m, 3) if name in ("_cr", "nrm", "nrm_w", "_L") else m))
+        else:
+            F = np.unique(np.asarray(faces, dtype=np.int64))
+            for name in self._FACE_ARRAYS:
+                arr = getattr(self, name)
+                if face_keep is not None:
+                    arr = arr[face_keep]
+                if len(arr) < m:
+                    arr = np.concatenate([arr, np.empty((m - len(arr),) + arr.shape[1:])])
+                setattr(self, name, arr)
+        tf = t[F]
+        cr = _cross_tri(X[tf[:, 0]], X[tf[:, 1]], X[tf[:, 2]])
+        cw = _cross_tri(W[tf[:, 0]], W[tf[:, 1]], W[tf[:, 2]])
+        self._cr[F] = cr
+        self.area[F] = 0.5 * np.linalg.norm(cr, axis=1)
+        self.area_w[F] = 0.5 * np.linalg.norm(cw, axis=1)
+        self.nrm[F] = _unit(cr)
+        self.nrm_w[F] = _unit(cw)
+        self.wedge[F] = np.minimum(self._wedge_of(tf, _RF, _RB), self._wedge_of(tf, _WF, _WB))
+        if full:
+            A, Fs = None, np.arange(m)
+        else:
+            for name in self._VERTEX_ARRAYS:
+                arr = getattr(self, name)
+                if vertex_keep is not None:
+                    if len(arr) < len(vertex_keep):
+                        arr = np.concatenate([arr, np.zeros((len(vertex_keep) - len(arr),) + arr.shape[1:])])
+                    arr = arr[vertex_keep]
+                if len(arr) < n:
+                    arr = np.concatenate([arr, np.zeros((n - len(arr),) + arr.shape[1:])])
+                setattr(self, name, arr)
+            A = tf.ravel() if vertices is None else np.r_[tf.ravel(), vertices]
+            A = np.unique(A)
+            Fs = self._faces_at(A)
+        ts = t[Fs]
+        idx = ts.ravel()
+        vn = np.empty((n, 3))
         for c in range(3):
-            vn[:, c] = np.bincount(idx, weights=np.repeat(cr[:, c], 3), minlength=self.n)
-        self.vnrm = _unit(vn)
-        self.T = vertex_tensors(X, t, self.S, self.area, self.vnrm)
-        self.T6 = self.T.reshape(-1, 9)[:, _SYM]
+            vn[:, c] = np.bincount(idx, weights=np.repeat(self._cr[Fs, c], 3), minlength=n)
+        if full:
+            self.vnrm = _unit(vn)
+        else:
+            self.vnrm[A] = _unit(vn[A])
+        self._sizing(A, Fs, None if full else (old_topo, old_size, vertex_keep))
+
+    def _sizing(self, A=None, Fs=None, old=None):
+        """Vertex sizing ``T``, ``T6`` at vertices ``A`` (all if None), the
+        per-face edge lengths ``_L`` in the face metric of the faces ``Fs``
+        around them (all if None) and the edge sizes, from the face arrays.
+
+        ``old = (topology, sizes, vertex_keep)`` before the change: the edges
+        with no end in ``A`` existed before (operations create edges only
+        between vertices of changed faces, all in ``A``), as did those with
+        no end among ``A`` and the removed vertices in the old numbering, in
+        the same order (vertex renumbering is monotone); they keep their size.
+        """
+        t, X = self.tris, self.rest
+        if A is None:
+            self.T = vertex_tensors(X, t, self.S, self.area, self.vnrm)
+            self.T6 = self.T.reshape(-1, 9)[:, _SYM]
+            self._L = self._face_lengths(t)
+        else:
+            TA = vertex_tensors(X, t[Fs], self.S[Fs], self.area[Fs], self.vnrm, rows=A)
+            self.T[A] = TA
+            self.T6[A] = TA.reshape(-1, 9)[:, _SYM]
+            self._L[Fs] = self._face_lengths(t[Fs])
         e = self.topo.edges
-        du = X[e[:, 1]] - X[e[:, 0]]
-        self.size = np.sqrt(np.maximum(0.5 * quad6(du, self.T6[e[:, 0]] + self.T6[e[:, 1]]), 0.0))
+        redo = None
+        if A is not None and old is not None and old[0] is not None and old[1] is not None:
+            old_topo, old_size, vertex_keep = old
+            hit = np.zeros(self.n, dtype=bool)
+            hit[A] = True
+            redo = hit[e[:, 0]] | hit[e[:, 1]]
+            if vertex_keep is None:
+                hit_old = np.zeros(max(self.n, old_topo.n), dtype=bool)
+                hit_old[A] = True
+            else:
+                hit_old = ~vertex_keep
+                hit_old[np.flatnonzero(vertex_keep)[A]] = True
+            hit_old = hit_old[:old_topo.n]
+            eo = old_topo.edges
+            same = ~(hit_old[eo[:, 0]] | hit_old[eo[:, 1]])
+            if np.count_nonzero(same) != len(e) - np.count_nonzero(redo):
+                redo = None         # (cannot happen; full recomputation as a safeguard)
+        if redo is None:
+            du = X[e[:, 1]] - X[e[:, 0]]
+            self.size = np.sqrt(np.maximum(0.5 * quad6(du, self.T6[e[:, 0]] + self.T6[e[:, 1]]), 0.0))
+        else:
+            size = np.empty(len(e))
+            size[~redo] = old_size[same]
+            er = e[redo]
+            du = X[er[:, 1]] - X[er[:, 0]]
+            size[redo] = np.sqrt(np.maximum(0.5 * quad6(du, self.T6[er[:, 0]] + self.T6[er[:, 1]]), 0.0))
+            self.size = size
+
+    def _faces_at(self, vertices):
+        """Faces incident to any of ``vertices``, ascending."""
+        hit = np.zeros(self.n, dtype=bool)
+        hit[vertices] = True
+        return np.flatnonzero(hit[self.tris].any(axis=1))
+
+    def _face_lengths(self, t):
+        """Squared lengths ``(r, 3)`` of the edges of faces ``t (r, 3)`` (local edge ``c``
+        from corner ``c`` to ``c + 1``) in the face metric, the mean of its vertex tensors."""
+        X = self.rest
+        Tf = self.T[t].mean(axis=1)
+        L = np.empty((len(t), 3))
+        for c in range(3):
+            d = X[t[:, (c + 1) % 3]] - X[t[:, c]]
+            L[:, c] = quad(d, Tf)
+        return L
+
+    def _adopt_geometry(self, other, resized=None):
+        """Take adjacency and face geometry from ``other``, a :class:`WorkMesh` whose final
+        mesh is this one (the previous pass), and recompute the sizing only (only
+        around the faces ``resized`` if given, whose ``S`` differs from ``other.S``).
+        Returns False (and changes nothing) if the meshes differ."""
+        if other is None or other.topo is None or other.tris.shape != self.tris.shape \
+                or other.V.shape[0] != self.V.shape[0] or not np.array_equal(other.tris, self.tris) \
+                or not np.array_equal(other.V[:, :12], self.V[:, :12]):
+            return False
+        self.topo = other.topo
+        for name in self._FACE_ARRAYS:
+            setattr(self, name, getattr(other, name).copy())
+        self.vnrm = other.vnrm.copy()
+        if resized is None:
+            self._sizing()
+            return True
+        for name in ("T", "T6", "_L"):
+            setattr(self, name, getattr(other, name).copy())
+        A = np.unique(self.tris[resized].ravel())
+        self._sizing(A, self._faces_at(A), (other.topo, other.size, None))
+        return True
+
+    def _wedge_of(self, tris, front=_RF, back=_RB, V=None):
+        """Wedge cosines (:func:`wedge_cosine`) of faces ``tris (r, 3)`` in ``V``'s rest or world columns."""
+        V = self.V if V is None else V
+        return wedge_cosine(V[:, front][tris], V[:, back][tris])
+
+    def _wedge_ok(self, new_tris, old_worst, wedge_min, V=None):
+        """New faces' wedges (rest and world) are valid: cosine above ``wedge_min``,
+        or positive and no worse than ``old_worst`` (the patch before)."""
+        q = np.minimum(self._wedge_of(new_tris, _RF, _RB, V), self._wedge_of(new_tris, _WF, _WB, V))
+        return (q > 0) & (q >= np.minimum(wedge_min, old_worst) * (1.0 - 1e-9))
 
     def mark_corners(self, angle):
         """Flag boundary corners (turning angle >= ``angle``) and pinched boundary vertices."""
@@ -296,53 +526,55 @@ class WorkMesh:
         (Rivara), whose children keep a bounded shape quality. Near-ties
         (1e-9 relative) all count as longest.
         """
-        t, X = self.tris, self.rest
-        Tf = self.T[t].mean(axis=1)
-        L = np.empty((self.m, 3))
-        for c in range(3):
-            d = X[t[:, (c + 1) % 3]] - X[t[:, c]]
-            L[:, c] = quad(d, Tf)
+        L = self._L
         return L >= L.max(axis=1, keepdims=True) * (1.0 - 1e-9)
 
-    def split_round(self):
+    def split_round(self, wedge_min=0.0):
         """Bisect an independent set of edges, refining every edge of size > 1.
 
         Longest-edge propagation (LEPP): a face with an edge of size > 1 asks
         for its longest edge to be split; if that edge is not also the longest
         of the face across it, that face joins the request, and so on. Only
         *terminal* edges (longest in all their faces) are split, largest
-        size first, on faces no other split of the round touches.
+        size first, on faces no other split of the round touches. An edge
+        whose children would have invalid wedges (:meth:`_wedge_ok`, against
+        ``wedge_min``) is not split.
         """
         topo, s = self.topo, self.size
         te = topo.tri_edges
-        need = np.zeros(self.m, dtype=bool)
         big = s > 1.0 + _EPS
         if not big.any():
             return 0
-        need[np.any(big[te], axis=1)] = True
         longest = self._face_longest()                      # (m, 3)
         half = topo.half
-        face_of = np.where(half >= 0, half // 3, -1)         # (k, 2)
-        slot_of = np.where(half >= 0, half % 3, 0)
-        is_long = np.zeros((len(s), 2), dtype=bool)         # edge longest in that side's face
+        # Propagate from the faces with a big edge one front of newly needed
+        # faces at a time: the fixed point of "a needed face desires its
+        # longest edges; a desired edge not longest in the face across makes
+        # that face needed", at the cost of the faces it reaches.
+        need = np.any(big[te], axis=1)
+        desired = np.zeros(len(s), dtype=bool)
+        front = np.flatnonzero(need)
+        while len(front):
+            e = te[front][longest[front]]
+            e = np.unique(e[~desired[e]])
+            desired[e] = True
+            h = half[e].ravel()
+            h = h[h >= 0]
+            f, c = h // 3, h % 3
+            front = np.unique(f[~longest[f, c] & ~need[f]])
+            need[front] = True
+        # terminal edges: desired and longest in all their faces
+        cand = np.flatnonzero(desired)
+        hc = half[cand]
+        terminal = np.ones(len(cand), dtype=bool)
         for side in (0, 1):
-            has = face_of[:, side] >= 0
-            is_long[has, side] = longest[face_of[has, side], slot_of[has, side]]
-        has_face = face_of >= 0
-        for _ in range(10 * self.m + 1):
-            desired = np.zeros(len(s), dtype=bool)
-            for side in (0, 1):
-                has = has_face[:, side]
-                desired[has] |= need[face_of[has, side]] & is_long[has, side]
-            # a desired edge that is not longest in the face across: refine that face first
-            grow = desired[:, None] & has_face & ~is_long
-            new_need = need.copy()
-            new_need[face_of[grow]] = True
-            if np.array_equal(new_need, need):
-                break
-            need = new_need
-        terminal = desired & np.all(is_long | ~has_face, axis=1)
-        cand = np.flatnonzero(terminal)
+            h = hc[:, side]
+            has = h >= 0
+            terminal[has] &= longest[h[has] // 3, h[has] % 3]
+        cand = cand[terminal]
+        if len(cand) == 0:
+            return 0
+        cand = cand[self._split_wedges_ok(cand, wedge_min)]
         if len(cand) == 0:
             return 0
         half = half[cand]
@@ -379,8 +611,25 @@ class WorkMesh:
         self.dirty[self.tris[m0:].ravel()] = True
         self.splits += len(E)
         self.rounds += 1
-        self._geometry()
+        self._geometry(np.r_[changed, np.arange(m0, self.m)])
         return len(E)
+
+    def _split_wedges_ok(self, cand, wedge_min):
+        """Mask ``(len(cand),)``: bisecting each edge keeps all child wedges valid."""
+        topo = self.topo
+        a, b = topo.edges[cand, 0], topo.edges[cand, 1]
+        Vm = np.concatenate([self.V, 0.5 * (self.V[a] + self.V[b])])
+        mm = self.n + np.arange(len(cand))
+        ok = np.ones(len(cand), dtype=bool)
+        for side in (0, 1):
+            h = topo.half[cand, side]
+            has = np.flatnonzero(h >= 0)
+            f, x, y, o = self._half_vertices(h[has])
+            worst = self.wedge[f]
+            for child in (np.c_[x, mm[has], o], np.c_[mm[has], y, o]):
+                ok[has] &= self._wedge_ok(child, worst, wedge_min, Vm)
+        self.rejected["split_wedge"] = self.rejected.get("split_wedge", 0) + int(np.count_nonzero(~ok))
+        return ok
 
     # ---------------------------------------------------------------- flip
     def flip_round(self, config: RemeshConfig):
@@ -408,7 +657,7 @@ class WorkMesh:
             Tu = (Tm @ u[:, :, None])[:, :, 0]
             guu, guv, gvv = np.sum(Tu * u, axis=1), np.sum(Tu * v, axis=1), quad(v, Tm)
             nn = np.sqrt(np.maximum(guu * gvv, 1e-300))
-            sgn = np.sign(np.sum(np.cross(u, v) * nq, axis=1))
+            sgn = np.sign(np.sum(_cross(u, v) * nq, axis=1))
             return sgn * np.sqrt(np.maximum(guu * gvv - guv ** 2, 0.0)) / nn, guv / nn
 
         sa, ca = angle(X[z] - X[y], X[x] - X[y])
@@ -440,9 +689,17 @@ class WorkMesh:
             # that equal-area flips (parallelograms) do not hinge on rounding.
             amin_new = np.minimum(*(0.5 * np.linalg.norm(cc, axis=1) for cc in cr))
             limit = np.minimum(config.area_min, np.minimum(area[f0], area[f1])) * (1.0 - 1e-9)
-            ang_new = np.minimum(*(_min_angle(P[u], P[v], P[q]) for u, v, q in new_faces))
-            ang_old = np.minimum(*(_min_angle(P[t[g, 0]], P[t[g, 1]], P[t[g, 2]]) for g in (f0, f1)))
-            ok &= (amin_new >= limit) | (ang_new > ang_old)
+            # (angles only where they decide)
+            r = np.flatnonzero(ok & ~(amin_new >= limit))
+            if len(r):
+                ang_new = np.minimum(*(_min_angle(P[u[r]], P[v[r]], P[q[r]]) for u, v, q in new_faces))
+                ang_old = np.minimum(*(_min_angle(P[t[g[r], 0]], P[t[g[r], 1]], P[t[g[r], 2]])
+                                       for g in (f0, f1)))
+                ok[r] = ang_new > ang_old
+        r = np.flatnonzero(ok)      # (wedges only where they decide)
+        worst = np.minimum(self.wedge[f0[r]], self.wedge[f1[r]])
+        for new in (np.c_[w, x, y], np.c_[y, z, w]):
+            ok[r] &= self._wedge_ok(new[r], worst, config.wedge_min)
         s_old = edge_sizes(X, np.c_[x, z], T)
         s_new = edge_sizes(X, np.c_[w, y], T)
         ok &= s_new <= np.maximum(1.0, s_old) * (1 + _EPS)
@@ -478,7 +735,7 @@ class WorkMesh:
         self.dirty[np.r_[x, y, z, w]] = True   # both columns
         self.flips += k
         self.rounds += 1
-        self._geometry()
+        self._geometry(old_faces)
         return k
 
     # ------------------------------------------------------------ collapse
@@ -555,10 +812,10 @@ class WorkMesh:
         self.dirty[ci[lost], 0] = True
         self.dirty[cj[lost], 0] = True
         chosen = vi[sel]
-        self._apply_collapses(ci[chosen], cj[chosen], cmid[chosen], c_owner, c_faces, sel)
+        changes = self._apply_collapses(ci[chosen], cj[chosen], cmid[chosen], c_owner, c_faces, sel)
         self.collapses += len(chosen)
         self.rounds += 1
-        self._geometry()
+        self._geometry(**changes)
         return len(chosen)
 
     def _patch_faces(self, ci, cj, cmid):
@@ -657,6 +914,23 @@ class WorkMesh:
             fail |= ar < np.minimum(config.area_min, area[f]) * (1.0 - 1e-9)
             self._count(name + "_geometry", fail, o, c)
             bad[o[fail]] = True
+        # -- wedges of the new faces (front and back, rest and world): valid at
+        # the element's integration points, unless the patch was worse before.
+        keep_rows = ~bad[o]
+        o, f, tk, moved = o[keep_rows], f[keep_rows], tk[keep_rows], moved[keep_rows]
+        if len(o):
+            V12 = self.V[:, :12]            # (positions only: the other fields are not needed)
+            Vt = np.where(cmid[:, None], 0.5 * (V12[ci] + V12[cj]), V12[cj])
+            worst = np.full(c, np.inf)
+            np.minimum.at(worst, o, self.wedge[f])
+            qmin = np.full(len(o), np.inf)
+            for front, back in ((_RF, _RB), (_WF, _WB)):
+                fr = np.where(moved[:, :, None], Vt[o][:, None, front], self.V[:, front][tk])
+                bk = np.where(moved[:, :, None], Vt[o][:, None, back], self.V[:, back][tk])
+                qmin = np.minimum(qmin, wedge_cosine(fr, bk))
+            fail = ~((qmin > 0) & (qmin >= np.minimum(config.wedge_min, worst[o]) * (1.0 - 1e-9)))
+            self._count("wedge", fail, o, c)
+            bad[o[fail]] = True
         # -- metric quality of the new faces, unless the patch was worse before.
         keep_rows = ~bad[o]
         o, f, tk, moved = o[keep_rows], f[keep_rows], tk[keep_rows], moved[keep_rows]
@@ -685,7 +959,10 @@ class WorkMesh:
         self.rejected[name] = self.rejected.get(name, 0) + k
 
     def _apply_collapses(self, i, j, mid, c_owner, c_faces, sel):
-        """Apply chosen collapses; ``(c_owner, c_faces)`` their patches, ``sel`` the chosen mask."""
+        """Apply chosen collapses; ``(c_owner, c_faces)`` their patches, ``sel`` the chosen mask.
+
+        Returns the keyword arguments of :meth:`_geometry` describing the change.
+        """
         t = self.tris
         n0 = self.n
         vmap = np.arange(n0)
@@ -734,6 +1011,9 @@ class WorkMesh:
         self.vorig = self.vorig[used]
         self.dirty = self.dirty[used]
         self.Tflip = self.Tflip[used]
+        moved = np.any(t_new != t, axis=1)
+        return dict(faces=(np.cumsum(keepf) - 1)[moved & keepf], face_keep=keepf,
+                    vertex_keep=used, vertices=newidx[t_new[moved].ravel()])
 
 
 def flip_until_stable(work: WorkMesh, config: RemeshConfig):
@@ -755,7 +1035,7 @@ def refine(work: WorkMesh, config: RemeshConfig):
     if not config.split:
         return
     for _ in range(config.max_rounds):
-        if work.split_round() == 0:
+        if work.split_round(config.wedge_min) == 0:
             break
         flip_until_stable(work, config)
 

@@ -40,6 +40,30 @@ def _pack_vertex(fields: MeshFields):
     return np.concatenate(cols, axis=1), layout, flags, flag_names
 
 
+def _resized_faces(fields: MeshFields, previous):
+    """Faces of ``fields`` (the output of the pass whose work mesh is
+    ``previous``) whose analysis may differ from that pass's, or None
+    (everything) without a previous pass.
+
+    A face's sizing depends on its own vertex data and face points and on the
+    vertex normals at its corners. A face the pass kept (``forig >= 0``)
+    keeps its vertices, data and face points; a vertex keeps its normal if
+    all its faces were kept (they are summed in the same order) and it has as
+    many as before. The others are resized.
+    """
+    if previous is None or getattr(previous, "_S0", None) is None \
+            or previous.m != fields.n_faces or previous.n != fields.n_vertices:
+        return None
+    t = previous.tris
+    new_face = previous.forig < 0
+    dirty = previous.vorig < 0
+    dirty[t[new_face].ravel()] = True
+    kept = np.flatnonzero(~dirty)
+    dirty[kept] = np.bincount(t.ravel(), minlength=len(dirty))[kept] \
+        != previous._valence0[previous.vorig[kept]]
+    return np.flatnonzero(new_face | dirty[t].any(axis=1))
+
+
 def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, previous=None):
     """One analysis + operations + transfer pass; returns ``(new_fields, work)``.
 
@@ -47,17 +71,26 @@ def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, 
     :class:`WorkMesh` of the pass that produced ``fields``: then flips and
     collapses are only re-evaluated near vertices whose faces that pass
     changed or whose sizing the new analysis changed (elsewhere the verdicts
-    of the previous pass stand).
+    of the previous pass stand); the analysis and the adjacency and geometry
+    are then only recomputed near the faces that pass changed (bit for bit
+    what a full recomputation gives).
     """
     t0 = time.perf_counter()
     fields.validate()
-    S, _, _ = face_tensors(fields, config)
+    resized = _resized_faces(fields, previous)
+    if resized is None:
+        S, _, _ = face_tensors(fields, config)
+    else:
+        S = previous._S0[np.maximum(previous.forig, 0)]
+        S[resized] = face_tensors(fields, config, resized)[0]
     V, vlayout, flags, flag_names = _pack_vertex(fields)
     D = layout = None
     if config.transfer == "conservative" and fields.face_points:
         D, layout = pack_face_points(fields.face_points, fields.n_faces)
     # the work mesh computes the rest of the analysis: vertex sizing, edge sizes
-    work = WorkMesh(fields.triangles, V, flags, S, D)
+    work = WorkMesh(fields.triangles, V, flags, S, D, previous, resized)
+    work._S0 = S
+    work._valence0 = np.bincount(work.tris.ravel(), minlength=work.n)
     work.mark_corners(config.corner_angle)
     t1 = time.perf_counter()
     if previous is not None:
@@ -91,9 +124,16 @@ def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, 
     if D is not None:
         face_points = unpack_face_points(work.D, layout)
     elif fields.face_points:
-        old = integration_points(fields.vertex["rest_front"], fields.vertex["rest_back"],
-                                 fields.triangles)
-        new = integration_points(vertex["rest_front"], vertex["rest_back"], tris)
+        # The previous pass computed this pass's input points; unchanged faces
+        # keep their points (same vertices), so only changed ones are computed.
+        old = getattr(previous, "_points", None)
+        if old is None or len(old) != fields.n_faces:
+            old = integration_points(fields.vertex["rest_front"], fields.vertex["rest_back"],
+                                     fields.triangles)
+        todo = np.flatnonzero(work.forig < 0)
+        new = old[np.maximum(work.forig, 0)]
+        new[todo] = integration_points(vertex["rest_front"], vertex["rest_back"], tris[todo])
+        work._points = new
         face_points = idw_transfer(old, fields.face_points, new, work.forig, config.idw_neighbours)
     else:
         face_points = {}

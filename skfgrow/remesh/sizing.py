@@ -122,9 +122,15 @@ def _square(E, mode):
     return np.swapaxes(P, -1, -2) @ P
 
 
-def face_metric(fields: MeshFields, config: RemeshConfig, U=None, Dinv=None):
-    """Unclamped weighted face sizing ``(m, 2, 2)`` (length**-2), thesis 3.8.1.5."""
-    t = np.asarray(fields.triangles)
+def face_metric(fields: MeshFields, config: RemeshConfig, U=None, Dinv=None, faces=None):
+    """Unclamped weighted face sizing ``(m, 2, 2)`` (length**-2), thesis 3.8.1.5.
+
+    ``faces (r,)``: only these faces (then ``(r, 2, 2)``, and ``U, Dinv`` are
+    theirs); each row equals that of the full computation bit for bit (the
+    vertex normals are summed over the incident faces in the same order).
+    """
+    t_all = np.asarray(fields.triangles)
+    t = t_all if faces is None else t_all[faces]
     rest = fields.vertex["rest_front"]
     if U is None:
         U, Dinv, _, _ = face_frames(rest, t)
@@ -132,14 +138,20 @@ def face_metric(fields: MeshFields, config: RemeshConfig, U=None, Dinv=None):
     M = np.zeros((m, 2, 2))
     if config.refine_angle is not None:
         src = fields.vertex["world_front" if config.curvature_from == "world" else "rest_front"]
-        nrm = _mesh.vertex_normals(src, t)
+        if faces is None:
+            nrm = _mesh.vertex_normals(src, t)
+        else:
+            near = np.zeros(len(src), dtype=bool)
+            near[t] = True
+            nrm = _mesh.vertex_normals(src, t_all[near[t_all].any(axis=1)])
         G = surface_gradient(nrm, t, Dinv)
         M += np.swapaxes(G, 1, 2) @ G / config.refine_angle ** 2
     if config.refine_velocity is not None and "velocity_front" in fields.vertex:
         G = surface_gradient(fields.vertex["velocity_front"], t, Dinv)
         M += np.swapaxes(G, 1, 2) @ G / config.refine_velocity ** 2
     if config.refine_plastic is not None and "plastic" in fields.face_points:
-        eps = fields.face_points["plastic"].mean(axis=1)
+        eps = fields.face_points["plastic"]
+        eps = (eps if faces is None else eps[faces]).mean(axis=1)
         eps = 0.5 * (eps + np.swapaxes(eps, 1, 2))
         M += np.swapaxes(U, 1, 2) @ _square(eps, config.strain_abs) @ U / config.refine_plastic ** 2
     if config.refine_elastic is not None:
@@ -166,12 +178,18 @@ def _scatter_rows(index, values, n):
     return out
 
 
-def vertex_tensors(points, triangles, face_tensor, areas=None, normals=None):
+def vertex_tensors(points, triangles, face_tensor, areas=None, normals=None, rows=None):
     """Projected vertex sizing tensors ``(n, 3, 3)`` from face tensors ``(m, 3, 3)``.
 
     Rest-area-weighted mean of the incident faces, projected with
     ``I - n n^T`` (``n`` the rest vertex normal, computed if not given).
     Unreferenced vertices get zero.
+
+    ``rows (r,)``: return only these vertices' tensors ``(r, 3, 3)``; then
+    ``triangles`` may be any subset of the faces, in ascending order, that
+    contains all faces incident to ``rows`` (the sums run in the same order,
+    so the result equals the rows of the full computation bit for bit), and
+    ``normals`` are those of all ``n`` vertices.
     """
     p = np.asarray(points, dtype=float)
     t = np.asarray(triangles)
@@ -185,6 +203,8 @@ def vertex_tensors(points, triangles, face_tensor, areas=None, normals=None):
     S = np.repeat(face_tensor.reshape(-1, 9) * areas[:, None], 3, axis=0)
     tot = _scatter_rows(idx, S, n)
     wsum = np.bincount(idx, weights=w, minlength=n)
+    if rows is not None:
+        tot, wsum, normals, n = tot[rows], wsum[rows], normals[rows], len(rows)
     tot /= np.where(wsum > 0, wsum, 1.0)[:, None]
     tot = tot.reshape(n, 3, 3)
     P = np.eye(3) - normals[:, :, None] * normals[:, None, :]
@@ -201,11 +221,16 @@ def edge_sizes(points, edges, vertex_tensor):
     return np.sqrt(np.maximum(0.5 * q, 0.0))
 
 
-def face_tensors(fields: MeshFields, config: RemeshConfig):
-    """Clamped face sizing as 3D tangent tensors ``U M U^T``, ``(m, 3, 3)``; also ``(U, M)``."""
+def face_tensors(fields: MeshFields, config: RemeshConfig, faces=None):
+    """Clamped face sizing as 3D tangent tensors ``U M U^T``, ``(m, 3, 3)``; also ``(U, M)``.
+
+    ``faces (r,)``: only these faces' rows (bit for bit those of the full computation).
+    """
     t = np.asarray(fields.triangles)
+    if faces is not None:
+        t = t[faces]
     U, Dinv, _, _ = face_frames(fields.vertex["rest_front"], t)
-    M = clamp_metric(face_metric(fields, config, U, Dinv), config)
+    M = clamp_metric(face_metric(fields, config, U, Dinv, faces), config)
     return U @ M @ np.swapaxes(U, 1, 2), U, M
 
 

@@ -69,9 +69,13 @@ def idw_transfer(old_points, old_values, new_points, changed, k=6):
     out = {}
     todo = np.flatnonzero(~same)
     if len(todo):
-        tree = cKDTree(old_points.reshape(-1, 3))
+        # (a sliding-midpoint tree without node shrinking builds in half the
+        # time; the few queries of a remesh pass do not repay a balanced one)
+        tree = cKDTree(old_points.reshape(-1, 3), balanced_tree=False, compact_nodes=False)
         kk = min(k, tree.n)
-        scale = np.ptp(old_points.reshape(-1, 3), axis=0).max()
+        # extent of the old points (a component-major copy reduces ten times faster)
+        pts_t = np.ascontiguousarray(old_points.reshape(-1, 3).T)
+        scale = (pts_t.max(axis=1) - pts_t.min(axis=1)).max()
         query = new_points[todo].reshape(-1, 3)
         # Points tied with the k-th nearest are all included: on structured
         # meshes equidistant points are common, and picking some of them by
@@ -91,16 +95,29 @@ def idw_transfer(old_points, old_values, new_points, changed, k=6):
             d2, i2 = tree.query(query[tie], k=kt, workers=-1)
             W = W + _idw_weights(d2.reshape(-1, kt), i2.reshape(-1, kt), kk, scale,
                                  len(query), tree.n, tie)
+        # Only the old faces with a weight enter the products: the columns of
+        # those faces, renumbered in order (so every row sums its terms in
+        # the same order as with all columns).
+        W = W.tocsr()
+        used_f = np.unique(W.indices // 3)
+        cols = (3 * used_f[:, None] + np.arange(3)).ravel()
+        Wu = sp.csr_matrix((W.data, np.searchsorted(cols, W.indices), W.indptr),
+                           shape=(W.shape[0], len(cols)))
     for name, arr in old_values.items():
         arr = np.asarray(arr)
         tail = arr.shape[2:]
-        new = np.empty((m_new, 9) + tail, dtype=arr.dtype)
-        new[same] = arr[origin[same]]
+        # (a row gather of the flattened array: several times faster than
+        # boolean-mask assignment; the resampled rows are overwritten below)
+        if arr.shape[0]:
+            new = np.take(arr.reshape(arr.shape[0], -1), np.maximum(origin, 0), axis=0)
+            new = new.reshape((m_new, 9) + tail)
+        else:
+            new = np.empty((m_new, 9) + tail, dtype=arr.dtype)
         if len(todo):
             flat = arr.reshape(arr.shape[0], 3, 3, -1)                  # (m, level, inplane, C)
             res = np.empty((len(todo) * 3, 3, flat.shape[3]))
             for level in range(3):
-                res[:, level] = W @ flat[:, level].reshape(-1, flat.shape[3])
+                res[:, level] = Wu @ flat[used_f, level].reshape(-1, flat.shape[3])
             # rows are (face, inplane); reorder to (face, level, inplane)
             res = res.reshape(len(todo), 3, 3, -1).transpose(0, 2, 1, 3)
             new[todo] = res.reshape((len(todo), 9) + tail)
