@@ -1,8 +1,12 @@
 """Crater (thesis 4.1, fig. A2): the bulge on a thin sheet (L/t = 1e4) forms a steep crater.
 
-On its fixed 20 x 20 mesh this thin sheet (L/t = 1e4) is under-resolved: its
-wrinkle wavelength is far below the element size, so it folds at the grid
-scale (see the picture).  Adaptive remeshing (issue 4) is what this case needs.
+Thin sheet (thickness 1e-4, E = 1e5), growth morphogen held at 1 on r < 0.2
+while t < 1 s, 5 s.  It starts on a coarse 10 x 10 grid and refines
+adaptively (edge lengths in [0.01, 0.1], every 0.25 s; skfgrow/demos.py
+basic_shape, thin path), first where the grown disk is compressed, then
+where it buckles.  The summary's ``gaussian_curvature_centre`` (integrated
+angle defect over r < 0.25) is positive: a dome-like crater (theorema
+egregium); the history records the element count.
 
 Run it:  skfgrow run cases/crater.py --out runs/crater
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
@@ -12,7 +16,9 @@ from skfgrow.demos import basic_shape
 
 
 def build(**overrides):
-    return basic_shape("centre", thin=True, **overrides)
+    scene = basic_shape("centre", thin=True, **overrides)
+    scene.probes["elements"] = lambda sc: sc.state.n_elements
+    return scene
 
 
 if __name__ == "__main__":

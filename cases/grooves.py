@@ -1,18 +1,43 @@
 """Grooves (thesis 4.1, fig. C2): the arc ridge on a thin strip forms grooves.
 
-On its fixed 20 x 20 mesh this thin sheet (L/t = 1e4) is under-resolved: its
-wrinkle wavelength is far below the element size, so it folds at the grid
-scale (see the picture).  Adaptive remeshing (issue 4) is what this case needs.
+Thesis layout: a 1 (x) by 4 (y) thin strip (thickness 1e-4, E = 1e5), growth
+morphogen held at 1 on the band |y| < 0.1 across its middle while t < 1 s,
+5 s.  The band, held at length 1 along x by the ungrown halves, is
+compressed along x and buckles into grooves across it.  The strip starts on
+a coarse 10 x 40 grid and refines adaptively in and near the band (edge
+lengths in [0.01, 0.1], every 0.25 s; skfgrow/demos.py basic_shape, thin
+path).  The history records ``band_extrema``: turning points of the height
+along the band's centre line y = 0 (5 % hysteresis) -- a row of grooves --
+and ``band_height``, their height range.
 
 Run it:  skfgrow run cases/grooves.py --out runs/grooves
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
 override any of them with ``--set key=value``.
 """
+import numpy as np
+
 from skfgrow.demos import basic_shape
+from skfgrow.measures import count_extrema
+
+
+def band_profile(scene, threshold=0.05):
+    """``(extrema, height)`` of the height along the rest line y = 0: turning
+    points with hysteresis ``threshold`` times the height range, and that
+    range (``(0, 0.0)`` for a flat line)."""
+    s = scene.state
+    rest = scene.origin
+    on = np.flatnonzero(np.abs(rest[:, 1]) <= 1e-9)
+    z = s.world[0][on[np.argsort(rest[on, 0], kind="stable")], 2]
+    height = float(np.ptp(z))
+    return (count_extrema(z, threshold * height), height) if height > 0 else (0, 0.0)
 
 
 def build(**overrides):
-    return basic_shape("strip", thin=True, **overrides)
+    scene = basic_shape("strip", thin=True, **overrides)
+    scene.probes.update({"band_extrema": lambda sc: band_profile(sc)[0],
+                         "band_height": lambda sc: band_profile(sc)[1],
+                         "elements": lambda sc: sc.state.n_elements})
+    return scene
 
 
 if __name__ == "__main__":

@@ -1,18 +1,34 @@
 """Ripples (thesis 4.1, fig. B2): boundary growth on a thin sheet ripples the edge.
 
-On its fixed 20 x 20 mesh this thin sheet (L/t = 1e4) is under-resolved: its
-wrinkle wavelength is far below the element size, so it folds at the grid
-scale (see the picture).  Adaptive remeshing (issue 4) is what this case needs.
+Thin sheet (thickness 1e-4, E = 1e5), growth morphogen held at 1 on the
+boundary nodes while t < 1 s, 5 s.  It starts on a coarse 10 x 10 grid and
+refines adaptively along the grown rim (edge lengths in [0.01, 0.1], every
+0.25 s; skfgrow/demos.py basic_shape, thin path).  The history records
+``edge_extrema``: turning points of the height along the rest edge y = -0.5
+(:func:`skfgrow.measures.edge_ripples`, 5 % hysteresis) -- many waves --
+and ``edge_height``, their height range.
 
 Run it:  skfgrow run cases/ripples.py --out runs/ripples
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
 override any of them with ``--set key=value``.
 """
 from skfgrow.demos import basic_shape
+from skfgrow.measures import edge_ripples
+
+
+def _edge(scene):
+    s = scene.state
+    return edge_ripples(s.world[0], s.triangles, scene.origin, line_axis=1, line_value=-0.5,
+                        path_axis=0)
 
 
 def build(**overrides):
-    return basic_shape("boundary", thin=True, **overrides)
+    scene = basic_shape("boundary", thin=True, **overrides)
+    # edge_height: height range along that edge (the 1e-8 imperfection at t = 0,
+    # whose noise the extrema count too)
+    scene.probes.update({"edge_extrema": lambda sc: _edge(sc)[0], "edge_height": lambda sc: _edge(sc)[1],
+                         "elements": lambda sc: sc.state.n_elements})
+    return scene
 
 
 if __name__ == "__main__":

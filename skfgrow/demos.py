@@ -54,7 +54,7 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
         sheet starts coarse (default ``n`` 10) and refines adaptively (thesis
         3.8): remeshing every 0.25 s with edge lengths in [0.01, 0.1] (the
         thesis's sizes) and a strong plastic-strain metric, so that the
-        compressed regions refine before they buckle.
+        compressed regions refine before they buckle; time step 0.02 s.
     overrides : ``n`` (squares along the short side, default 20, thin 10),
         ``thickness``, ``E``, ``diffusion``, ``source_value``, ``source_until``,
         ``imperfection``, for thin sheets ``size_min``, ``size_max``,
@@ -71,8 +71,13 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
         # multiplies the remeshing cost by 8 for the same sizes); plastic-strain
         # metric s_max = 0.001: target edge s_max / |residual strain|, so a region
         # compressed by 5 % asks for 0.02 before it buckles (the thesis text's
-        # 1.0 would not refine it at all; its code's compression weight: 0.01)
-        remeshing = dict(remesh_interval=0.25, remesh=RemeshConfig(
+        # 1.0 would not refine it at all; its code's compression weight: 0.01).
+        # dt 0.02 s instead of the thesis's 0.01 s so that the refined runs
+        # (15-18k elements at the end) fit in 15 minutes on 2 shared cores;
+        # absorption is converted per step (Scene).  Measured on the thin crater
+        # at t = 1 s: height 0.0608 (dt 0.02) vs 0.0585 (dt 0.01), +4 %; centre
+        # integrated Gaussian curvature 0.280 vs 0.286.
+        remeshing = dict(dt=0.02, remesh_interval=0.25, remesh=RemeshConfig(
             size_min=float(overrides.pop("size_min", 0.01)), size_max=float(overrides.pop("size_max", 0.1)),
             refine_plastic=float(overrides.pop("refine_plastic", 0.001))))
     if placement == "strip":
@@ -103,9 +108,10 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     names = {("centre", False): "bulge", ("centre", True): "crater",
              ("boundary", False): "saddle", ("boundary", True): "ripples",
              ("strip", False): "arc_ridge", ("strip", True): "grooves"}
-    config = _config(overrides, dt=THESIS_DEFAULTS["dt"], end_time=5.0,
-                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
-                     damping_beta=THESIS_DEFAULTS["damping_beta"], **remeshing)
+    defaults = dict(dt=THESIS_DEFAULTS["dt"], end_time=5.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+                    damping_beta=THESIS_DEFAULTS["damping_beta"])
+    defaults.update(remeshing)
+    config = _config(overrides, **defaults)
     scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, {"growth": value}, 0.0, until)],
                   config=config, imperfection=imperfection, name=names[placement, thin])
     if placement == "strip":

@@ -1,0 +1,94 @@
+"""Delicate wrinkle pattern (thesis 4.3, fig. 4.3): a very thin, very soft sheet
+grown in its centre wrinkles finely while the remesher refines the centre only.
+
+Thesis code values (shared/reference/original-code-notes.md, "Demo scenes"):
+1 x 1 sheet of 10 x 10 squares (200 elements), thickness 1e-4 (L/t = 1e4),
+E = 100, growth morphogen held at 1.5 on r < 0.2 while t < 2 s, remeshing
+every 0.25 s with edge lengths in [0.01, 0.1], 3 s, dt 0.01 s.  The diffusion
+coefficient (1e-3, the basic shapes' value) is not given by the thesis.
+
+Plastic-strain metric s_max = 0.001 (RemeshConfig.refine_plastic; the thesis
+text's 1.0 never refines here, its code's compression weight was 0.01): the
+target edge is s_max / |residual strain|, so the compressed centre (residual
+strain 0.05-0.09 at 1 s) asks for 0.01-0.02 before it buckles, as in the
+thesis's fig. 4.3 B.  summary.json["history"] records the element density
+(elements per unit template area) of the centre (r < 0.25) and of the
+boundary band (within 0.1 of the edge) and their ratio.  Measured (2-core
+machine, shared): 200 -> 3662 elements at 1 s with density ratio 17 (centre
+12669, boundary 736 per unit area), 14091 elements and ratio 64 at 2.75 s.
+
+Known limit: the default run stops at t = 2.84 s of 3 s with an inverted
+wedge (GrowthError).  Not the remesher (it refuses operations that would
+create invalid wedges, and the failing step is a growth step) nor the time
+step (dt 0.005 fails at the same element and time): the smallest wedge
+Jacobian cosine (director against facet, skfgrow.remesh.operations.
+wedge_cosine) falls steadily once the sheet buckles, 0.5 at 1 s, 0.08 at
+1.7 s, 0.01 at 2.2 s, also on a fixed 40 x 40 mesh without remeshing (0.14 at
+2 s).  At L/t = 1e4 the natural wrinkle wavelength (a few mm) is far below
+size_min, the sheet folds at the element scale and the directors lag behind
+the folds until one wedge inverts.
+
+Run it:  skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle
+"""
+import numpy as np
+
+from skfgrow import mesh as meshes
+from skfgrow.demos import BASIC_DIFFUSION, THESIS_DEFAULTS
+from skfgrow.growth import Species
+from skfgrow.measures import boundary_region, centre_region, element_density, element_density_ratio
+from skfgrow.remesh import RemeshConfig
+from skfgrow.scene import MorphogenSource, Scene, SceneConfig
+from skfgrow.shell.geometry import Shell
+from skfgrow.shell.material import LinearElastic
+
+__all__ = ["build"]
+
+
+def build(**overrides):
+    """The scene; overrides: ``n``, ``thickness``, ``E``, ``diffusion``,
+    ``source_value``, ``source_until``, ``size_min``, ``size_max``, ``refine_plastic``,
+    ``imperfection`` and any :class:`SceneConfig` field."""
+    n = int(overrides.pop("n", 10))
+    thickness = float(overrides.pop("thickness", 1e-4))
+    E = float(overrides.pop("E", 100.0))
+    D = float(overrides.pop("diffusion", BASIC_DIFFUSION))
+    value = float(overrides.pop("source_value", 1.5))
+    until = float(overrides.pop("source_until", 2.0))
+    size_min = float(overrides.pop("size_min", 0.01))
+    size_max = float(overrides.pop("size_max", 0.1))
+    refine_plastic = float(overrides.pop("refine_plastic", 0.001))
+    imperfection = float(overrides.pop("imperfection", 1e-3 * thickness))
+    p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
+    nodes = np.linalg.norm(p[:, :2], axis=1) < 0.2
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(E, THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
+    species = [Species("growth", D, growth="ISO", subtype="stretch",
+                       absorption=THESIS_DEFAULTS["absorption"])]
+    remesh = RemeshConfig(size_min=size_min, size_max=size_max, refine_plastic=refine_plastic)
+    cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=3.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+               damping_beta=THESIS_DEFAULTS["damping_beta"], remesh=remesh, remesh_interval=0.25)
+    unknown = set(overrides) - set(SceneConfig.__dataclass_fields__)
+    if unknown:
+        raise ValueError(f"delicate_wrinkle: unknown option(s) {sorted(unknown)}")
+    cfg.update(overrides)
+    scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, {"growth": value}, 0.0, until)],
+                  config=SceneConfig(**cfg), imperfection=imperfection, name="delicate_wrinkle")
+    scene.measure_options = {"kind": "sheet"}
+    # mesh density in the centre (r < 0.25) over that in the boundary band
+    # (within 0.1 of the edge), regions on the template layout as in
+    # shape_summary; recorded in summary.json["history"] at every frame
+    scene.probes.update({
+        "element_density_centre": lambda sc: element_density(sc.state.triangles, sc.origin,
+                                                             centre_region(sc.origin, 0.5)),
+        "element_density_boundary": lambda sc: element_density(
+            sc.state.triangles, sc.origin, boundary_region(sc.origin, sc.state.triangles, 0.2)),
+        "element_density_ratio": lambda sc: element_density_ratio(sc.state.triangles, sc.origin),
+        "elements": lambda sc: sc.state.n_elements,
+    })
+    return scene
+
+
+if __name__ == "__main__":
+    from skfgrow.runner import run
+
+    print(run(build(), "runs/delicate_wrinkle")["measures"])

@@ -1,0 +1,116 @@
+"""Fruit-like shape (thesis 4.4, fig. 4.4): a thick spherical shell grown
+everywhere widens at its equator and develops two polar navels.
+
+Thesis code values (shared/reference/original-code-notes.md, "Demo scenes"):
+icosphere of radius 0.5 with 4 subdivisions (5120 faces), thickness 0.1
+(thickness : radius = 1 : 5), E = 1e5 (the text says 1e6), morphogen held at
+0.5 on every node for the whole run, remeshing every 0.25 s with edge lengths
+in [0.05, 5], 20 s, dt 0.01 s.  Changed here: 3 subdivisions (1280 faces) so
+that the 2000 steps fit in 15 minutes on a 2-core machine (measured: 674 s,
+1280 -> 20232 elements); the 5120-face start cost 0.65 s per step before any
+refinement (22 min).
+
+Why anisotropic growth.  Isotropic in-plane growth of a closed sphere with
+plastic embedding is a pure similarity: the grown rest shape is a larger
+sphere, there is no residual stress and no shape change (tested).  The
+thesis's code converted each absorbed unit into PAR and PER growth along the
+frame ``[polDir, n x polDir, n]`` with the global ``polDir = (0, 1, 0)`` NOT
+projected onto the surface.  At polar angle ``theta`` from the y axis that is
+in-plane growth ``sin^2(theta)`` times isotropic plus thickness and
+through-thickness shear growth: what breaks the symmetry is the polar axis y.
+Reproducing that literally (``growth="ISO", profile="sin2"``: isotropic growth
+weighted by sin^2 theta) gives an oblate ellipsoid without navels (measured:
+axes ratio 0.85, pole still the highest point at t = 16 s).  Type PER with the
+thesis's polarity (0, 1, 0), projected onto the surface
+(:func:`skfgrow.growth.growth_frames`), i.e. growth along the circles of
+latitude only, gives the thesis's picture: each circle of latitude lengthens
+by (1 + g) while the meridians keep their length.  That target metric keeps
+the Gaussian curvature 1/R^2 but has no embedding as a surface of revolution
+near the poles (|dr/ds| = (1 + g) cos(s/R) > 1), so the equator bulges, the
+poles flatten and then sink in: an oblate ellipsoid with two polar navels on
+the y axis.  Measured on the default run (summary.json history): principal
+axes ratio 0.13 at 2 s, 0.88 at 10 s, 1.61 at 16 s (a thick disc, y extent
+0.55 against 1.9 across); navel depth 0.003 at 10 s, 0.009 (2 % of the
+radius) at 16 s.  Then the over-long equator buckles out of plane (the
+thesis's "bulges form when grown further"): 3.8k -> 20k elements, y extent
+1.36 and axes ratio 0.13 at 20 s, where navel_depth no longer measures a
+navel (the rim rises above the poles).  PAR would lengthen the
+meridians instead (prolate, lemon-like).  At the poles the projected
+polarity degenerates; growth_frames falls back to a fixed tangent direction
+there (one element ring; no tangent field on a sphere is continuous).
+
+Every node is a source, so every vertex carries the source flag and the
+remesher never removes one: it only refines.
+
+Run it:  skfgrow run cases/fruit.py --out runs/fruit
+"""
+import numpy as np
+
+from skfgrow import mesh as meshes
+from skfgrow.demos import THESIS_DEFAULTS
+from skfgrow.growth import Species
+from skfgrow.measures import navel_depth, principal_axes_ratio
+from skfgrow.remesh import RemeshConfig
+from skfgrow.scene import MorphogenSource, Scene, SceneConfig
+from skfgrow.shell.geometry import Shell
+from skfgrow.shell.material import LinearElastic
+
+__all__ = ["build"]
+
+
+def build(**overrides):
+    """The scene; overrides: ``subdivisions``, ``radius``, ``thickness``, ``E``,
+    ``growth`` (``"PER"`` default, ``"PAR"`` or ``"ISO"``), ``profile``
+    (``"uniform"`` default or ``"sin2"``: source value times sin^2 of the polar
+    angle about y, held on ``bands`` bands), ``diffusion``, ``source_value``,
+    ``size_min``, ``size_max``, ``remesh`` (False = no remeshing) and any
+    :class:`SceneConfig` field."""
+    sub = int(overrides.pop("subdivisions", 3))
+    radius = float(overrides.pop("radius", 0.5))
+    thickness = float(overrides.pop("thickness", 0.1))
+    E = float(overrides.pop("E", 1e5))
+    growth = str(overrides.pop("growth", "PER"))
+    value = float(overrides.pop("source_value", 0.5))
+    size_min = float(overrides.pop("size_min", 0.05))
+    size_max = float(overrides.pop("size_max", 5.0))
+    remesh = overrides.pop("remesh", True)
+    profile = str(overrides.pop("profile", "uniform"))
+    bands = int(overrides.pop("bands", 20))
+    D = float(overrides.pop("diffusion", 0.0))
+    if profile not in ("uniform", "sin2"):
+        raise ValueError(f"fruit: profile must be 'uniform' or 'sin2', got {profile!r}")
+    p, t = meshes.icosphere(radius, sub)
+    shell = Shell.from_surface(p, t, thickness, surface="front")
+    mat = LinearElastic(E, THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
+    species = [Species("growth", D, growth=growth, subtype="stretch",
+                       absorption=THESIS_DEFAULTS["absorption"])]
+    cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=20.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+               damping_beta=THESIS_DEFAULTS["damping_beta"], remesh_interval=0.25,
+               remesh=RemeshConfig(size_min=size_min, size_max=size_max) if remesh else None)
+    unknown = set(overrides) - set(SceneConfig.__dataclass_fields__)
+    if unknown:
+        raise ValueError(f"fruit: unknown option(s) {sorted(unknown)}")
+    cfg.update(overrides)
+    if profile == "uniform":
+        sources = [MorphogenSource(np.ones(len(p), bool), {"growth": value})]
+    else:
+        # value * sin^2(theta) about the y axis, held on bands of equal rounded
+        # value (sources are masks with one value each)
+        w = np.round(bands * (1.0 - (p[:, 1] / np.linalg.norm(p, axis=1)) ** 2)) / bands
+        sources = [MorphogenSource(w == v, {"growth": value * v}) for v in np.unique(w)]
+    scene = Scene(shell, mat, species, sources=sources,
+                  polarity=(0.0, 1.0, 0.0), config=SceneConfig(**cfg), name="fruit")
+    scene.measure_options = {"kind": "closed"}
+    # shape history in summary.json["history"]: flattening and navel depth about y
+    scene.probes.update({
+        "principal_axes_ratio": lambda sc: principal_axes_ratio(sc.state.world[0], sc.state.triangles),
+        "navel_depth": lambda sc: navel_depth(sc.state.world[0], axis=1),
+        "elements": lambda sc: sc.state.n_elements,
+    })
+    return scene
+
+
+if __name__ == "__main__":
+    from skfgrow.runner import run
+
+    print(run(build(), "runs/fruit")["measures"])
