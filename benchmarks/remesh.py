@@ -110,7 +110,10 @@ def cascade_share(path):
             f"| {k} | {v:.1f} | {v / total:.1%} |" for k, v in t.items() if v > 0] + [
             f"| total (staged) | {total:.1f} | |", "",
             f"Remeshing takes {share:.1%} of the staged time (target <= 15 %; wall time "
-            f"{s['wall_time_s']:.0f} s including output).", ""]
+            f"{s['wall_time_s']:.0f} s including output).  MESH counts the whole line 2 of "
+            "Algorithm 1: the remesh call itself and the rebuild of everything cached on the "
+            "topology (sparsity pattern, diffusion layer, rest geometry of the new mesh, which "
+            "the next step reuses); at 22k faces a remesh call is ~0.7 s of ~2 s.", ""]
 
 
 def checkpoint_input(path):
