@@ -67,6 +67,10 @@ def render_picture(case, scene, s):
     img.parent.mkdir(parents=True, exist_ok=True)
     if case in PICTURE_BY_HEIGHT:
         scalars, name = s.world[0][:, 2], "height"
+    elif scene.measure_options.get("kind") == "closed":
+        # a closed surface under uniform morphogen: colour by distance from the centre
+        p = s.world[0]
+        scalars, name = np.linalg.norm(p - p.mean(axis=0), axis=1), "radius"
     else:
         scalars = s.morphogen[:, 0] if s.morphogen.shape[1] else None
         name = scene.species[0].name
