@@ -26,7 +26,10 @@ wedge_cosine) falls steadily once the sheet buckles, 0.5 at 1 s, 0.08 at
 1.7 s, 0.01 at 2.2 s, also on a fixed 40 x 40 mesh without remeshing (0.14 at
 2 s).  At L/t = 1e4 the natural wrinkle wavelength (a few mm) is far below
 size_min, the sheet folds at the element scale and the directors lag behind
-the folds until one wedge inverts.
+the folds until one wedge inverts.  Resolving the folds removes the failure:
+with ``--set size_min=0.005`` the run finishes (3 s, 46 880 elements, height /
+size 0.044) but takes 25.7 minutes on the shared 2-core machine, over the
+15-minute budget, so the default keeps the thesis's 0.01.
 
 Run it:  skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle
 """
