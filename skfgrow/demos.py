@@ -218,9 +218,15 @@ def add_edge_probes(scene: Scene, edge: dict) -> None:
     read (count at first buckling vs at the end).
     """
     from .measures import edge_ripples
+    last = {}
 
     def ripples(s):
-        return edge_ripples(s.state.world[0], s.state.triangles, s.origin, **edge)
+        # both probes read one evaluation per frame
+        key = (s.state.step, id(s.state.triangles))
+        if last.get("key") != key:
+            last["key"] = key
+            last["value"] = edge_ripples(s.state.world[0], s.state.triangles, s.origin, **edge)
+        return last["value"]
 
     scene.probes["edge_extrema"] = lambda s: ripples(s)[0]
     scene.probes["edge_height"] = lambda s: ripples(s)[1]
