@@ -309,6 +309,7 @@ class Diffusion:
         self._cache = OrderedDict()
         self.n_factorizations = 0       # total splu calls, for inspection
         self._layer = None
+        self._points = None
         self.triangles = np.asarray(triangles, dtype=np.int64)
         self.update_mesh(points, triangles)
 
@@ -331,18 +332,25 @@ class Diffusion:
         """Rebuild mass and Laplacian on new vertex positions (and optionally connectivity).
 
         Call this after every deformation so diffusion acts on the current
-        surface. Clears the cached factorisations.
+        surface. Clears the cached factorisations, unless neither the points
+        nor the triangles changed since the last call (then nothing is redone).
         """
         p = np.asarray(points, dtype=float)
         same = self._layer is not None and (triangles is None or (
             np.shape(triangles) == self.triangles.shape and np.array_equal(triangles, self.triangles)))
         t = self.triangles if triangles is None else np.asarray(triangles)
+        if same and self._points is not None and np.array_equal(p, self._points):
+            # the same surface again (the first step after a remesh or a resume
+            # rebuilt the operators on these very points): operators and cached
+            # factorisations are still exact
+            return
         if same and self._layer.n == len(p):
             self._layer.check_geometry(p)
         else:
             # the wedge layer's topology is built (and fully validated) once per triangle set
             _mesh.validate_surface(p, t, name="surface_operators")
             self._layer = _SurfaceLayer(p, t)
+        self._points = None
         self.mass, self.laplacian = self._layer.operators(p)
         self.triangles = np.asarray(t, dtype=np.int64)
         self._cache.clear()
@@ -359,6 +367,7 @@ class Diffusion:
             if src.values.shape != (self.n_species,):
                 raise ValueError(f"sources[{k}].values has shape {src.values.shape}, "
                                  f"expected ({self.n_species},)")
+        self._points = p.copy()          # only a fully checked surface is reused
 
     def total(self, u):
         """Total amount ``sum_i mass_i u_is`` per species ``(n_species,)``."""

@@ -259,3 +259,28 @@ def test_update_mesh_checks_the_new_geometry():
     q[t[7]] = q[t[7, 0]]                       # triangle 7 collapses to a point
     with pytest.raises(ValueError, match=r"surface_operators: triangle \d+ is degenerate"):
         d.update_mesh(q)
+
+
+def test_update_mesh_on_the_same_surface_reuses_operators_and_factorisations():
+    # after a remesh the scene builds Diffusion on the rest surface and the next
+    # step updates it on the same points: nothing may be redone, and the result
+    # must equal a fresh operator on those points (oracle: a new Diffusion)
+    from skfgrow import mesh as M
+    from skfgrow.diffusion import Diffusion
+    p, t = M.rectangle(6, 6)
+    p = M.perturb(p, t, 0.05, seed=1)
+    d = Diffusion(p, t, [0.01], 0.01)
+    u = np.zeros((len(p), 1))
+    u[len(p) // 2] = 1.0
+    d.step(u, 0.0)
+    n_fact, lap = d.n_factorizations, d.laplacian
+    d.update_mesh(p.copy())
+    assert d.laplacian is lap
+    d.step(u, 0.0)
+    assert d.n_factorizations == n_fact          # the cached factorisation was reused
+    moved = p + np.array([0.0, 0.0, 0.1]) * p[:, :1]
+    d.update_mesh(moved)                         # a real change rebuilds
+    fresh = Diffusion(moved, t, [0.01], 0.01)
+    assert abs(d.laplacian - fresh.laplacian).max() < 1e-14
+    d.step(u, 0.0)
+    assert d.n_factorizations == n_fact + 1
