@@ -4,7 +4,8 @@
 
 Fragments (each written by its script): benchmarks_element.md (assembly.py),
 benchmarks_solvers.md (solvers.py), step_cost.md (step_cost.py),
-growth_speed_accuracy.md (growth_speed_accuracy.py), benchmarks_remesh.md
+growth_speed_accuracy.md (growth_speed_accuracy.py), benchmarks_diffusion.md
+(diffusion.py), benchmarks_remesh.md
 (remesh.py).  A missing fragment is listed as not yet measured.
 """
 from pathlib import Path
@@ -14,6 +15,7 @@ FRAGMENTS = [("benchmarks_element.md", "benchmarks/assembly.py"),
              ("benchmarks_solvers.md", "benchmarks/solvers.py"),
              ("step_cost.md", "benchmarks/step_cost.py"),
              ("growth_speed_accuracy.md", "benchmarks/growth_speed_accuracy.py"),
+             ("benchmarks_diffusion.md", "benchmarks/diffusion.py"),
              ("benchmarks_remesh.md", "benchmarks/remesh.py")]
 
 parts = ["# Benchmarks", "",

@@ -18,14 +18,21 @@ The operators must be built on the *current* deformed surface (the thesis'
 code used the template mesh); :meth:`Diffusion.update_mesh` rebuilds them.
 
 ``surface_operators`` assembles ``L`` inside scikit-fem. ``MeshTri`` with 3D
-points is not supported by scikit-fem, so the surface is made the bottom cap
-of a thin layer of wedges (``MeshWedge1``), split into tetrahedra
-(``to_meshtet``), and the stiffness is integrated with a ``FacetBasis`` on the
-tetrahedron facets that are the surface triangles, using the tangential
-gradient ``g - (g.n) n``. On those facets the P1 trace is the linear
-interpolant of the three surface values, so the result is independent of the
-layer thickness and equals the cotangent formula to round-off
-(:func:`cotangent_laplacian` is the independent oracle).
+points is not supported by scikit-fem, but the P1 stiffness of a triangle
+depends only on its intrinsic (2D) geometry: every triangle is laid flat in
+its own plane (an isometry: its edge lengths are kept), the copies form one
+disconnected ``MeshTri1``, the form ``grad u . grad v`` is integrated there with
+a ``Basis(ElementTriP1)``, and the element matrices are summed into the
+surface's vertices through a cached :class:`~skfgrow.solvers.SparsePattern`.
+The result equals the cotangent formula to round-off
+(:func:`cotangent_laplacian` is the independent oracle). An earlier version
+integrated the tangential gradient on the facets of a tetrahedral layer
+behind the surface (``MeshWedge1.to_meshtet`` + ``FacetBasis``, the route of
+shared/reference/solid-shell-accuracy.md). It is kept as
+:func:`layer_laplacian`, the independent check: same matrix to 3e-15; the
+earlier cached version of it took 0.18 s per rebuild at 22k triangles against
+0.036 s now, and rebuilt from scratch it is 11-15x slower
+(benchmarks/diffusion.py, docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -37,15 +44,17 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from skfem import BilinearForm, ElementTetP1, FacetBasis, MeshWedge1
-from skfem.helpers import dot
+from skfem import Basis, BilinearForm, ElementTetP1, ElementTriP1, FacetBasis, MeshTri1, MeshWedge1
+from skfem.helpers import dot, grad
 
 from . import mesh as _mesh
+from .solvers import SparsePattern
 
 __all__ = [
     "lumped_mass",
     "cotangent_laplacian",
     "surface_operators",
+    "layer_laplacian",
     "Source",
     "Diffusion",
 ]
@@ -84,10 +93,39 @@ def cotangent_laplacian(points, triangles):
 
 
 @BilinearForm
+def _stiffness(u, v, w):
+    return dot(grad(u), grad(v))
+
+
+@BilinearForm
 def _tangential_stiffness(u, v, w):
     # Surface gradients (3D gradient minus its normal component), dotted:
     # (gu - (gu.n) n) . (gv - (gv.n) n) = gu.gv - (gu.n)(gv.n) for a unit n.
     return dot(u.grad, v.grad) - dot(u.grad, w.n) * dot(v.grad, w.n)
+
+
+def layer_laplacian(points, triangles):
+    """Reference route for the Laplacian (n, n): the tangential-gradient form on a tetrahedral layer.
+
+    The surface is the front cap of a thin layer of wedges (``MeshWedge1``)
+    split into tetrahedra (``to_meshtet``); ``FacetBasis`` integrates
+    ``grad_s u . grad_s v`` (``grad_s = grad - (grad . n) n``) on the facets
+    that are surface triangles, where the P1 trace is the linear interpolant
+    of the surface values (shared/reference/solid-shell-accuracy.md). The
+    computation shares nothing with :func:`surface_operators` but scikit-fem
+    itself, so it serves as an independent check; it is 11-15x slower
+    (benchmarks/diffusion.py).
+    """
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles, dtype=np.int64)
+    n = len(p)
+    # the layer's thickness only has to keep the tetrahedra non-degenerate
+    back = p - 0.1 * _mesh.edge_lengths(p, t).mean() * _mesh.vertex_normals(p, t)
+    tets = MeshWedge1(np.ascontiguousarray(np.r_[p, back].T),
+                      np.ascontiguousarray(np.r_[t.T, t.T + n])).to_meshtet()
+    on_surface = np.flatnonzero((tets.facets < n).all(axis=0))
+    basis = FacetBasis(tets, ElementTetP1(), facets=on_surface, intorder=0)
+    return -_tangential_stiffness.assemble(basis)[:n, :n].tocsr()
 
 
 def surface_operators(points, triangles, *, validate=True):
@@ -115,51 +153,35 @@ def surface_operators(points, triangles, *, validate=True):
     t = np.asarray(triangles)
     if validate:
         _mesh.validate_surface(p, t, name="surface_operators")
-    return _SurfaceLayer(p, t).operators(p)
+    return _SurfaceTopology(p, t).operators(p)
 
 
-class _SurfaceLayer:
-    """The wedge layer of :func:`surface_operators`, split into tetrahedra, for one topology.
+class _SurfaceTopology:
+    """The topology-only part of :func:`surface_operators` for one triangle set.
 
-    Thin wedge layer behind the surface: surface = bottom cap (nodes 0..n-1),
-    offset copy = top cap (nodes n..2n-1); ``to_meshtet`` cuts wedge
-    (b0 b1 b2 t0 t1 t2) into (b0 b1 b2 t0), (b1 b2 t0 t1), (b2 t0 t1 t2), so
-    the bottom triangle is a facet of the first tetrahedron, and it is the
-    only kind of facet with all three nodes on the surface.
-
-    The tetrahedra, their facets (a sort of 12 m node triples, the largest
-    cost of a fresh mesh) and the surface facets depend on the triangles
-    only and are kept; :meth:`operators` gives scikit-fem a mesh on the new
-    points that already knows them, so only the geometry (mapping, basis,
-    assembly) is evaluated again.
+    Keeps the connectivity of the flattened copies (triangle ``k`` -> planar
+    nodes ``3k, 3k+1, 3k+2``) and the scatter of their 3 x 3 element
+    matrices into the (n, n) CSR pattern of the surface, with the slots of
+    the diagonal; :meth:`operators` then evaluates only geometry (flattening,
+    mapping, the form) on new points.
     """
 
     def __init__(self, points, triangles):
         t = np.asarray(triangles).astype(np.int64)
         self.n, self.m = len(points), len(t)
         self.triangles = t
-        tets = MeshWedge1(self._layer_points(points),
-                          np.ascontiguousarray(np.r_[t.T, t.T + self.n])).to_meshtet()
-        n = self.n
-        facets = tets.facets
-        on_surface = np.flatnonzero((facets < n).all(axis=0))
-        found = np.sort(facets[:, on_surface].T, axis=1)
-        expected = np.sort(t, axis=1)
-        if len(on_surface) != self.m or not np.array_equal(
-                found[np.lexsort(found.T[::-1])], expected[np.lexsort(expected.T[::-1])]):
-            raise RuntimeError("wedge-to-tetrahedron split did not keep the surface "
-                               "triangles as facets (scikit-fem changed to_meshtet?)")
-        self._mesh_type = type(tets)
-        self._tets = tets.t
-        self._entities = {"_facets": tets.facets, "_t2f": tets.t2f, "_f2t": tets.f2t}
-        self.on_surface = on_surface
+        self._flat_t = np.ascontiguousarray(np.arange(3 * self.m).reshape(self.m, 3).T)
+        self._pattern = SparsePattern(t, self.n)
+        rows = np.repeat(np.arange(self.n), np.diff(self._pattern.indptr))
+        self._diagonal = np.flatnonzero(rows == self._pattern.indices)
+        self._rows = rows
         self._used = np.unique(t)
 
     def check_geometry(self, points, name="surface_operators"):
         """The geometric part of :func:`skfgrow.mesh.validate_surface` (same messages).
 
         The topological checks (indices, manifold edges, orientation) hold for
-        the triangles this layer was built from; only finite coordinates and
+        the triangles this was built from; only finite coordinates and
         non-degenerate triangles can change with the points.
         """
         p = np.asarray(points)
@@ -178,40 +200,46 @@ class _SurfaceLayer:
             k = int(np.flatnonzero(degenerate)[0])
             raise ValueError(f"{name}: triangle {k} is degenerate (area {area[k]:.3e})")
 
-    def _layer_points(self, p):
-        # The thickness only has to keep the tetrahedra non-degenerate; the
-        # facet integral does not depend on it.
+    def _flat_points(self, p):
+        """(2, 3m) planar copies: vertex 0 at the origin, edge 0-1 on the x axis."""
         t = self.triangles
-        thickness = 0.1 * _mesh.edge_lengths(p, t).mean()
-        back = p - thickness * _mesh.vertex_normals(p, t)
-        return np.ascontiguousarray(np.r_[p, back].T)
-
-    def _mesh(self, p):
-        tets = self._mesh_type(self._layer_points(p), self._tets, validate=False)
-        # topology-only entities of scikit-fem's mesh (lazily built and cached
-        # under these names); if a version names them differently it simply
-        # builds them again
-        for name, value in self._entities.items():
-            setattr(tets, name, value)
-        return tets
+        e1 = p[t[:, 1]] - p[t[:, 0]]
+        e2 = p[t[:, 2]] - p[t[:, 0]]
+        l1 = np.sqrt(np.einsum("ij,ij->i", e1, e1))
+        x2 = np.einsum("ij,ij->i", e1, e2) / l1
+        # |e1 x e2| / l1 > 0 keeps every copy counter-clockwise
+        y2 = np.linalg.norm(np.cross(e1, e2), axis=1) / l1
+        flat = np.zeros((2, self.m, 3))
+        flat[0, :, 1] = l1
+        flat[0, :, 2] = x2
+        flat[1, :, 2] = y2
+        return flat.reshape(2, 3 * self.m)
 
     def operators(self, points):
         """(mass (n,), laplacian (n, n) CSR) on ``points`` (n, 3); see :func:`surface_operators`."""
         p = np.asarray(points, dtype=float)
-        n = self.n
-        # P1 gradients and the facet normal are constant on a facet: the
-        # one-point rule (intorder 0) integrates the form exactly
-        basis = FacetBasis(self._mesh(p), ElementTetP1(), facets=self.on_surface, intorder=0)
-        stiffness = _tangential_stiffness.assemble(basis)[:n, :n]
-        # Tetrahedron node i is surface vertex i, so the block maps directly.
-        # Exact symmetry and zero row sums (conservation) up to round-off in
-        # the off-diagonals only.
-        off = -stiffness.tocoo()
-        keep = off.row != off.col
-        off = sp.coo_matrix((off.data[keep], (off.row[keep], off.col[keep])), shape=(n, n)).tocsr()
-        off = 0.5 * (off + off.T)
-        laplacian = (off - sp.diags(np.asarray(off.sum(axis=1)).ravel())).tocsr()
-        laplacian.sum_duplicates()
+        flat = MeshTri1(self._flat_points(p), self._flat_t, validate=False)
+        # P1 gradients are constant on a triangle: one point integrates exactly
+        basis = Basis(flat, ElementTriP1(), intorder=0)
+        coo = _stiffness.elemental(basis)
+        # data[a, b, k] couples local dofs a, b of copy k; the copies' nodes
+        # are numbered 3k + local vertex, so element_dofs tells the local vertex
+        local = basis.element_dofs - 3 * np.arange(self.m)           # (3, m)
+        Ke = np.empty((self.m, 3, 3))
+        k = np.arange(self.m)
+        data = coo.data.reshape(3, 3, self.m)
+        for a in range(3):
+            for b in range(3):
+                Ke[k, local[a], local[b]] = data[a, b]
+        # -K: the Laplacian is negative semi-definite. The diagonal is set to
+        # minus the off-diagonal row sum, so the row sums (conservation) are
+        # exactly zero; the element matrices are exactly symmetric and their
+        # scatter adds (i, j) and (j, i) in the same order, so L is too.
+        lap = -self._pattern.assemble(Ke).data
+        lap[self._diagonal] = 0.0
+        lap[self._diagonal] = -np.bincount(self._rows, weights=lap, minlength=self.n)[self._rows[self._diagonal]]
+        laplacian = sp.csr_matrix((lap, self._pattern.indices.copy(), self._pattern.indptr.copy()),
+                                  shape=(self.n, self.n))
         return lumped_mass(p, self.triangles), laplacian
 
 
@@ -308,7 +336,7 @@ class Diffusion:
         self.max_factorizations = int(max_factorizations)
         self._cache = OrderedDict()
         self.n_factorizations = 0       # total splu calls, for inspection
-        self._layer = None
+        self._topology = None
         self._points = None
         self.triangles = np.asarray(triangles, dtype=np.int64)
         self.update_mesh(points, triangles)
@@ -336,7 +364,7 @@ class Diffusion:
         nor the triangles changed since the last call (then nothing is redone).
         """
         p = np.asarray(points, dtype=float)
-        same = self._layer is not None and (triangles is None or (
+        same = self._topology is not None and (triangles is None or (
             np.shape(triangles) == self.triangles.shape and np.array_equal(triangles, self.triangles)))
         t = self.triangles if triangles is None else np.asarray(triangles)
         if same and self._points is not None and np.array_equal(p, self._points):
@@ -344,14 +372,14 @@ class Diffusion:
             # rebuilt the operators on these very points): operators and cached
             # factorisations are still exact
             return
-        if same and self._layer.n == len(p):
-            self._layer.check_geometry(p)
+        if same and self._topology.n == len(p):
+            self._topology.check_geometry(p)
         else:
-            # the wedge layer's topology is built (and fully validated) once per triangle set
+            # the topology is built (and fully validated) once per triangle set
             _mesh.validate_surface(p, t, name="surface_operators")
-            self._layer = _SurfaceLayer(p, t)
+            self._topology = _SurfaceTopology(p, t)
         self._points = None
-        self.mass, self.laplacian = self._layer.operators(p)
+        self.mass, self.laplacian = self._topology.operators(p)
         self.triangles = np.asarray(t, dtype=np.int64)
         self._cache.clear()
         n = len(self.mass)

@@ -6,8 +6,8 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import eigsh
 
 from skfgrow import mesh as M
-from skfgrow.diffusion import (Diffusion, Source, cotangent_laplacian, lumped_mass,
-                               surface_operators)
+from skfgrow.diffusion import (Diffusion, Source, cotangent_laplacian, layer_laplacian,
+                               lumped_mass, surface_operators)
 
 
 def rel_diff(A, B):
@@ -43,6 +43,15 @@ def test_assembled_laplacian_equals_cotangent_formula(make):
     # Lumped mass: one third of incident areas, sums to the total area.
     assert mass.sum() == pytest.approx(M.triangle_areas(p, t).sum(), rel=1e-14)
     np.testing.assert_allclose(mass, lumped_mass(p, t), rtol=1e-15)
+
+
+@pytest.mark.parametrize("make", [bumpy_sheet, perturbed_cap])
+def test_flattened_triangles_equal_the_tetrahedral_layer_route(make):
+    # independent scikit-fem oracle: the tangential-gradient form on the facets
+    # of a tetrahedral layer (layer_laplacian) shares no code with the
+    # flattened-triangle assembly but scikit-fem; both are exact for P1
+    p, t = make()
+    assert rel_diff(surface_operators(p, t)[1], layer_laplacian(p, t)) < 1e-12
 
 
 def test_cotangent_laplacian_hand_values():
@@ -229,13 +238,13 @@ def test_operators_independent_of_orientation():
 
 
 def test_update_mesh_reuses_topology_and_matches_fresh_operators():
-    # oracle: surface_operators on the same points (a fresh wedge layer) and the cotangent formula
+    # oracle: surface_operators on the same points (a fresh topology) and the cotangent formula
     p, t = bumpy_sheet()
     d = Diffusion(p, t, [1.0], dt=0.01)
-    layer = d._layer
+    layer = d._topology
     q = p + 0.05 * np.sin(p[:, [1, 2, 0]])
     d.update_mesh(q)
-    assert d._layer is layer                      # same triangles: topology kept
+    assert d._topology is layer                      # same triangles: topology kept
     mass, L = surface_operators(q, t)
     np.testing.assert_allclose(d.mass, mass, rtol=1e-15)
     assert rel_diff(d.laplacian, L) < 1e-14
@@ -243,7 +252,7 @@ def test_update_mesh_reuses_topology_and_matches_fresh_operators():
     # new triangles rebuild the layer
     t2 = t[:, [1, 2, 0]]
     d.update_mesh(q, t2)
-    assert d._layer is not layer
+    assert d._topology is not layer
     assert rel_diff(d.laplacian, cotangent_laplacian(q, t2)) < 1e-12
 
 
