@@ -305,13 +305,20 @@ class Scene:
                 rg_new = rest_geometry(rest, new.triangles, self.config.formulation)
             except ValueError as exc:
                 raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): remeshing produced {exc}") from None
-            Fn = rg_new.geom.frame
-            eps = Fn @ new.face_points["plastic"] @ np.swapaxes(Fn, -1, -2)
-            target = rg_new.metric + 2.0 * local_to_covariant(eps, rg_new.G, Fn)
+            # A face identical to an input face (same vertices, same order,
+            # values copied bit for bit) keeps its target metric exactly; only
+            # the changed faces go through the frame -> covariant conversion.
+            origin = report.face_origin
+            todo = np.flatnonzero(origin < 0)
+            target = s.target[np.maximum(origin, 0)]
+            Fn = rg_new.geom.frame[todo]
+            eps = Fn @ new.face_points["plastic"][todo] @ np.swapaxes(Fn, -1, -2)
+            target[todo] = rg_new.metric[todo] + 2.0 * local_to_covariant(eps, rg_new.G[todo], Fn)
             plastic = np.zeros_like(target)
             if "accumulated" in new.face_points:
-                E = rg_new.frame[:, None]
-                plastic = E @ new.face_points["accumulated"] @ np.swapaxes(E, -1, -2)
+                plastic = s.plastic[np.maximum(origin, 0)]
+                E = rg_new.frame[todo, None]
+                plastic[todo] = E @ new.face_points["accumulated"][todo] @ np.swapaxes(E, -1, -2)
             sources = np.array([new.flags[f"source{k}"] for k in range(len(s.sources))], bool)
             self.state = State(rest=rest, world=np.stack([v["world_front"], v["world_back"]]),
                                velocity=np.stack([v["velocity_front"], v["velocity_back"]]),
