@@ -7,7 +7,11 @@ vertex) and the cotangent Laplacian ``L``. Time: backward Euler,
 
     (A - h D_s L) u_1 = A u_0,
 
-factorised once per (mesh, h, D_s, set of held nodes) and reused.
+solved with a symmetric positive definite direct solver
+(:class:`skfgrow.solvers.LinearSolver`: CHOLMOD when installed, else SuperLU
+in symmetric mode); held nodes are eliminated symmetrically, so the matrix
+keeps its pattern and the fill-reducing ordering is computed once per mesh
+topology and reused at every step.
 
 Sign convention: ``L`` is **negative semi-definite**, with off-diagonal
 entries ``L_ij = (cot a + cot b) / 2`` and ``L_ii = -sum_j L_ij`` (thesis
@@ -42,13 +46,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
 
 from skfem import Basis, BilinearForm, ElementTetP1, ElementTriP1, FacetBasis, MeshTri1, MeshWedge1
 from skfem.helpers import dot, grad
 
 from . import mesh as _mesh
-from .solvers import SparsePattern
+from .solvers import LinearSolver, SparsePattern
 
 __all__ = [
     "lumped_mass",
@@ -313,15 +316,21 @@ class Diffusion:
     pair of obtuse angles opposite an edge); clamping would break
     conservation, so small undershoots on bad meshes are left visible.
 
-    Factorisations (``scipy.sparse.linalg.splu``) are cached per
-    ``(dt, D, held node set)`` and reused across steps; at most
-    ``max_factorizations`` are kept (least recently used dropped).
-    :meth:`update_mesh` rebuilds the operators on the deformed surface and
-    clears the cache.
+    Held nodes are eliminated symmetrically (their rows and columns become
+    the identity and the right-hand side of the free nodes takes their
+    coupling), so every system is symmetric positive definite on the
+    pattern of ``L``. One :class:`skfgrow.solvers.LinearSolver` (method
+    ``solver``) per ``(dt, D, held node set)`` keeps its symbolic analysis
+    (CHOLMOD) or ordering (SuperLU) while the triangles stay the same; its
+    factorisation is reused until :meth:`update_mesh` moves the surface.
+    At most ``max_factorizations`` are kept (least recently used dropped).
+    SciPy's default ``splu`` (partial pivoting) took 13 s per factorisation
+    on a graded 24k-vertex wrinkle mesh where the symmetric mode takes 0.15 s
+    (docs/benchmarks.md).
     """
 
     def __init__(self, points, triangles, coefficients, dt, sources=(), *,
-                 max_factorizations=16):
+                 max_factorizations=16, solver="auto"):
         coefficients = np.atleast_1d(np.asarray(coefficients, dtype=float))
         if coefficients.ndim != 1 or coefficients.size == 0:
             raise ValueError(f"coefficients must be a non-empty 1-D array, got shape "
@@ -334,8 +343,9 @@ class Diffusion:
         self.dt = self._check_dt(dt)
         self.sources = tuple(sources)
         self.max_factorizations = int(max_factorizations)
-        self._cache = OrderedDict()
-        self.n_factorizations = 0       # total splu calls, for inspection
+        self.solver = solver
+        self._cache = OrderedDict()     # key -> [LinearSolver, factored on the current points]
+        self.n_factorizations = 0       # total numeric factorisations, for inspection
         self._topology = None
         self._points = None
         self.triangles = np.asarray(triangles, dtype=np.int64)
@@ -374,14 +384,16 @@ class Diffusion:
             return
         if same and self._topology.n == len(p):
             self._topology.check_geometry(p)
+            for entry in self._cache.values():
+                entry[1] = False        # same pattern: keep the analysis, refactor
         else:
             # the topology is built (and fully validated) once per triangle set
             _mesh.validate_surface(p, t, name="surface_operators")
             self._topology = _SurfaceTopology(p, t)
+            self._cache.clear()
         self._points = None
         self.mass, self.laplacian = self._topology.operators(p)
         self.triangles = np.asarray(t, dtype=np.int64)
-        self._cache.clear()
         n = len(self.mass)
         lonely = np.flatnonzero(self.mass == 0.0)
         if lonely.size:
@@ -422,22 +434,31 @@ class Diffusion:
                 values[src.nodes, s] = src.values[s]
         return mask, values
 
+    def _system(self, dt, D):
+        """Data of ``A - dt D L`` on the pattern of ``L`` (CSR slot order)."""
+        data = (-(dt * D)) * self.laplacian.data
+        data[self._topology._diagonal] += self.mass
+        return data
+
     def _factor(self, dt, D, held):
+        """Solver of ``A - dt D L`` with the held rows and columns set to the identity."""
         key = (dt, D, held.tobytes())
-        lu = self._cache.get(key)
-        if lu is not None:
-            self._cache.move_to_end(key)
-            return lu
-        S = (sp.diags(self.mass) - (dt * D) * self.laplacian).tocsr()
-        if held.any():
-            free = (~held).astype(float)
-            S = sp.diags(free) @ S + sp.diags(held.astype(float))
-        lu = splu(S.tocsc(), permc_spec="MMD_AT_PLUS_A")
-        self.n_factorizations += 1
-        self._cache[key] = lu
-        while len(self._cache) > self.max_factorizations:
-            self._cache.popitem(last=False)
-        return lu
+        entry = self._cache.get(key)
+        if entry is None:
+            entry = self._cache[key] = [LinearSolver(self.solver), False]
+            while len(self._cache) > self.max_factorizations:
+                self._cache.popitem(last=False)
+        self._cache.move_to_end(key)
+        if not entry[1]:
+            topo = self._topology
+            data = self._system(dt, D)
+            if held.any():
+                data[held[topo._rows] | held[topo._pattern.indices]] = 0.0
+                data[topo._diagonal[held]] = 1.0
+            entry[0].factorize(topo._pattern.matrix(data))
+            entry[1] = True
+            self.n_factorizations += 1
+        return entry[0]
 
     def step(self, u, t):
         """Advance ``u`` (concentrations at time ``t``) by one step ``dt``.
@@ -449,15 +470,20 @@ class Diffusion:
         t_new = float(t) + self.dt
         mask, values = self.held(t_new)
         rhs = self.mass[:, None] * u
-        rhs[mask] = values[mask]
         out = np.empty_like(u)
         # Species with equal D and held set share one factorisation.
         groups = {}
         for s in range(self.n_species):
             groups.setdefault((self.coefficients[s], mask[:, s].tobytes()), []).append(s)
         for (D, _), species in groups.items():
-            lu = self._factor(self.dt, D, mask[:, species[0]])
-            out[:, species] = lu.solve(np.ascontiguousarray(rhs[:, species]))
+            held = mask[:, species[0]]
+            b = rhs[:, species]
+            if held.any():
+                # free rows: A u_f - dt D (L_ff u_f + L_fh u_h) = A u0_f
+                uh = np.where(held[:, None], values[:, species], 0.0)
+                b = b - self._topology._pattern.matrix(self._system(self.dt, D)) @ uh
+                b[held] = values[held][:, species]
+            out[:, species] = self._factor(self.dt, D, held).solve(np.ascontiguousarray(b))
         return out
 
     def run(self, u, t, n_steps):

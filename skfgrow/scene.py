@@ -58,7 +58,8 @@ class SceneConfig:
         (see :func:`skfgrow.growth.thickness_profile`).
     output_interval : simulated time between written frames [s].
     checkpoint_interval : steps between checkpoints (0 = only at the end).
-    solver : sparse solver backend (:class:`skfgrow.solvers.LinearSolver`).
+    solver : sparse solver backend (:class:`skfgrow.solvers.LinearSolver`) of
+        the element solves and of diffusion ("auto": CHOLMOD when installed).
     embedding : ``"embed"`` (plastic embedding: growth moves the rest
         configuration, the thesis's method) or ``"multiplicative"`` (F = Fe Fp:
         the rest configuration stays the template and the world is solved with
@@ -224,7 +225,7 @@ class Scene:
         sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(s.sources, self.source_specs)]
         h = self.config.dt / self.config.diffusion_substeps
         self._diffusion = Diffusion(s.rest[0], s.triangles, [sp.diffusion for sp in self.species], h,
-                                    sources)
+                                    sources, solver=self.config.solver)
 
     @property
     def solves_world(self) -> bool:

@@ -293,3 +293,46 @@ def test_update_mesh_on_the_same_surface_reuses_operators_and_factorisations():
     assert abs(d.laplacian - fresh.laplacian).max() < 1e-14
     d.step(u, 0.0)
     assert d.n_factorizations == n_fact + 1
+
+
+def test_held_nodes_eliminated_symmetrically_equal_row_replacement():
+    # Oracle: the unsymmetric system of thesis 3.4 with the held rows replaced
+    # by the identity, solved by scipy's spsolve (LU with partial pivoting).
+    # The solver eliminates the held nodes symmetrically instead (an SPD system
+    # on the same pattern); the two must agree to round-off.
+    p, t = bumpy_sheet()
+    held = np.linalg.norm(p[:, :2] - [0.3, 0.2], axis=1) < 0.25
+    assert 3 <= held.sum() < len(p) // 4
+    d = Diffusion(p, t, [0.02, 0.005], dt=0.05, sources=[Source(held, [0.7, np.nan])])
+    rng = np.random.default_rng(3)
+    u0 = rng.random((len(p), 2))
+    u1 = d.step(u0, 0.0)
+    A, L = lumped_mass(p, t), cotangent_laplacian(p, t)
+    for s, D in enumerate((0.02, 0.005)):
+        S = (sp.diags(A) - 0.05 * D * L).tolil()
+        b = A * u0[:, s]
+        if s == 0:
+            for i in np.flatnonzero(held):
+                S.rows[i], S.data[i] = [i], [1.0]
+            b[held] = 0.7
+        ref = sp.linalg.spsolve(S.tocsc(), b)
+        np.testing.assert_allclose(u1[:, s], ref, rtol=1e-11, atol=1e-13)
+    assert np.all(u1[held, 0] == 0.7)
+
+
+def test_moving_surface_refactors_with_the_kept_analysis():
+    # A new surface with the same triangles keeps each LinearSolver (its
+    # ordering / symbolic analysis): one analysis, one numeric factorisation
+    # per step; a new topology starts over.
+    p, t = bumpy_sheet()
+    d = Diffusion(p, t, [0.01], 0.01)
+    u = np.ones((len(p), 1))
+    for k in range(3):
+        d.update_mesh(p * (1.0 + 0.01 * k))
+        d.step(u, 0.0)
+    (solver, _), = d._cache.values()
+    assert (solver.n_analyses, solver.n_factorizations) == (1, 3)
+    assert d.n_factorizations == 3
+    q, s = M.rectangle(5, 5)
+    d.update_mesh(q, s)
+    assert len(d._cache) == 0
