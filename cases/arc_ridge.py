@@ -9,7 +9,15 @@ Not yet the target shape of issue 3 (curvature across the ridge >= 3x that
 along it in the middle): at the default settings the centre region gives
 1.86 across vs 2.06 along (1/m) and the crest row 3.0 vs 1.9 -- the ridge is
 arched along the band about as strongly as it is curved across it.  Open
-target, recorded in tests/test_cases.py.
+target, recorded in tests/test_cases.py.  Variants measured (across / along
+in the centre disk r < 0.25, then on the crest |y| < 0.05, |x| < 0.25):
+thickness 0.05: 0.55, crest 1.13; thickness 0.1 (default): 0.92, crest 1.55;
+thickness 0.2: no buckling in 5 s; the crest ratio stays <= 1.71 at every
+frame after buckling (t = 3.5 s on); a band along the long axis instead
+(|x| < 0.1 of the 1 x 4 strip) buckles into a wavy ridge, 0.66.  The arch
+along the band spans its whole length (1, i.e. 10 thicknesses) while the
+section across it cannot be much sharper than a few thicknesses, so at L/t =
+10 the ratio 3 looks out of reach of the thesis's layout.
 
 Run it:  skfgrow run cases/arc_ridge.py --out runs/arc_ridge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);

@@ -7,6 +7,22 @@ E = 100, growth morphogen held at 1.5 on r < 0.2 while t < 2 s, remeshing
 every 0.25 s with edge lengths in [0.01, 0.1], 3 s, dt 0.01 s.  The diffusion
 coefficient (1e-3, the basic shapes' value) is not given by the thesis.
 
+One deliberate change: size_min = 0.005 instead of the thesis's 0.01.  With
+0.01 the run stops at t = 2.84 s with an inverted wedge (GrowthError, the
+last good state kept): not the remesher (it refuses operations that would
+create invalid wedges; the failing step is a growth step) nor the time step
+(dt 0.005 fails at the same element and time).  The smallest wedge Jacobian
+cosine (director against facet, skfgrow.remesh.operations.wedge_cosine)
+falls steadily once the sheet buckles, 0.5 at 1 s, 0.08 at 1.7 s, 0.01 at
+2.2 s, also on a fixed 40 x 40 mesh without remeshing (0.14 at 2 s): at
+L/t = 1e4 the natural wrinkle wavelength (a few mm) is below 0.01, the sheet
+folds at the element scale and the directors lag behind the folds until a
+wedge inverts.  Resolving the folds (0.005) removes the failure.  Turning
+the rest directors toward the vertex normals after each embedding step (a
+plastic relaxation of the transverse shear, tried at 10 % per step) made it
+worse: an inverted wedge at t = 1.5 s.  ``--set size_min=0.01`` reproduces
+the failure.
+
 Plastic-strain metric s_max = 0.001 (RemeshConfig.refine_plastic; the thesis
 text's 1.0 never refines here, its code's compression weight was 0.01): the
 target edge is s_max / |residual strain|, so the compressed centre (residual
@@ -14,22 +30,10 @@ strain 0.05-0.09 at 1 s) asks for 0.01-0.02 before it buckles, as in the
 thesis's fig. 4.3 B.  summary.json["history"] records the element density
 (elements per unit template area) of the centre (r < 0.25) and of the
 boundary band (within 0.1 of the edge) and their ratio.  Measured (2-core
-machine, shared): 200 -> 3662 elements at 1 s with density ratio 17 (centre
-12669, boundary 736 per unit area), 14091 elements and ratio 64 at 2.75 s.
-
-Known limit: the default run stops at t = 2.84 s of 3 s with an inverted
-wedge (GrowthError).  Not the remesher (it refuses operations that would
-create invalid wedges, and the failing step is a growth step) nor the time
-step (dt 0.005 fails at the same element and time): the smallest wedge
-Jacobian cosine (director against facet, skfgrow.remesh.operations.
-wedge_cosine) falls steadily once the sheet buckles, 0.5 at 1 s, 0.08 at
-1.7 s, 0.01 at 2.2 s, also on a fixed 40 x 40 mesh without remeshing (0.14 at
-2 s).  At L/t = 1e4 the natural wrinkle wavelength (a few mm) is far below
-size_min, the sheet folds at the element scale and the directors lag behind
-the folds until one wedge inverts.  Resolving the folds removes the failure:
-with ``--set size_min=0.005`` the run finishes (3 s, 46 880 elements, height /
-size 0.044) but takes 25.7 minutes on the shared 2-core machine, over the
-15-minute budget, so the default keeps the thesis's 0.01.
+machine, CHOLMOD): 200 -> 46 880 elements at 3 s, density ratio 226 (centre
+201 887, boundary 891 per unit area), height / size 0.044, 405 s wall
+(6.8 min; SOLV 42 %, MTXF 37 %, MESH 7 %).  SciPy's SuperLU instead of
+CHOLMOD: about 7 s per solve at 47k elements, over the 15-minute budget.
 
 Run it:  skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle
 """
@@ -57,7 +61,7 @@ def build(**overrides):
     D = float(overrides.pop("diffusion", BASIC_DIFFUSION))
     value = float(overrides.pop("source_value", 1.5))
     until = float(overrides.pop("source_until", 2.0))
-    size_min = float(overrides.pop("size_min", 0.01))
+    size_min = float(overrides.pop("size_min", 0.005))
     size_max = float(overrides.pop("size_max", 0.1))
     refine_plastic = float(overrides.pop("refine_plastic", 0.001))
     imperfection = float(overrides.pop("imperfection", 1e-3 * thickness))
