@@ -186,8 +186,30 @@ def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
         "timings_per_step_s": {k: v * per for k, v in timings.items()},
         "measures": _measures(scene, measures),
     }
+    if scene.remesh_reports:
+        out["remesh"] = _remesh_totals(scene)
     out.update(extra)
     return out
+
+
+def _remesh_totals(scene) -> dict:
+    """Totals over the remesh calls of this process (a resumed run counts its own)."""
+    reports = scene.remesh_reports
+    passes = np.array([r.passes for r in reports])
+    max_passes = scene.config.remesh.max_passes
+    return {
+        "calls": len(reports),
+        "changed": int(sum(r.changed for r in reports)),
+        "splits": int(sum(r.splits for r in reports)),
+        "flips": int(sum(r.flips for r in reports)),
+        "collapses": int(sum(r.collapses for r in reports)),
+        "passes_mean": float(passes.mean()),
+        # a call that ran all its passes stopped without reaching a fixed point
+        "calls_at_max_passes": int(np.count_nonzero(passes >= max_passes)),
+        "analysis_s": float(sum(r.analysis_time for r in reports)),
+        "operations_s": float(sum(r.operations_time for r in reports)),
+        "transfer_s": float(sum(r.transfer_time for r in reports)),
+    }
 
 
 # ---------------------------------------------------------------------------

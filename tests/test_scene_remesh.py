@@ -98,3 +98,18 @@ def test_remesh_keeps_untouched_faces_exactly_and_converts_the_rest():
     # kept faces: the round trip old -> new gives the same global residual (1e-12 of its size)
     scale = np.abs(old_global).max()
     assert np.abs(new_global[kept] - old_global[origin[kept]]).max() <= 1e-12 * scale
+
+
+def test_summary_counts_the_remesh_calls(tmp_path):
+    # 0.09 s at dt 0.01 with a remesh every 3 steps: steps 0, 3 and 6 remesh
+    # (3 calls); the totals are the sums of the scene's own reports.
+    from skfgrow.runner import run
+    scene = _scene(0.03)
+    summary = run(scene, tmp_path / "run", end_time=0.09, progress=False)
+    r = summary["remesh"]
+    reps = scene.remesh_reports
+    assert r["calls"] == len(reps) == 3
+    assert r["splits"] == sum(x.splits for x in reps) > 0
+    assert r["passes_mean"] == pytest.approx(np.mean([x.passes for x in reps]))
+    assert 0 <= r["calls_at_max_passes"] <= r["calls"]
+    assert r["analysis_s"] > 0
