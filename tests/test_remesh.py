@@ -659,10 +659,10 @@ def test_later_passes_reuse_the_analysis_bit_for_bit(monkeypatch):
     passes = {"fast": [], "slow": []}
 
     def recorded(run, scratch):
-        def remesh_pass(fields, config, report, previous=None):
+        def remesh_pass(fields, config, report, previous=None, source=None):
             if previous is not None and scratch:
                 previous._points = previous._S0 = None      # no reused points, full analysis
-            new, work = original(fields, config, report, previous)
+            new, work = original(fields, config, report, previous, source)
             # the analysis each pass starts from, and its final sizing
             passes[run].append((work._S0, work.Tflip, work.T, work.size))
             return new, work
@@ -739,3 +739,35 @@ def test_fast_kernels_equal_their_plain_forms():
     Tr = vertex_tensors(X, t[around], S[around], M.triangle_areas(X, t)[around],
                         M.vertex_normals(X, t), rows=verts)
     assert np.array_equal(Tr, T[verts])
+
+
+def test_mirrored_world_skips_world_tests_with_the_same_result(monkeypatch):
+    # A scene without a world solve has world == rest; the remesher then tests
+    # rest space only. Oracle: the same remesh with the mirror detection
+    # switched off (every world-space test run on the equal numbers).
+    from skfgrow.remesh import operations as O
+    old, kw, _ = SCENARIOS["random_bent"]()
+    for side in ("front", "back"):
+        old.vertex[f"world_{side}"] = old.vertex[f"rest_{side}"].copy()
+    cfg = RemeshConfig(**kw)
+    seen = []
+    init = O.WorkMesh.__init__
+
+    def record(self, *a, **k):
+        init(self, *a, **k)
+        seen.append(self.mirror)
+    monkeypatch.setattr(O.WorkMesh, "__init__", record)
+    fast, rep = remesh(old, cfg)
+    assert seen and all(seen) and rep.changed
+
+    def unmirrored(self, *a, **k):
+        init(self, *a, **k)
+        self.mirror = False
+        self._geometry()
+    monkeypatch.setattr(O.WorkMesh, "__init__", unmirrored)
+    slow, rep2 = remesh(old, cfg)
+    assert (rep.splits, rep.flips, rep.collapses) == (rep2.splits, rep2.flips, rep2.collapses)
+    assert np.array_equal(fast.triangles, slow.triangles)
+    for k in fast.vertex:
+        assert np.array_equal(fast.vertex[k], slow.vertex[k]), k
+    assert np.array_equal(fast.face_points["plastic"], slow.face_points["plastic"])

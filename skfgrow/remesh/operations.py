@@ -209,6 +209,11 @@ class WorkMesh:
         # started from, the input's face count per vertex, the output's
         # integration points
         self._S0 = self._valence0 = self._points = None
+        # A scene without a world solve has world == rest bit for bit (the
+        # world mirrors the rest configuration); operations average both alike,
+        # so it stays so, and every world-space test would repeat its rest-space
+        # twin on the same numbers: they are skipped (same verdicts).
+        self.mirror = bool(np.array_equal(self.V[:, _RF.start:_RB.stop], self.V[:, _WF.start:_WB.stop]))
         if not self._adopt_geometry(previous, resized):
             self._geometry()
         # Flips judge quads with a per-vertex metric frozen for the pass
@@ -271,13 +276,14 @@ class WorkMesh:
         X, W = self.rest, self.world
         full = faces is None or getattr(self, "area", None) is None
         m, n = self.m, self.n
+        names = self._face_arrays()
         if full:
             F = np.arange(m)
-            for name in self._FACE_ARRAYS:
+            for name in names:
                 setattr(self, name, np.empty((m, 3) if name in ("_cr", "nrm", "nrm_w", "_L") else m))
         else:
             F = np.unique(np.asarray(faces, dtype=np.int64))
-            for name in self._FACE_ARRAYS:
+            for name in names:
                 arr = getattr(self, name)
                 if face_keep is not None:
                     arr = arr[face_keep]
@@ -286,13 +292,17 @@ class WorkMesh:
                 setattr(self, name, arr)
         tf = t[F]
         cr = _cross_tri(X[tf[:, 0]], X[tf[:, 1]], X[tf[:, 2]])
-        cw = _cross_tri(W[tf[:, 0]], W[tf[:, 1]], W[tf[:, 2]])
         self._cr[F] = cr
         self.area[F] = 0.5 * np.linalg.norm(cr, axis=1)
-        self.area_w[F] = 0.5 * np.linalg.norm(cw, axis=1)
         self.nrm[F] = _unit(cr)
-        self.nrm_w[F] = _unit(cw)
-        self.wedge[F] = np.minimum(self._wedge_of(tf, _RF, _RB), self._wedge_of(tf, _WF, _WB))
+        if self.mirror:
+            self.area_w, self.nrm_w = self.area, self.nrm
+            self.wedge[F] = self._wedge_of(tf, _RF, _RB)
+        else:
+            cw = _cross_tri(W[tf[:, 0]], W[tf[:, 1]], W[tf[:, 2]])
+            self.area_w[F] = 0.5 * np.linalg.norm(cw, axis=1)
+            self.nrm_w[F] = _unit(cw)
+            self.wedge[F] = np.minimum(self._wedge_of(tf, _RF, _RB), self._wedge_of(tf, _WF, _WB))
         if full:
             A, Fs = None, np.arange(m)
         else:
@@ -396,8 +406,12 @@ class WorkMesh:
                 or not np.array_equal(other.V[:, :12], self.V[:, :12]):
             return False
         self.topo = other.topo
-        for name in self._FACE_ARRAYS:
+        for name in self._face_arrays():
             setattr(self, name, getattr(other, name).copy())
+        if self.mirror:
+            self.area_w, self.nrm_w = self.area, self.nrm
+        elif other.mirror:
+            self.area_w, self.nrm_w = self.area.copy(), self.nrm.copy()
         self.vnrm = other.vnrm.copy()
         if resized is None:
             self._sizing()
@@ -408,6 +422,16 @@ class WorkMesh:
         self._sizing(A, self._faces_at(A), (other.topo, other.size, None))
         return True
 
+    def _face_arrays(self):
+        """Names of the per-face arrays this mesh stores (world ones alias rest ones when mirrored)."""
+        if self.mirror:
+            return tuple(a for a in self._FACE_ARRAYS if a not in ("area_w", "nrm_w"))
+        return self._FACE_ARRAYS
+
+    def _spaces(self):
+        """Column slices (front, back) of the configurations whose geometry is tested."""
+        return ((_RF, _RB),) if self.mirror else ((_RF, _RB), (_WF, _WB))
+
     def _wedge_of(self, tris, front=_RF, back=_RB, V=None):
         """Wedge cosines (:func:`wedge_cosine`) of faces ``tris (r, 3)`` in ``V``'s rest or world columns."""
         V = self.V if V is None else V
@@ -416,7 +440,7 @@ class WorkMesh:
     def _wedge_ok(self, new_tris, old_worst, wedge_min, V=None):
         """New faces' wedges (rest and world) are valid: cosine above ``wedge_min``,
         or positive and no worse than ``old_worst`` (the patch before)."""
-        q = np.minimum(self._wedge_of(new_tris, _RF, _RB, V), self._wedge_of(new_tris, _WF, _WB, V))
+        q = np.min([self._wedge_of(new_tris, f, b, V) for f, b in self._spaces()], axis=0)
         return (q > 0) & (q >= np.minimum(wedge_min, old_worst) * (1.0 - 1e-9))
 
     def mark_corners(self, angle):
@@ -676,8 +700,11 @@ class WorkMesh:
         # valley), in rest and in world space: only nearly planar quads flip.
         cos_max = np.cos(config.flip_max_dihedral)
         ok &= np.sum(self.nrm[f0] * self.nrm[f1], axis=1) >= cos_max
-        ok &= np.sum(self.nrm_w[f0] * self.nrm_w[f1], axis=1) >= cos_max
-        for P, nrm, area in ((X, self.nrm, self.area), (W, self.nrm_w, self.area_w)):
+        spaces = ((X, self.nrm, self.area),)
+        if not self.mirror:
+            ok &= np.sum(self.nrm_w[f0] * self.nrm_w[f1], axis=1) >= cos_max
+            spaces += ((W, self.nrm_w, self.area_w),)
+        for P, nrm, area in spaces:
             new_faces = ((w, x, y), (y, z, w))
             cr = [_cross_tri(P[u], P[v], P[q]) for u, v, q in new_faces]
             for cc in cr:
@@ -904,8 +931,10 @@ class WorkMesh:
         o, f, tk, moved = rows(np.flatnonzero(~bad))
         # -- geometry of the new faces in rest and world space: no inversion,
         # no face below the area limit (unless it was smaller before).
-        for name, P, Pt, nrm, area in (("rest", X, Xt, self.nrm, self.area),
-                                       ("world", W, Wt, self.nrm_w, self.area_w)):
+        spaces = (("rest", X, Xt, self.nrm, self.area),)
+        if not self.mirror:
+            spaces += (("world", W, Wt, self.nrm_w, self.area_w),)
+        for name, P, Pt, nrm, area in spaces:
             q = np.where(moved[:, :, None], Pt[o][:, None, :], P[tk])
             cr = _cross_tri(q[:, 0], q[:, 1], q[:, 2])
             ar = 0.5 * np.linalg.norm(cr, axis=1)
@@ -924,7 +953,7 @@ class WorkMesh:
             worst = np.full(c, np.inf)
             np.minimum.at(worst, o, self.wedge[f])
             qmin = np.full(len(o), np.inf)
-            for front, back in ((_RF, _RB), (_WF, _WB)):
+            for front, back in self._spaces():
                 fr = np.where(moved[:, :, None], Vt[o][:, None, front], self.V[:, front][tk])
                 bk = np.where(moved[:, :, None], Vt[o][:, None, back], self.V[:, back][tk])
                 qmin = np.minimum(qmin, wedge_cosine(fr, bk))

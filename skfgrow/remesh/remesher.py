@@ -18,7 +18,7 @@ import numpy as np
 from .config import REQUIRED_VERTEX_FIELDS, MeshFields, RemeshConfig, RemeshReport
 from .operations import WorkMesh, coarsen, refine
 from .sizing import face_tensors
-from .transfer import (idw_transfer, integration_points, pack_face_points,
+from .transfer import (idw_transfer, integration_points, pack_face_points, points_tree,
                        unpack_face_points)
 
 __all__ = ["remesh", "remesh_pass"]
@@ -64,7 +64,33 @@ def _resized_faces(fields: MeshFields, previous):
     return np.flatnonzero(new_face | dirty[t].any(axis=1))
 
 
-def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, previous=None):
+class _TransferSource:
+    """The face fields at the start of a remesh call, from which every pass
+    resamples the faces it changed (IDW): each face is interpolated once from
+    the input state, not again from an earlier pass's interpolation, and the
+    k-d tree of the input points is built once per call, not once per pass
+    (29 ms at 22k faces)."""
+
+    def __init__(self, fields: MeshFields):
+        self.fields = fields
+        self._points = self._tree = None
+
+    @property
+    def points(self):
+        if self._points is None:
+            f = self.fields
+            self._points = integration_points(f.vertex["rest_front"], f.vertex["rest_back"], f.triangles)
+        return self._points
+
+    @property
+    def tree(self):
+        if self._tree is None:
+            self._tree = points_tree(self.points)
+        return self._tree
+
+
+def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, previous=None,
+                source=None):
     """One analysis + operations + transfer pass; returns ``(new_fields, work)``.
 
     ``new_fields`` is None when the pass changed nothing. ``previous`` is the
@@ -73,7 +99,9 @@ def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, 
     changed or whose sizing the new analysis changed (elsewhere the verdicts
     of the previous pass stand); the analysis and the adjacency and geometry
     are then only recomputed near the faces that pass changed (bit for bit
-    what a full recomputation gives).
+    what a full recomputation gives). ``source``: the call's
+    :class:`_TransferSource` (IDW resamples the changed faces from the call's
+    input); without it, from this pass's input.
     """
     t0 = time.perf_counter()
     fields.validate()
@@ -134,7 +162,21 @@ def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, 
         new = old[np.maximum(work.forig, 0)]
         new[todo] = integration_points(vertex["rest_front"], vertex["rest_back"], tris[todo])
         work._points = new
-        face_points = idw_transfer(old, fields.face_points, new, work.forig, config.idw_neighbours)
+        if source is None:
+            face_points = idw_transfer(old, fields.face_points, new, work.forig, config.idw_neighbours)
+        else:
+            # kept faces copy this pass's input; changed ones come from the call's input
+            fresh = idw_transfer(source.points, source.fields.face_points, new[todo],
+                                 np.full(len(todo), -1), config.idw_neighbours, tree=source.tree) \
+                if len(todo) else None
+            face_points = {}
+            for name, arr in fields.face_points.items():
+                arr = np.asarray(arr)
+                out = np.take(arr.reshape(arr.shape[0], -1), np.maximum(work.forig, 0), axis=0)
+                out = out.reshape((len(tris),) + arr.shape[1:])
+                if fresh is not None:
+                    out[todo] = fresh[name]
+                face_points[name] = out
     else:
         face_points = {}
     report.transfer_time += time.perf_counter() - t2
@@ -154,8 +196,9 @@ def remesh(fields: MeshFields, config: RemeshConfig):
     vorig = np.arange(fields.n_vertices)
     forig = np.arange(fields.n_faces)
     work = None
+    source = _TransferSource(fields)
     for _ in range(config.max_passes):
-        new, work = remesh_pass(current, config, report, work)
+        new, work = remesh_pass(current, config, report, work, source)
         if new is None:
             break
         report.changed = True

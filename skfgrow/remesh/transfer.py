@@ -42,7 +42,7 @@ def integration_points(rest_front, rest_back, triangles):
     return np.einsum("pa,fac->fpc", N, mid[t])
 
 
-def idw_transfer(old_points, old_values, new_points, changed, k=6):
+def idw_transfer(old_points, old_values, new_points, changed, k=6, *, tree=None):
     """Inverse-distance resampling of per-integration-point fields.
 
     Parameters
@@ -58,6 +58,8 @@ def idw_transfer(old_points, old_values, new_points, changed, k=6):
         (to 1e-9 relative) with the k-th nearest are included as well.
         A new point coinciding with an old one (to 1e-12 of the mesh extent)
         copies its value.
+    tree : optional ``cKDTree`` of ``old_points.reshape(-1, 3)`` (built here
+        if None; the remesher builds one per call and shares it by its passes).
 
     Returns
     -------
@@ -69,9 +71,8 @@ def idw_transfer(old_points, old_values, new_points, changed, k=6):
     out = {}
     todo = np.flatnonzero(~same)
     if len(todo):
-        # (a sliding-midpoint tree without node shrinking builds in half the
-        # time; the few queries of a remesh pass do not repay a balanced one)
-        tree = cKDTree(old_points.reshape(-1, 3), balanced_tree=False, compact_nodes=False)
+        if tree is None:
+            tree = points_tree(old_points)
         kk = min(k, tree.n)
         # extent of the old points (a component-major copy reduces ten times faster)
         pts_t = np.ascontiguousarray(old_points.reshape(-1, 3).T)
@@ -123,6 +124,13 @@ def idw_transfer(old_points, old_values, new_points, changed, k=6):
             new[todo] = res.reshape((len(todo), 9) + tail)
         out[name] = new
     return out
+
+
+def points_tree(points):
+    """k-d tree of integration points ``(m, 3, 3)`` for :func:`idw_transfer`."""
+    # (a sliding-midpoint tree without node shrinking builds in half the
+    # time; the few queries of a remesh do not repay a balanced one)
+    return cKDTree(np.asarray(points).reshape(-1, 3), balanced_tree=False, compact_nodes=False)
 
 
 def _idw_weights(dist, idx, k, scale, n_rows, n_cols, rows):
