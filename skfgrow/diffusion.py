@@ -330,7 +330,7 @@ class Diffusion:
     """
 
     def __init__(self, points, triangles, coefficients, dt, sources=(), *,
-                 max_factorizations=16, solver="auto"):
+                 max_factorizations=16, solver="auto", validate=True):
         coefficients = np.atleast_1d(np.asarray(coefficients, dtype=float))
         if coefficients.ndim != 1 or coefficients.size == 0:
             raise ValueError(f"coefficients must be a non-empty 1-D array, got shape "
@@ -349,7 +349,7 @@ class Diffusion:
         self._topology = None
         self._points = None
         self.triangles = np.asarray(triangles, dtype=np.int64)
-        self.update_mesh(points, triangles)
+        self.update_mesh(points, triangles, validate=validate)
 
     @staticmethod
     def _check_dt(dt):
@@ -366,12 +366,15 @@ class Diffusion:
     def n_points(self):
         return len(self.mass)
 
-    def update_mesh(self, points, triangles=None):
+    def update_mesh(self, points, triangles=None, *, validate=True):
         """Rebuild mass and Laplacian on new vertex positions (and optionally connectivity).
 
         Call this after every deformation so diffusion acts on the current
         surface. Clears the cached factorisations, unless neither the points
         nor the triangles changed since the last call (then nothing is redone).
+        ``validate=False`` skips the topological checks of new triangles (for
+        meshes already checked, e.g. a remesher's output; the geometry is
+        checked either way).
         """
         p = np.asarray(points, dtype=float)
         same = self._topology is not None and (triangles is None or (
@@ -388,8 +391,11 @@ class Diffusion:
                 entry[1] = False        # same pattern: keep the analysis, refactor
         else:
             # the topology is built (and fully validated) once per triangle set
-            _mesh.validate_surface(p, t, name="surface_operators")
+            if validate:
+                _mesh.validate_surface(p, t, name="surface_operators")
             self._topology = _SurfaceTopology(p, t)
+            if not validate:
+                self._topology.check_geometry(p)
             self._cache.clear()
         self._points = None
         self.mass, self.laplacian = self._topology.operators(p)

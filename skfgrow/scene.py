@@ -210,8 +210,9 @@ class Scene:
             raise ValueError(f"unknown species {key!r}; scene has {names}")
         return names.index(key)
 
-    def _rebuild_topology(self, rg=None):
-        """(Re)build every cache that depends only on the triangles."""
+    def _rebuild_topology(self, rg=None, remeshed=False):
+        """(Re)build every cache that depends only on the triangles (``remeshed``:
+        they come from the remesher, manifold and consistently oriented by construction)."""
         s = self.state
         self._embedder = EmbeddingSolver(s.triangles, s.n_nodes, self.material, self.config.formulation,
                                          alpha=self.config.damping_alpha, beta=self.config.damping_beta,
@@ -225,7 +226,7 @@ class Scene:
         sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(s.sources, self.source_specs)]
         h = self.config.dt / self.config.diffusion_substeps
         self._diffusion = Diffusion(s.rest[0], s.triangles, [sp.diffusion for sp in self.species], h,
-                                    sources, solver=self.config.solver)
+                                    sources, solver=self.config.solver, validate=not remeshed)
 
     @property
     def solves_world(self) -> bool:
@@ -330,7 +331,7 @@ class Scene:
                                triangles=new.triangles, target=target, plastic=plastic,
                                time=s.time, step=s.step)
             self.origin = v["origin"]
-            self._rebuild_topology(rg_new)
+            self._rebuild_topology(rg_new, remeshed=True)
         self._timed("MESH", t0)
 
     def _diffuse(self):

@@ -120,6 +120,53 @@ def _detect_block_size(element_dofs: np.ndarray, n_dofs: int) -> int:
     return 1
 
 
+def _layered_node_blocks(nodes, nn):
+    """Node blocks of a layered element graph from its vertex graph, or None.
+
+    Solid-shell elements hold the same vertices in each of ``L`` layers:
+    ``nodes[:, l*kv + i] == l*nv + nodes[:, i]`` with ``nv = nn / L``.  The
+    node graph is then the vertex graph repeated L x L times, so the unique
+    vertex pairs (``kv^2`` keys per element instead of ``(L kv)^2``) give the
+    sorted blocks directly: row ``(la, v)`` lists ``(lb, w)`` for lb = 0..L-1,
+    w over v's sorted neighbours.  Returns ``(brow, bcol, binv)`` exactly as
+    the unique of all node pairs gives them.
+    """
+    m, kn = nodes.shape
+    for L in (2,):
+        if kn % L or nn % L:
+            continue
+        kv, nv = kn // L, nn // L
+        base = nodes[:, :kv]
+        if base.max() >= nv or not all(
+                np.array_equal(nodes[:, l * kv:(l + 1) * kv], base + l * nv) for l in range(1, L)):
+            continue
+        keys = (base[:, :, None].astype(np.int64) * nv + base[:, None, :]).reshape(-1)
+        upairs, vinv = _unique_inverse(keys)
+        vrow = upairs // nv
+        vcol = upairs - vrow * nv
+        deg = np.bincount(vrow, minlength=nv)
+        vptr = np.zeros(nv + 1, dtype=np.int64)
+        np.cumsum(deg, out=vptr[1:])
+        # block start of node row (la, v): all rows before it hold L*deg blocks each
+        row_start = np.zeros(nn + 1, dtype=np.int64)
+        np.cumsum(np.tile(L * deg, L), out=row_start[1:])
+        # block of vertex pair slot s (row v) in layers (la, lb)
+        j = np.arange(upairs.size) - vptr[vrow]
+        la = np.arange(L)[:, None, None]
+        lb = np.arange(L)[None, :, None]
+        p = row_start[la * nv + vrow] + lb * deg[vrow] + j                  # (L, L, pairs)
+        nb = L * L * upairs.size
+        brow = np.empty(nb, dtype=np.int64)
+        bcol = np.empty(nb, dtype=np.int64)
+        brow[p.ravel()] = np.broadcast_to(la * nv + vrow, p.shape).ravel()
+        bcol[p.ravel()] = np.broadcast_to(lb * nv + vcol, p.shape).ravel()
+        # element (na, nb) = ((la, i), (lb, j)) -> p[la, lb, vinv[e, i, j]]
+        binv = p[:, :, vinv.reshape(m, kv, kv)]                           # (la, lb, m, i, j)
+        binv = binv.transpose(2, 0, 3, 1, 4).reshape(-1)
+        return brow, bcol, binv.astype(vinv.dtype)
+    return None
+
+
 class SparsePattern:
     """CSR structure of ``sum_e P_e^T Ke P_e`` and the scatter map into it.
 
@@ -188,13 +235,18 @@ class SparsePattern:
         kn = k // bs
         nn = self.n_dofs // bs
         nodes = self.element_dofs[:, ::bs] // bs
-        keys = (nodes[:, :, None].astype(np.int64) * nn + nodes[:, None, :]).reshape(-1)
-        ublocks, binv = _unique_inverse(keys)
-        brow = ublocks // nn
-        bcol = ublocks - brow * nn
+        layered = _layered_node_blocks(nodes, nn)
+        if layered is not None:
+            brow, bcol, binv = layered
+        else:
+            keys = (nodes[:, :, None].astype(np.int64) * nn + nodes[:, None, :]).reshape(-1)
+            ublocks, binv = _unique_inverse(keys)
+            brow = ublocks // nn
+            bcol = ublocks - brow * nn
         blocks_per_row = np.bincount(brow, minlength=nn)
         bptr = np.zeros(nn + 1, dtype=np.int64)
         np.cumsum(blocks_per_row, out=bptr[1:])
+        ublocks = brow          # (only its size is used below)
         nnz = ublocks.size * bs * bs
         dt = _index_dtype(max(self.n_dofs, nnz))
         self.indptr = np.zeros(self.n_dofs + 1, dtype=dt)

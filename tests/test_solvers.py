@@ -336,3 +336,21 @@ def test_reduction_bad_input(shell_system):
         red.matrix(sp.eye(pattern.n_dofs, format="csr"))
     with pytest.raises(ValueError, match="prescribed values"):
         red.expand(np.zeros(pattern.n_dofs), np.zeros(4))
+
+
+def test_layered_node_blocks_equal_the_full_node_graph(shell_system, monkeypatch):
+    # The solid-shell fast path (vertex pairs repeated over the two layers)
+    # must give exactly the pattern and scatter of the unique over all node
+    # pairs; a non-layered blocked graph (layers not offset by n) falls back.
+    import skfgrow.solvers as S
+    pattern = shell_system[0]
+    assert S._layered_node_blocks(pattern.element_dofs[:, ::3] // 3, pattern.n_dofs // 3) is not None
+    monkeypatch.setattr(S, "_layered_node_blocks", lambda nodes, nn: None)
+    generic = SparsePattern(pattern.element_dofs, pattern.n_dofs)
+    for name in ("indptr", "indices", "scatter"):
+        a, b = getattr(pattern, name), getattr(generic, name)
+        assert a.dtype == b.dtype and np.array_equal(a, b), name
+    monkeypatch.undo()
+    shuffled = pattern.element_dofs.copy()
+    shuffled[:, 9:] = shuffled[::-1, 9:]          # back layer of other elements: not layered
+    assert S._layered_node_blocks(shuffled[:, ::3] // 3, pattern.n_dofs // 3) is None
