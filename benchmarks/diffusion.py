@@ -6,7 +6,12 @@ Compares, on the same surfaces, the two scikit-fem routes of
 skfgrow/diffusion.py: the flattened-triangle assembly used by the time loop
 (``Diffusion``: a per-topology set-up, then ``operators`` on new points at
 every step) and the tetrahedral-layer reference route (``layer_laplacian``:
-MeshWedge1.to_meshtet + FacetBasis, rebuilt from scratch).  Medians of 5
+MeshWedge1.to_meshtet + FacetBasis, rebuilt from scratch).  Then the
+backward Euler solve on the graded mesh of the delicate wrinkle's last state
+(runs/delicate_wrinkle/checkpoint.npz, if present): SciPy's default splu
+(COLAMD) and with the MMD_AT_PLUS_A ordering of the previous version,
+against the SPD solve of ``Diffusion`` (held nodes eliminated symmetrically;
+SuperLU in symmetric mode and CHOLMOD when installed).  Medians of 5
 runs; writes docs/benchmarks_diffusion.md.
 """
 import sys
@@ -20,7 +25,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from skfgrow import mesh as meshes  # noqa: E402
-from skfgrow.diffusion import _SurfaceTopology, layer_laplacian  # noqa: E402
+from skfgrow.diffusion import Diffusion, _SurfaceTopology, layer_laplacian  # noqa: E402
+from skfgrow.solvers import available_methods  # noqa: E402
 
 
 def sheet(n):
@@ -60,7 +66,46 @@ def main():
     for m, a, b, c, r, d in rows:
         lines.append(f"| {m} | {a:.4f} | {b:.4f} | {c:.4f} | {r:.1f}x | {d:.1e} |")
     lines.append("")
+    lines += solve_table(ROOT / "runs" / "delicate_wrinkle" / "checkpoint.npz")
     (ROOT / "docs" / "benchmarks_diffusion.md").write_text("\n".join(lines) + "\n")
+
+
+def solve_table(checkpoint):
+    """One backward Euler factorisation + solve on a graded adaptive mesh."""
+    if not checkpoint.is_file():
+        return ["Diffusion solve: no wrinkle run yet (`python benchmarks/cases.py delicate_wrinkle`).", ""]
+    from scipy.sparse.linalg import splu
+    from skfgrow.runner import load_run_checkpoint
+    state, *_ = load_run_checkpoint(checkpoint)
+    p, t = state.rest[0], state.triangles
+    D, h = 1e-3, 0.01                         # the wrinkle's coefficient and step
+    u0 = state.morphogen[:, :1]               # (its source window closed at 2 s: no held node)
+    rows = []
+    for method in [m for m in ("splu", "cholmod") if m in available_methods()]:
+        d = Diffusion(p, t, [D], h, solver=method)
+
+        def fresh_step():
+            d.update_mesh(p * (1.0 + 1e-9 * np.random.rand()))   # new values, same pattern
+            return d.step(u0, 0.0)
+        fresh_step()                          # the ordering / analysis, once per topology
+        rows.append((f"`Diffusion`, {method} (ordering kept)", median_time(fresh_step)[0]))
+    mine = d.step(u0, 0.0)                    # on the surface of the last update
+    S = (sp.diags(d.mass) - h * D * d.laplacian).tocsc()
+    b = d.mass * u0[:, 0]
+    ref = median_time(lambda: splu(S).solve(b), repeats=3)
+    old = median_time(lambda: splu(S, permc_spec="MMD_AT_PLUS_A").solve(b), repeats=3)
+    rows[:0] = [("scipy `splu`, MMD_AT_PLUS_A ordering, partial pivoting (the previous `Diffusion`)", old[0]),
+                ("scipy `splu` defaults (COLAMD, partial pivoting)", ref[0])]
+    diff = np.abs(mine[:, 0] - ref[1]).max() / np.abs(ref[1]).max()
+    lines = ["### Diffusion solve", "",
+             f"One step (factorisation + solve) on the delicate wrinkle's last mesh: {len(p)} vertices, "
+             f"{len(t)} triangles, graded from 0.1 to 0.005; D = {D}, h = {h} s, "
+             f"no held node. Medians of 5 runs (3 for scipy's splu), seconds; "
+             f"largest difference between the solutions {diff:.1e} (relative).", "",
+             "| solver | s per step |", "|---|---|"]
+    lines += [f"| {name} | {sec:.3f} |" for name, sec in rows]
+    lines.append("")
+    return lines
 
 
 if __name__ == "__main__":

@@ -112,8 +112,20 @@ def cascade_share(path):
             f"Remeshing takes {share:.1%} of the staged time (target <= 15 %; wall time "
             f"{s['wall_time_s']:.0f} s including output).  MESH counts the whole line 2 of "
             "Algorithm 1: the remesh call itself and the rebuild of everything cached on the "
-            "topology (sparsity pattern, diffusion layer, rest geometry of the new mesh, which "
-            "the next step reuses); at 22k faces a remesh call is ~0.7 s of ~2 s.", ""]
+            "topology (sparsity pattern, diffusion operators, rest geometry of the new mesh, which "
+            "the next step reuses)."] + _remesh_calls(s) + [""]
+
+
+def _remesh_calls(s):
+    r = s.get("remesh")
+    if not r:
+        return []
+    call = r["analysis_s"] + r["operations_s"] + r["transfer_s"]
+    return [f"{r['calls']} remesh calls: {r['passes_mean']:.2f} passes each on average "
+            f"({r['calls_at_max_passes']} stopped at max_passes), {r['splits']} splits, {r['flips']} flips, "
+            f"{r['collapses']} collapses; inside the calls {call:.1f} s (analysis {r['analysis_s']:.1f}, "
+            f"operations {r['operations_s']:.1f}, transfer {r['transfer_s']:.1f}), the rest of MESH "
+            f"({s['timings_s']['MESH'] - call:.1f} s) is the conversion of the state and the rebuild."]
 
 
 def checkpoint_input(path):

@@ -3,7 +3,7 @@
 Starts from 256 elements; the adaptive remesher refines the rippling edge.
 Default run (20 s, dt = 0.04 s): 256 -> ~22k elements; the edge first buckles
 into 4 ripples (8 turning points at 10 sheet thicknesses, t = 0.48 s), which
-ripple again and again: 47 turning points at the end (5.9x, issue 4 asks
+ripple again and again: 48 turning points at the end (6x, issue 4 asks
 >= 2x).  The rest mesh (second picture) is finest along the rippling edge.
 
 Run it:  skfgrow run cases/ripple_cascade.py --out runs/ripple_cascade

@@ -324,9 +324,9 @@ class Diffusion:
     (CHOLMOD) or ordering (SuperLU) while the triangles stay the same; its
     factorisation is reused until :meth:`update_mesh` moves the surface.
     At most ``max_factorizations`` are kept (least recently used dropped).
-    SciPy's default ``splu`` (partial pivoting) took 13 s per factorisation
-    on a graded 24k-vertex wrinkle mesh where the symmetric mode takes 0.15 s
-    (docs/benchmarks.md).
+    The previous ``splu`` call (MMD_AT_PLUS_A ordering, partial pivoting) took
+    13 s per factorisation on a graded 24k-vertex wrinkle mesh where the
+    symmetric mode takes 0.15 s (docs/benchmarks.md).
     """
 
     def __init__(self, points, triangles, coefficients, dt, sources=(), *,

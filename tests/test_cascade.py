@@ -47,7 +47,7 @@ def test_cascade_default_run_grows_generations_of_ripples(tmp_path):
     assert s["status"] == "finished"
     assert s["elements"] >= 10_000                     # issue 4: 256 -> >= 10k
     g = ripple_generations(s["history"], buckle_height=10 * THICKNESS)
-    assert g["ratio"] >= 2.0, g                         # measured 8 -> 47 (5.9x)
+    assert g["ratio"] >= 2.0, g                         # measured 8 -> 48 (6x)
 
 
 @pytest.mark.slow
