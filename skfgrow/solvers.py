@@ -120,6 +120,15 @@ def _detect_block_size(element_dofs: np.ndarray, n_dofs: int) -> int:
     return 1
 
 
+def _element_pairs(nodes, n):
+    """Sorted unique (row, col) pairs of the nodes of each element ``(m, k)``
+    in ``[0, n)``, and the pair index of every element entry ``(m*k*k,)``."""
+    keys = (nodes[:, :, None].astype(np.int64) * n + nodes[:, None, :]).reshape(-1)
+    unique, inverse = _unique_inverse(keys)
+    row = unique // n
+    return row, unique - row * n, inverse
+
+
 def _layered_node_blocks(nodes, nn):
     """Node blocks of a layered element graph from its vertex graph, or None.
 
@@ -140,10 +149,7 @@ def _layered_node_blocks(nodes, nn):
         if base.max() >= nv or not all(
                 np.array_equal(nodes[:, l * kv:(l + 1) * kv], base + l * nv) for l in range(1, L)):
             continue
-        keys = (base[:, :, None].astype(np.int64) * nv + base[:, None, :]).reshape(-1)
-        upairs, vinv = _unique_inverse(keys)
-        vrow = upairs // nv
-        vcol = upairs - vrow * nv
+        vrow, vcol, vinv = _element_pairs(base, nv)
         deg = np.bincount(vrow, minlength=nv)
         vptr = np.zeros(nv + 1, dtype=np.int64)
         np.cumsum(deg, out=vptr[1:])
@@ -151,11 +157,11 @@ def _layered_node_blocks(nodes, nn):
         row_start = np.zeros(nn + 1, dtype=np.int64)
         np.cumsum(np.tile(L * deg, L), out=row_start[1:])
         # block of vertex pair slot s (row v) in layers (la, lb)
-        j = np.arange(upairs.size) - vptr[vrow]
+        j = np.arange(vrow.size) - vptr[vrow]
         la = np.arange(L)[:, None, None]
         lb = np.arange(L)[None, :, None]
         p = row_start[la * nv + vrow] + lb * deg[vrow] + j                  # (L, L, pairs)
-        nb = L * L * upairs.size
+        nb = L * L * vrow.size
         brow = np.empty(nb, dtype=np.int64)
         bcol = np.empty(nb, dtype=np.int64)
         brow[p.ravel()] = np.broadcast_to(la * nv + vrow, p.shape).ravel()
@@ -239,10 +245,7 @@ class SparsePattern:
         if layered is not None:
             brow, bcol, binv = layered
         else:
-            keys = (nodes[:, :, None].astype(np.int64) * nn + nodes[:, None, :]).reshape(-1)
-            ublocks, binv = _unique_inverse(keys)
-            brow = ublocks // nn
-            bcol = ublocks - brow * nn
+            brow, bcol, binv = _element_pairs(nodes, nn)
         blocks_per_row = np.bincount(brow, minlength=nn)
         bptr = np.zeros(nn + 1, dtype=np.int64)
         np.cumsum(blocks_per_row, out=bptr[1:])

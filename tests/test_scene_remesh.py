@@ -29,13 +29,19 @@ def test_remesh_interval_counts_steps():
     assert _scene(0.07).remesh_every == 7
 
 
-def test_remesh_in_the_loop_carries_every_field():
-    # grow on the initial mesh first, so the remesh has morphogen and residual to carry
+def _grown_scene():
+    """Grown for 6 steps on the initial mesh, then remeshing every 3 steps."""
     scene = basic_shape("centre", n=8, end_time=0.3)
     for _ in range(6):
         scene.step()
     scene.config = replace(scene.config, remesh=RemeshConfig(size_min=0.04, size_max=0.1),
                            remesh_interval=0.03)
+    return scene
+
+
+def test_remesh_in_the_loop_carries_every_field():
+    # grow on the initial mesh first, so the remesh has morphogen and residual to carry
+    scene = _grown_scene()
     s = scene.state
     before_total = (lumped_mass(s.rest[0], s.triangles)[:, None] * s.morphogen).sum(axis=0)
     rg = scene._rest_geometry()
@@ -70,11 +76,7 @@ def test_remesh_keeps_untouched_faces_exactly_and_converts_the_rest():
     # same vertices, so its target metric must be the old one bit for bit; on a
     # changed face the residual strain of the new rest geometry must equal the
     # transferred (global-tensor) residual to round-off (the conversion's inverse)
-    scene = basic_shape("centre", n=8, end_time=0.3)
-    for _ in range(6):
-        scene.step()
-    scene.config = replace(scene.config, remesh=RemeshConfig(size_min=0.04, size_max=0.1),
-                           remesh_interval=0.03)
+    scene = _grown_scene()
     scene._remesh()                               # sizes met everywhere
     # a local bump near a corner: only the faces around it need refining
     s = scene.state
