@@ -116,13 +116,19 @@ def cascade_share(path):
             "the next step reuses)."] + _remesh_calls(s) + [""]
 
 
+def _not_converged(r):
+    if "calls_not_converged" in r:
+        return f"{r['calls_not_converged']} stopped at max_passes before a pass changed nothing"
+    return f"{r['calls_at_max_passes']} ran all max_passes passes"      # summaries before 2026-12-18
+
+
 def _remesh_calls(s):
     r = s.get("remesh")
     if not r:
         return []
     call = r["analysis_s"] + r["operations_s"] + r["transfer_s"]
     return [f"{r['calls']} remesh calls: {r['passes_mean']:.2f} passes each on average "
-            f"({r['calls_at_max_passes']} stopped at max_passes), {r['splits']} splits, {r['flips']} flips, "
+            f"({_not_converged(r)}), {r['splits']} splits, {r['flips']} flips, "
             f"{r['collapses']} collapses; inside the calls {call:.1f} s (analysis {r['analysis_s']:.1f}, "
             f"operations {r['operations_s']:.1f}, transfer {r['transfer_s']:.1f}), the rest of MESH "
             f"({s['timings_s']['MESH'] - call:.1f} s) is the conversion of the state and the rebuild."]

@@ -196,7 +196,6 @@ def _remesh_totals(scene) -> dict:
     """Totals over the remesh calls of this process (a resumed run counts its own)."""
     reports = scene.remesh_reports
     passes = np.array([r.passes for r in reports])
-    max_passes = scene.config.remesh.max_passes
     return {
         "calls": len(reports),
         "changed": int(sum(r.changed for r in reports)),
@@ -204,8 +203,8 @@ def _remesh_totals(scene) -> dict:
         "flips": int(sum(r.flips for r in reports)),
         "collapses": int(sum(r.collapses for r in reports)),
         "passes_mean": float(passes.mean()),
-        # a call that ran all its passes stopped without reaching a fixed point
-        "calls_at_max_passes": int(np.count_nonzero(passes >= max_passes)),
+        # calls that ran out of passes before a pass changed nothing
+        "calls_not_converged": int(sum(not r.converged for r in reports)),
         "analysis_s": float(sum(r.analysis_time for r in reports)),
         "operations_s": float(sum(r.operations_time for r in reports)),
         "transfer_s": float(sum(r.transfer_time for r in reports)),

@@ -184,7 +184,8 @@ def test_remesh_output_is_valid(name, collapse):
     assert np.array_equal(old.face_points["plastic"], before.face_points["plastic"])
     # idempotent: a second call with the unchanged state changes nothing
     again, rep2 = remesh(new, cfg)
-    assert not rep2.changed
+    assert not rep2.changed and rep2.converged and rep2.passes == 1
+    assert rep.converged                     # the first call reached that fixed point
     assert rep2.splits == rep2.flips == rep2.collapses == 0
     assert np.array_equal(again.triangles, new.triangles)
     assert np.array_equal(again.vertex["rest_front"], new.vertex["rest_front"])

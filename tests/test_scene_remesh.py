@@ -113,5 +113,5 @@ def test_summary_counts_the_remesh_calls(tmp_path):
     assert r["calls"] == len(reps) == 3
     assert r["splits"] == sum(x.splits for x in reps) > 0
     assert r["passes_mean"] == pytest.approx(np.mean([x.passes for x in reps]))
-    assert 0 <= r["calls_at_max_passes"] <= r["calls"]
+    assert r["calls_not_converged"] == sum(not x.converged for x in reps)
     assert r["analysis_s"] > 0

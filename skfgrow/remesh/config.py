@@ -117,8 +117,8 @@ class RemeshConfig:
         cascade's last state (22k faces): after 3, 6 or 12 passes the mesh has
         the same 21 923 faces and one more pass would still do 3 splits,
         5 flips and 2 collapses; at the default 6, 77 of its 84 remesh calls
-        ran all 6 passes.  ``summary.json["remesh"]["calls_at_max_passes"]``
-        counts such calls.
+        ran all 6 passes.  :attr:`RemeshReport.converged` tells, and
+        ``summary.json["remesh"]["calls_not_converged"]`` counts such calls.
     transfer : {"idw", "conservative"}
         Resampling of ``face_points`` (3.8.3).
     idw_neighbours : int
@@ -286,6 +286,9 @@ class RemeshReport:
         flip and collapse rounds; transfer = face-field resampling.
     changed : bool
         True if the topology (or any vertex) changed.
+    converged : bool
+        True if the last pass changed nothing (a fixed point: a second call
+        with the same state is a no-op); False if ``max_passes`` ran out.
     rejected : dict[str, int]
         Collapse candidates refused, per test (valence, size, link,
         rest_geometry, world_geometry, quality): diagnostics of coarsening.
@@ -306,6 +309,7 @@ class RemeshReport:
     operations_time: float = 0.0
     transfer_time: float = 0.0
     changed: bool = False
+    converged: bool = False
     rejected: dict = field(default_factory=dict, repr=False)
     vertex_origin: np.ndarray | None = field(default=None, repr=False)
     face_origin: np.ndarray | None = field(default=None, repr=False)

@@ -200,6 +200,7 @@ def remesh(fields: MeshFields, config: RemeshConfig):
     for _ in range(config.max_passes):
         new, work = remesh_pass(current, config, report, work, source)
         if new is None:
+            report.converged = True
             break
         report.changed = True
         vorig = np.where(work.vorig >= 0, vorig[np.maximum(work.vorig, 0)], -1)
