@@ -30,9 +30,9 @@ strain 0.05-0.09 at 1 s) asks for 0.01-0.02 before it buckles, as in the
 thesis's fig. 4.3 B.  summary.json["history"] records the element density
 (elements per unit template area) of the centre (r < 0.25) and of the
 boundary band (within 0.1 of the edge) and their ratio.  Measured (2-core
-machine, CHOLMOD): 200 -> 46 880 elements at 3 s, density ratio 226 (centre
-201 887, boundary 891 per unit area), height / size 0.044, 405 s wall
-(6.8 min; SOLV 42 %, MTXF 37 %, MESH 7 %).  SciPy's SuperLU instead of
+machine, CHOLMOD): 200 -> 46 906 elements at 3 s, density ratio 233 (centre
+202 128, boundary 868 per unit area), height / size 0.040, 404 s wall
+(6.7 min; SOLV 41 %, MTXF 38 %, MESH 5 %).  SciPy's SuperLU instead of
 CHOLMOD: about 7 s per solve at 47k elements, over the 15-minute budget.
 
 Run it:  skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle

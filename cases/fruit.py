@@ -5,10 +5,16 @@ Thesis code values (shared/reference/original-code-notes.md, "Demo scenes"):
 icosphere of radius 0.5 with 4 subdivisions (5120 faces), thickness 0.1
 (thickness : radius = 1 : 5), E = 1e5 (the text says 1e6), morphogen held at
 0.5 on every node for the whole run, remeshing every 0.25 s with edge lengths
-in [0.05, 5], 20 s, dt 0.01 s.  Changed here: 3 subdivisions (1280 faces) so
-that the 2000 steps fit in 15 minutes on a 2-core machine (measured: 674 s,
-1280 -> 20232 elements); the 5120-face start cost 0.65 s per step before any
-refinement (22 min).
+in [0.05, 5], 20 s, dt 0.01 s.  Changed here: 3 subdivisions (1280 faces)
+(the 5120-face start cost 0.65 s per step before any refinement, 22 min for
+the run), and the run ends at 17 s instead of 20 s: between 17 and 18 s the
+over-long equator snaps through, the mesh jumps from 4k to 17k elements and
+the shell folds onto itself.  The thesis resolves that contact with its
+collision pass (3.9), which skfgrow does not have yet; here the shell passes
+through itself and at t = 18.03 s a rest wedge inverts (GrowthError, last
+good state kept; ``--set end_time=20`` shows it).  An earlier version of the
+code happened to reach 20 s (axes ratio 0.13, "the rim rises above the
+poles"); max_passes 6 or 3 fails at the same step.
 
 Why anisotropic growth.  Isotropic in-plane growth of a closed sphere with
 plastic embedding is a pure similarity: the grown rest shape is a larger
@@ -32,9 +38,8 @@ the y axis.  Measured on the default run (summary.json history): principal
 axes ratio 0.13 at 2 s, 0.88 at 10 s, 1.61 at 16 s (a thick disc, y extent
 0.55 against 1.9 across); navel depth 0.003 at 10 s, 0.009 (2 % of the
 radius) at 16 s.  Then the over-long equator buckles out of plane (the
-thesis's "bulges form when grown further"): 3.8k -> 20k elements, y extent
-1.36 and axes ratio 0.13 at 20 s, where navel_depth no longer measures a
-navel (the rim rises above the poles).  PAR would lengthen the
+thesis's "bulges form when grown further"), which needs collisions (see
+above).  PAR would lengthen the
 meridians instead (prolate, lemon-like).  At the poles the projected
 polarity degenerates; growth_frames falls back to a fixed tangent direction
 there (one element ring; no tangent field on a sphere is continuous).
@@ -84,7 +89,7 @@ def build(**overrides):
     mat = LinearElastic(E, THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
     species = [Species("growth", D, growth=growth, subtype="stretch",
                        absorption=THESIS_DEFAULTS["absorption"])]
-    cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=20.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+    cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=17.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                damping_beta=THESIS_DEFAULTS["damping_beta"], remesh_interval=0.25,
                remesh=RemeshConfig(size_min=size_min, size_max=size_max) if remesh else None)
     unknown = set(overrides) - set(SceneConfig.__dataclass_fields__)
