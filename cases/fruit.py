@@ -14,7 +14,8 @@ collision pass (3.9), which skfgrow does not have yet; here the shell passes
 through itself and at t = 18.03 s a rest wedge inverts (GrowthError, last
 good state kept; ``--set end_time=20`` shows it).  An earlier version of the
 code happened to reach 20 s (axes ratio 0.13, "the rim rises above the
-poles"); max_passes 6 or 3 fails at the same step.
+poles"); max_passes 6 or 3 fails at the same step.  Default run measured:
+237 s wall, 1280 -> 4002 elements, axes ratio 1.71 at 17 s.
 
 Why anisotropic growth.  Isotropic in-plane growth of a closed sphere with
 plastic embedding is a pure similarity: the grown rest shape is a larger
