@@ -155,7 +155,9 @@ def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, 
         # The previous pass computed this pass's input points; unchanged faces
         # keep their points (same vertices), so only changed ones are computed.
         old = getattr(previous, "_points", None)
-        if old is None or len(old) != fields.n_faces:
+        if (old is None or len(old) != fields.n_faces) and source is not None and fields is source.fields:
+            old = source.points             # the first pass: its input is the call's
+        elif old is None or len(old) != fields.n_faces:
             old = integration_points(fields.vertex["rest_front"], fields.vertex["rest_back"],
                                      fields.triangles)
         todo = np.flatnonzero(work.forig < 0)
