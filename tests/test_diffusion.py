@@ -80,7 +80,10 @@ def test_sphere_laplace_beltrami_eigenvalues():
     # Unit sphere: eigenvalues l(l+1) = 0, 2, 6, 12 with multiplicities 1, 3, 5, 7.
     p, t = M.icosphere(1.0, 5)                # 10242 vertices
     mass, L = surface_operators(p, t)
-    lam = eigsh(-L, k=16, M=sp.diags(mass), sigma=-0.5, which="LM",
+    # a fixed start vector and a wide Krylov space: ARPACK's random default start
+    # once returned only 6 of the 7 eigenvalues 12 (a 20 in their place)
+    v0 = np.random.default_rng(0).standard_normal(len(p))
+    lam = eigsh(-L, k=16, M=sp.diags(mass), sigma=-0.5, which="LM", v0=v0, ncv=64,
                 return_eigenvectors=False)
     lam = np.sort(lam)
     assert abs(lam[0]) < 1e-8
