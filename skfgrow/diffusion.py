@@ -446,8 +446,9 @@ class Diffusion:
         data[self._topology._diagonal] += self.mass
         return data
 
-    def _factor(self, dt, D, held):
-        """Solver of ``A - dt D L`` with the held rows and columns set to the identity."""
+    def _factor(self, dt, D, held, system=None):
+        """Solver of ``A - dt D L`` with the held rows and columns set to the identity
+        (``system``: :meth:`_system` of ``(dt, D)`` if already evaluated)."""
         key = (dt, D, held.tobytes())
         entry = self._cache.get(key)
         if entry is None:
@@ -457,7 +458,7 @@ class Diffusion:
         self._cache.move_to_end(key)
         if not entry[1]:
             topo = self._topology
-            data = self._system(dt, D)
+            data = self._system(dt, D) if system is None else system.copy()
             if held.any():
                 data[held[topo._rows] | held[topo._pattern.indices]] = 0.0
                 data[topo._diagonal[held]] = 1.0
@@ -484,12 +485,14 @@ class Diffusion:
         for (D, _), species in groups.items():
             held = mask[:, species[0]]
             b = rhs[:, species]
+            system = None
             if held.any():
                 # free rows: A u_f - dt D (L_ff u_f + L_fh u_h) = A u0_f
+                system = self._system(self.dt, D)
                 uh = np.where(held[:, None], values[:, species], 0.0)
-                b = b - self._topology._pattern.matrix(self._system(self.dt, D)) @ uh
+                b = b - self._topology._pattern.matrix(system) @ uh
                 b[held] = values[held][:, species]
-            out[:, species] = self._factor(self.dt, D, held).solve(np.ascontiguousarray(b))
+            out[:, species] = self._factor(self.dt, D, held, system).solve(np.ascontiguousarray(b))
         return out
 
     def run(self, u, t, n_steps):

@@ -141,36 +141,35 @@ def _layered_node_blocks(nodes, nn):
     the unique of all node pairs gives them.
     """
     m, kn = nodes.shape
-    for L in (2,):
-        if kn % L or nn % L:
-            continue
-        kv, nv = kn // L, nn // L
-        base = nodes[:, :kv]
-        if base.max() >= nv or not all(
-                np.array_equal(nodes[:, l * kv:(l + 1) * kv], base + l * nv) for l in range(1, L)):
-            continue
-        vrow, vcol, vinv = _element_pairs(base, nv)
-        deg = np.bincount(vrow, minlength=nv)
-        vptr = np.zeros(nv + 1, dtype=np.int64)
-        np.cumsum(deg, out=vptr[1:])
-        # block start of node row (la, v): all rows before it hold L*deg blocks each
-        row_start = np.zeros(nn + 1, dtype=np.int64)
-        np.cumsum(np.tile(L * deg, L), out=row_start[1:])
-        # block of vertex pair slot s (row v) in layers (la, lb)
-        j = np.arange(vrow.size) - vptr[vrow]
-        la = np.arange(L)[:, None, None]
-        lb = np.arange(L)[None, :, None]
-        p = row_start[la * nv + vrow] + lb * deg[vrow] + j                  # (L, L, pairs)
-        nb = L * L * vrow.size
-        brow = np.empty(nb, dtype=np.int64)
-        bcol = np.empty(nb, dtype=np.int64)
-        brow[p.ravel()] = np.broadcast_to(la * nv + vrow, p.shape).ravel()
-        bcol[p.ravel()] = np.broadcast_to(lb * nv + vcol, p.shape).ravel()
-        # element (na, nb) = ((la, i), (lb, j)) -> p[la, lb, vinv[e, i, j]]
-        binv = p[:, :, vinv.reshape(m, kv, kv)]                           # (la, lb, m, i, j)
-        binv = binv.transpose(2, 0, 3, 1, 4).reshape(-1)
-        return brow, bcol, binv.astype(vinv.dtype)
-    return None
+    L = 2                                   # front and back
+    if kn % L or nn % L:
+        return None
+    kv, nv = kn // L, nn // L
+    base = nodes[:, :kv]
+    if base.max() >= nv or not all(
+            np.array_equal(nodes[:, l * kv:(l + 1) * kv], base + l * nv) for l in range(1, L)):
+        return None
+    vrow, vcol, vinv = _element_pairs(base, nv)
+    deg = np.bincount(vrow, minlength=nv)
+    vptr = np.zeros(nv + 1, dtype=np.int64)
+    np.cumsum(deg, out=vptr[1:])
+    # block start of node row (la, v): all rows before it hold L*deg blocks each
+    row_start = np.zeros(nn + 1, dtype=np.int64)
+    np.cumsum(np.tile(L * deg, L), out=row_start[1:])
+    # block of vertex pair slot s (row v) in layers (la, lb)
+    j = np.arange(vrow.size) - vptr[vrow]
+    la = np.arange(L)[:, None, None]
+    lb = np.arange(L)[None, :, None]
+    p = row_start[la * nv + vrow] + lb * deg[vrow] + j                  # (L, L, pairs)
+    nb = L * L * vrow.size
+    brow = np.empty(nb, dtype=np.int64)
+    bcol = np.empty(nb, dtype=np.int64)
+    brow[p.ravel()] = np.broadcast_to(la * nv + vrow, p.shape).ravel()
+    bcol[p.ravel()] = np.broadcast_to(lb * nv + vcol, p.shape).ravel()
+    # element (na, nb) = ((la, i), (lb, j)) -> p[la, lb, vinv[e, i, j]]
+    binv = p[:, :, vinv.reshape(m, kv, kv)]                           # (la, lb, m, i, j)
+    binv = binv.transpose(2, 0, 3, 1, 4).reshape(-1)
+    return brow, bcol, binv.astype(vinv.dtype)
 
 
 class SparsePattern:
@@ -249,8 +248,8 @@ class SparsePattern:
         blocks_per_row = np.bincount(brow, minlength=nn)
         bptr = np.zeros(nn + 1, dtype=np.int64)
         np.cumsum(blocks_per_row, out=bptr[1:])
-        ublocks = brow          # (only its size is used below)
-        nnz = ublocks.size * bs * bs
+        nb = brow.size
+        nnz = nb * bs * bs
         dt = _index_dtype(max(self.n_dofs, nnz))
         self.indptr = np.zeros(self.n_dofs + 1, dtype=dt)
         np.cumsum(np.repeat(bs * blocks_per_row, bs), out=self.indptr[1:])
@@ -260,7 +259,7 @@ class SparsePattern:
         # entry (ca, cb) sits at base[p] + ca*row_len[p] + cb: an affine map
         # that is evaluated directly in the element's entry order (cheaper
         # than gathering a (nb, bs, bs) slot table and transposing).
-        base = (self.indptr[:-1][bs * brow] + bs * (np.arange(ublocks.size) - bptr[brow])).astype(dt)
+        base = (self.indptr[:-1][bs * brow] + bs * (np.arange(nb) - bptr[brow])).astype(dt)
         row_len = (bs * blocks_per_row[brow]).astype(dt)
         # Columns in storage order (dof row, block of that row, component):
         # dof row bs*r + ca lists the blocks bptr[r] .. bptr[r+1]-1 in turn,
@@ -269,7 +268,7 @@ class SparsePattern:
         counts = np.repeat(blocks_per_row, bs)
         first = np.zeros(counts.size, dtype=np.int64)
         np.cumsum(counts[:-1], out=first[1:])
-        block = np.arange(ublocks.size * bs, dtype=np.int64) - np.repeat(first - np.repeat(bptr[:-1], bs), counts)
+        block = np.arange(nb * bs, dtype=np.int64) - np.repeat(first - np.repeat(bptr[:-1], bs), counts)
         self.indices = ((bs * bcol.astype(dt))[block][:, None] + a.astype(dt)).reshape(-1)
         # element entry (e, na*bs+ca, nb*bs+cb) -> base[p] + ca*row_len[p] + cb, p = binv[e, na, nb]
         binv = binv.reshape(m, kn, 1, kn, 1)
