@@ -26,7 +26,7 @@ from skfgrow.runner import load_run_checkpoint, run  # noqa: E402
 from skfgrow.scene import STAGES, GrowthError        # noqa: E402
 
 CASES = ["bulge", "saddle", "arc_ridge", "crater", "ripples", "grooves", "curling_sheet",
-         "ripple_cascade", "delicate_wrinkle", "fruit", "ablation"]
+         "ripple_cascade", "delicate_wrinkle", "fruit", "ablation", "incision"]
 
 #: Thesis Table 4.1 (i7-7700K, seconds per frame), where the thesis reports the case.
 THESIS_TIMINGS = {
@@ -51,9 +51,17 @@ def run_case(case: str) -> dict:
         summary = run(scene, out, progress=False)
     except GrowthError:
         summary = json.loads((out / "summary.json").read_text())
-    render_picture(case, scene, scene.state)
+    picture(case, module, scene, scene.state)
     write_page(case, module, summary)
     return summary
+
+
+def picture(case, module, scene, state):
+    """The case's own figure (``render_figure(run_dir, png)`` of its script) or the default one."""
+    if hasattr(module, "render_figure"):
+        module.render_figure(ROOT / "runs" / case, ROOT / "docs" / "img" / "cases" / f"{case}.png")
+    else:
+        render_picture(case, scene, state)
 
 
 #: cases whose morphogen sits on a few vertices: colour the picture by height instead
@@ -183,7 +191,7 @@ if __name__ == "__main__":
                 continue
             # the picture from the run's last checkpoint (runs/<case>/ of any earlier run)
             state = load_run_checkpoint(ROOT / "runs" / case / "checkpoint.npz")[0]
-            render_picture(case, module.build(), state)
+            picture(case, module, module.build(), state)
             write_page(case, module, json.loads((ROOT / "runs" / case / "summary.json").read_text()))
         sys.exit(0)
     for case in sys.argv[1:] or CASES:

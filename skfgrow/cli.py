@@ -157,6 +157,11 @@ def _cmd_run(args) -> int:
         if m.get("rolled_angle_deg") is not None:
             shape += f", rolled angle {m['rolled_angle_deg']:.1f} deg"
         shape += "."
+    history = summary.get("history") or []
+    last = {k: v for k, v in (history[-1] if history else {}).items()
+            if k not in ("time", "step", "errors") and isinstance(v, (int, float))}
+    if last:
+        shape += " At the end: " + ", ".join(f"{k} {v:.4g}" for k, v in last.items()) + "."
     resumed = (f" (resumed from step {summary['resumed_from_step']})"
                if summary.get("resumed_from_step") is not None else "")
     print(f"{summary['case']}: {summary['status']} {summary['steps']} steps{resumed} to "

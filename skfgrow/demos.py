@@ -12,11 +12,12 @@ import numpy as np
 
 from . import mesh as meshes
 from .growth import Species
-from .scene import MorphogenSource, Scene, SceneConfig
+from .scene import Incision, MorphogenSource, Scene, SceneConfig
 from .shell.geometry import Shell
 from .shell.material import LinearElastic
 
-__all__ = ["basic_shape", "curling_sheet", "ripple_cascade", "THESIS_DEFAULTS"]
+__all__ = ["basic_shape", "curling_sheet", "ripple_cascade", "incision", "residual_stress_mean",
+           "THESIS_DEFAULTS"]
 
 #: Numbers the thesis's code used in every demo.
 THESIS_DEFAULTS = dict(dt=0.01, damping_alpha=1.0, damping_beta=0.05, density=100.0, nu=0.33,
@@ -230,3 +231,86 @@ def add_edge_probes(scene: Scene, edge: dict) -> None:
 
     scene.probes["edge_extrema"] = lambda s: ripples(s)[0]
     scene.probes["edge_height"] = lambda s: ripples(s)[1]
+
+
+def residual_stress_mean(scene: Scene) -> float:
+    """Area-weighted mean of the residual stress magnitude over the sheet [Pa].
+
+    The magnitude is the per-element ``residual_stress`` of
+    :meth:`Scene.cell_data` (Frobenius norm of the stress of the residual
+    plastic strain, averaged over the element's integration points),
+    weighted by the element's rest front area.
+    """
+    from .mesh import triangle_areas
+    s = scene.state
+    area = triangle_areas(s.rest[0], s.triangles)
+    return float(np.sum(scene.cell_data()["residual_stress"] * area) / area.sum())
+
+
+def incision(**overrides) -> Scene:
+    """Tissue incision and residual stress (thesis 4.7, fig. 4.7).
+
+    An open cylinder (radius 1, height 5, axis z, thickness 0.1, E = 1e5)
+    grows isotropically where morphogen is held at 0.5 on the band |x| < 0.31
+    (two vertical stripes, at y = +-1) during the first second and is then
+    absorbed until ``grow_time``; the grown
+    stripes are longer than the rest of the wall, which holds them back:
+    residual stress.  At ``grow_time`` the cylinder is cut vertically in half
+    along the plane x = 0 (through both stripes), at ``grow_time +
+    relax_time`` the left half (x < 0) is cut horizontally at mid-height, and
+    the run relaxes for another ``relax_time``.  From ``grow_time`` on every
+    node is held at zero morphogen, so that the relaxations show the release
+    of residual stress alone, not further growth.
+
+    overrides : ``n_around``, ``n_along`` (default 32 x 32; the thesis: 16 x
+        16, on which the band holds a single column of vertices), ``thickness``,
+        ``E``, ``diffusion``, ``source_value``, ``source_until`` [s],
+        ``grow_time``, ``relax_time`` [s], ``imperfection`` and any
+        :class:`SceneConfig` field.
+    """
+    n_around = int(overrides.pop("n_around", 32))
+    n_along = int(overrides.pop("n_along", 32))
+    if n_around % 4 or n_along % 2:
+        raise ValueError(f"incision: n_around must be a multiple of 4 and n_along even (the cuts "
+                         f"follow the generators at x = 0 and the ring at mid-height), got "
+                         f"{n_around} x {n_along}")
+    radius, height = 1.0, 5.0
+    p, t = meshes.open_cylinder(radius, height, n_around, n_along)
+    thickness = overrides.pop("thickness", 0.1)
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(overrides.pop("E", 1e5), THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
+    species = [Species("growth", overrides.pop("diffusion", BASIC_DIFFUSION), growth="ISO",
+                       subtype="stretch", absorption=THESIS_DEFAULTS["absorption"])]
+    grow = float(overrides.pop("grow_time", 10.0))
+    relax = float(overrides.pop("relax_time", 10.0))
+    if not (grow > 0 and relax > 0):
+        raise ValueError(f"incision: grow_time and relax_time must be > 0, got {grow!r}, {relax!r}")
+    # held at 0.5 during the first second (the basic shapes hold 1.0 for 1 s; the
+    # thesis does not give this demo's value): the stripes then grow by about
+    # 30 %.  With 1.0 (about 60 %) the rims between the stripes pull into cusps
+    # where, on this fixed mesh, a few elements reach strains of 100 (stress
+    # 3e7 Pa at E = 1e5) and the run breaks down after the first cut; the
+    # thesis remeshed this scene (sizes 0.25 - 25).
+    value = overrides.pop("source_value", 0.5)
+    until = float(overrides.pop("source_until", 1.0))
+    imperfection = overrides.pop("imperfection", 1e-3 * thickness)
+    band = np.abs(p[:, 0]) < 0.31
+    everywhere = np.ones(len(p), bool)
+    sources = [MorphogenSource(band, {"growth": value}, 0.0, min(until, grow)),
+               MorphogenSource(everywhere, {"growth": 0.0}, grow, np.inf)]
+    inf = np.inf
+    cuts = [Incision(grow, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)),
+            Incision(grow + relax, (0.0, 0.0, height / 2), (0.0, 0.0, 1.0),
+                     box=((-inf, -inf, -inf), (0.0, inf, inf)))]
+    config = _config(overrides, dt=THESIS_DEFAULTS["dt"], end_time=grow + 2 * relax,
+                     output_interval=0.5, checkpoint_interval=200,
+                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+                     damping_beta=THESIS_DEFAULTS["damping_beta"])
+    scene = Scene(shell, mat, species, sources=sources, config=config, incisions=cuts,
+                  imperfection=imperfection, name="incision")
+    # the generic measures (area, total curvature, principal axes): the sheet
+    # measures (centre and boundary regions of a flat layout) mean nothing here
+    scene.measure_options = {"kind": "closed"}
+    scene.probes["residual_stress_mean"] = residual_stress_mean
+    scene.probes["residual_stress_median"] = lambda sc: float(np.median(sc.cell_data()["residual_stress"]))
+    return scene

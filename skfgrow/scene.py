@@ -6,6 +6,9 @@ depend on the topology; :meth:`Scene.step` is Algorithm 1, one stage per call:
     remesh -> diffuse -> grow (absorb morphogen into the target metric)
     -> embed (plastic forces, implicit rest update) -> world -> collide
 
+preceded, at the steps a scene schedules them, by incisions (thesis 4.7: the
+user cuts the tissue; not a stage of Algorithm 1).
+
 A scene switches on only what it needs: no world solve without external
 forces (the world mirrors the rest configuration, as in the thesis), no
 collision pass without contact, no remesh without a remesher.
@@ -28,7 +31,7 @@ from .shell.kernels import get_formulation
 from .shell.material import LinearElastic
 from .state import State
 
-__all__ = ["SceneConfig", "Scene", "GrowthError", "STAGES"]
+__all__ = ["SceneConfig", "Scene", "MorphogenSource", "Incision", "GrowthError", "STAGES"]
 
 #: Step length [s] at which :attr:`Species.absorption` is the absorbed fraction.
 #: The thesis absorbs 0.001 of the morphogen per 0.01-s step; another step h
@@ -125,6 +128,28 @@ class MorphogenSource:
     t_end: float = np.inf
 
 
+@dataclass(frozen=True)
+class Incision:
+    """A cut of the sheet along a plane of the template layout (thesis 4.7).
+
+    time : when to cut [s]; done at the start of step ``round(time / dt)``
+        (an integer step count, so a resumed run cuts at the same step).
+    point, normal : the plane, in template coordinates (``Scene.origin``, the
+        initial layout) [m], so the cut follows material lines however the
+        sheet has deformed or been remeshed.
+    box : optional ``(lower (3,), upper (3,))`` in template coordinates [m]:
+        only edges inside it are cut (e.g. only the left half, or a slit).
+
+    The mesh must have a line of edges in the plane
+    (:func:`skfgrow.incision.plane_cut_edges`); a cut never splits a triangle.
+    """
+
+    time: float
+    point: tuple = (0.0, 0.0, 0.0)
+    normal: tuple = (1.0, 0.0, 0.0)
+    box: tuple | None = None
+
+
 class Scene:
     """A growing sheet: geometry, material, morphogens and the time loop.
 
@@ -139,6 +164,7 @@ class Scene:
     polarity : growth polarity, a global 3-vector, (m, 3) or callable (see
         :func:`skfgrow.growth.growth_frames`).
     config : :class:`SceneConfig`.
+    incisions : :class:`Incision` list, cuts made during the run.
     imperfection : amplitude [m] of a seeded random displacement of every
         vertex along its normal.  A perfectly flat, symmetric sheet can only
         buckle from round-off; a small imperfection makes the buckling onset
@@ -150,13 +176,17 @@ class Scene:
     def __init__(self, shell: Shell, material: LinearElastic, species: Sequence, *,
                  sources: Sequence[MorphogenSource] = (), initial=None, pinned=None,
                  polarity=_growth.DEFAULT_POLARITY, config: SceneConfig = SceneConfig(),
-                 imperfection: float = 0.0, seed: int = 0, name: str = "scene"):
+                 incisions: Sequence[Incision] = (), imperfection: float = 0.0, seed: int = 0, name: str = "scene"):
         self.material = material
         self.species = tuple(species)
         names = [s.name for s in self.species]
         self.config = config
         self.name = name
         self.polarity = polarity
+        self.incisions = tuple(incisions)
+        for k, cut in enumerate(self.incisions):
+            if not isinstance(cut, Incision) or not (np.isfinite(cut.time) and cut.time >= 0):
+                raise ValueError(f"incisions[{k}] must be an Incision with a finite time >= 0, got {cut!r}")
         n = shell.n_nodes
         morph = np.zeros((n, len(self.species)))
         for key, values in (initial or {}).items():
@@ -243,6 +273,7 @@ class Scene:
         s = self.state
         good, good_origin = s.copy(), self.origin
         try:
+            self._incise()
             self._remesh()
             self._diffuse()
             self._grow()
@@ -273,6 +304,44 @@ class Scene:
     def remesh_every(self) -> int:
         """Steps between remeshes (>= 1)."""
         return max(1, int(round(self.config.remesh_interval / self.config.dt)))
+
+    def _incise(self):
+        """Scheduled cuts (thesis 4.7), before Algorithm 1 proper; timed as MESH."""
+        s = self.state
+        due = [c for c in self.incisions
+               if int(round(c.time / self.config.dt)) == s.step]
+        if not due:
+            return
+        from .incision import plane_cut_edges
+        t0 = _time.perf_counter()
+        for cut in due:
+            try:
+                edges = plane_cut_edges(self.origin, s.triangles, cut.point, cut.normal, box=cut.box)
+            except ValueError as exc:
+                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): incision {cut}: {exc}") from None
+            self.incise(edges)
+        self._timed("MESH", t0)
+
+    def incise(self, edges) -> int:
+        """Cut the sheet along ``edges (k, 2)`` (interior edges) now.
+
+        Vertices on the cut are split (:func:`skfgrow.incision.incise`):
+        every per-vertex array of the state and the template coordinates are
+        copied to the new vertices; the elements and their integration-point
+        data are unchanged (a cut moves no material).  Returns the number of
+        vertices added.
+        """
+        from .incision import incise
+        s = self.state
+        triangles, parent = incise(s.triangles, s.n_nodes, edges)
+        self.state = State(rest=s.rest[:, parent], world=s.world[:, parent],
+                           velocity=s.velocity[:, parent], world_velocity=s.world_velocity[:, parent],
+                           morphogen=s.morphogen[parent], pinned=s.pinned[parent],
+                           sources=s.sources[:, parent], triangles=triangles, target=s.target,
+                           plastic=s.plastic, time=s.time, step=s.step)
+        self.origin = self.origin[parent]
+        self._rebuild_topology()
+        return len(parent) - len(s.rest[0])
 
     def _remesh(self):
         """Line 2: strain-aware remeshing, every ``remesh_every`` steps when configured."""

@@ -64,3 +64,19 @@ def test_halving_the_time_step(tmp_path, case, key, tol, n):
     a = _run(case, tmp_path / "a", n=n)["measures"][key]
     b = _run(case, tmp_path / "b", n=n, dt=0.005)["measures"][key]
     assert abs(b - a) <= tol * abs(b), (a, b)
+
+
+def test_incision_releases_residual_stress(tmp_path):
+    # thesis 4.7: "the residual stress ... dissipates after each incision".  On the thesis's
+    # 16 x 16 mesh with 4 s of growth and 2 s relaxations (dt 0.02) to keep the suite short;
+    # the default run (32 x 32, 10 s each) is on docs/cases/incision.md.  Growth stops at the
+    # first cut, so any drop is released stress.  The cut mechanics against the analytic
+    # opening-angle ring: tests/test_incision.py.
+    s = _run("incision", tmp_path, n_around=16, n_along=16, grow_time=4.0, relax_time=2.0, dt=0.02)
+    assert s["status"] == "finished"
+    rows = {round(r["time"], 6): r for r in s["history"]}
+    grown, cut1, cut2 = rows[4.0], rows[6.0], rows[8.0]
+    assert s["nodes"] > 16 * 17                    # the cuts added vertices
+    for key in ("residual_stress_mean", "residual_stress_median"):
+        assert cut1[key] <= 0.9 * grown[key], (key, grown[key], cut1[key])
+        assert cut2[key] < cut1[key], (key, cut1[key], cut2[key])

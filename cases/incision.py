@@ -1,0 +1,83 @@
+"""Tissue incision and residual stress (thesis 4.7, fig. 4.7): a grown cylinder is cut, and relaxes.
+
+An open cylinder (radius 1, height 5, thickness 0.1, E = 1e5) grows on two
+vertical stripes (|x| < 0.31) for 10 s; the stripes, longer and wider than
+the wall that holds them, bend the cylinder and store residual stress.  At 10 s it is cut
+vertically in half through both stripes (plane x = 0) and relaxes for 10 s;
+at 20 s the left half is cut horizontally at mid-height and relaxes for
+another 10 s.  Growth stops at the first cut (all morphogen held at zero),
+so what changes afterwards is the release of residual stress.
+``summary.json["history"]`` records the area-weighted mean residual stress
+at every frame (``residual_stress_mean``, Pa).
+
+Measured on the default run (32 x 32 squares, 2048 elements; history on this
+page): area-weighted mean residual stress 12.8 kPa when grown (t = 10 s),
+9.8 kPa after the first cut and 10 s of relaxation (-23 %), 9.2 kPa after
+the second (-7 %); the median drops from 8.9 to 6.0 (-32 %) and 5.1 kPa
+(-15 %).  What stays is the stress of the stripes themselves, still held
+by the wall on one side.  On 48 x 48 squares the grown median is 9.1 kPa
+(+3 %), and 2 s after the first cut it has dropped by 36 % (32 x 32: 30 %).
+Element by element the stress alternates by about 20 % between the
+two triangles of a square (the picture's checkerboard): the usual
+oscillation of constant-strain triangles under incompatible growth; the
+averages above do not depend on it.
+
+The cut itself (:mod:`skfgrow.incision`) is verified on the opening-angle
+experiment (tests/test_incision.py): a ring grown to want curvature 0.7
+instead of 1 keeps its radius and its stress while closed; cut open, it
+takes curvature 0.7 within 1 % and sheds >= 95 % of its residual strain.
+
+Run it:  skfgrow run cases/incision.py --out runs/incision
+Figure (4 panels, coloured by residual stress):  python cases/incision.py runs/incision
+Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
+override with ``--set key=value``, e.g. ``--set grow_time=5 --set relax_time=5``.
+"""
+import sys
+from pathlib import Path
+
+from skfgrow.demos import incision
+
+TITLES = ("A: start", "B: grown", "C: cut in half, relaxed", "D: left half cut, relaxed")
+
+
+def build(**overrides):
+    return incision(**overrides)
+
+
+def render_figure(run_dir, path, times=None):
+    """Four panels from the frame series: start, grown, after each cut and relaxation.
+
+    Coloured by the residual stress magnitude (Pa, one colour range for all);
+    panel D shows the left half (template x < 0), as in the thesis.
+    """
+    import numpy as np
+    import meshio
+    from skfgrow.io import read_pvd
+    from skfgrow.render import render_panels
+    run_dir = Path(run_dir)
+    frames = read_pvd(run_dir / "frame.pvd")
+    if times is None:
+        last = frames[-1][0]
+        times = (0.0, last / 3, 2 * last / 3, last)
+    panels = []
+    for title, want in zip(TITLES, times):
+        t, f = min(frames, key=lambda tf: abs(tf[0] - want))
+        m = meshio.read(f if Path(f).is_absolute() else run_dir / f)
+        p, tri = m.points, m.cells_dict["triangle"]
+        stress = np.asarray(m.cell_data_dict["residual_stress"]["triangle"])
+        if title.startswith("D"):
+            template = p - m.point_data["displacement"]
+            left = template[tri].mean(axis=1)[:, 0] < 0
+            tri, stress = tri[left], stress[left]
+        panels.append((p, tri, stress, f"{title} (t = {t:g} s)"))
+    return render_panels(panels, path, shape=(1, 4), panel_size=(420, 560), scalar_name="residual stress (Pa)")
+
+
+if __name__ == "__main__":
+    from skfgrow.runner import run
+    out = sys.argv[1] if len(sys.argv) > 1 else "runs/incision"
+    summary = run(build(), out)
+    root = Path(__file__).resolve().parents[1]
+    render_figure(out, root / "docs" / "img" / "cases" / "incision.png")
+    for row in summary["history"]:
+        print(f"t = {row['time']:5.1f} s  mean residual stress {row['residual_stress_mean']:.4g} Pa")
