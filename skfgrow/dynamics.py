@@ -221,6 +221,7 @@ class TopologySolver:
         self.alpha, self.beta = float(alpha), float(beta)
         self.pattern = SparsePattern(element_dofs(self.triangles, self.n_nodes), 6 * self.n_nodes)
         self.linear = LinearSolver(solver)
+        self._contact_linear = None
         self._mass_slots = None
 
     def mass_slots(self) -> np.ndarray:
@@ -247,7 +248,7 @@ class TopologySolver:
             self._mass_slots = slots.reshape(4, n3)
         return self._mass_slots
 
-    def implicit_velocity(self, lumped, K, v0, f, h, pinned=None) -> np.ndarray:
+    def implicit_velocity(self, lumped, K, v0, f, h, pinned=None, contact=None) -> np.ndarray:
         """:func:`implicit_velocity` with the mass ``lumped`` (2, n) and ``K`` on this pattern.
 
         ``(M + h (alpha M + beta K) + h^2 K) v1 = M v0 + h f`` in mid/director
@@ -258,6 +259,11 @@ class TopologySolver:
         pinned rows are dropped with the pattern's cached
         :class:`~skfgrow.solvers.DirichletReduction`.  Same values as
         :func:`implicit_velocity`.
+
+        ``contact``: optional ``(force (3n,), stiffness (3n, 3n))`` on the mid
+        unknowns (barrier forces, :class:`skfgrow.collisions.Contact`), added
+        as ``h f_c`` and ``h^2 K_c``; the pattern then grows, and a second
+        solver keeps the element pattern's analysis for the contact-free steps.
         """
         n = self.n_nodes
         alpha, beta = self.alpha, self.beta
@@ -272,6 +278,16 @@ class TopologySolver:
         vm, vd = v0[:3 * n], v0[3 * n:]
         b = np.concatenate([diag[0] * vm + diag[1] * vd, diag[2] * vm + diag[3] * vd]) + h * f
         fixed = pinned_mask(pinned, n)
+        if contact is not None and contact[1] is not None:
+            fc, Kc = contact
+            b[:3 * n] += h * fc
+            A = (A + sp.block_diag([h * h * Kc, sp.csr_matrix((3 * n, 3 * n))], format="csr")).tocsr()
+            free = ~fixed.reshape(-1)
+            y = np.zeros(6 * n)
+            if self._contact_linear is None:
+                self._contact_linear = LinearSolver(self.linear.options)
+            y[free] = self._contact_linear.factorize(A[free][:, free]).solve(b[free])
+            return mid_dir_to_front_back(y.reshape(2, n, 3))
         if fixed.any():
             red = self.pattern.reduction(fixed.reshape(-1))
             y = red.expand(self.linear.factorize(red.matrix(A)).solve(red.rhs(A, b)))

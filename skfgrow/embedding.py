@@ -396,14 +396,22 @@ class EmbeddingSolver(TopologySolver):
         super().__init__(triangles, n_nodes, material, formulation, alpha=alpha, beta=beta,
                          solver=solver)
         self.geometric = bool(geometric)
+        #: :class:`skfgrow.collisions.ContactReport` of the last step with contact
+        self.last_contact = None
 
     def step(self, rest, velocity, target, h, *, pinned=None, rg: RestGeometry | None = None,
-             timings: dict | None = None):
+             timings: dict | None = None, contact=None):
         """One implicit step; returns (new_rest, new_velocity, rg_old).
 
         rest, velocity : (2, n, 3) front/back rest positions [m] and rest velocities [m/s].
         target : (m, 9, 3, 3) target metric.
         pinned : (n,) bool, vertices whose front and back nodes do not move.
+        contact : optional :class:`skfgrow.collisions.Contact`: barrier forces
+            of the mid-surface enter the step, and the step is shortened to
+            its collision-free fraction (CCD); the pass's
+            :class:`~skfgrow.collisions.ContactReport` is left in
+            :attr:`last_contact`.  Its time counts as DECT (detection and
+            barrier) and RESO (CCD filter).
         """
         n = self.n_nodes
         f = self.formulation
@@ -418,8 +426,27 @@ class EmbeddingSolver(TopologySolver):
         lumped = _lump(_volume_shares(rg.geom.dV, f.quadrature), self.triangles, n, self.material.density)
         v0 = front_back_to_mid_dir(velocity).reshape(-1)
         t1 = perf_counter()
-        v1 = self.implicit_velocity(lumped, K, v0, fp, h, pinned)
+        barrier = None
+        if contact is not None:
+            mid0 = 0.5 * (rest[0] + rest[1])
+            fc, Kc, pairs, kappa = contact.linearise(mid0, elastic_force=fp[:3 * n],
+                                                    average_mass=float(lumped.sum(axis=0).mean()))
+            barrier = (fc, Kc)
+        t2 = perf_counter()
+        v1 = self.implicit_velocity(lumped, K, v0, fp, h, pinned, contact=barrier)
         if timings is not None:
             timings["MTXF"] = timings.get("MTXF", 0.0) + t1 - t0
-            timings["SOLV"] = timings.get("SOLV", 0.0) + perf_counter() - t1
+            timings["DECT"] = timings.get("DECT", 0.0) + t2 - t1
+            timings["SOLV"] = timings.get("SOLV", 0.0) + perf_counter() - t2
+        if contact is not None:
+            t3 = perf_counter()
+            mid1 = mid0 + h * 0.5 * (v1[0] + v1[1])
+            fraction = contact.safe_fraction(mid0, mid1, pairs=pairs)
+            if fraction < 1.0:
+                v1 = fraction * v1
+            from .collisions import ContactReport
+            self.last_contact = ContactReport(pairs, kappa, fraction,
+                                              contact.minimum_distance(mid0 + h * 0.5 * (v1[0] + v1[1])))
+            if timings is not None:
+                timings["RESO"] = timings.get("RESO", 0.0) + perf_counter() - t3
         return rest + h * v1, v1, rg

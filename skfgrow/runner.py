@@ -30,6 +30,7 @@ Files in ``out_dir``::
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import time as _time
 from pathlib import Path
@@ -89,7 +90,10 @@ def _check_interval(value, name):
 # ---------------------------------------------------------------------------
 
 def _config_dict(scene) -> dict:
-    return dataclasses.asdict(scene.config)
+    # in the form the checkpoint's JSON gives back (tuples and arrays as lists),
+    # so that a resumed scene compares equal to the one that wrote it
+    from .io import _to_json
+    return json.loads(json.dumps(_to_json(dataclasses.asdict(scene.config), "config"), allow_nan=True))
 
 
 def _save(scene, path: Path, extra: dict) -> None:
@@ -188,8 +192,26 @@ def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
     }
     if scene.remesh_reports:
         out["remesh"] = _remesh_totals(scene)
+    if getattr(scene, "contact_reports", None):
+        out["contact"] = _contact_totals(scene)
     out.update(extra)
     return out
+
+
+def _contact_totals(scene) -> dict:
+    """Totals over the contact passes of this process (a resumed run counts its own)."""
+    reports = scene.contact_reports
+    pairs = np.array([r.pairs for r in reports])
+    fraction = np.array([r.step_fraction for r in reports])
+    distance = np.array([r.min_distance for r in reports])
+    return {
+        "steps": len(reports),
+        "steps_with_contact": int(np.count_nonzero(pairs)),
+        "max_pairs": int(pairs.max()),
+        "steps_shortened": int(np.count_nonzero(fraction < 1.0)),
+        "min_step_fraction": float(fraction.min()),
+        "min_distance": float(distance.min()),
+    }
 
 
 def _remesh_totals(scene) -> dict:

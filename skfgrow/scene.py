@@ -73,6 +73,10 @@ class SceneConfig:
     gravity : optional acceleration (3,) [m/s^2].  Only a scene with external
         forces (gravity, or the multiplicative variant) solves the world
         configuration; otherwise the world mirrors the rest configuration.
+    collisions : optional :class:`skfgrow.collisions.CollisionConfig`: contact
+        of the sheet with itself and with fixed obstacles, inside the
+        embedding solve (barrier forces, CCD-shortened step).  None = no
+        contact code at all.  Not combined with a world solve yet.
     """
 
     dt: float = 0.01
@@ -89,8 +93,18 @@ class SceneConfig:
     gravity: tuple | None = None
     remesh: object = None
     remesh_interval: float = 0.25
+    collisions: object = None
 
     def __post_init__(self):
+        if self.collisions is not None:
+            from .collisions import CollisionConfig
+            if not isinstance(self.collisions, CollisionConfig):
+                raise ValueError(f"SceneConfig.collisions must be a CollisionConfig or None, "
+                                 f"got {type(self.collisions).__name__}")
+            if self.embedding == "multiplicative" or self.gravity is not None:
+                raise ValueError("SceneConfig.collisions acts on the embedding solve; with gravity "
+                                 "or the multiplicative variant the world has its own solve, which "
+                                 "has no contact yet")
         if self.embedding not in ("embed", "multiplicative"):
             raise ValueError(f"SceneConfig.embedding must be 'embed' or 'multiplicative', "
                              f"got {self.embedding!r}")
@@ -212,6 +226,10 @@ class Scene:
             offset = imperfection * rng.uniform(-1.0, 1.0, n)[:, None] * vertex_normals(shell.mid, shell.triangles)
             rest = rest + offset[None]
         rg = rest_geometry(rest, shell.triangles, config.formulation)
+        #: mean initial thickness [m] (the default contact distance)
+        self.thickness = float(np.mean(np.linalg.norm(shell.front - shell.back, axis=1)))
+        #: :class:`skfgrow.collisions.ContactReport` of every step with contact
+        self.contact_reports = []
         self.state = State(rest=rest, world=rest.copy(), velocity=np.zeros_like(rest),
                            world_velocity=np.zeros_like(rest), morphogen=morph, pinned=pinned,
                            sources=np.array(masks, bool).reshape(len(masks), n),
@@ -253,6 +271,12 @@ class Scene:
             self._world = CorotatedWorld(s.triangles, s.n_nodes, self.material, self.config.formulation,
                                          alpha=self.config.damping_alpha, beta=self.config.damping_beta,
                                          solver=self.config.solver)
+        self._contact = None
+        if self.config.collisions is not None:
+            from .collisions import Contact
+            reference = self.origin if self.origin.shape == (s.n_nodes, 3) else None
+            self._contact = Contact(s.triangles, s.n_nodes, self.config.collisions, self.thickness,
+                                    reference=reference)
         sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(s.sources, self.source_specs)]
         h = self.config.dt / self.config.diffusion_substeps
         self._diffusion = Diffusion(s.rest[0], s.triangles, [sp.diffusion for sp in self.species], h,
@@ -449,7 +473,8 @@ class Scene:
             return                                   # the rest configuration is the fixed template
         rg = self._rest_geometry()
         s.rest, s.velocity, _ = self._embedder.step(s.rest, s.velocity, s.target, self.config.dt,
-                                                    pinned=s.pinned, rg=rg, timings=self.timings)
+                                                    pinned=s.pinned, rg=rg, timings=self.timings,
+                                                    contact=self._contact)
         self._rg = None
 
     def _advance_world(self):
@@ -476,7 +501,11 @@ class Scene:
                              get_formulation(self.config.formulation).quadrature)
 
     def _collide(self):
-        """Line 8: no contact configured -> no collision pass."""
+        """Line 8: collisions.  The barrier and the CCD filter act inside the
+        embedding solve (line 6), where the sheet moves; here the step's
+        contact report is kept.  No contact configured -> nothing at all."""
+        if self._contact is not None and self._embedder.last_contact is not None:
+            self.contact_reports.append(self._embedder.last_contact)
 
     def _check(self):
         s = self.state

@@ -1,0 +1,175 @@
+"""Contact (thesis 3.9): barrier forces plus a CCD-shortened step keep the sheet apart.
+
+Oracles, independent of the IPC Toolkit the method uses:
+- plane geometry: inside a convex obstacle the distance of a point to its
+  boundary is min over faces of (offset - n . x), so a disk growing inside a
+  faceted sphere must keep every mid-surface vertex at least ``min_distance``
+  inside every face plane;
+- the exact-predicate self-intersection test and the smallest pair distance
+  for a curling sheet that rolls past a full turn;
+- negative controls: without contact the same scenes leave the sphere /
+  pass through themselves, and the thesis's kind of discrete end-of-step
+  proximity test misses a vertex that crosses a triangle within one step
+  (tunnelling), which the continuous test catches.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+ipctk = pytest.importorskip("ipctk")
+
+from skfgrow import LinearElastic, Shell, mesh                      # noqa: E402
+from skfgrow.collisions import CollisionConfig, Contact              # noqa: E402
+from skfgrow.demos import curling_sheet                              # noqa: E402
+from skfgrow.growth import Species                                   # noqa: E402
+from skfgrow.runner import run                                       # noqa: E402
+from skfgrow.scene import MorphogenSource, Scene, SceneConfig        # noqa: E402
+
+
+def _triangle_and_point(z):
+    p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.25, 0.25, z]], float)
+    return p
+
+
+def test_ccd_catches_a_vertex_tunnelling_through_a_triangle_in_one_step():
+    # a moving triangle and a fixed speck (an obstacle triangle 1 mm across at z = 0.05):
+    # the triangle travels from z = 0 straight through it
+    tri = np.array([[0, 1, 2]])
+    speck = np.array([[0.25, 0.25, 0.05], [0.251, 0.25, 0.05], [0.25, 0.251, 0.05]])
+    contact = Contact(tri, 3, CollisionConfig(min_distance=0.01, obstacles=((speck, tri),)),
+                      thickness=0.01)
+    mid0 = _triangle_and_point(0.0)[:3]
+    for travel in (0.1, 10.0, 100.0):                  # 2x to 2000x the distance to contact
+        mid1 = mid0 + [0, 0, travel]
+        # discrete tests of the end state see nothing: the vertex is behind the triangle,
+        # no intersection and no pair closer than min_distance
+        assert not contact.has_intersections(mid1)
+        assert contact.minimum_distance(mid1) > 0.01
+        # the continuous test stops the triangle before it comes within 0.01 of the vertex
+        frac = contact.safe_fraction(mid0, mid1)
+        assert 0.5 * 0.04 <= frac * travel <= 0.04 + 1e-9, (travel, frac)
+    # no motion, no shortening
+    assert contact.safe_fraction(mid0, mid0) == 1.0
+
+
+def test_barrier_force_pushes_apart_and_vanishes_outside_its_zone():
+    tri = np.array([[0, 1, 2]])
+    speck = np.array([[0.25, 0.25, 0.0], [0.251, 0.25, 0.0], [0.25, 0.251, 0.0]])
+    cfg = CollisionConfig(min_distance=0.01, activation=0.005, stiffness=1.0,
+                          obstacles=((speck, tri),))
+    contact = Contact(tri, 3, cfg, thickness=0.01)
+    # triangle 0.012 below the obstacle vertex: inside dmin + dhat = 0.015
+    mid = _triangle_and_point(0.0)[:3] - [0, 0, 0.012]
+    f, K, pairs, kappa = contact.linearise(mid)
+    assert pairs >= 1 and kappa == 1.0
+    fz = f.reshape(-1, 3)[:, 2]
+    assert np.all(fz < 0) and np.abs(f.reshape(-1, 3)[:, :2]).max() < 1e-12 * np.abs(fz).max()
+    assert K.shape == (9, 9) and np.linalg.eigvalsh(K.toarray()).min() >= -1e-9 * abs(K).max()
+    # 0.016 below: outside the zone, no force
+    f, K, pairs, _ = contact.linearise(mid - [0, 0, 0.004])
+    assert pairs == 0 and K is None and not f.any()
+
+
+SPHERE_R = 0.6
+
+
+def _confined(collisions=True, **config):
+    """A disk (radius 0.5) grows by 50 % inside a fixed faceted sphere of radius 0.6."""
+    p, t = mesh.disk(0.5, 6)
+    shell = Shell.from_surface(p, t, 0.02)
+    ps, ts = mesh.icosphere(SPHERE_R, 3)
+    cfg = dict(dt=0.01, end_time=5.0, output_interval=0.5, checkpoint_interval=100)
+    cfg.update(config)
+    if collisions:
+        cfg["collisions"] = CollisionConfig(obstacles=((ps, ts),))
+    return Scene(shell, LinearElastic(1e4, 0.3, density=100.0),
+                 [Species("g", 0.0, growth="ISO", absorption=0.001)],
+                 sources=[MorphogenSource(np.ones(len(p), bool), {"g": 1.0})], imperfection=2e-3,
+                 config=SceneConfig(**cfg), name="confined"), (ps, ts)
+
+
+def _inset(points, sphere):
+    """Distance of each point inside the convex faceted sphere to its boundary (< 0: outside)."""
+    ps, ts = sphere
+    a, b, c = ps[ts[:, 0]], ps[ts[:, 1]], ps[ts[:, 2]]
+    n = np.cross(b - a, c - a)
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    n *= np.sign(np.sum(n * a, axis=1))[:, None]          # outward
+    offset = np.sum(n * a, axis=1)
+    return np.min(offset[None, :] - points @ n.T, axis=1)
+
+
+def test_growth_inside_a_sphere_stays_inside():
+    scene, sphere = _confined()
+    dmin = scene._contact.dmin
+    assert dmin == pytest.approx(0.02)              # default: the sheet's thickness
+    worst = np.inf
+    for k in range(500):
+        scene.step()
+        s = scene.state
+        mid = 0.5 * (s.rest[0] + s.rest[1])
+        worst = min(worst, _inset(mid, sphere).min())
+    # the disk grew from radius 0.5 to about 0.75 > 0.6, so it had to bend to fit ...
+    assert np.linalg.norm(mid[:, :2], axis=1).max() < SPHERE_R
+    touching = [r for r in scene.contact_reports if r.pairs]
+    assert len(touching) > 50
+    # ... and at every step every vertex stayed at least min_distance inside the facets
+    assert worst >= dmin * (1 - 1e-3), worst
+
+
+def test_growth_inside_a_sphere_without_contact_leaves_it():
+    # negative control: no contact pass, the disk grows flat through the wall
+    scene, sphere = _confined(collisions=False)
+    for _ in range(500):
+        scene.step()
+    mid = 0.5 * (scene.state.rest[0] + scene.state.rest[1])
+    assert _inset(mid, sphere).min() < -0.05
+
+
+@pytest.mark.parametrize("collisions", [True, False])
+def test_curling_sheet_rolling_past_a_full_turn(collisions):
+    # gain 0.3 rolls the free half about 2 turns in 15 s (10 x 10 squares, dt 0.02)
+    extra = {"collisions": CollisionConfig()} if collisions else {}
+    scene = curling_sheet(n=10, gain=0.3, dt=0.02, end_time=15.0, **extra)
+    probe = Contact(scene.state.triangles, scene.state.n_nodes, CollisionConfig(), scene.thickness)
+    pinned = scene.state.pinned
+    start = scene.state.rest[:, pinned].copy()
+    crossed, closest = False, np.inf
+    for k in range(750):
+        scene.step()
+        if k % 10 == 9:
+            s = scene.state
+            mid = 0.5 * (s.rest[0] + s.rest[1])
+            crossed |= probe.has_intersections(mid)
+            closest = min(closest, probe.minimum_distance(mid))
+    if collisions:
+        # never through itself, layers never closer than one thickness (0.01)
+        assert not crossed
+        assert closest >= 0.01 * (1 - 1e-3), closest
+        assert closest < 0.012                      # and they did touch
+        assert np.array_equal(scene.state.rest[:, pinned], start)
+    else:
+        assert crossed                              # negative control: it passes through itself
+
+
+def test_contact_run_resumes_bit_identically(tmp_path):
+    full, _ = _confined(end_time=3.0)
+    run(full, tmp_path / "full", progress=False)
+    assert any(r.pairs for r in full.contact_reports)
+    part, _ = _confined(end_time=3.0)
+    run(part, tmp_path / "part", end_time=2.5, progress=False)      # checkpoint at step 200
+    resumed, _ = _confined(end_time=3.0)
+    summary = run(resumed, tmp_path / "part", resume=True, progress=False)
+    for key, value in full.state.to_arrays()[0].items():
+        assert np.array_equal(getattr(resumed.state, key), value), key
+    assert summary["contact"]["steps_with_contact"] > 0
+
+
+def test_collision_config_is_checked():
+    with pytest.raises(ValueError, match="min_distance"):
+        CollisionConfig(min_distance=-1.0)
+    with pytest.raises(ValueError, match="obstacles\\[0\\]"):
+        CollisionConfig(obstacles=((np.zeros((3, 2)), np.array([[0, 1, 2]])),))
+    with pytest.raises(ValueError, match="world has its own solve"):
+        SceneConfig(collisions=CollisionConfig(), gravity=(0, 0, -9.81))
