@@ -16,7 +16,8 @@ FRAGMENTS = [("benchmarks_element.md", "benchmarks/assembly.py"),
              ("step_cost.md", "benchmarks/step_cost.py"),
              ("growth_speed_accuracy.md", "benchmarks/growth_speed_accuracy.py"),
              ("benchmarks_diffusion.md", "benchmarks/diffusion.py"),
-             ("benchmarks_remesh.md", "benchmarks/remesh.py")]
+             ("benchmarks_remesh.md", "benchmarks/remesh.py"),
+             ("benchmarks_contact.md", "benchmarks/contact.py")]
 
 parts = ["# Benchmarks", "",
          "Speed is measured here, never in tests.  Every table is written by the script named",

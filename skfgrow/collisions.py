@@ -35,7 +35,11 @@ import scipy.sparse as sp
 
 from .mesh import edges as mesh_edges
 
-__all__ = ["CollisionConfig", "Contact", "ContactReport"]
+__all__ = ["CollisionConfig", "Contact", "ContactReport", "ContactError"]
+
+
+class ContactError(RuntimeError):
+    """The contact pass cannot go on (a pair is already closer than ``min_distance``)."""
 
 
 def _ipctk():
@@ -58,8 +62,11 @@ class CollisionConfig:
     """Options of the contact pass.
 
     min_distance : closest allowed distance of two mid-surface elements, or of
-        the mid-surface and an obstacle [m]; None = the mean initial
-        thickness of the sheet.
+        the mid-surface and an obstacle [m]; None = the scene's
+        ``contact_distance``: the mean initial thickness, but at most 0.2 of
+        the smallest triangle altitude and 0.1 of the remesher's size_min
+        (non-adjacent elements of one sheet are about an altitude apart; a
+        barrier reaching them makes neighbours in the material repel).
     activation : width of the barrier's active zone beyond ``min_distance``
         [m]; None = half of ``min_distance``.  Pairs farther apart feel nothing.
     stiffness : barrier stiffness [J/m^4] (ipctk's barrier acts on squared
@@ -126,7 +133,8 @@ class Contact:
     """The contact model of one topology: collision mesh, barrier, CCD.
 
     triangles : (m, 3) sheet topology; n_nodes : its vertex count.
-    config : :class:`CollisionConfig`; thickness : default ``min_distance`` [m].
+    config : :class:`CollisionConfig`; thickness : default ``min_distance`` [m]
+        (the scene passes its ``contact_distance``).
     reference : optional (n, 3) reference positions of the sheet's vertices
         (IPC's edge-edge mollifier scales with reference edge lengths); the
         scene passes its template coordinates, which checkpoints keep, so a
@@ -210,6 +218,15 @@ class Contact:
         col.build(mesh, V, self.dhat, dmin=self.dmin, broad_phase=ipc.LBVH())
         if len(col) == 0:
             return np.zeros(n3), None, 0, 0.0
+        closest = float(np.sqrt(max(col.compute_minimum_distance(mesh, V), 0.0)))
+        if not closest > self.dmin:
+            # the barrier is only defined above d_min; a state already closer was
+            # not produced by this pass (contact switched on late, or an overlap
+            # in the initial shape)
+            raise ContactError(f"two mid-surface elements are {closest:.4g} apart, not farther than "
+                               f"min_distance = {self.dmin:.4g}: the state already overlaps by the "
+                               f"contact's measure (switch contact on from the start, or lower "
+                               f"min_distance)")
         unit = ipc.BarrierPotential(self.dhat, 1.0)
         grad = np.asarray(unit.gradient(col, mesh, V)).reshape(-1)[:n3]
         kappa = self.config.stiffness

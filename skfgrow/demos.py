@@ -16,8 +16,8 @@ from .scene import Incision, MorphogenSource, Scene, SceneConfig
 from .shell.geometry import Shell
 from .shell.material import LinearElastic
 
-__all__ = ["basic_shape", "curling_sheet", "ripple_cascade", "incision", "residual_stress_mean",
-           "THESIS_DEFAULTS"]
+__all__ = ["basic_shape", "curling_sheet", "ripple_cascade", "incision", "confined_growth",
+           "residual_stress_mean", "THESIS_DEFAULTS"]
 
 #: Numbers the thesis's code used in every demo.
 THESIS_DEFAULTS = dict(dt=0.01, damping_alpha=1.0, damping_beta=0.05, density=100.0, nu=0.33,
@@ -128,8 +128,9 @@ def curling_sheet(**overrides) -> Scene:
     bending morphogen (back expands, front shrinks) and a stretch morphogen
     with negative gain (shrinks), both of type PER.  The polarity is the
     global x axis, so PER = n x x = y: the free half rolls up about an axis
-    parallel to the pinned edge.  No collisions yet: a roll past 360 degrees
-    passes through itself.
+    parallel to the pinned edge.  A roll past 360 degrees needs contact:
+    ``contact=True`` (e.g. with ``gain=0.3``, two turns) keeps the layers at
+    least one thickness apart; without it the sheet passes through itself.
 
     Gain 0.1 (strain per absorbed unit) instead of the thesis's implicit 1:
     with gain 1 the absorbed 0.34 of morphogen asks for a curvature
@@ -147,6 +148,10 @@ def curling_sheet(**overrides) -> Scene:
     a = THESIS_DEFAULTS["absorption"]
     D = overrides.pop("diffusion", 0.0)
     gain = overrides.pop("gain", 0.1)
+    if bool(overrides.pop("contact", False)):
+        # rolls past a full turn (e.g. gain 0.3: two turns) need it; 270 degrees do not
+        from .collisions import CollisionConfig
+        overrides.setdefault("collisions", CollisionConfig())
     species = [Species("bend", D, growth="PER", subtype="bend", absorption=a, gain=gain),
                Species("shrink", D, growth="PER", subtype="stretch", absorption=a, gain=-gain)]
     nodes = p[:, 1] > 0.0
@@ -313,4 +318,93 @@ def incision(**overrides) -> Scene:
     scene.measure_options = {"kind": "closed"}
     scene.probes["residual_stress_mean"] = residual_stress_mean
     scene.probes["residual_stress_median"] = lambda sc: float(np.median(sc.cell_data()["residual_stress"]))
+    return scene
+
+
+def leaflets(n_per_layer=4, layers=2, *, inner=0.15, outer=1.0, half_angle=np.radians(30.0),
+             gap=0.05, n=8):
+    """Flat triangular leaflets in horizontal layers around the z axis (thesis 4.9).
+
+    Leaflet ``k`` of layer ``l`` has its tip at radius ``inner`` and its base
+    edge at radius ``outer`` spanning ``+-half_angle`` about the angle
+    ``2 pi k / n_per_layer`` (layer ``l`` turned by half a spacing per layer),
+    at height ``z = (l - (layers - 1) / 2) gap``; ``n`` segments per side.
+    Returns ``points, triangles, tips (p,) bool, bases (p,) bool, layer (p,) int``.
+    """
+    pts, tris, tips, bases, layer_of = [], [], [], [], []
+    offset = 0
+    for layer in range(layers):
+        z = (layer - 0.5 * (layers - 1)) * gap
+        for k in range(n_per_layer):
+            a = 2 * np.pi * (k + 0.5 * layer) / n_per_layer
+            tip = inner * np.array([np.cos(a), np.sin(a), 0.0]) + [0, 0, z]
+            left = outer * np.array([np.cos(a - half_angle), np.sin(a - half_angle), 0.0]) + [0, 0, z]
+            right = outer * np.array([np.cos(a + half_angle), np.sin(a + half_angle), 0.0]) + [0, 0, z]
+            p, t = meshes.triangle_patch([tip, left, right], n)
+            on_base = np.isclose(np.cross(right - left, p - left)[:, 2], 0.0, atol=1e-12)
+            pts.append(p)
+            tris.append(t + offset)
+            tips.append(np.linalg.norm(p - tip, axis=1) < 1e-12)
+            bases.append(on_base)
+            layer_of.append(np.full(len(p), layer))
+            offset += len(p)
+    return (np.concatenate(pts), np.concatenate(tris), np.concatenate(tips),
+            np.concatenate(bases), np.concatenate(layer_of))
+
+
+def confined_growth(**overrides) -> Scene:
+    """Confined growth (thesis 4.9, fig. 4.9): leaflets grow inside a fixed sphere.
+
+    Eight flat triangular leaflets in two layers (four each, the upper layer
+    turned by 45 degrees, 0.05 apart) lie inside a fixed sphere of radius 2;
+    the tips of the bottom layer are pinned.  Morphogen is held at 1.1 on the
+    outer (base) edges and diffuses; the leaflets grow outwards, meet the
+    sphere and are deflected along it, and press on each other.  Thickness
+    1e-3 (sphere radius : thickness = 2000 : 1), E = 1e5, contact on (mid-
+    surfaces at least one thickness apart, and from the sphere).
+
+    overrides : ``n`` (segments per leaflet side, default 8), ``thickness``,
+        ``E``, ``diffusion``, ``source_value``, ``sphere_subdivisions``,
+        ``contact`` (False: no contact pass at all, the thesis's bottom row),
+        ``adaptive`` (True: remesh every 0.25 s with edges in [``size_min``,
+        ``size_max``] = [0.1, 0.35]) and any :class:`SceneConfig` field.
+    """
+    from .collisions import CollisionConfig
+    n = int(overrides.pop("n", 8))
+    thickness = float(overrides.pop("thickness", 1e-3))
+    p, t, tips, bases, layer = leaflets(n=n)
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(overrides.pop("E", 1e5), THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
+    # the thesis: a constant concentration on the outer nodes "that diffuses
+    # throughout"; D = 1e-2 spreads it sqrt(2 D t) = 0.9 in 40 s, the leaflet's size
+    species = [Species("growth", overrides.pop("diffusion", 1e-2), growth="ISO",
+                       subtype="stretch", absorption=THESIS_DEFAULTS["absorption"])]
+    value = overrides.pop("source_value", 1.1)
+    sphere = meshes.icosphere(2.0, int(overrides.pop("sphere_subdivisions", 3)))
+    contact = bool(overrides.pop("contact", True))
+    if bool(overrides.pop("adaptive", False)):
+        from .remesh import RemeshConfig
+        overrides.setdefault("remesh", RemeshConfig(size_min=float(overrides.pop("size_min", 0.1)),
+                                                    size_max=float(overrides.pop("size_max", 0.35))))
+    imperfection = overrides.pop("imperfection", 0.1 * thickness)
+    # 28 s instead of the thesis's 40 s: on this fixed mesh the leaflets jammed
+    # against the sphere keep growing until a wedge inverts at 28.9 s (the thesis
+    # remeshed; ``adaptive=True`` remeshes here too, at several times the cost)
+    defaults = dict(dt=THESIS_DEFAULTS["dt"], end_time=28.0, output_interval=0.5, checkpoint_interval=200,
+                    damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+                    damping_beta=THESIS_DEFAULTS["damping_beta"])
+    if contact:
+        defaults["collisions"] = CollisionConfig(obstacles=(sphere,))
+    config = _config(overrides, **defaults)
+    scene = Scene(shell, mat, species, sources=[MorphogenSource(bases, {"growth": value})],
+                  pinned=tips & (layer == 0), config=config, imperfection=imperfection,
+                  name="confined_growth")
+    scene.measure_options = {"kind": "closed"}
+    scene.obstacle = sphere
+
+    def reach(sc):
+        mid = 0.5 * (sc.state.rest[0] + sc.state.rest[1])
+        return float(np.linalg.norm(mid, axis=1).max())
+
+    scene.probes["max_radius"] = reach
     return scene

@@ -32,6 +32,7 @@ __all__ = [
     "icosphere",
     "open_cylinder",
     "arc_strip",
+    "triangle_patch",
     "spherical_cap",
     "edges",
     "edge_triangles",
@@ -412,6 +413,32 @@ def arc_strip(radius, angle, width, n_arc, n_width):
     # d/da x d/dy = (sin a, 0, cos a): outward for increasing (a, y).
     points = np.c_[radius * np.sin(a), y, radius * np.cos(a)]
     return points, _grid_triangles(n_arc, n_width, "right")
+
+
+def triangle_patch(corners, n):
+    """A flat triangle ``corners (3, 3)`` split into ``n**2`` similar triangles.
+
+    Vertex ``(i, j)`` with ``i + j <= n`` sits at ``c0 + i/n (c1 - c0) + j/n
+    (c2 - c0)``; the normal is that of ``(c0, c1, c2)``.  Returns ``points
+    ((n + 1)(n + 2)/2, 3)``, ``triangles (n**2, 3)``.
+    """
+    c = np.asarray(corners, dtype=float)
+    if c.shape != (3, 3) or not np.isfinite(c).all():
+        raise ValueError(f"corners must be a finite (3, 3) array, got shape {c.shape}")
+    if np.linalg.norm(np.cross(c[1] - c[0], c[2] - c[0])) == 0:
+        raise ValueError("corners are collinear: the triangle is degenerate")
+    n = _positive_int(n, "n")
+    ij = [(i, j) for j in range(n + 1) for i in range(n + 1 - j)]
+    index = {key: k for k, key in enumerate(ij)}
+    ij = np.array(ij, dtype=float)
+    points = c[0] + ij[:, :1] / n * (c[1] - c[0]) + ij[:, 1:] / n * (c[2] - c[0])
+    tris = []
+    for j in range(n):
+        for i in range(n - j):
+            tris.append((index[i, j], index[i + 1, j], index[i, j + 1]))
+            if i + j + 1 < n:
+                tris.append((index[i + 1, j], index[i + 1, j + 1], index[i, j + 1]))
+    return points, np.array(tris, dtype=np.int64)
 
 
 # --------------------------------------------------------------------------

@@ -211,6 +211,7 @@ def _contact_totals(scene) -> dict:
         "steps_shortened": int(np.count_nonzero(fraction < 1.0)),
         "min_step_fraction": float(fraction.min()),
         "min_distance": float(distance.min()),
+        "remeshes_rejected": int(getattr(scene, "remesh_rejected", 0)),
     }
 
 

@@ -198,6 +198,9 @@ class Scene:
         self.name = name
         self.polarity = polarity
         self.incisions = tuple(incisions)
+        if self.incisions and config.collisions is not None:
+            raise ValueError("a scene with incisions cannot have collisions yet: the two lips of a "
+                             "fresh cut touch (distance 0 < min_distance), so the barrier is infinite")
         for k, cut in enumerate(self.incisions):
             if not isinstance(cut, Incision) or not (np.isfinite(cut.time) and cut.time >= 0):
                 raise ValueError(f"incisions[{k}] must be an Incision with a finite time >= 0, got {cut!r}")
@@ -226,10 +229,27 @@ class Scene:
             offset = imperfection * rng.uniform(-1.0, 1.0, n)[:, None] * vertex_normals(shell.mid, shell.triangles)
             rest = rest + offset[None]
         rg = rest_geometry(rest, shell.triangles, config.formulation)
-        #: mean initial thickness [m] (the default contact distance)
+        #: mean initial thickness [m]
         self.thickness = float(np.mean(np.linalg.norm(shell.front - shell.back, axis=1)))
+        #: default contact distance [m]: the thickness, but at most 0.2 of the
+        #: smallest triangle altitude of the initial mesh (and 0.1 of the
+        #: remesher's size_min) -- non-adjacent elements of one sheet are about
+        #: one altitude apart, and the barrier zone (1.5 x the distance) must
+        #: stay well clear of them, or neighbours in the material repel
+        from .mesh import triangle_areas, edge_lengths
+        longest = edge_lengths(shell.mid, shell.triangles).max(axis=1)
+        altitude = float(np.min(2.0 * triangle_areas(shell.mid, shell.triangles) / longest))
+        self.contact_distance = min(self.thickness, 0.2 * altitude)
+        if config.remesh is not None:
+            # refinement down to size_min brings altitudes down to ~0.87 size_min
+            # (measured on the fruit: with 0.3 size_min every barrier pair joined
+            # elements < 0.072 apart in the template, i.e. material neighbours)
+            self.contact_distance = min(self.contact_distance, 0.1 * float(config.remesh.size_min))
         #: :class:`skfgrow.collisions.ContactReport` of every step with contact
         self.contact_reports = []
+        #: remeshes undone because they would have brought two elements closer
+        #: than the contact distance
+        self.remesh_rejected = 0
         self.state = State(rest=rest, world=rest.copy(), velocity=np.zeros_like(rest),
                            world_velocity=np.zeros_like(rest), morphogen=morph, pinned=pinned,
                            sources=np.array(masks, bool).reshape(len(masks), n),
@@ -275,8 +295,8 @@ class Scene:
         if self.config.collisions is not None:
             from .collisions import Contact
             reference = self.origin if self.origin.shape == (s.n_nodes, 3) else None
-            self._contact = Contact(s.triangles, s.n_nodes, self.config.collisions, self.thickness,
-                                    reference=reference)
+            self._contact = Contact(s.triangles, s.n_nodes, self.config.collisions,
+                                    self.contact_distance, reference=reference)
         sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(s.sources, self.source_specs)]
         h = self.config.dt / self.config.diffusion_substeps
         self._diffusion = Diffusion(s.rest[0], s.triangles, [sp.diffusion for sp in self.species], h,
@@ -393,6 +413,13 @@ class Scene:
         flags.update({f"source{k}": mask for k, mask in enumerate(s.sources)})
         new, report = remesh(MeshFields(s.triangles, vertex, flags, face_points), cfg)
         self.remesh_reports.append(report)
+        if report.changed and self._contact is not None and not self._remesh_keeps_contact(new):
+            # a split vertex sits on the chord of a curved edge, a collapse moves
+            # one: on touching layers that can bring two elements closer than
+            # min_distance, where the barrier is undefined -- keep the old mesh
+            self.remesh_rejected += 1
+            self._timed("MESH", t0)
+            return
         if report.changed:
             v = new.vertex
             rest = np.stack([v["rest_front"], v["rest_back"]])
@@ -426,6 +453,15 @@ class Scene:
             self.origin = v["origin"]
             self._rebuild_topology(rg_new, remeshed=True)
         self._timed("MESH", t0)
+
+    def _remesh_keeps_contact(self, new) -> bool:
+        """Whether a remeshed state keeps every pair of elements beyond min_distance."""
+        from .collisions import Contact
+        v = new.vertex
+        mid = 0.5 * (v["rest_front"] + v["rest_back"])
+        probe = Contact(new.triangles, len(mid), self.config.collisions, self.contact_distance,
+                        reference=v["origin"])
+        return probe.minimum_distance(mid) > probe.dmin and not probe.has_intersections(mid)
 
     def _diffuse(self):
         """Line 3: morphogen diffusion on the current front surface."""
@@ -472,9 +508,15 @@ class Scene:
         if self.config.embedding == "multiplicative":
             return                                   # the rest configuration is the fixed template
         rg = self._rest_geometry()
-        s.rest, s.velocity, _ = self._embedder.step(s.rest, s.velocity, s.target, self.config.dt,
-                                                    pinned=s.pinned, rg=rg, timings=self.timings,
-                                                    contact=self._contact)
+        try:
+            s.rest, s.velocity, _ = self._embedder.step(s.rest, s.velocity, s.target, self.config.dt,
+                                                        pinned=s.pinned, rg=rg, timings=self.timings,
+                                                        contact=self._contact)
+        except RuntimeError as exc:
+            from .collisions import ContactError
+            if isinstance(exc, ContactError):
+                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): contact: {exc}") from None
+            raise
         self._rg = None
 
     def _advance_world(self):

@@ -80,3 +80,19 @@ def test_incision_releases_residual_stress(tmp_path):
     for key in ("residual_stress_mean", "residual_stress_median"):
         assert cut1[key] <= 0.9 * grown[key], (key, grown[key], cut1[key])
         assert cut2[key] < cut1[key], (key, cut1[key], cut2[key])
+
+
+@pytest.mark.parametrize("contact", [True, False])
+def test_confined_growth_stays_inside_its_sphere(tmp_path, contact):
+    # thesis 4.9 on coarse leaflets (4 segments a side, dt 0.02) to keep the suite short:
+    # by 24 s the leaflets have grown to the sphere (radius 2).  With contact every
+    # mid-surface vertex stays inside it (the facets' inradius is below 2, so
+    # max_radius < 2 is implied); without (the thesis's bottom row) they pass through it.
+    s = _run("confined_growth", tmp_path, n=4, dt=0.02, end_time=24.0, contact=contact)
+    reach = max(r["max_radius"] for r in s["history"])
+    if contact:
+        assert s["status"] == "finished"
+        assert s["contact"]["steps_with_contact"] > 0
+        assert 1.9 < reach < 2.0, reach
+    else:
+        assert reach > 2.05, reach

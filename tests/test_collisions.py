@@ -24,7 +24,7 @@ from skfgrow.collisions import CollisionConfig, Contact              # noqa: E40
 from skfgrow.demos import curling_sheet                              # noqa: E402
 from skfgrow.growth import Species                                   # noqa: E402
 from skfgrow.runner import run                                       # noqa: E402
-from skfgrow.scene import MorphogenSource, Scene, SceneConfig        # noqa: E402
+from skfgrow.scene import GrowthError, Incision, MorphogenSource, Scene, SceneConfig  # noqa: E402
 
 
 def _triangle_and_point(z):
@@ -82,7 +82,7 @@ def _confined(collisions=True, **config):
     cfg = dict(dt=0.01, end_time=5.0, output_interval=0.5, checkpoint_interval=100)
     cfg.update(config)
     if collisions:
-        cfg["collisions"] = CollisionConfig(obstacles=((ps, ts),))
+        cfg["collisions"] = CollisionConfig(min_distance=0.02, obstacles=((ps, ts),))
     return Scene(shell, LinearElastic(1e4, 0.3, density=100.0),
                  [Species("g", 0.0, growth="ISO", absorption=0.001)],
                  sources=[MorphogenSource(np.ones(len(p), bool), {"g": 1.0})], imperfection=2e-3,
@@ -103,7 +103,7 @@ def _inset(points, sphere):
 def test_growth_inside_a_sphere_stays_inside():
     scene, sphere = _confined()
     dmin = scene._contact.dmin
-    assert dmin == pytest.approx(0.02)              # default: the sheet's thickness
+    assert dmin == 0.02                             # the sheet's thickness
     worst = np.inf
     for k in range(500):
         scene.step()
@@ -173,3 +173,56 @@ def test_collision_config_is_checked():
         CollisionConfig(obstacles=((np.zeros((3, 2)), np.array([[0, 1, 2]])),))
     with pytest.raises(ValueError, match="world has its own solve"):
         SceneConfig(collisions=CollisionConfig(), gravity=(0, 0, -9.81))
+
+
+def test_a_state_already_too_close_is_reported():
+    # a disk 0.01 below a fixed plate, with min_distance 0.02: the barrier is undefined there
+    p, t = mesh.rectangle(2, 2)
+    plate = (p + [0, 0, 0.01], t)
+    shell = Shell.from_surface(p, t, 0.02)
+    scene = Scene(shell, LinearElastic(1e4, 0.3), [Species("g", 0.0)],
+                  config=SceneConfig(collisions=CollisionConfig(obstacles=(plate,))))
+    before = scene.state.copy()
+    with pytest.raises(GrowthError, match=r"step 0 .*0.01 apart, not farther than min_distance = 0.02"):
+        scene.step()
+    assert np.array_equal(scene.state.rest, before.rest)
+
+
+def test_incisions_and_collisions_are_refused_together():
+    p, t = mesh.rectangle(2, 2)
+    with pytest.raises(ValueError, match="incisions cannot have collisions"):
+        Scene(Shell.from_surface(p, t, 0.02), LinearElastic(1e4, 0.3), [Species("g", 0.0)],
+              config=SceneConfig(collisions=CollisionConfig()), incisions=[Incision(1.0)])
+
+
+def test_a_remesh_that_would_bring_layers_too_close_is_undone():
+    from skfgrow.remesh import MeshFields
+    scene = curling_sheet(n=4, contact=True)
+    dmin = scene._contact.dmin
+    p, t = mesh.rectangle(2, 2)
+    # two parallel layers (as a remesh might leave touching layers), apart by gap
+    def layers(gap):
+        pts = np.vstack([p, p + [0, 0, gap]])
+        tri = np.vstack([t, t + len(p)])
+        v = {"rest_front": pts + [0, 0, 1e-4], "rest_back": pts - [0, 0, 1e-4], "origin": pts}
+        return MeshFields(tri, v, {}, {})
+    assert scene._remesh_keeps_contact(layers(3 * dmin))
+    assert not scene._remesh_keeps_contact(layers(0.5 * dmin))
+
+
+def test_default_distance_keeps_material_neighbours_out_of_the_barrier():
+    # a smooth closed sphere has no contact; a barrier zone reaching past the
+    # element altitude would make neighbouring (non-adjacent) elements repel
+    p, t = mesh.icosphere(0.5, 3)
+    shell = Shell.from_surface(p, t, 0.1)
+    scene = Scene(shell, LinearElastic(1e5, 0.33), [Species("g", 0.0)],
+                  config=SceneConfig(collisions=CollisionConfig()))
+    mid = 0.5 * (scene.state.rest[0] + scene.state.rest[1])
+    assert scene.contact_distance < scene.thickness          # capped by the element size
+    assert scene._contact.linearise(mid)[2] == 0
+    # negative controls: non-adjacent elements of this mesh are one altitude (0.056)
+    # apart; a contact distance of 0.04 puts hundreds of neighbour pairs of the smooth
+    # sphere in the barrier (measured: 960), and one above the altitude cannot start
+    assert Contact(t, len(p), CollisionConfig(min_distance=0.04), 0.04).linearise(mid)[2] > 100
+    with pytest.raises(Exception, match="not farther than min_distance"):
+        Contact(t, len(p), CollisionConfig(min_distance=0.06), 0.06).linearise(mid)

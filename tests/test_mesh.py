@@ -342,3 +342,17 @@ def test_validate_orientation_large_mesh_names_triangles():
     # One culprit is the flipped triangle, the other one of its edge neighbours.
     other = b if a == k else a
     assert k in (a, b) and len(set(t[k]) & set(t[other])) == 2
+
+
+def test_triangle_patch_tiles_its_triangle():
+    corners = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 1.0, 1.0]])
+    p, t = M.triangle_patch(corners, 5)
+    assert (len(p), len(t)) == (21, 25)                       # (n+1)(n+2)/2, n^2
+    whole = 0.5 * np.linalg.norm(np.cross(corners[1] - corners[0], corners[2] - corners[0]))
+    assert M.triangle_areas(p, t).sum() == pytest.approx(whole, rel=1e-12)
+    n = np.cross(corners[1] - corners[0], corners[2] - corners[0])
+    assert np.allclose(M.triangle_normals(p, t), n / np.linalg.norm(n))
+    assert np.allclose(M.triangle_areas(p, t), whole / 25)  # similar triangles
+    M.validate_surface(p, t)
+    with pytest.raises(ValueError, match="collinear"):
+        M.triangle_patch([[0, 0, 0], [1, 0, 0], [2, 0, 0]], 2)

@@ -1,0 +1,54 @@
+"""Confined growth (thesis 4.9, fig. 4.9): eight leaflets grow inside a fixed sphere.
+
+Two layers of four flat triangular leaflets (0.05 apart, the upper layer
+turned by 45 degrees) lie in a fixed sphere of radius 2; the tips of the
+bottom layer are pinned.  Morphogen held at 1.1 on the leaflets' outer edges
+diffuses inwards and grows them; they meet the sphere, are deflected along
+it, and press on each other.  Thickness 1e-3 (radius : thickness = 2000 : 1,
+the thesis's), E = 1e5, contact on (skfgrow/collisions.py: mid-surfaces stay
+at least one thickness apart and from the sphere).  ``--set contact=False``
+is the thesis's bottom row: no contact, the leaflets pass through each other
+and through the sphere.
+
+The run ends at 28 s instead of the thesis's 40 s: on this fixed mesh (8
+segments per leaflet side, 512 elements) the leaflets reach the sphere at
+about 18 s and, jammed against it and against each other, keep growing
+until a wedge inverts at 28.9 s (reported, last good state kept).  The
+thesis remeshed this scene; ``--set adaptive=True`` does too (edges 0.1 to
+0.35), but it had refined to 8758 elements by 20 s and took over 20 minutes
+for those 20 s on the shared 2 cores.
+
+Run it:  skfgrow run cases/confined_growth.py --out runs/confined_growth
+Parameters: skfgrow/demos.py; override with ``--set key=value``.
+"""
+from pathlib import Path
+
+from skfgrow.demos import confined_growth
+
+TITLES = ("A", "B", "C", "D")
+
+
+def build(**overrides):
+    return confined_growth(**overrides)
+
+
+def render_figure(run_dir, path, times=None):
+    """Four panels (thesis fig. 4.9 A-D) from the frame series, coloured by morphogen."""
+    import meshio
+    from skfgrow.io import read_pvd
+    from skfgrow.render import render_panels
+    frames = read_pvd(Path(run_dir) / "frame.pvd")
+    last = frames[-1][0]
+    times = times or (0.0, last / 3, 2 * last / 3, last)
+    panels = []
+    for title, want in zip(TITLES, times):
+        t, f = min(frames, key=lambda tf: abs(tf[0] - want))
+        m = meshio.read(f)
+        panels.append((m.points, m.cells_dict["triangle"], m.point_data["growth"], f"{title}: t = {t:g} s"))
+    return render_panels(panels, path, shape=(1, 4), panel_size=(420, 420), scalar_name="morphogen")
+
+
+if __name__ == "__main__":
+    from skfgrow.runner import run
+
+    print(run(build(), "runs/confined_growth")["measures"])
