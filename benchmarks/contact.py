@@ -54,6 +54,7 @@ def main():
         closest = min((r.min_distance for r in reports), default=np.inf)
         rows.append((name, scene.state.n_elements, walls.sum(), touching.sum(), shortened, closest,
                      scene.timings))
+        dmin = scene.contact_distance
     k = first_touch if first_touch is not None else len(series["no contact"])
     base_before = np.median(series["no contact"][:k])
     base_after = np.median(series["no contact"][k:]) if k < len(series["no contact"]) else np.nan
@@ -71,7 +72,9 @@ def main():
                      f"{after * 1e3:.1f} ms ({after / base_after:.2f}x) | {n_touch} | {shortened} | "
                      f"{closest:.4g} | {timings['DECT']:.1f} | {timings['RESO']:.1f} |")
     lines += ["", "Ratios are against the run without contact over the same steps (which, having no "
-              "contact, lets the sheet pass through itself).", "",
+              "contact, lets the sheet pass through itself).  The default contact distance here is "
+              f"{dmin:.4g} m: 0.2 of the smallest triangle altitude, below the thickness 0.01 (see "
+              "method.md); Tight-Inclusion shortens many more steps than the additive CCD.", "",
               "![contact step cost](img/contact_step_cost.png)", ""]
     (ROOT / "docs" / "benchmarks_contact.md").write_text("\n".join(lines))
     import matplotlib

@@ -10,9 +10,18 @@ in [0.05, 5], 20 s, dt 0.01 s.  Changed here: 3 subdivisions (1280 faces)
 the run), and the run ends at 17 s instead of 20 s: between 17 and 18 s the
 over-long equator snaps through, the mesh jumps from 4k to 17k elements and
 the shell folds onto itself.  The thesis resolves that contact with its
-collision pass (3.9), which skfgrow does not have yet; here the shell passes
-through itself and at t = 18.03 s a rest wedge inverts (GrowthError, last
-good state kept; ``--set end_time=20`` shows it).  An earlier version of the
+collision pass (3.9); without contact the shell passes through itself and at
+t = 18.03 s a rest wedge inverts (GrowthError, last good state kept;
+``--set end_time=20`` shows it).  With contact (``--set contact=True --set
+end_time=20``) the run reaches the thesis's 20 s: the snap-through at 17.5 s
+folds a pole into a deep navel (depth 0.01 -> 0.33, axes ratio 1.71 ->
+1.02, 4k -> 17.5k elements) whose sides touch instead of passing through
+each other: contact in 261 steps, mid-surfaces held 0.005 apart (0.1 of
+size_min, the default contact distance of a remeshed scene), 221 steps
+shortened by the CCD, no remesh undone; 813 s wall on the shared 2 cores
+(DECT 19 s, RESO 32 s), picture: ![fruit with contact at 20 s](../img/cases/fruit_contact.png).
+It is not the default because it takes longer than this project's 10
+minutes per case.  An earlier version of the
 code happened to reach 20 s (axes ratio 0.13, "the rim rises above the
 poles"); max_passes 6 or 3 fails at the same step.  Default run measured:
 237 s wall, 1280 -> 4002 elements, axes ratio 1.71 at 17 s.
@@ -69,8 +78,8 @@ def build(**overrides):
     ``growth`` (``"PER"`` default, ``"PAR"`` or ``"ISO"``), ``profile``
     (``"uniform"`` default or ``"sin2"``: source value times sin^2 of the polar
     angle about y, held on ``bands`` bands), ``diffusion``, ``source_value``,
-    ``size_min``, ``size_max``, ``remesh`` (False = no remeshing) and any
-    :class:`SceneConfig` field."""
+    ``size_min``, ``size_max``, ``remesh`` (False = no remeshing), ``contact``
+    (True: contact on, skfgrow/collisions.py) and any :class:`SceneConfig` field."""
     sub = int(overrides.pop("subdivisions", 3))
     radius = float(overrides.pop("radius", 0.5))
     thickness = float(overrides.pop("thickness", 0.1))
@@ -83,6 +92,9 @@ def build(**overrides):
     profile = str(overrides.pop("profile", "uniform"))
     bands = int(overrides.pop("bands", 20))
     D = float(overrides.pop("diffusion", 0.0))
+    if bool(overrides.pop("contact", False)):
+        from skfgrow.collisions import CollisionConfig
+        overrides.setdefault("collisions", CollisionConfig())
     if profile not in ("uniform", "sin2"):
         raise ValueError(f"fruit: profile must be 'uniform' or 'sin2', got {profile!r}")
     p, t = meshes.icosphere(radius, sub)
