@@ -5,7 +5,8 @@
 The same problems are asserted in tests/ (test_shell.py, test_embedding.py,
 test_variants.py); this script tabulates them over more meshes and
 thicknesses and pulls in the plate speed/accuracy fragment written by
-benchmarks/plate_speed_accuracy.py (docs/verification_plate.md).
+benchmarks/plate_speed_accuracy.py (docs/verification_plate.md) and of
+benchmarks/verification_cuts_contact.py (docs/verification_cuts_contact.md).
 """
 from __future__ import annotations
 
@@ -103,6 +104,9 @@ def main():
     frag = ROOT / "docs" / "verification_plate.md"
     if frag.exists():
         out += ["## 7. Plate speed against accuracy", "", frag.read_text()]
+    frag = ROOT / "docs" / "verification_cuts_contact.md"
+    if frag.exists():
+        out += ["## 8. Incisions and contact", "", frag.read_text()]
     (ROOT / "docs" / "verification.md").write_text("\n".join(out) + "\n")
 
 

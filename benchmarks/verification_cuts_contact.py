@@ -1,0 +1,126 @@
+"""Verification of incisions and contact: docs/verification_cuts_contact.md.
+
+    python benchmarks/verification_cuts_contact.py    (then python benchmarks/verification.py)
+
+1. The opening-angle ring (Fung 1990): a closed ring (R = 1, R/t = 50) whose
+   circumferential bend growth asks for curvature 0.7 is cut along one
+   generator; the cut ring's curvature against the analytic 0.7 and the
+   residual strain it keeps, over three ring resolutions.
+2. Contact: the scenes of tests/test_collisions.py with their oracles
+   (plane geometry of the faceted sphere, exact intersection test).
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+from skfgrow import LinearElastic, Shell, mesh                  # noqa: E402
+from skfgrow.embedding import add_growth, rest_geometry          # noqa: E402
+from skfgrow.growth import Species, bend_curvature, growth_frames, plastic_increment  # noqa: E402
+from skfgrow.scene import Incision, Scene, SceneConfig           # noqa: E402
+
+R, T, KAPPA = 1.0, 0.02, -0.3
+
+
+def ring(n_around, cut):
+    p, t = mesh.open_cylinder(R, 0.2, n_around, 2)
+    species = [Species("b", 0.0, growth="PER", subtype="bend")]
+    cuts = [Incision(2.0, (0, 0, 0), (0, 1, 0), box=((0, -2, -1), (2, 2, 1)))] if cut else []
+    scene = Scene(Shell.from_surface(p, t, T), LinearElastic(1e5, 0.33, density=1.0), species,
+                  polarity=(0, 0, 1), config=SceneConfig(dt=0.1, end_time=30.0), incisions=cuts)
+    s = scene.state
+    rg = rest_geometry(s.rest, s.triangles)
+    g = KAPPA / bend_curvature(1.0, T)[1]
+    s.target = add_growth(rg, s.target, plastic_increment(np.full((len(p), 1), g), t, species,
+                                                          growth_frames(rg.M, (0, 0, 1))))
+    for _ in range(20):
+        scene.step()
+    before = np.abs(scene.residual_strain()).max()
+    for _ in range(280):
+        scene.step()
+    mid = 0.5 * (scene.state.rest[0] + scene.state.rest[1])
+    c = mid - mid.mean(0)
+    xy = c @ np.linalg.svd(c, full_matrices=False)[2][:2].T
+    a, b, k = np.linalg.lstsq(np.c_[xy, np.ones(len(xy))], -(xy ** 2).sum(1), rcond=None)[0]
+    curvature = 1.0 / np.sqrt(a * a / 4 + b * b / 4 - k)
+    return curvature, before, np.abs(scene.residual_strain()).max(), g
+
+
+def main():
+    lines = ["Computed by `python benchmarks/verification_cuts_contact.py`; the same checks are "
+             "asserted in tests/test_incision.py and tests/test_collisions.py.", "",
+             "### Opening-angle ring (incision)", "",
+             f"Closed ring R = {R:g}, R/t = {R / T:g}, circumferential bend growth asking for "
+             f"curvature 1/R + κ_g = {1 / R + KAPPA:g} (κ_g from the growth profile and the "
+             "element's quadrature); cut along one generator at t = 2 s, 28 s of relaxation. "
+             "Test: curvature within 1 % at 48 segments, residual strain ≤ 5 % of the closed ring's; "
+             "uncut (negative control) the curvature stays 1/R within 1e-3.", "",
+             "| segments | curvature after the cut | error vs 0.7 | max residual strain closed "
+             "| after the cut | ratio |", "|---|---|---|---|---|---|"]
+    for n in (24, 48, 96):
+        kappa, before, after, g = ring(n, True)
+        lines.append(f"| {n} | {kappa:.5f} | {abs(kappa / (1 / R + KAPPA) - 1):.1e} | {before:.3e} "
+                     f"| {after:.2e} | {after / before:.3f} |")
+    uncut, before, after, g = ring(48, False)
+    lines += ["", f"Uncut, 48 segments: curvature {uncut:.5f}, residual strain {after:.3e} "
+              f"(growth amplitude g = {g:.3e}).  What the cut ring keeps is transverse shear of the "
+              "faceted ring: it halves with the element size.", ""]
+    import test_collisions as tc
+    scene, sphere = tc._confined()
+    worst = np.inf
+    for _ in range(500):
+        scene.step()
+        mid = 0.5 * (scene.state.rest[0] + scene.state.rest[1])
+        worst = min(worst, tc._inset(mid, sphere).min())
+    free, _ = tc._confined(collisions=False)
+    for _ in range(500):
+        free.step()
+    mid_free = 0.5 * (free.state.rest[0] + free.state.rest[1])
+    lines += ["### Contact", "",
+              "| scene | oracle | with contact | without contact (negative control) |",
+              "|---|---|---|---|",
+              f"| disk (r 0.5, t 0.02) grown 50 % inside a faceted sphere r 0.6 | distance to the facet "
+              f"planes ≥ min_distance = {scene._contact.dmin:g} at every step | smallest "
+              f"{worst:.5f} | {tc._inset(mid_free, sphere).min():.3f} (outside) |"]
+    from skfgrow.collisions import CollisionConfig, Contact
+    from skfgrow.demos import curling_sheet
+    for collisions in (True, False):
+        extra = {"collisions": CollisionConfig()} if collisions else {}
+        sc = curling_sheet(n=10, gain=0.3, dt=0.02, end_time=15.0, **extra)
+        probe = Contact(sc.state.triangles, sc.state.n_nodes, CollisionConfig(), sc.thickness)
+        crossed, closest = False, np.inf
+        for k in range(750):
+            sc.step()
+            if k % 10 == 9:
+                m = 0.5 * (sc.state.rest[0] + sc.state.rest[1])
+                crossed |= probe.has_intersections(m)
+                closest = min(closest, probe.minimum_distance(m))
+        if collisions:
+            with_text = f"no intersection, closest layers {closest:.5f}"
+        else:
+            without_text = "intersects itself" if crossed else "no intersection"
+    tri = np.array([[0, 1, 2]])
+    speck = np.array([[0.25, 0.25, 0.05], [0.251, 0.25, 0.05], [0.25, 0.251, 0.05]])
+    c = Contact(tri, 3, CollisionConfig(min_distance=0.01, obstacles=((speck, tri),)), 0.01)
+    mid0 = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    stops = [c.safe_fraction(mid0, mid0 + [0, 0, d]) * d for d in (0.1, 10.0, 100.0)]
+    missed = all(not c.has_intersections(mid0 + [0, 0, d]) for d in (0.1, 10.0, 100.0))
+    lines[-1:] = lines[-1:] + [
+        f"| curling sheet (10 x 10, t 0.01) rolling two turns | exact intersection test every 10 "
+        f"steps; layers ≥ 0.01 | {with_text} | {without_text} |",
+        "| triangle passing through a 1 mm speck 0.05 above it, in one step of 0.1 / 10 / 100 | "
+        "continuous test stops it ≥ 0.01 short (at ≤ 0.04) | stopped at "
+        + " / ".join(f"{v:.4f}" for v in stops)
+        + f" | end-state intersection test: {'misses it' if missed else 'sees it'} |", ""]
+    (ROOT / "docs" / "verification_cuts_contact.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
