@@ -26,7 +26,7 @@ from skfgrow.runner import load_run_checkpoint, run  # noqa: E402
 from skfgrow.scene import STAGES, GrowthError        # noqa: E402
 
 CASES = ["bulge", "saddle", "arc_ridge", "crater", "ripples", "grooves", "curling_sheet",
-         "ripple_cascade", "delicate_wrinkle", "fruit", "ablation", "incision", "confined_growth"]
+         "ripple_cascade", "delicate_wrinkle", "fruit", "ablation", "incision", "confined_growth", "ripple_bouquet"]
 
 #: Thesis Table 4.1 (i7-7700K, seconds per frame), where the thesis reports the case.
 THESIS_TIMINGS = {
@@ -38,6 +38,7 @@ THESIS_TIMINGS = {
                          "(MESH 0.92 / 1.65 / 1.55); 8 min for 300 frames"),
     "fruit": ("10k / 23k / 32k elements: 0.83 / 1.52 / 2.92 s per frame "
               "(MESH 0.19 / 0.30 / 0.67); 46 min for 2000 frames"),
+    "ripple_bouquet": "6k-11k elements: 3.96-10.04 s per frame, 3.6 h",
     "confined_growth": ("2k-8k elements: 0.46-57.73 s per frame, 3.7 h, dominated by collision "
                         "resolution and the constrained solve"),
 }

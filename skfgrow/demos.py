@@ -17,7 +17,7 @@ from .shell.geometry import Shell
 from .shell.material import LinearElastic
 
 __all__ = ["basic_shape", "curling_sheet", "ripple_cascade", "incision", "confined_growth",
-           "residual_stress_mean", "THESIS_DEFAULTS"]
+           "ripple_bouquet", "residual_stress_mean", "THESIS_DEFAULTS"]
 
 #: Numbers the thesis's code used in every demo.
 THESIS_DEFAULTS = dict(dt=0.01, damping_alpha=1.0, damping_beta=0.05, density=100.0, nu=0.33,
@@ -407,4 +407,68 @@ def confined_growth(**overrides) -> Scene:
         return float(np.linalg.norm(mid, axis=1).max())
 
     scene.probes["max_radius"] = reach
+    return scene
+
+
+def perforated_caps(n_layers=5, *, opening=np.radians(60.0), hole=np.radians(20.0), n_rings=12):
+    """Nested spherical caps about +z with a hole at the pole (thesis 4.8).
+
+    Layer ``i`` lies on the sphere of radius ``1 + i / 3``; each cap spans the
+    polar angles ``[hole, opening]`` (rings of :func:`skfgrow.mesh.spherical_cap`
+    inside the hole are removed).  Returns ``points, triangles, layer (p,)``.
+    """
+    pts, tris, layer_of = [], [], []
+    offset = 0
+    for i in range(n_layers):
+        p, t = meshes.spherical_cap(1.0 + i / 3.0, opening, n_rings)
+        polar = np.arccos(np.clip(p[:, 2] / np.linalg.norm(p, axis=1), -1, 1))
+        keep = np.all(polar[t] >= hole - 1e-9, axis=1)
+        t = t[keep]
+        used = np.unique(t)
+        index = np.full(len(p), -1)
+        index[used] = np.arange(len(used))
+        pts.append(p[used])
+        tris.append(index[t] + offset)
+        layer_of.append(np.full(len(used), i))
+        offset += len(used)
+    return np.concatenate(pts), np.concatenate(tris), np.concatenate(layer_of)
+
+
+def ripple_bouquet(**overrides) -> Scene:
+    """Ripple bouquet (thesis 4.8, fig. 4.8): five nested perforated caps ripple into each other.
+
+    Five spherical caps (radii 1 to 2.33, polar angles 20 to 60 degrees,
+    thickness 1e-3: radius : thickness about 2000 : 1 as in the thesis), morphogen held
+    at 0.5 on both rims of every layer; the rims grow, ripple, and the
+    ripples of neighbouring layers collide.  E = 1e5 (the thesis code; its
+    text says 1e7).  Contact on unless ``contact=False`` (the thesis's bottom
+    row: the layers pass through each other).
+
+    overrides : ``n_rings`` (default 8), ``thickness``, ``E``, ``diffusion``,
+        ``source_value``, ``contact``, ``imperfection`` and any
+        :class:`SceneConfig` field.
+    """
+    from .collisions import CollisionConfig
+    p, t, layer = perforated_caps(n_rings=int(overrides.pop("n_rings", 8)))
+    thickness = float(overrides.pop("thickness", 1e-3))
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(overrides.pop("E", 1e5), THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
+    species = [Species("growth", overrides.pop("diffusion", BASIC_DIFFUSION), growth="ISO",
+                       subtype="stretch", absorption=THESIS_DEFAULTS["absorption"])]
+    rims = meshes.boundary_vertices(t, len(p))
+    value = overrides.pop("source_value", 0.5)
+    contact = bool(overrides.pop("contact", True))
+    imperfection = overrides.pop("imperfection", 0.1 * thickness)
+    # 21 s instead of the thesis's 25 s: on this fixed mesh a wedge of the inner
+    # layer's rim inverts at 21.34 s (the rims have grown by ~100 %; the thesis
+    # remeshed this scene); the layers' ripples touch from about 15 s on
+    defaults = dict(dt=THESIS_DEFAULTS["dt"], end_time=21.0, output_interval=0.5, checkpoint_interval=200,
+                    damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+                    damping_beta=THESIS_DEFAULTS["damping_beta"])
+    if contact:
+        defaults["collisions"] = CollisionConfig()
+    config = _config(overrides, **defaults)
+    scene = Scene(shell, mat, species, sources=[MorphogenSource(rims, {"growth": value})],
+                  config=config, imperfection=imperfection, name="ripple_bouquet")
+    scene.measure_options = {"kind": "closed"}
     return scene

@@ -96,3 +96,18 @@ def test_confined_growth_stays_inside_its_sphere(tmp_path, contact):
         assert 1.9 < reach < 2.0, reach
     else:
         assert reach > 2.05, reach
+
+
+def test_ripple_bouquet_layout():
+    # thesis 4.8: five nested perforated caps (annuli: Euler characteristic 0, two rims
+    # each) on spheres of radius 1 + i/3, morphogen held on every rim
+    from skfgrow import mesh
+    scene = load_case("cases/ripple_bouquet.py").build(n_rings=4)
+    s = scene.state
+    assert mesh.euler_characteristic(s.triangles) == 0
+    assert len(mesh.boundary_loops(s.triangles)) == 10
+    mid = 0.5 * (s.rest[0] + s.rest[1])
+    radii = np.unique(np.round(np.linalg.norm(mid, axis=1), 2))
+    assert np.allclose(radii, 1 + np.arange(5) / 3, atol=0.01)
+    assert np.array_equal(s.sources[0], mesh.boundary_vertices(s.triangles, s.n_nodes))
+    assert scene.config.collisions is not None and scene._contact.dmin == pytest.approx(1e-3)

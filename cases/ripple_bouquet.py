@@ -1,0 +1,49 @@
+"""Ripple bouquet (thesis 4.8, fig. 4.8): five nested perforated caps ripple into each other.
+
+Five spherical caps (radii 1, 1.33, ..., 2.33; polar angles 20 to 60
+degrees, i.e. a hole at the pole), thickness 1e-3 (radius : thickness about
+2000 : 1, the thesis's ratio), E = 1e5 (the thesis code; its text says
+1e7).  Morphogen is held at 0.5 on both rims of every layer and diffuses;
+the rims grow, ripple, and from about 15 s on the ripples of neighbouring
+layers touch.  With contact (the default; skfgrow/collisions.py) the layers
+stay at least one thickness apart; ``--set contact=False`` is the thesis's
+bottom row, where they pass through each other.
+
+The run ends at 21 s instead of the thesis's 25 s: on this fixed mesh (8
+rings per cap, 1650 elements) a wedge on the inner layer's rim inverts at
+21.34 s, when the rims have grown by about 100 % (reported, last good state
+kept).  The thesis remeshed this scene.
+
+Run it:  skfgrow run cases/ripple_bouquet.py --out runs/ripple_bouquet
+Parameters: skfgrow/demos.py; override with ``--set key=value``.
+"""
+from pathlib import Path
+
+from skfgrow.demos import ripple_bouquet
+
+TITLES = ("A", "B", "C", "D")
+
+
+def build(**overrides):
+    return ripple_bouquet(**overrides)
+
+
+def render_figure(run_dir, path, times=None):
+    """Four panels (thesis fig. 4.8 A-D), the caps cut open at y = 0 to show the nesting."""
+    import meshio
+    from skfgrow.io import read_pvd
+    from skfgrow.render import render_panels
+    frames = read_pvd(Path(run_dir) / "frame.pvd")
+    last = frames[-1][0]
+    times = times or (0.0, 0.4 * last, 0.75 * last, last)
+    panels = []
+    for title, want in zip(TITLES, times):
+        t, f = min(frames, key=lambda tf: abs(tf[0] - want))
+        m = meshio.read(f)
+        p, tri = m.points, m.cells_dict["triangle"]
+        template = p - m.point_data["displacement"]
+        # the far half (y > 0) seen from -y: its inside and the cut profiles of all layers
+        front = tri[template[tri].mean(axis=1)[:, 1] > 0]
+        panels.append((p, front, p[:, 2], f"{title}: t = {t:g} s"))
+    return render_panels(panels, path, shape=(1, 4), panel_size=(420, 420), camera="side",
+                         scalar_name="height")
