@@ -21,8 +21,6 @@ for those 20 s on the shared 2 cores.
 Run it:  skfgrow run cases/confined_growth.py --out runs/confined_growth
 Parameters: skfgrow/demos.py; override with ``--set key=value``.
 """
-from pathlib import Path
-
 from skfgrow.demos import confined_growth
 
 TITLES = ("A", "B", "C", "D")
@@ -34,21 +32,6 @@ def build(**overrides):
 
 def render_figure(run_dir, path, times=None):
     """Four panels (thesis fig. 4.9 A-D) from the frame series, coloured by morphogen."""
-    import meshio
-    from skfgrow.io import read_pvd
-    from skfgrow.render import render_panels
-    frames = read_pvd(Path(run_dir) / "frame.pvd")
-    last = frames[-1][0]
-    times = times or (0.0, last / 3, 2 * last / 3, last)
-    panels = []
-    for title, want in zip(TITLES, times):
-        t, f = min(frames, key=lambda tf: abs(tf[0] - want))
-        m = meshio.read(f)
-        panels.append((m.points, m.cells_dict["triangle"], m.point_data["growth"], f"{title}: t = {t:g} s"))
-    return render_panels(panels, path, shape=(1, 4), panel_size=(420, 420), scalar_name="morphogen")
-
-
-if __name__ == "__main__":
-    from skfgrow.runner import run
-
-    print(run(build(), "runs/confined_growth")["measures"])
+    from skfgrow.render import render_frame_panels
+    return render_frame_panels(run_dir, path, TITLES, times=times, scalars="growth",
+                               scalar_name="morphogen")

@@ -35,6 +35,8 @@ override with ``--set key=value``, e.g. ``--set grow_time=5 --set relax_time=5``
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from skfgrow.demos import incision
 
 TITLES = ("A: start", "B: grown", "C: cut in half, relaxed", "D: left half cut, relaxed")
@@ -50,27 +52,11 @@ def render_figure(run_dir, path, times=None):
     Coloured by the residual stress magnitude (Pa, one colour range for all);
     panel D shows the left half (template x < 0), as in the thesis.
     """
-    import numpy as np
-    import meshio
-    from skfgrow.io import read_pvd
-    from skfgrow.render import render_panels
-    run_dir = Path(run_dir)
-    frames = read_pvd(run_dir / "frame.pvd")
-    if times is None:
-        last = frames[-1][0]
-        times = (0.0, last / 3, 2 * last / 3, last)
-    panels = []
-    for title, want in zip(TITLES, times):
-        t, f = min(frames, key=lambda tf: abs(tf[0] - want))
-        m = meshio.read(f if Path(f).is_absolute() else run_dir / f)
-        p, tri = m.points, m.cells_dict["triangle"]
-        stress = np.asarray(m.cell_data_dict["residual_stress"]["triangle"])
-        if title.startswith("D"):
-            template = p - m.point_data["displacement"]
-            left = template[tri].mean(axis=1)[:, 0] < 0
-            tri, stress = tri[left], stress[left]
-        panels.append((p, tri, stress, f"{title} (t = {t:g} s)"))
-    return render_panels(panels, path, shape=(1, 4), panel_size=(420, 560), scalar_name="residual stress (Pa)")
+    from skfgrow.render import render_frame_panels
+    return render_frame_panels(run_dir, path, TITLES, times=times, scalars="residual_stress",
+                               keep=lambda k, template, tri: (template[tri].mean(axis=1)[:, 0] < 0)
+                               if k == 3 else np.ones(len(tri), bool),
+                               panel_size=(420, 560), scalar_name="residual stress (Pa)")
 
 
 if __name__ == "__main__":

@@ -29,21 +29,11 @@ def build(**overrides):
 
 
 def render_figure(run_dir, path, times=None):
-    """Four panels (thesis fig. 4.8 A-D), the caps cut open at y = 0 to show the nesting."""
-    import meshio
+    """Four panels (thesis fig. 4.8 A-D): the far half (y > 0) seen from -y, coloured by height."""
     from skfgrow.io import read_pvd
-    from skfgrow.render import render_panels
-    frames = read_pvd(Path(run_dir) / "frame.pvd")
-    last = frames[-1][0]
-    times = times or (0.0, 0.4 * last, 0.75 * last, last)
-    panels = []
-    for title, want in zip(TITLES, times):
-        t, f = min(frames, key=lambda tf: abs(tf[0] - want))
-        m = meshio.read(f)
-        p, tri = m.points, m.cells_dict["triangle"]
-        template = p - m.point_data["displacement"]
-        # the far half (y > 0) seen from -y: its inside and the cut profiles of all layers
-        front = tri[template[tri].mean(axis=1)[:, 1] > 0]
-        panels.append((p, front, p[:, 2], f"{title}: t = {t:g} s"))
-    return render_panels(panels, path, shape=(1, 4), panel_size=(420, 420), camera="side",
-                         scalar_name="height")
+    from skfgrow.render import render_frame_panels
+    if times is None:
+        last = read_pvd(Path(run_dir) / "frame.pvd")[-1][0]
+        times = (0.0, 0.4 * last, 0.75 * last, last)
+    return render_frame_panels(run_dir, path, TITLES, times=times, scalars="height", camera="side",
+                               keep=lambda k, template, tri: template[tri].mean(axis=1)[:, 1] > 0)

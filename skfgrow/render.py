@@ -23,7 +23,8 @@ import numpy as np
 
 from .io import _check_surface, read_pvd
 
-__all__ = ["render_surface", "render_series", "render_panels", "render_world_rest_panels", "RenderedSeries"]
+__all__ = ["render_surface", "render_series", "render_panels", "render_world_rest_panels",
+           "render_frame_panels", "RenderedSeries"]
 
 _CAMERAS = ("iso", "top", "side")
 _SURFACE_COLOR = "lightsteelblue"
@@ -568,3 +569,53 @@ def render_world_rest_panels(runs: Sequence[tuple], path, *, panel_size=(500, 60
     finally:
         plotter.close()
     return path
+
+
+def render_frame_panels(run_dir, path, titles, *, times=None, scalars=None, keep=None,
+                        shape=None, panel_size=(420, 420), camera="iso", scalar_name=None) -> Path:
+    """A row of panels, one per chosen frame of a run's ``frame.pvd`` (a case's figure).
+
+    titles : one label per panel ("A", "B", ... or longer), shown with the frame time.
+    times : wanted times [s] (the nearest frame is shown); default evenly from
+        0 to the last frame.
+    scalars : point or cell data name to colour by (``"height"``: the z coordinate).
+    keep : optional ``keep(k, template (n, 3), triangles (m, 3)) -> (m,) bool``:
+        the faces panel ``k`` shows (template = the frame's points minus its
+        ``displacement``), e.g. a half of the sheet.
+    Other arguments as in :func:`render_panels` (one colour range for all panels).
+    """
+    import meshio
+
+    run_dir = Path(run_dir)
+    frames = _read_pvd_frames(run_dir)
+    last = frames[-1][0]
+    if times is None:
+        times = [last * k / max(len(titles) - 1, 1) for k in range(len(titles))]
+    panels = []
+    for k, (title, want) in enumerate(zip(titles, times)):
+        t, f = min(frames, key=lambda tf: abs(tf[0] - want))
+        m = meshio.read(f)
+        p, tri = m.points, m.cells_dict["triangle"]
+        values = None
+        if scalars == "height":
+            values = p[:, 2]
+        elif scalars is not None:
+            values = (m.point_data[scalars] if scalars in m.point_data
+                      else np.asarray(m.cell_data_dict[scalars]["triangle"]))
+        if keep is not None:
+            template = p - m.point_data["displacement"]
+            mask = np.asarray(keep(k, template, tri), bool)
+            if values is not None and len(values) == len(tri):
+                values = values[mask]
+            tri = tri[mask]
+        panels.append((p, tri, values, f"{title} (t = {t:g} s)"))
+    return render_panels(panels, path, shape=shape or (1, len(panels)), panel_size=panel_size,
+                         camera=camera, scalar_name=scalar_name or scalars)
+
+
+def _read_pvd_frames(run_dir: Path):
+    from .io import read_pvd
+    frames = read_pvd(_find_pvd(run_dir, None))
+    if not frames:
+        raise ValueError(f"{str(run_dir)!r}: the frame series is empty")
+    return frames

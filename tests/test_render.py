@@ -174,3 +174,24 @@ def test_render_world_rest_panels(tmp_path):
         render_world_rest_panels([(world, rest[:-1], triangles, "A")], tmp_path / "bad.png")
     with pytest.raises(ValueError, match="empty"):
         render_world_rest_panels([], tmp_path / "bad.png")
+
+
+def test_render_frame_panels_picks_frames_and_faces(tmp_path):
+    # 5 frames at t = 0 ... 0.4; ask for 3 panels at 0, 0.2, 0.4, the last showing only the
+    # left half of the square (template x < 0.5): its surface must be about half as wide
+    from skfgrow.render import render_frame_panels
+    points, triangles = _square(5)
+    w = SeriesWriter(tmp_path / "run")
+    for k in range(5):
+        w.write(0.1 * k, points, triangles, {"displacement": np.zeros_like(points)})
+    png = render_frame_panels(tmp_path / "run", tmp_path / "p.png", ["A", "B", "C"], camera="top",
+                              keep=lambda k, tmpl, tri: tmpl[tri].mean(axis=1)[:, 0] < 0.5
+                              if k == 2 else np.ones(len(tri), bool), panel_size=(160, 160))
+    size, img = _rgb(png)
+    assert size == (480, 160)
+    widths = []
+    for k in range(3):
+        _, _, c0, c1 = _bbox(_surface_mask(img[:, 160 * k:160 * (k + 1)]))
+        widths.append(c1 - c0)
+    assert abs(widths[0] - widths[1]) <= 2
+    assert widths[2] == pytest.approx(0.5 * widths[0], abs=4)
