@@ -27,7 +27,9 @@ D w'''' = 0 away from the band, so it decays across over the same length
 1/k as it varies along, w ~ cos(k x) (1 + k|y|) exp(-k|y|), whose crest
 curvature across is k^2 w -- the same as along (ratio 1).  Only membrane
 tension in the stretched ungrown halves sharpens the section (measured 1.6
-to 2.2 on the crest).
+to 2.2 on the crest).  Not the thesis's scene, only to bound the question:
+pinning the strip's far ends (y = +-2), so that the band cannot widen in
+the plane either, gives 1.06 (crest 1.84).
 
 Run it:  skfgrow run cases/arc_ridge.py --out runs/arc_ridge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
