@@ -120,7 +120,9 @@ class ContactReport:
     stiffness : barrier stiffness used [J/m^4] (0 without pairs).
     step_fraction : fraction of the step kept by the CCD filter (1 = whole step).
     min_distance : smallest distance between mid-surface elements (and obstacles)
-        after the step [m].
+        after the step [m], among pairs within ``min_distance + activation``;
+        inf when none is (not evaluated when the step was out of reach of any
+        pair, see :meth:`Contact.out_of_reach`).
     """
 
     pairs: int
@@ -249,6 +251,18 @@ class Contact:
         return -kappa * grad, kappa * H, len(col), float(kappa)
 
     # ------------------------------------------------------------------ CCD
+    def out_of_reach(self, mid0, mid1, pairs) -> bool:
+        """Whether no pair can come within ``min_distance`` on the step ``mid0 -> mid1``.
+
+        True when no pair was within ``min_distance + activation`` at ``mid0``
+        (``pairs == 0``) and no vertex moves ``activation / 2`` or more: two
+        elements close at most twice that (obstacles do not move).
+        """
+        if pairs != 0:
+            return False
+        step = np.asarray(mid1, float) - np.asarray(mid0, float)
+        return bool(np.sqrt(np.max(np.sum(step ** 2, axis=1))) < 0.5 * self.dhat)
+
     def safe_fraction(self, mid0, mid1, *, pairs=None) -> float:
         """Largest fraction of the straight step ``mid0 -> mid1`` that keeps ``min_distance``.
 
@@ -259,8 +273,7 @@ class Contact:
         move): the whole step is safe without running the CCD.
         """
         ipc = _ipctk()
-        mid0, mid1 = np.asarray(mid0, float), np.asarray(mid1, float)
-        if pairs == 0 and np.sqrt(np.max(np.sum((mid1 - mid0) ** 2, axis=1))) < 0.5 * self.dhat:
+        if self.out_of_reach(mid0, mid1, pairs):
             return 1.0
         V0, V1 = self.vertices(mid0), self.vertices(mid1)
         return float(ipc.compute_collision_free_stepsize(self.mesh(V0), V0, V1, min_distance=self.dmin,

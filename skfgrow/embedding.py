@@ -445,8 +445,9 @@ class EmbeddingSolver(TopologySolver):
             if fraction < 1.0:
                 v1 = fraction * v1
             from .collisions import ContactReport
-            self.last_contact = ContactReport(pairs, kappa, fraction,
-                                              contact.minimum_distance(mid0 + h * 0.5 * (v1[0] + v1[1])))
+            closest = (np.inf if contact.out_of_reach(mid0, mid1, pairs)
+                       else contact.minimum_distance(mid0 + h * 0.5 * (v1[0] + v1[1])))
+            self.last_contact = ContactReport(pairs, kappa, fraction, closest)
             if timings is not None:
                 timings["RESO"] = timings.get("RESO", 0.0) + perf_counter() - t3
         return rest + h * v1, v1, rg
