@@ -359,8 +359,10 @@ class Scene:
         from .incision import plane_cut_edges
         t0 = _time.perf_counter()
         for cut in due:
+            # each cut sees the topology the previous one left (incise replaces the state)
             try:
-                edges = plane_cut_edges(self.origin, s.triangles, cut.point, cut.normal, box=cut.box)
+                edges = plane_cut_edges(self.origin, self.state.triangles, cut.point, cut.normal,
+                                        box=cut.box)
             except ValueError as exc:
                 raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): incision {cut}: {exc}") from None
             self.incise(edges)

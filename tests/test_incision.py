@@ -176,3 +176,15 @@ def test_a_cut_where_the_mesh_has_no_edges_is_reported():
     with pytest.raises(GrowthError, match=r"step 0 .*no interior edge"):
         scene.step()
     assert np.array_equal(scene.state.rest, before.rest) and scene.state.step == 0
+
+
+def test_two_cuts_due_at_the_same_step_both_apply():
+    # a cross: x = 0 and y = 0 through the whole 4 x 4 sheet at the same step -> 4 pieces.
+    # Oracle: counting; the centre vertex ends in 4 copies, each line's other 4 in 2.
+    scene = _sheet()
+    scene.incisions = (Incision(0.0, (0, 0, 0), (1, 0, 0)), Incision(0.0, (0, 0, 0), (0, 1, 0)))
+    scene.step()
+    s = scene.state
+    assert _pieces(s.triangles, s.n_nodes) == 4
+    assert s.n_nodes == 25 + 3 + 4 * 2
+    mesh.validate_surface(s.rest[0], s.triangles)
