@@ -194,13 +194,23 @@ class Contact:
 
     def minimum_distance(self, mid) -> float:
         """Smallest distance of non-adjacent elements within ``dmin + dhat`` [m] (inf if none)."""
+        V, mesh, col = self._pairs(mid)
+        return self._closest(V, mesh, col)
+
+    def _pairs(self, mid):
+        """(vertices, collision mesh, pairs within ``dmin + dhat``) at ``mid (n, 3)``."""
         ipc = _ipctk()
         V = self.vertices(mid)
+        mesh = self.mesh(V)
         col = ipc.NormalCollisions()
-        col.build(self.mesh(V), V, self.dhat, dmin=self.dmin, broad_phase=ipc.LBVH())
+        col.build(mesh, V, self.dhat, dmin=self.dmin, broad_phase=ipc.LBVH())
+        return V, mesh, col
+
+    @staticmethod
+    def _closest(V, mesh, col) -> float:
         if len(col) == 0:
             return np.inf
-        return float(np.sqrt(col.compute_minimum_distance(self.mesh(V), V)))
+        return float(np.sqrt(max(col.compute_minimum_distance(mesh, V), 0.0)))
 
     # ------------------------------------------------------------------ forces
     def linearise(self, mid, elastic_force=None, average_mass=1.0):
@@ -214,13 +224,10 @@ class Contact:
         """
         ipc = _ipctk()
         n3 = 3 * self.n_nodes
-        V = self.vertices(mid)
-        mesh = self.mesh(V)
-        col = ipc.NormalCollisions()
-        col.build(mesh, V, self.dhat, dmin=self.dmin, broad_phase=ipc.LBVH())
+        V, mesh, col = self._pairs(mid)
         if len(col) == 0:
             return np.zeros(n3), None, 0, 0.0
-        closest = float(np.sqrt(max(col.compute_minimum_distance(mesh, V), 0.0)))
+        closest = self._closest(V, mesh, col)
         if not closest > self.dmin:
             # the barrier is only defined above d_min; a state already closer was
             # not produced by this pass (contact switched on late, or an overlap
