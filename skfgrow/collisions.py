@@ -6,22 +6,37 @@ Harmon et al. 2008).  skfgrow uses the incremental-potential-contact
 approach instead (Li et al. 2020, through the IPC Toolkit ``ipctk``), which
 cannot leave the sheet intersecting:
 
-1. **Barrier forces in the step.**  Every pair of mid-surface elements
+1. **Barrier forces in the step.**  Every pair of contact-surface elements
    (vertex-triangle, edge-edge; obstacles included) closer than
    ``min_distance + activation`` gets the IPC log-barrier; its gradient
    enters the implicit step as a force and its (PSD-projected) Hessian as a
    stiffness, linearised at the start of the step like the elastic forces.
 2. **A collision-free step.**  Continuous collision detection along the
-   straight path from the old to the new mid-surface (Tight-Inclusion CCD)
+   straight path from the old to the new surface (additive or Tight-Inclusion CCD)
    gives the largest fraction of the step that keeps every pair at least
    ``min_distance`` apart; the step is shortened to it.  A state that starts
    intersection-free therefore stays so, however fast the sheet moves --
    the failure of the thesis's discrete proximity test, where a vertex that
    crosses a triangle within one step goes unseen (tests show both).
 
-The contact surface is the **mid-surface**, and ``min_distance`` defaults to
-the sheet's thickness: two layers then touch but never overlap, which a
-front-surface test (the thesis) cannot guarantee for the back surfaces.
+Which surface touches (``CollisionConfig.surface``):
+
+- ``"mid"``: the **mid-surface**, with ``min_distance`` = the thickness: two
+  layers then touch but never overlap as solids.  Right for thin sheets.
+- ``"faces"``: the **front and back surfaces** (the solid-shell's own nodes)
+  joined by side strips along the boundary, with a small ``min_distance``
+  (at most a third of the thickness).  Needed where the thickness exceeds
+  what a mid-surface barrier can use: its zone (1.5 x ``min_distance``) must
+  stay clear of the sheet's own non-adjacent elements, about one triangle
+  altitude apart, so on a sheet thicker than ~0.2 altitude the mid-surface
+  distance has to be capped below the thickness and layers could overlap
+  as solids by the difference (measured: up to 30 % of the thickness on the
+  curling sheet, 95 % on the fruit).  The front and back surfaces of one
+  element are a thickness apart, well outside their own barrier zone.
+- ``"auto"`` (default): the scene picks ``"mid"`` when the thickness fits
+  under that cap (or ``min_distance`` is given), else ``"faces"``; a thin
+  sheet pays nothing for the doubled collision mesh.
+
 Contact acts on the configuration that moves: the rest configuration of the
 embedding solve when the world mirrors it (every scene without external
 forces).  A scene without a :class:`CollisionConfig` runs no contact code.
@@ -33,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from .mesh import boundary_edges as mesh_boundary_edges
 from .mesh import edges as mesh_edges
 
 __all__ = ["CollisionConfig", "Contact", "ContactReport", "ContactError"]
@@ -61,12 +77,14 @@ def _ipctk():
 class CollisionConfig:
     """Options of the contact pass.
 
-    min_distance : closest allowed distance of two mid-surface elements, or of
-        the mid-surface and an obstacle [m]; None = the scene's
-        ``contact_distance``: the mean initial thickness, but at most 0.2 of
-        the smallest triangle altitude and 0.1 of the remesher's size_min
-        (non-adjacent elements of one sheet are about an altitude apart; a
-        barrier reaching them makes neighbours in the material repel).
+    min_distance : closest allowed distance of two elements of the contact
+        surface, or of the surface and an obstacle [m]; None = the scene's
+        ``contact_distance``: at most 0.2 of the smallest triangle altitude
+        and 0.1 of the remesher's size_min (non-adjacent elements of one
+        sheet are about an altitude apart; a barrier reaching them makes
+        neighbours in the material repel), and for ``surface="mid"`` the
+        mean initial thickness, for ``"faces"`` a third of it.
+    surface : ``"auto"`` (default), ``"mid"`` or ``"faces"`` (module docstring).
     activation : width of the barrier's active zone beyond ``min_distance``
         [m]; None = half of ``min_distance``.  Pairs farther apart feel nothing.
     stiffness : barrier stiffness [J/m^4] (ipctk's barrier acts on squared
@@ -84,6 +102,7 @@ class CollisionConfig:
     """
 
     min_distance: float | None = None
+    surface: str = "auto"
     activation: float | None = None
     stiffness: float | None = None
     obstacles: tuple = ()
@@ -96,6 +115,9 @@ class CollisionConfig:
             value = getattr(self, name)
             if value is not None and not (np.isfinite(value) and value > 0):
                 raise ValueError(f"CollisionConfig.{name} = {value!r} must be None or finite and > 0")
+        if self.surface not in ("auto", "mid", "faces"):
+            raise ValueError(f"CollisionConfig.surface must be 'auto', 'mid' or 'faces', "
+                             f"got {self.surface!r}")
         if self.ccd not in ("additive", "tight"):
             raise ValueError(f"CollisionConfig.ccd must be 'additive' or 'tight', got {self.ccd!r}")
         if not (self.ccd_tolerance > 0 and int(self.ccd_max_iterations) >= 1):
@@ -119,7 +141,7 @@ class ContactReport:
     pairs : number of active barrier pairs at the start of the step.
     stiffness : barrier stiffness used [J/m^4] (0 without pairs).
     step_fraction : fraction of the step kept by the CCD filter (1 = whole step).
-    min_distance : smallest distance between mid-surface elements (and obstacles)
+    min_distance : smallest distance between contact-surface elements (and obstacles)
         after the step [m], among pairs within ``min_distance + activation``;
         inf when none is (not evaluated when the step was out of reach of any
         pair, see :meth:`Contact.out_of_reach`).
@@ -137,24 +159,42 @@ class Contact:
     triangles : (m, 3) sheet topology; n_nodes : its vertex count.
     config : :class:`CollisionConfig`; thickness : default ``min_distance`` [m]
         (the scene passes its ``contact_distance``).
-    reference : optional (n, 3) reference positions of the sheet's vertices
-        (IPC's edge-edge mollifier scales with reference edge lengths); the
-        scene passes its template coordinates, which checkpoints keep, so a
-        resumed run builds the same collision mesh.  None = the positions of
-        the first call.
-    Rebuild after a topology change (remesh, incision).
+    reference : optional reference configuration, front/back (2, n, 3) or for
+        ``surface="mid"`` (n, 3) (IPC's edge-edge mollifier scales with
+        reference edge lengths); the scene passes one made from its template
+        coordinates, which checkpoints keep, so a resumed run builds the same
+        collision mesh.  None = the positions of the first call.
+    surface : ``"mid"`` or ``"faces"``; None = ``config.surface``, where
+        ``"auto"`` means ``"mid"`` (the scene resolves ``"auto"`` itself).
+
+    Positions passed to the methods are the front/back configuration
+    ``(2, n, 3)`` [m]; with ``surface="mid"`` an ``(n, 3)`` mid-surface is
+    accepted too.  Rebuild after a topology change (remesh, incision).
     """
 
     def __init__(self, triangles, n_nodes, config: CollisionConfig, thickness: float,
-                 reference=None):
+                 reference=None, surface: str | None = None):
         ipc = _ipctk()
         self.config = config
-        self.n_nodes = int(n_nodes)
+        self.n_nodes = n = int(n_nodes)
+        surface = config.surface if surface is None else surface
+        self.surface = "mid" if surface == "auto" else surface
+        if self.surface not in ("mid", "faces"):
+            raise ValueError(f"Contact: surface must be 'mid' or 'faces', got {surface!r}")
         self.dmin = float(config.min_distance if config.min_distance is not None else thickness)
         self.dhat = float(config.activation if config.activation is not None else 0.5 * self.dmin)
-        tri = [np.asarray(triangles, np.int64)]
+        sheet = np.asarray(triangles, np.int64)
+        if self.surface == "faces":
+            # front (0..n-1) and back (n..2n-1) layers, closed by two triangles
+            # per boundary edge so that nothing slips in between the layers
+            a, b = mesh_boundary_edges(sheet).T
+            side = np.concatenate([np.c_[a, b, b + n], np.c_[a, b + n, a + n]])
+            tri = [sheet, sheet[:, ::-1] + n, side]
+        else:
+            tri = [sheet]
+        self.n_surface = (2 if self.surface == "faces" else 1) * n
         obstacle_points = []
-        offset = self.n_nodes
+        offset = self.n_surface
         for points, faces in config.obstacles:
             obstacle_points.append(np.asarray(points, float))
             tri.append(np.asarray(faces, np.int64) + offset)
@@ -166,41 +206,60 @@ class Contact:
         self._faces = np.asarray(faces, np.int32)
         self._edges = np.asarray(e, np.int32)
         self._mesh = None
-        self._reference = None if reference is None else np.asarray(reference, float)
+        self._reference = None
+        if reference is not None:
+            self._reference = self.surface_points(reference)
         if config.ccd == "tight":
             self._ccd = ipc.TightInclusionCCD(config.ccd_tolerance, int(config.ccd_max_iterations))
         else:
             self._ccd = ipc.AdditiveCCD(float(config.ccd_max_iterations))
 
     # ------------------------------------------------------------------ geometry
-    def vertices(self, mid) -> np.ndarray:
-        """(n + obstacle vertices, 3) collision-mesh vertices for a mid-surface ``mid (n, 3)``."""
-        return np.asfortranarray(np.vstack([np.asarray(mid, float), self.obstacle_points]))
+    def surface_points(self, x) -> np.ndarray:
+        """Contact-surface vertices ``(n_surface, 3)`` of a configuration ``x``.
+
+        ``x`` : front/back ``(2, n, 3)``, or (``surface="mid"`` only) the
+        mid-surface ``(n, 3)``.  "mid": (front + back) / 2; "faces": front
+        then back.
+        """
+        x = np.asarray(x, float)
+        n = self.n_nodes
+        if x.shape == (2, n, 3):
+            return 0.5 * (x[0] + x[1]) if self.surface == "mid" else np.concatenate([x[0], x[1]])
+        if x.shape == (n, 3) and self.surface == "mid":
+            return x
+        want = "(2, n, 3) front/back" + (" or (n, 3) mid-surface" if self.surface == "mid" else "")
+        raise ValueError(f"Contact ({self.surface} surface): positions must be {want} with "
+                         f"n = {n}, got shape {x.shape}")
+
+    def vertices(self, x) -> np.ndarray:
+        """Collision-mesh vertices (contact surface, then obstacles) of a configuration ``x``."""
+        return np.asfortranarray(np.vstack([self.surface_points(x), self.obstacle_points]))
 
     def mesh(self, V):
         if self._mesh is None:
-            ref = V if self._reference is None else self.vertices(self._reference)
-            self._mesh = _ipctk().CollisionMesh(ref, self._edges, self._faces)
+            ref = V if self._reference is None else np.vstack([self._reference, self.obstacle_points])
+            self._mesh = _ipctk().CollisionMesh(np.asfortranarray(ref), self._edges, self._faces)
         return self._mesh
 
     def _bbox_diagonal(self, V) -> float:
         return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0))) or 1.0
 
-    def has_intersections(self, mid) -> bool:
-        """Whether the mid-surface (with the obstacles) intersects itself (exact predicates)."""
+    def has_intersections(self, x) -> bool:
+        """Whether the contact surface (with the obstacles) intersects itself (exact predicates)."""
         ipc = _ipctk()
-        V = self.vertices(mid)
+        V = self.vertices(x)
         return bool(ipc.has_intersections(self.mesh(V), V, ipc.LBVH()))
 
-    def minimum_distance(self, mid) -> float:
+    def minimum_distance(self, x) -> float:
         """Smallest distance of non-adjacent elements within ``dmin + dhat`` [m] (inf if none)."""
-        V, mesh, col = self._pairs(mid)
+        V, mesh, col = self._pairs(x)
         return self._closest(V, mesh, col)
 
-    def _pairs(self, mid):
-        """(vertices, collision mesh, pairs within ``dmin + dhat``) at ``mid (n, 3)``."""
+    def _pairs(self, x):
+        """(vertices, collision mesh, pairs within ``dmin + dhat``) of a configuration ``x``."""
         ipc = _ipctk()
-        V = self.vertices(mid)
+        V = self.vertices(x)
         mesh = self.mesh(V)
         col = ipc.NormalCollisions()
         col.build(mesh, V, self.dhat, dmin=self.dmin, broad_phase=ipc.LBVH())
@@ -213,39 +272,56 @@ class Contact:
         return float(np.sqrt(max(col.compute_minimum_distance(mesh, V), 0.0)))
 
     # ------------------------------------------------------------------ forces
-    def linearise(self, mid, elastic_force=None, average_mass=1.0):
-        """Barrier force and stiffness on the sheet's vertices at ``mid (n, 3)``.
+    def _to_mid_dir(self, g):
+        """Contact-surface vector (3 n_surface,) -> mid/director unknowns (6n,), work-conjugate."""
+        n3 = 3 * self.n_nodes
+        if self.surface == "mid":
+            return np.concatenate([g, np.zeros(n3)])
+        # x_front = m + d/2, x_back = m - d/2
+        return np.concatenate([g[:n3] + g[n3:], 0.5 * (g[:n3] - g[n3:])])
 
-        Returns ``(force (3n,), stiffness (3n, 3n) CSR or None, pairs, kappa)``:
-        force = -kappa grad B, stiffness = kappa (PSD-projected) Hess B, in the
-        vertex-major x, y, z order of the mid-surface unknowns.
-        ``elastic_force (3n,)`` sets the IPC stiffness estimate when
-        ``config.stiffness`` is None.
+    def _transform(self):
+        """(3 n_surface, 6n) sparse map from mid/director unknowns to the surface's."""
+        n3 = 3 * self.n_nodes
+        eye = sp.identity(n3, format="csr")
+        if self.surface == "mid":
+            return sp.hstack([eye, sp.csr_matrix((n3, n3))], format="csr")
+        return sp.bmat([[eye, 0.5 * eye], [eye, -0.5 * eye]], format="csr")
+
+    def linearise(self, x, elastic_force=None, average_mass=1.0):
+        """Barrier force and stiffness at a configuration ``x`` (see class docstring).
+
+        Returns ``(force (6n,), stiffness (6n, 6n) CSR or None, pairs, kappa)``
+        in the mid/director unknowns of the embedding solve (vertex-major x,
+        y, z; the mid block first): force = -kappa grad B, stiffness = kappa
+        (PSD-projected) Hess B, pulled back from the contact surface.
+        ``elastic_force (6n,)`` in the same unknowns sets the IPC stiffness
+        estimate when ``config.stiffness`` is None.
         """
         ipc = _ipctk()
-        n3 = 3 * self.n_nodes
-        V, mesh, col = self._pairs(mid)
+        ns3 = 3 * self.n_surface
+        V, mesh, col = self._pairs(x)
         if len(col) == 0:
-            return np.zeros(n3), None, 0, 0.0
+            return np.zeros(6 * self.n_nodes), None, 0, 0.0
         closest = self._closest(V, mesh, col)
         if not closest > self.dmin:
             # the barrier is only defined above d_min; a state already closer was
             # not produced by this pass (contact switched on late, or an overlap
             # in the initial shape)
-            raise ContactError(f"two mid-surface elements are {closest:.4g} apart, not farther than "
-                               f"min_distance = {self.dmin:.4g}: the state already overlaps by the "
-                               f"contact's measure (switch contact on from the start, or lower "
-                               f"min_distance)")
+            raise ContactError(f"two {self.surface}-surface elements are {closest:.4g} apart, not "
+                               f"farther than min_distance = {self.dmin:.4g}: the state already "
+                               f"overlaps by the contact's measure (switch contact on from the "
+                               f"start, or lower min_distance)")
         unit = ipc.BarrierPotential(self.dhat, 1.0)
-        grad = np.asarray(unit.gradient(col, mesh, V)).reshape(-1)[:n3]
+        grad = np.asarray(unit.gradient(col, mesh, V)).reshape(-1)[:ns3]
         kappa = self.config.stiffness
         if kappa is None:
             barrier = ipc.ClampedLogBarrier()
             ge = np.zeros(len(V) * 3)
             if elastic_force is not None:
-                ge[:n3] = -np.asarray(elastic_force, float)
+                ge[:ns3] = -self._from_mid_dir_force(np.asarray(elastic_force, float))
             gb = np.zeros(len(V) * 3)
-            gb[:n3] = grad
+            gb[:ns3] = grad
             kappa, _ = ipc.initial_barrier_stiffness(self._bbox_diagonal(V), barrier, self.dhat,
                                                      float(average_mass), ge, gb, dmin=self.dmin)
         try:
@@ -254,35 +330,46 @@ class Contact:
             # the eigen-projection can fail on a (near-)degenerate pair (parallel
             # edges); the absolute-value projection is also PSD
             H = unit.hessian(col, mesh, V, project_hessian_to_psd=ipc.PSDProjectionMethod.ABS)
-        H = sp.csr_matrix(H)[:n3, :n3]
-        return -kappa * grad, kappa * H, len(col), float(kappa)
+        T = self._transform()
+        H = (T.T @ sp.csr_matrix(H)[:ns3, :ns3] @ T).tocsr()
+        return -kappa * self._to_mid_dir(grad), kappa * H, len(col), float(kappa)
+
+    def _from_mid_dir_force(self, f):
+        """Mid/director force (6n,) -> the contact surface's vertex forces (3 n_surface,)."""
+        n3 = 3 * self.n_nodes
+        fm, fd = f[:n3], f[n3:]
+        if self.surface == "mid":
+            return fm
+        return np.concatenate([0.5 * fm + fd, 0.5 * fm - fd])
 
     # ------------------------------------------------------------------ CCD
-    def out_of_reach(self, mid0, mid1, pairs) -> bool:
-        """Whether no pair can come within ``min_distance`` on the step ``mid0 -> mid1``.
+    def out_of_reach(self, x0, x1, pairs) -> bool:
+        """Whether no pair can come within ``min_distance`` on the step ``x0 -> x1``.
 
-        True when no pair was within ``min_distance + activation`` at ``mid0``
-        (``pairs == 0``) and no vertex moves ``activation / 2`` or more: two
-        elements close at most twice that (obstacles do not move).
+        True when no pair was within ``min_distance + activation`` at ``x0``
+        (``pairs == 0``) and no surface vertex moves ``activation / 2`` or
+        more: two elements close at most twice that (obstacles do not move).
         """
         if pairs != 0:
             return False
-        step = np.asarray(mid1, float) - np.asarray(mid0, float)
+        step = self.surface_points(x1) - self.surface_points(x0)
         return bool(np.sqrt(np.max(np.sum(step ** 2, axis=1))) < 0.5 * self.dhat)
 
-    def safe_fraction(self, mid0, mid1, *, pairs=None) -> float:
-        """Largest fraction of the straight step ``mid0 -> mid1`` that keeps ``min_distance``.
+    def safe_fraction(self, x0, x1, *, pairs=None) -> float:
+        """Largest fraction of the straight step ``x0 -> x1`` that keeps ``min_distance``.
 
         ``pairs``: the number of pairs within ``min_distance + activation`` at
-        ``mid0`` (from :meth:`linearise`).  With none, every pair starts at
+        ``x0`` (from :meth:`linearise`).  With none, every pair starts at
         least ``activation`` farther than ``min_distance``, and no vertex moving
         less than ``activation / 2`` can close that gap (obstacles do not
-        move): the whole step is safe without running the CCD.
+        move): the whole step is safe without running the CCD.  The surface
+        is linear in the front/back positions, so the fraction applies to
+        the whole configuration.
         """
         ipc = _ipctk()
-        if self.out_of_reach(mid0, mid1, pairs):
+        if self.out_of_reach(x0, x1, pairs):
             return 1.0
-        V0, V1 = self.vertices(mid0), self.vertices(mid1)
+        V0, V1 = self.vertices(x0), self.vertices(x1)
         return float(ipc.compute_collision_free_stepsize(self.mesh(V0), V0, V1, min_distance=self.dmin,
                                                          broad_phase=ipc.LBVH(),
                                                          narrow_phase_ccd=self._ccd))

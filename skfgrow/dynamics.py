@@ -260,7 +260,7 @@ class TopologySolver:
         :class:`~skfgrow.solvers.DirichletReduction`.  Same values as
         :func:`implicit_velocity`.
 
-        ``contact``: optional ``(force (3n,), stiffness (3n, 3n))`` on the mid
+        ``contact``: optional ``(force (6n,), stiffness (6n, 6n))`` in the same
         unknowns (barrier forces, :class:`skfgrow.collisions.Contact`), added
         as ``h f_c`` and ``h^2 K_c``; the pattern then grows, and a second
         solver keeps the element pattern's analysis for the contact-free steps.
@@ -280,8 +280,8 @@ class TopologySolver:
         fixed = pinned_mask(pinned, n)
         if contact is not None and contact[1] is not None:
             fc, Kc = contact
-            b[:3 * n] += h * fc
-            A = (A + sp.block_diag([h * h * Kc, sp.csr_matrix((3 * n, 3 * n))], format="csr")).tocsr()
+            b += h * fc
+            A = (A + h * h * Kc).tocsr()
             free = ~fixed.reshape(-1)
             y = np.zeros(6 * n)
             if self._contact_linear is None:

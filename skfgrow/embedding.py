@@ -407,7 +407,7 @@ class EmbeddingSolver(TopologySolver):
         target : (m, 9, 3, 3) target metric.
         pinned : (n,) bool, vertices whose front and back nodes do not move.
         contact : optional :class:`skfgrow.collisions.Contact`: barrier forces
-            of the mid-surface enter the step, and the step is shortened to
+            of its contact surface enter the step, and the step is shortened to
             its collision-free fraction (CCD); the pass's
             :class:`~skfgrow.collisions.ContactReport` is left in
             :attr:`last_contact`.  Its time counts as DECT (detection and
@@ -428,9 +428,10 @@ class EmbeddingSolver(TopologySolver):
         t1 = perf_counter()
         barrier = None
         if contact is not None:
-            mid0 = 0.5 * (rest[0] + rest[1])
-            fc, Kc, pairs, kappa = contact.linearise(mid0, elastic_force=fp[:3 * n],
-                                                    average_mass=float(lumped.sum(axis=0).mean()))
+            # mass per contact-surface vertex: a mid-surface vertex carries both nodes
+            mass = lumped.sum(axis=0) if contact.surface == "mid" else lumped
+            fc, Kc, pairs, kappa = contact.linearise(rest, elastic_force=fp,
+                                                    average_mass=float(mass.mean()))
             barrier = (fc, Kc)
         t2 = perf_counter()
         v1 = self.implicit_velocity(lumped, K, v0, fp, h, pinned, contact=barrier)
@@ -440,13 +441,13 @@ class EmbeddingSolver(TopologySolver):
             timings["SOLV"] = timings.get("SOLV", 0.0) + perf_counter() - t2
         if contact is not None:
             t3 = perf_counter()
-            mid1 = mid0 + h * 0.5 * (v1[0] + v1[1])
-            fraction = contact.safe_fraction(mid0, mid1, pairs=pairs)
+            rest1 = rest + h * v1
+            fraction = contact.safe_fraction(rest, rest1, pairs=pairs)
             if fraction < 1.0:
                 v1 = fraction * v1
             from .collisions import ContactReport
-            closest = (np.inf if contact.out_of_reach(mid0, mid1, pairs)
-                       else contact.minimum_distance(mid0 + h * 0.5 * (v1[0] + v1[1])))
+            closest = (np.inf if contact.out_of_reach(rest, rest1, pairs)
+                       else contact.minimum_distance(rest + h * v1))
             self.last_contact = ContactReport(pairs, kappa, fraction, closest)
             if timings is not None:
                 timings["RESO"] = timings.get("RESO", 0.0) + perf_counter() - t3

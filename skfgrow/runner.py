@@ -205,6 +205,9 @@ def _contact_totals(scene) -> dict:
     fraction = np.array([r.step_fraction for r in reports])
     distance = np.array([r.min_distance for r in reports])
     return {
+        "surface": getattr(scene, "contact_surface", "mid"),
+        "distance": float(scene.contact_distance) if scene.config.collisions.min_distance is None
+        else float(scene.config.collisions.min_distance),
         "steps": len(reports),
         "steps_with_contact": int(np.count_nonzero(pairs)),
         "max_pairs": int(pairs.max()),

@@ -231,20 +231,33 @@ class Scene:
         rg = rest_geometry(rest, shell.triangles, config.formulation)
         #: mean initial thickness [m]
         self.thickness = float(np.mean(np.linalg.norm(shell.front - shell.back, axis=1)))
-        #: default contact distance [m]: the thickness, but at most 0.2 of the
-        #: smallest triangle altitude of the initial mesh (and 0.1 of the
-        #: remesher's size_min) -- non-adjacent elements of one sheet are about
-        #: one altitude apart, and the barrier zone (1.5 x the distance) must
-        #: stay well clear of them, or neighbours in the material repel
+        # non-adjacent elements of one sheet are about one altitude apart, and
+        # the barrier zone (1.5 x the contact distance) must stay well clear of
+        # them, or neighbours in the material repel: the distance is capped at
+        # 0.2 of the smallest triangle altitude of the initial mesh (and 0.1 of
+        # the remesher's size_min: refinement brings altitudes down to ~0.87
+        # size_min; measured on the fruit: with 0.3 size_min every barrier pair
+        # joined elements < 0.072 apart in the template, i.e. material neighbours)
         from .mesh import triangle_areas, edge_lengths
         longest = edge_lengths(shell.mid, shell.triangles).max(axis=1)
         altitude = float(np.min(2.0 * triangle_areas(shell.mid, shell.triangles) / longest))
-        self.contact_distance = min(self.thickness, 0.2 * altitude)
+        cap = 0.2 * altitude
         if config.remesh is not None:
-            # refinement down to size_min brings altitudes down to ~0.87 size_min
-            # (measured on the fruit: with 0.3 size_min every barrier pair joined
-            # elements < 0.072 apart in the template, i.e. material neighbours)
-            self.contact_distance = min(self.contact_distance, 0.1 * float(config.remesh.size_min))
+            cap = min(cap, 0.1 * float(config.remesh.size_min))
+        #: contact surface, ``"mid"`` or ``"faces"`` (:mod:`skfgrow.collisions`):
+        #: ``CollisionConfig.surface``, where "auto" = "mid" if the thickness fits
+        #: under the cap above or ``min_distance`` is given (a mid-surface
+        #: distance), else the front and back faces
+        self.contact_surface = "mid"
+        if config.collisions is not None:
+            c = config.collisions
+            self.contact_surface = (c.surface if c.surface != "auto" else "mid"
+                                    if self.thickness <= cap or c.min_distance is not None else "faces")
+        #: default contact distance [m]: on the mid-surface the thickness (layers
+        #: touch as solids), on the faces a third of it (the front and back of one
+        #: element stay out of each other's barrier zone); both capped as above
+        self.contact_distance = min(self.thickness if self.contact_surface == "mid"
+                                    else self.thickness / 3.0, cap)
         #: :class:`skfgrow.collisions.ContactReport` of every step with contact
         self.contact_reports = []
         #: remeshes undone because they would have brought two elements closer
@@ -294,9 +307,9 @@ class Scene:
         self._contact = None
         if self.config.collisions is not None:
             from .collisions import Contact
-            reference = self.origin if self.origin.shape == (s.n_nodes, 3) else None
             self._contact = Contact(s.triangles, s.n_nodes, self.config.collisions,
-                                    self.contact_distance, reference=reference)
+                                    self.contact_distance, surface=self.contact_surface,
+                                    reference=self._contact_reference(self.origin, s.triangles))
         sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(s.sources, self.source_specs)]
         h = self.config.dt / self.config.diffusion_substeps
         self._diffusion = Diffusion(s.rest[0], s.triangles, [sp.diffusion for sp in self.species], h,
@@ -456,14 +469,27 @@ class Scene:
             self._rebuild_topology(rg_new, remeshed=True)
         self._timed("MESH", t0)
 
+    def _contact_reference(self, origin, triangles):
+        """Reference configuration of the collision mesh from the template
+        coordinates ``origin (n, 3)`` (None before the template exists): the
+        template itself on the mid-surface; for the faces, a back layer one
+        thickness behind it."""
+        if origin.shape != (triangles.max() + 1, 3):
+            return None
+        if self.contact_surface == "mid":
+            return origin
+        from .mesh import vertex_normals
+        return np.stack([origin, origin - self.thickness * vertex_normals(origin, triangles)])
+
     def _remesh_keeps_contact(self, new) -> bool:
         """Whether a remeshed state keeps every pair of elements beyond min_distance."""
         from .collisions import Contact
         v = new.vertex
-        mid = 0.5 * (v["rest_front"] + v["rest_back"])
-        probe = Contact(new.triangles, len(mid), self.config.collisions, self.contact_distance,
-                        reference=v["origin"])
-        return probe.minimum_distance(mid) > probe.dmin and not probe.has_intersections(mid)
+        rest = np.stack([v["rest_front"], v["rest_back"]])
+        probe = Contact(new.triangles, rest.shape[1], self.config.collisions, self.contact_distance,
+                        surface=self.contact_surface,
+                        reference=self._contact_reference(v["origin"], new.triangles))
+        return probe.minimum_distance(rest) > probe.dmin and not probe.has_intersections(rest)
 
     def _diffuse(self):
         """Line 3: morphogen diffusion on the current front surface."""

@@ -63,9 +63,11 @@ def test_barrier_force_pushes_apart_and_vanishes_outside_its_zone():
     mid = _triangle_and_point(0.0)[:3] - [0, 0, 0.012]
     f, K, pairs, kappa = contact.linearise(mid)
     assert pairs >= 1 and kappa == 1.0
-    fz = f.reshape(-1, 3)[:, 2]
-    assert np.all(fz < 0) and np.abs(f.reshape(-1, 3)[:, :2]).max() < 1e-12 * np.abs(fz).max()
-    assert K.shape == (9, 9) and np.linalg.eigvalsh(K.toarray()).min() >= -1e-9 * abs(K).max()
+    # mid/director unknowns: the mid-surface barrier acts on the mid block only
+    assert f.shape == (18,) and not f[9:].any() and K.shape == (18, 18) and K[9:].nnz == 0
+    fz = f[:9].reshape(-1, 3)[:, 2]
+    assert np.all(fz < 0) and np.abs(f[:9].reshape(-1, 3)[:, :2]).max() < 1e-12 * np.abs(fz).max()
+    assert np.linalg.eigvalsh(K.toarray()).min() >= -1e-9 * abs(K).max()
     # 0.016 below: outside the zone, no force
     f, K, pairs, _ = contact.linearise(mid - [0, 0, 0.004])
     assert pairs == 0 and K is None and not f.any()
@@ -74,15 +76,20 @@ def test_barrier_force_pushes_apart_and_vanishes_outside_its_zone():
 SPHERE_R = 0.6
 
 
-def _confined(collisions=True, **config):
-    """A disk (radius 0.5) grows by 50 % inside a fixed faceted sphere of radius 0.6."""
+def _confined(collisions=True, thickness=0.02, surface=None, **config):
+    """A disk (radius 0.5) grows by 50 % inside a fixed faceted sphere of radius 0.6.
+
+    surface None: contact on the mid-surface at min_distance 0.02; else the
+    scene's default distance on that surface ("auto", "mid" or "faces").
+    """
     p, t = mesh.disk(0.5, 6)
-    shell = Shell.from_surface(p, t, 0.02)
+    shell = Shell.from_surface(p, t, thickness)
     ps, ts = mesh.icosphere(SPHERE_R, 3)
     cfg = dict(dt=0.01, end_time=5.0, output_interval=0.5, checkpoint_interval=100)
     cfg.update(config)
     if collisions:
-        cfg["collisions"] = CollisionConfig(min_distance=0.02, obstacles=((ps, ts),))
+        cfg["collisions"] = (CollisionConfig(min_distance=0.02, obstacles=((ps, ts),)) if surface is None
+                             else CollisionConfig(surface=surface, obstacles=((ps, ts),)))
     return Scene(shell, LinearElastic(1e4, 0.3, density=100.0),
                  [Species("g", 0.0, growth="ISO", absorption=0.001)],
                  sources=[MorphogenSource(np.ones(len(p), bool), {"g": 1.0})], imperfection=2e-3,
@@ -127,6 +134,35 @@ def test_growth_inside_a_sphere_without_contact_leaves_it():
     assert _inset(mid, sphere).min() < -0.05
 
 
+@pytest.mark.parametrize("surface", ["auto", "mid"])
+def test_a_thick_sheet_stays_inside_as_a_solid(surface):
+    # thickness 0.06, three times what a mid-surface barrier may use on this mesh
+    # (0.2 x the smallest altitude 0.0516 = 0.0103): "auto" takes the front and
+    # back faces.  Oracle: a linear wedge is the convex hull of its six nodes
+    # (shape functions >= 0), so the solid is inside the convex sphere iff every
+    # front and back node is (plane geometry, _inset)
+    scene, sphere = _confined(thickness=0.06, surface=surface, dt=0.02)
+    assert scene.contact_surface == ("faces" if surface == "auto" else "mid")
+    dmin = scene._contact.dmin
+    assert dmin == pytest.approx(0.2 * 0.0516, rel=1e-3)
+    worst, worst_mid = np.inf, np.inf
+    for k in range(250):
+        scene.step()
+        rest = scene.state.rest
+        worst = min(worst, _inset(rest.reshape(-1, 3), sphere).min())
+        worst_mid = min(worst_mid, _inset(0.5 * (rest[0] + rest[1]), sphere).min())
+        if surface == "mid" and worst < -0.01:
+            break
+    if surface == "auto":
+        assert sum(1 for r in scene.contact_reports if r.pairs) > 100       # it pressed on the wall
+        assert worst >= dmin * (1 - 1e-3), worst                            # every node inside
+    else:
+        # negative control: the mid-surface keeps its distance, but half the
+        # thickness (0.03) is more than that, and the faces go through the wall
+        assert worst_mid >= dmin * (1 - 1e-3)
+        assert worst < -0.01, worst
+
+
 @pytest.mark.parametrize("collisions", [True, False])
 def test_curling_sheet_rolling_past_a_full_turn(collisions):
     # gain 0.3 rolls the free half about 2 turns in 15 s (10 x 10 squares, dt 0.02)
@@ -151,6 +187,39 @@ def test_curling_sheet_rolling_past_a_full_turn(collisions):
         assert np.array_equal(scene.state.rest[:, pinned], start)
     else:
         assert crossed                              # negative control: it passes through itself
+
+
+@pytest.mark.parametrize("surface", ["auto", "mid"])
+def test_thick_layers_of_a_rolling_sheet_do_not_overlap_as_solids(surface):
+    # 16 x 16 squares: the smallest altitude 0.044 caps a mid-surface distance at
+    # 0.0088 < thickness 0.01, so "auto" puts the contact on the front and back faces
+    scene = curling_sheet(n=16, gain=0.3, dt=0.02, end_time=15.0,
+                          collisions=CollisionConfig(surface=surface))
+    assert scene.contact_surface == ("faces" if surface == "auto" else "mid")
+    # independent probes: mid-surfaces of two layers closer than the thickness
+    # mean overlapping solids; the faces surface tests the solids' boundaries
+    n, tri = scene.state.n_nodes, scene.state.triangles
+    mid_probe = Contact(tri, n, CollisionConfig(), scene.thickness)
+    face_probe = Contact(tri, n, CollisionConfig(surface="faces"), 1e-4)
+    closest, solids_cross = np.inf, False
+    for k in range(750):
+        scene.step()
+        if k % 10 == 9:
+            rest = scene.state.rest
+            closest = min(closest, mid_probe.minimum_distance(rest))
+            solids_cross |= face_probe.has_intersections(rest)
+            if surface == "mid" and solids_cross:
+                break
+    assert not mid_probe.has_intersections(scene.state.rest)
+    if surface == "auto":
+        assert sum(1 for r in scene.contact_reports if r.pairs) > 200     # rolled onto itself
+        assert not solids_cross
+        # layers apart by at least a thickness (measured 0.0117)
+        assert scene.thickness <= closest < 1.3 * scene.thickness, closest
+    else:
+        # negative control: the capped mid-surface distance 0.0088 lets the solids overlap
+        assert solids_cross
+        assert closest < scene.thickness
 
 
 def test_contact_run_resumes_bit_identically(tmp_path):
@@ -218,8 +287,14 @@ def test_default_distance_keeps_material_neighbours_out_of_the_barrier():
     scene = Scene(shell, LinearElastic(1e5, 0.33), [Species("g", 0.0)],
                   config=SceneConfig(collisions=CollisionConfig()))
     mid = 0.5 * (scene.state.rest[0] + scene.state.rest[1])
-    assert scene.contact_distance < scene.thickness          # capped by the element size
-    assert scene._contact.linearise(mid)[2] == 0
+    # thickness 0.1 > 0.2 altitude: the contact acts on the front and back faces,
+    # at a distance capped by the element size; neither material neighbours nor
+    # the front and back of one element (0.1 apart) are in the barrier zone
+    assert scene.contact_surface == "faces"
+    assert scene.contact_distance == pytest.approx(0.2 * 0.0559, rel=1e-2)
+    assert scene._contact.linearise(scene.state.rest)[2] == 0
+    with pytest.raises(ValueError, match=r"faces surface\): positions must be \(2, n, 3\)"):
+        scene._contact.linearise(mid)
     # negative controls: non-adjacent elements of this mesh are one altitude (0.056)
     # apart; a contact distance of 0.04 puts hundreds of neighbour pairs of the smooth
     # sphere in the barrier (measured: 960), and one above the altitude cannot start
