@@ -7,24 +7,24 @@ icosphere of radius 0.5 with 4 subdivisions (5120 faces), thickness 0.1
 0.5 on every node for the whole run, remeshing every 0.25 s with edge lengths
 in [0.05, 5], 20 s, dt 0.01 s.  Changed here: 3 subdivisions (1280 faces)
 (the 5120-face start cost 0.65 s per step before any refinement, 22 min for
-the run), and the run ends at 17 s instead of 20 s: between 17 and 18 s the
-over-long equator snaps through, the mesh jumps from 4k to 17k elements and
-the shell folds onto itself.  The thesis resolves that contact with its
-collision pass (3.9); without contact the shell passes through itself and at
-t = 18.03 s a rest wedge inverts (GrowthError, last good state kept;
-``--set end_time=20`` shows it).  With contact (``--set contact=True --set
-end_time=20``) the run reaches the thesis's 20 s: the snap-through at 17.5 s
-folds a pole into a deep navel (depth 0.01 -> 0.33, axes ratio 1.71 ->
-1.02, 4k -> 17.5k elements) whose sides touch instead of passing through
-each other: contact in 261 steps, mid-surfaces held 0.005 apart (0.1 of
-size_min, the default contact distance of a remeshed scene), 221 steps
-shortened by the CCD, no remesh undone; 813 s wall on the shared 2 cores
-(DECT 19 s, RESO 32 s), picture: ![fruit with contact at 20 s](../img/cases/fruit_contact.png).
-It is not the default because it takes longer than this project's 10
-minutes per case.  An earlier version of the
-code happened to reach 20 s (axes ratio 0.13, "the rim rises above the
-poles"); max_passes 6 or 3 fails at the same step.  Default run measured:
-237 s wall, 1280 -> 4002 elements, axes ratio 1.71 at 17 s.
+the run).  Between 17 and 18 s the over-long equator snaps through, the
+mesh jumps from 4k to 15k elements and the shell folds onto itself, so the
+case has contact on (the thesis's collision pass, 3.9): the fold becomes a
+navel (depth 0.01 -> 0.19, axes ratio 1.71 -> 1.42) whose walls touch as
+solids instead of passing through each other.  The shell is thick (0.1)
+against its refined elements (size_min 0.05), so the contact acts on the
+front and back faces (skfgrow/collisions.py), held 0.005 apart (0.1 of
+size_min).  Measured: contact in 300 steps, 230 steps shortened by the
+CCD, 9 remeshes undone; the final front, back and side faces intersect
+nowhere (exact test).  Without contact (``--set contact=False``) the shell
+passes through itself and at t = 18.03 s a rest wedge inverts
+(GrowthError, last good state kept); it ran to 17 s only until contact
+existed (237 s wall, 1280 -> 4002 elements, axes ratio 1.71 at 17 s).  With
+a mid-surface contact at the same distance (``CollisionConfig(surface=
+"mid")``) the walls' solids could overlap by 95 % of the thickness: a deeper
+navel, depth 0.33, axes ratio 1.02.  An earlier version of the code
+happened to reach 20 s without contact (axes ratio 0.13, "the rim rises
+above the poles"); max_passes 6 or 3 fails at the same step.
 
 Why anisotropic growth.  Isotropic in-plane growth of a closed sphere with
 plastic embedding is a pure similarity: the grown rest shape is a larger
@@ -48,7 +48,7 @@ the y axis.  Measured on the default run (summary.json history): principal
 axes ratio 0.13 at 2 s, 0.88 at 10 s, 1.61 at 16 s (a thick disc, y extent
 0.55 against 1.9 across); navel depth 0.003 at 10 s, 0.009 (2 % of the
 radius) at 16 s.  Then the over-long equator buckles out of plane (the
-thesis's "bulges form when grown further"), which needs collisions (see
+thesis's "bulges form when grown further"), which needs contact (see
 above).  PAR would lengthen the
 meridians instead (prolate, lemon-like).  At the poles the projected
 polarity degenerates; growth_frames falls back to a fixed tangent direction
@@ -59,6 +59,8 @@ remesher never removes one: it only refines.
 
 Run it:  skfgrow run cases/fruit.py --out runs/fruit
 """
+from pathlib import Path
+
 import numpy as np
 
 from skfgrow import mesh as meshes
@@ -79,7 +81,7 @@ def build(**overrides):
     (``"uniform"`` default or ``"sin2"``: source value times sin^2 of the polar
     angle about y, held on ``bands`` bands), ``diffusion``, ``source_value``,
     ``size_min``, ``size_max``, ``remesh`` (False = no remeshing), ``contact``
-    (True: contact on, skfgrow/collisions.py) and any :class:`SceneConfig` field."""
+    (default True: contact on, skfgrow/collisions.py) and any :class:`SceneConfig` field."""
     sub = int(overrides.pop("subdivisions", 3))
     radius = float(overrides.pop("radius", 0.5))
     thickness = float(overrides.pop("thickness", 0.1))
@@ -92,7 +94,7 @@ def build(**overrides):
     profile = str(overrides.pop("profile", "uniform"))
     bands = int(overrides.pop("bands", 20))
     D = float(overrides.pop("diffusion", 0.0))
-    if bool(overrides.pop("contact", False)):
+    if bool(overrides.pop("contact", True)):
         from skfgrow.collisions import CollisionConfig
         overrides.setdefault("collisions", CollisionConfig())
     if profile not in ("uniform", "sin2"):
@@ -102,7 +104,7 @@ def build(**overrides):
     mat = LinearElastic(E, THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
     species = [Species("growth", D, growth=growth, subtype="stretch",
                        absorption=THESIS_DEFAULTS["absorption"])]
-    cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=17.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+    cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=20.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                damping_beta=THESIS_DEFAULTS["damping_beta"], remesh_interval=0.25,
                remesh=RemeshConfig(size_min=size_min, size_max=size_max) if remesh else None)
     unknown = set(overrides) - set(SceneConfig.__dataclass_fields__)
@@ -126,6 +128,22 @@ def build(**overrides):
         "elements": lambda sc: sc.state.n_elements,
     })
     return scene
+
+
+def render_figure(run_dir, png):
+    """The last frame whole and cut open at x = 0 (the navel's touching walls), coloured by y."""
+    import meshio
+
+    from skfgrow.io import read_pvd
+    from skfgrow.render import render_panels
+
+    t, frame = read_pvd(Path(run_dir) / "frame.pvd")[-1]
+    m = meshio.read(frame)
+    p, tri = m.points, m.cells_dict["triangle"]
+    half = tri[p[tri].mean(axis=1)[:, 0] < 0.0]
+    return render_panels([(p, tri, p[:, 1], f"fruit, t = {t:g} s"),
+                          (p, half, p[:, 1], "the same, cut open at x = 0")], png, shape=(1, 2),
+                         panel_size=(500, 500), camera="iso", scalar_name="y")
 
 
 if __name__ == "__main__":
