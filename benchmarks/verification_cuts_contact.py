@@ -118,8 +118,38 @@ def main():
         "continuous test stops it ≥ 0.01 short (at ≤ 0.04) | stopped at "
         + " / ".join(f"{v:.4f}" for v in stops)
         + f" | end-state intersection test: {'misses it' if missed else 'sees it'} |", ""]
+    lines += thick_sheets(tc)
     (ROOT / "docs" / "verification_cuts_contact.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+def thick_sheets(tc):
+    """Contact on the front/back faces against the mid-surface at the capped distance."""
+    rows = {}
+    for surface in ("auto", "mid"):
+        scene, sphere = tc._confined(thickness=0.06, surface=surface, dt=0.02)
+        worst = np.inf
+        for _ in range(250):
+            scene.step()
+            worst = min(worst, tc._inset(scene.state.rest.reshape(-1, 3), sphere).min())
+        sc, closest, cross, _ = tc._thick_roll(surface)
+        rows[surface] = (scene.contact_surface, scene.contact_distance, worst,
+                         sc.contact_surface, sc.contact_distance, closest, cross)
+    out = ["### Thick sheets: contact on the faces", "",
+           "Where the thickness exceeds what a mid-surface barrier may use (0.2 of the smallest "
+           "triangle altitude), the default contact acts on the front and back faces; the row "
+           "below it is the mid-surface at the capped distance (negative control).  Oracles: a "
+           "linear wedge is the convex hull of its six nodes, so the solid is inside the convex "
+           "sphere iff every node is; two rolled layers whose mid-surfaces are closer than the "
+           "thickness overlap as solids, and the exact intersection test of the faces sees it.", "",
+           "| contact | disk t 0.06 in the sphere (216 elements): surface, distance | smallest node "
+           "distance to the facets | curling sheet 16 x 16, t 0.02: surface, distance | closest "
+           "layers' mid-surfaces | solids intersect |", "|---|---|---|---|---|---|"]
+    for label, key in (("default (auto)", "auto"), ("mid-surface at the cap", "mid")):
+        s1, d1, w, s2, d2, c, x = rows[key]
+        out.append(f"| {label} | {s1}, {d1:.4g} | {w:.4f} | {s2}, {d2:.4g} | {c:.4f} | "
+                   f"{'yes' if x else 'no'} |")
+    return out + [""]
 
 
 if __name__ == "__main__":

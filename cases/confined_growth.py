@@ -10,11 +10,16 @@ at least one thickness apart and from the sphere).  ``--set contact=False``
 is the thesis's bottom row: no contact, the leaflets pass through each other
 and through the sphere.
 
-The run ends at 28 s instead of the thesis's 40 s: on this fixed mesh (8
+The run ends at 23 s instead of the thesis's 40 s: on this fixed mesh (8
 segments per leaflet side, 512 elements) the leaflets reach the sphere at
 about 18 s and, jammed against it and against each other, keep growing
-until a wedge inverts at 28.9 s (reported, last good state kept).  The
-thesis remeshed this scene; ``--set adaptive=True`` does too (edges 0.1 to
+until a wedge inverts at 23.34 s (reported, last good state kept).  In
+contact the steps keep their motion (37 of 2111 contact steps shortened, the
+shortest to 0.15).  Until the barrier stiffness had its pressing-force floor
+(skfgrow/collisions.py) the run went on to 28.9 s, but only because the
+leaflets had frozen against their contacts from about 19 s on (steps kept
+1e-4 of their motion while the growth went on).  The thesis remeshed this
+scene; ``--set adaptive=True`` does too (edges 0.1 to
 0.35), but it had refined to 8758 elements by 20 s and took over 20 minutes
 for those 20 s on the shared 2 cores.
 

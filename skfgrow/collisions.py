@@ -54,6 +54,15 @@ from .mesh import edges as mesh_edges
 __all__ = ["CollisionConfig", "Contact", "ContactReport", "ContactError"]
 
 
+#: gap (as a fraction of ``activation`` beyond ``min_distance``) at which the
+#: barrier balances the largest pressing elastic force (Contact._stiffness).
+#: Measured on the confined disk and the 20 x 20 curling sheet: 0.5 holds the
+#: layers visibly apart and on the disk the stiffer barrier inverted a rim
+#: wedge at 3.22 s; 0.1 and 0.2 shorten no step on either; 0.1 keeps the
+#: closest pairs nearest min_distance.
+REFERENCE_GAP = 0.1
+
+
 class ContactError(RuntimeError):
     """The contact pass cannot go on (a pair is already closer than ``min_distance``)."""
 
@@ -88,9 +97,11 @@ class CollisionConfig:
     activation : width of the barrier's active zone beyond ``min_distance``
         [m]; None = half of ``min_distance``.  Pairs farther apart feel nothing.
     stiffness : barrier stiffness [J/m^4] (ipctk's barrier acts on squared
-        distances); None = IPC's gradient-balancing estimate
-        (``ipctk.initial_barrier_stiffness``), recomputed every step from the
-        state (no memory between steps, so a resumed run is bit-identical).
+        distances); None = recomputed every step from the state (no memory
+        between steps, so a resumed run is bit-identical): the larger of
+        IPC's gradient-balancing estimate (``ipctk.initial_barrier_stiffness``)
+        and a floor from the largest elastic force pressing a vertex into its
+        contacts (:meth:`Contact._stiffness`).
     obstacles : tuple of ``(points (k, 3), triangles (l, 3))`` fixed surfaces.
     ccd : ``"additive"`` (default; Li et al. 2021, conservative and fast, built
         for a minimum distance) or ``"tight"`` (Tight-Inclusion, Wang et al.
@@ -99,6 +110,9 @@ class CollisionConfig:
     ccd_tolerance : Tight-Inclusion CCD tolerance (relative to the scene) [1].
     ccd_max_iterations : cap of the CCD root finder (its default 1e7 can
         practically hang on aligned grids).
+    iterations : solves per step at most: a step the CCD cuts short is solved
+        again with the barrier linearised where the cut stopped (1 = one
+        linearised solve, cut to its collision-free fraction).
     """
 
     min_distance: float | None = None
@@ -109,6 +123,7 @@ class CollisionConfig:
     ccd: str = "additive"
     ccd_tolerance: float = 1e-6
     ccd_max_iterations: int = 10_000
+    iterations: int = 3
 
     def __post_init__(self):
         for name in ("min_distance", "activation", "stiffness"):
@@ -120,6 +135,8 @@ class CollisionConfig:
                              f"got {self.surface!r}")
         if self.ccd not in ("additive", "tight"):
             raise ValueError(f"CollisionConfig.ccd must be 'additive' or 'tight', got {self.ccd!r}")
+        if not (isinstance(self.iterations, (int, np.integer)) and self.iterations >= 1):
+            raise ValueError(f"CollisionConfig.iterations must be an int >= 1, got {self.iterations!r}")
         if not (self.ccd_tolerance > 0 and int(self.ccd_max_iterations) >= 1):
             raise ValueError("CollisionConfig: ccd_tolerance must be > 0 and ccd_max_iterations >= 1")
         for k, ob in enumerate(self.obstacles):
@@ -145,12 +162,14 @@ class ContactReport:
         after the step [m], among pairs within ``min_distance + activation``;
         inf when none is (not evaluated when the step was out of reach of any
         pair, see :meth:`Contact.out_of_reach`).
+    iterations : solves the step took (``CollisionConfig.iterations`` at most).
     """
 
     pairs: int
     stiffness: float
     step_fraction: float
     min_distance: float
+    iterations: int = 1
 
 
 class Contact:
@@ -206,6 +225,7 @@ class Contact:
         self._faces = np.asarray(faces, np.int32)
         self._edges = np.asarray(e, np.int32)
         self._mesh = None
+        self._g_ref = None
         self._reference = None
         if reference is not None:
             self._reference = self.surface_points(reference)
@@ -316,14 +336,7 @@ class Contact:
         grad = np.asarray(unit.gradient(col, mesh, V)).reshape(-1)[:ns3]
         kappa = self.config.stiffness
         if kappa is None:
-            barrier = ipc.ClampedLogBarrier()
-            ge = np.zeros(len(V) * 3)
-            if elastic_force is not None:
-                ge[:ns3] = -self._from_mid_dir_force(np.asarray(elastic_force, float))
-            gb = np.zeros(len(V) * 3)
-            gb[:ns3] = grad
-            kappa, _ = ipc.initial_barrier_stiffness(self._bbox_diagonal(V), barrier, self.dhat,
-                                                     float(average_mass), ge, gb, dmin=self.dmin)
+            kappa = self._stiffness(V, grad, elastic_force, average_mass)
         try:
             H = unit.hessian(col, mesh, V, project_hessian_to_psd=ipc.PSDProjectionMethod.CLAMP)
         except RuntimeError:
@@ -333,6 +346,61 @@ class Contact:
         T = self._transform()
         H = (T.T @ sp.csr_matrix(H)[:ns3, :ns3] @ T).tocsr()
         return -kappa * self._to_mid_dir(grad), kappa * H, len(col), float(kappa)
+
+    def _stiffness(self, V, grad, elastic_force, average_mass) -> float:
+        """Barrier stiffness of this step [J/m^4], from the state alone (no memory).
+
+        The larger of IPC's gradient-balancing estimate at the current
+        distances (``ipctk.initial_barrier_stiffness``, with its mass- and
+        size-based floor) and the stiffness at which one pair at the
+        reference gap ``min_distance + REFERENCE_GAP * activation`` pushes back as hard as
+        the largest elastic force that pushes a vertex into its contacts (its
+        component along the barrier gradient).  The first alone
+        feeds back: a pair that comes close has a steep barrier gradient, so
+        the balance gives a small stiffness, which lets it come closer; the
+        linearised step then keeps overshooting and the CCD cuts every step
+        short (measured on a 20 x 20 curling sheet with faces contact: 70
+        steps in a row kept 9.5 % of their motion, the pair stuck at
+        min_distance + 1e-8).  With the second, the most pressed pair's
+        equilibrium gap is about the reference gap, inside the barrier's zone;
+        with it the same run shortens no step.
+        """
+        ipc = _ipctk()
+        ns3 = 3 * self.n_surface
+        ge = np.zeros(len(V) * 3)
+        if elastic_force is not None:
+            ge[:ns3] = -self._from_mid_dir_force(np.asarray(elastic_force, float))
+        gb = np.zeros(len(V) * 3)
+        gb[:ns3] = grad
+        kappa, _ = ipc.initial_barrier_stiffness(self._bbox_diagonal(V), ipc.ClampedLogBarrier(),
+                                                 self.dhat, float(average_mass), ge, gb, dmin=self.dmin)
+        if elastic_force is None:
+            return float(kappa)
+        # the elastic force's component that pushes each vertex into its
+        # contacts (along the barrier gradient); tangential forces press on nothing
+        g = grad.reshape(-1, 3)
+        norm = np.linalg.norm(g, axis=1)
+        touching = norm > 0
+        if not touching.any():
+            return float(kappa)
+        force = -ge[:ns3].reshape(-1, 3)[touching]
+        pressing = float(max(np.max(np.sum(force * g[touching], axis=1) / norm[touching]), 0.0))
+        return float(max(kappa, pressing / self._reference_gradient()))
+
+    def _reference_gradient(self) -> float:
+        """|grad| of the unit barrier on a vertex at the reference gap above a triangle."""
+        if self._g_ref is None:
+            ipc = _ipctk()
+            d = self.dmin + REFERENCE_GAP * self.dhat
+            V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.25, 0.25, d]], float)
+            F = np.array([[0, 1, 2]], np.int32)
+            E = np.array([[0, 1], [1, 2], [0, 2]], np.int32)
+            mesh = ipc.CollisionMesh(V, E, F)
+            col = ipc.NormalCollisions()
+            col.build(mesh, V, self.dhat, dmin=self.dmin)
+            g = np.asarray(ipc.BarrierPotential(self.dhat, 1.0).gradient(col, mesh, V)).reshape(-1, 3)
+            self._g_ref = float(np.linalg.norm(g[3]))
+        return self._g_ref
 
     def _from_mid_dir_force(self, f):
         """Mid/director force (6n,) -> the contact surface's vertex forces (3 n_surface,)."""
@@ -354,6 +422,24 @@ class Contact:
             return False
         step = self.surface_points(x1) - self.surface_points(x0)
         return bool(np.sqrt(np.max(np.sum(step ** 2, axis=1))) < 0.5 * self.dhat)
+
+    def clear_fraction(self, x0, x1, fraction, halvings: int = 20):
+        """``(fraction', closest)``: ``fraction`` of the step ``x0 -> x1``, halved
+        until the end state's closest pair is farther than ``min_distance``.
+
+        The CCD's tolerance can leave a pair a hair inside ``min_distance``
+        (measured with Tight-Inclusion: 0.003318 for 0.003333), where the
+        next step's barrier is undefined.  ``x0`` must be clear itself; after
+        ``halvings`` halvings the step is dropped (fraction 0).  ``closest``
+        is :meth:`minimum_distance` of the end state [m].
+        """
+        x0, x1 = np.asarray(x0, float), np.asarray(x1, float)
+        for _ in range(halvings):
+            closest = self.minimum_distance(x0 + fraction * (x1 - x0))
+            if closest > self.dmin:
+                return fraction, closest
+            fraction *= 0.5
+        return 0.0, self.minimum_distance(x0)
 
     def safe_fraction(self, x0, x1, *, pairs=None) -> float:
         """Largest fraction of the straight step ``x0 -> x1`` that keeps ``min_distance``.

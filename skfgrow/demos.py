@@ -387,10 +387,10 @@ def confined_growth(**overrides) -> Scene:
         overrides.setdefault("remesh", RemeshConfig(size_min=float(overrides.pop("size_min", 0.1)),
                                                     size_max=float(overrides.pop("size_max", 0.35))))
     imperfection = overrides.pop("imperfection", 0.1 * thickness)
-    # 28 s instead of the thesis's 40 s: on this fixed mesh the leaflets jammed
-    # against the sphere keep growing until a wedge inverts at 28.9 s (the thesis
+    # 23 s instead of the thesis's 40 s: on this fixed mesh the leaflets jammed
+    # against the sphere keep growing until a wedge inverts at 23.34 s (the thesis
     # remeshed; ``adaptive=True`` remeshes here too, at several times the cost)
-    defaults = dict(dt=THESIS_DEFAULTS["dt"], end_time=28.0, output_interval=0.5, checkpoint_interval=200,
+    defaults = dict(dt=THESIS_DEFAULTS["dt"], end_time=23.0, output_interval=0.5, checkpoint_interval=200,
                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                     damping_beta=THESIS_DEFAULTS["damping_beta"])
     if contact:

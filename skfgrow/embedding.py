@@ -426,29 +426,59 @@ class EmbeddingSolver(TopologySolver):
         lumped = _lump(_volume_shares(rg.geom.dV, f.quadrature), self.triangles, n, self.material.density)
         v0 = front_back_to_mid_dir(velocity).reshape(-1)
         t1 = perf_counter()
-        barrier = None
-        if contact is not None:
-            # mass per contact-surface vertex: a mid-surface vertex carries both nodes
-            mass = lumped.sum(axis=0) if contact.surface == "mid" else lumped
-            fc, Kc, pairs, kappa = contact.linearise(rest, elastic_force=fp,
-                                                    average_mass=float(mass.mean()))
-            barrier = (fc, Kc)
         t2 = perf_counter()
-        v1 = self.implicit_velocity(lumped, K, v0, fp, h, pinned, contact=barrier)
+        if contact is None:
+            v1 = self.implicit_velocity(lumped, K, v0, fp, h, pinned)
+            if timings is not None:
+                timings["MTXF"] = timings.get("MTXF", 0.0) + t1 - t0
+                timings["SOLV"] = timings.get("SOLV", 0.0) + perf_counter() - t2
+            return rest + h * v1, v1, rg
         if timings is not None:
             timings["MTXF"] = timings.get("MTXF", 0.0) + t1 - t0
-            timings["DECT"] = timings.get("DECT", 0.0) + t2 - t1
-            timings["SOLV"] = timings.get("SOLV", 0.0) + perf_counter() - t2
-        if contact is not None:
-            t3 = perf_counter()
-            rest1 = rest + h * v1
-            fraction = contact.safe_fraction(rest, rest1, pairs=pairs)
-            if fraction < 1.0:
-                v1 = fraction * v1
-            from .collisions import ContactReport
-            closest = (np.inf if contact.out_of_reach(rest, rest1, pairs)
-                       else contact.minimum_distance(rest + h * v1))
-            self.last_contact = ContactReport(pairs, kappa, fraction, closest)
-            if timings is not None:
-                timings["RESO"] = timings.get("RESO", 0.0) + perf_counter() - t3
+        v1 = self._contact_step(rest, lumped, K, v0, fp, h, pinned, contact, timings)
         return rest + h * v1, v1, rg
+
+    def _contact_step(self, rest, lumped, K, v0, fp, h, pinned, contact, timings):
+        """The implicit step with barrier forces, cut to its collision-free fraction.
+
+        A step the CCD cuts short is solved again with the barrier linearised
+        at the state the cut reached (``contact.config.iterations`` solves at
+        most, a Newton iteration on the barrier; the elastic part stays
+        linearised at the start): a pair that stopped the step now pushes
+        back, and the rest of the sheet keeps its motion.  The barrier force
+        about ``x_lin`` at the end state is ``f(x_lin) - K (x - x_lin)``, so
+        ``f(x_lin) - K (x0 - x_lin)`` enters with ``x = x0 + h v`` in the step.
+        Returns the (2, n, 3) velocity; :attr:`last_contact` gets the report.
+        """
+        from .collisions import ContactReport
+        # mass per contact-surface vertex: a mid-surface vertex carries both nodes
+        mass = float((lumped.sum(axis=0) if contact.surface == "mid" else lumped).mean())
+        y0 = front_back_to_mid_dir(rest).reshape(-1)
+        lin, pairs0 = rest, None
+        clock = {"DECT": 0.0, "SOLV": 0.0, "RESO": 0.0}
+        for iteration in range(1, contact.config.iterations + 1):
+            t0 = perf_counter()
+            fc, Kc, pairs, kappa = contact.linearise(lin, elastic_force=fp, average_mass=mass)
+            if pairs0 is None:
+                pairs0 = pairs
+            if Kc is not None and lin is not rest:
+                fc = fc - Kc @ (y0 - front_back_to_mid_dir(lin).reshape(-1))
+            t1 = perf_counter()
+            full = self.implicit_velocity(lumped, K, v0, fp, h, pinned, contact=(fc, Kc))
+            t2 = perf_counter()
+            rest1 = rest + h * full
+            fraction, closest = 1.0, np.inf
+            if not contact.out_of_reach(rest, rest1, pairs0):
+                fraction = contact.safe_fraction(rest, rest1)
+                fraction, closest = contact.clear_fraction(rest, rest1, fraction)
+            clock["DECT"] += t1 - t0
+            clock["SOLV"] += t2 - t1
+            clock["RESO"] += perf_counter() - t2
+            if fraction >= 1.0:
+                break
+            lin = rest + fraction * (rest1 - rest)
+        if timings is not None:
+            for key, value in clock.items():
+                timings[key] = timings.get(key, 0.0) + value
+        self.last_contact = ContactReport(pairs0, kappa, fraction, closest, iteration)
+        return fraction * full if fraction < 1.0 else full

@@ -213,6 +213,10 @@ def _contact_totals(scene) -> dict:
         "max_pairs": int(pairs.max()),
         "steps_shortened": int(np.count_nonzero(fraction < 1.0)),
         "min_step_fraction": float(fraction.min()),
+        # how much of its motion a step in contact kept on average: near 0 the
+        # scene is frozen against its contacts (a stalled barrier), not at rest
+        "mean_step_fraction_in_contact": float(fraction[pairs > 0].mean()) if (pairs > 0).any() else 1.0,
+        "solves": int(sum(getattr(r, "iterations", 1) for r in reports)),
         "min_distance": float(distance.min()),
         "remeshes_rejected": int(getattr(scene, "remesh_rejected", 0)),
     }

@@ -85,15 +85,20 @@ def test_incision_releases_residual_stress(tmp_path):
 @pytest.mark.parametrize("contact", [True, False])
 def test_confined_growth_stays_inside_its_sphere(tmp_path, contact):
     # thesis 4.9 on coarse leaflets (4 segments a side, dt 0.02) to keep the suite short:
-    # by 24 s the leaflets have grown to the sphere (radius 2).  With contact every
+    # by 20 s the leaflets have grown to the sphere (radius 2).  With contact every
     # mid-surface vertex stays inside it (the facets' inradius is below 2, so
     # max_radius < 2 is implied); without (the thesis's bottom row) they pass through it.
-    s = _run("confined_growth", tmp_path, n=4, dt=0.02, end_time=24.0, contact=contact)
+    s = _run("confined_growth", tmp_path, n=4, dt=0.02, end_time=20.0, contact=contact)
     reach = max(r["max_radius"] for r in s["history"])
     if contact:
         assert s["status"] == "finished"
         assert s["contact"]["steps_with_contact"] > 0
         assert 1.9 < reach < 2.0, reach
+        # and it kept moving against its contacts: without the pressing-force floor
+        # of the barrier stiffness (skfgrow/collisions.py) the leaflets freeze from
+        # 19 s on, steps keeping 1.8e-4 of their motion, a pair stuck at min_distance
+        # + 1e-9, and the run "finishes" with nothing moving (measured with: 0.064)
+        assert s["contact"]["min_step_fraction"] > 0.01, s["contact"]
     else:
         assert reach > 2.05, reach
 

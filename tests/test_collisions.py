@@ -53,6 +53,20 @@ def test_ccd_catches_a_vertex_tunnelling_through_a_triangle_in_one_step():
     assert contact.safe_fraction(mid0, mid0) == 1.0
 
 
+def test_a_step_ending_inside_min_distance_is_halved_until_clear():
+    # the triangle moves 0.045 towards a speck 0.05 above it: the end state is
+    # 0.005 from it, inside min_distance 0.01 (as a CCD tolerance could leave
+    # it); halving once leaves 0.0275, clear
+    tri = np.array([[0, 1, 2]])
+    speck = np.array([[0.25, 0.25, 0.05], [0.251, 0.25, 0.05], [0.25, 0.251, 0.05]])
+    contact = Contact(tri, 3, CollisionConfig(min_distance=0.01, activation=0.03,
+                                              obstacles=((speck, tri),)), thickness=0.01)
+    mid0 = _triangle_and_point(0.0)[:3]
+    fraction, closest = contact.clear_fraction(mid0, mid0 + [0, 0, 0.045], 1.0)
+    assert fraction == 0.5 and closest == pytest.approx(0.0275, rel=1e-9)
+    assert contact.clear_fraction(mid0, mid0 + [0, 0, 0.03], 1.0) == (1.0, pytest.approx(0.02))
+
+
 def test_barrier_force_pushes_apart_and_vanishes_outside_its_zone():
     tri = np.array([[0, 1, 2]])
     speck = np.array([[0.25, 0.25, 0.0], [0.251, 0.25, 0.0], [0.25, 0.251, 0.0]])
@@ -183,19 +197,21 @@ def test_curling_sheet_rolling_past_a_full_turn(collisions):
         # never through itself, layers never closer than one thickness (0.01)
         assert not crossed
         assert closest >= 0.01 * (1 - 1e-3), closest
-        assert closest < 0.012                      # and they did touch
+        assert closest < 0.015                      # and they did touch (within the barrier zone)
         assert np.array_equal(scene.state.rest[:, pinned], start)
     else:
         assert crossed                              # negative control: it passes through itself
 
 
-@pytest.mark.parametrize("surface", ["auto", "mid"])
-def test_thick_layers_of_a_rolling_sheet_do_not_overlap_as_solids(surface):
-    # 16 x 16 squares: the smallest altitude 0.044 caps a mid-surface distance at
-    # 0.0088 < thickness 0.01, so "auto" puts the contact on the front and back faces
-    scene = curling_sheet(n=16, gain=0.3, dt=0.02, end_time=15.0,
+def _thick_roll(surface, stop_when_crossed=False):
+    """A 16 x 16 curling sheet twice the case's thickness (0.02) rolling two turns
+    with contact on ``surface``: (scene, closest distance of the mid-surfaces,
+    whether the solids' boundaries ever intersected, mid-surface probe), probed
+    every 10 steps.  The smallest altitude 0.044 caps a mid-surface distance at
+    0.0088 < thickness, so "auto" takes the front and back faces (gain 0.6: the
+    case's curvature at twice its thickness)."""
+    scene = curling_sheet(n=16, gain=0.6, thickness=0.02, dt=0.02, end_time=15.0,
                           collisions=CollisionConfig(surface=surface))
-    assert scene.contact_surface == ("faces" if surface == "auto" else "mid")
     # independent probes: mid-surfaces of two layers closer than the thickness
     # mean overlapping solids; the faces surface tests the solids' boundaries
     n, tri = scene.state.n_nodes, scene.state.triangles
@@ -208,18 +224,47 @@ def test_thick_layers_of_a_rolling_sheet_do_not_overlap_as_solids(surface):
             rest = scene.state.rest
             closest = min(closest, mid_probe.minimum_distance(rest))
             solids_cross |= face_probe.has_intersections(rest)
-            if surface == "mid" and solids_cross:
+            if stop_when_crossed and solids_cross:
                 break
+    return scene, closest, solids_cross, mid_probe
+
+
+@pytest.mark.parametrize("surface", ["auto", "mid"])
+def test_thick_layers_of_a_rolling_sheet_do_not_overlap_as_solids(surface):
+    scene, closest, solids_cross, mid_probe = _thick_roll(surface, stop_when_crossed=surface == "mid")
+    assert scene.contact_surface == ("faces" if surface == "auto" else "mid")
     assert not mid_probe.has_intersections(scene.state.rest)
     if surface == "auto":
         assert sum(1 for r in scene.contact_reports if r.pairs) > 200     # rolled onto itself
         assert not solids_cross
-        # layers apart by at least a thickness (measured 0.0117)
-        assert scene.thickness <= closest < 1.3 * scene.thickness, closest
+        # layers apart by at least a thickness (measured 0.0242)
+        assert scene.thickness <= closest < 1.5 * scene.thickness, closest
     else:
-        # negative control: the capped mid-surface distance 0.0088 lets the solids overlap
+        # negative control: the capped mid-surface distance 0.0088 lets the solids
+        # overlap (measured: mid-surfaces 0.0108 apart)
         assert solids_cross
         assert closest < scene.thickness
+
+
+@pytest.mark.parametrize("floor", [True, False])
+def test_the_pressing_force_floor_keeps_contact_steps_whole(floor, monkeypatch):
+    # 20 x 20 curling sheet, contact on its faces.  Without the floor (IPC's
+    # gradient balance at the current distances alone) a pair that comes close
+    # gets a steep barrier, hence a small stiffness, and stays stuck at
+    # min_distance while the CCD cuts step after step short
+    if not floor:
+        monkeypatch.setattr(Contact, "_reference_gradient", lambda self: np.inf)
+    scene = curling_sheet(n=20, gain=0.3, dt=0.02, end_time=15.0, collisions=CollisionConfig())
+    assert scene.contact_surface == "faces"
+    for _ in range(750):
+        scene.step()
+    reports = scene.contact_reports
+    shortened = sum(r.step_fraction < 1 for r in reports)
+    assert sum(1 for r in reports if r.pairs) > 200
+    if floor:
+        assert shortened <= 2, shortened                     # measured: 0
+    else:
+        assert shortened >= 30, shortened                    # negative control
 
 
 def test_contact_run_resumes_bit_identically(tmp_path):
