@@ -7,24 +7,27 @@ icosphere of radius 0.5 with 4 subdivisions (5120 faces), thickness 0.1
 0.5 on every node for the whole run, remeshing every 0.25 s with edge lengths
 in [0.05, 5], 20 s, dt 0.01 s.  Changed here: 3 subdivisions (1280 faces)
 (the 5120-face start cost 0.65 s per step before any refinement, 22 min for
-the run).  Between 17 and 18 s the over-long equator snaps through, the
-mesh jumps from 4k to 15k elements and the shell folds onto itself, so the
-case has contact on (the thesis's collision pass, 3.9): the fold becomes a
-navel (depth 0.01 -> 0.19, axes ratio 1.71 -> 1.42) whose walls touch as
-solids instead of passing through each other.  The shell is thick (0.1)
+the run), and the run ends at 19 s instead of 20 s.  Between 17 and 18 s
+the over-long equator snaps through, the mesh jumps from 4k to 15k
+elements and the shell folds onto itself, so the case has contact on (the
+thesis's collision pass, 3.9): the fold becomes a navel whose walls touch
+as solids instead of passing through each other.  The shell is thick (0.1)
 against its refined elements (size_min 0.05), so the contact acts on the
 front and back faces (skfgrow/collisions.py), held 0.005 apart (0.1 of
-size_min).  Measured: contact in 300 steps, 230 steps shortened by the
-CCD, 9 remeshes undone; the final front, back and side faces intersect
-nowhere (exact test).  Without contact (``--set contact=False``) the shell
-passes through itself and at t = 18.03 s a rest wedge inverts
-(GrowthError, last good state kept); it ran to 17 s only until contact
+size_min).  Pressed on by the growing shell, a wedge in the fold inverts
+at 19.12 s (GrowthError, last good state kept; measured also with the
+barrier's reference gap at 0.03 instead of 0.1 of the activation: 19.19 s).
+Before the barrier stiffness had its pressing-force floor the run reached
+20 s, with 230 steps cut short by the CCD (to 0.002 of their motion at
+worst): the fold was partly frozen against its contact, not at rest.
+Without contact (``--set contact=False``) the shell passes through itself
+and at t = 18.03 s a rest wedge inverts; it ran to 17 s only until contact
 existed (237 s wall, 1280 -> 4002 elements, axes ratio 1.71 at 17 s).  With
 a mid-surface contact at the same distance (``CollisionConfig(surface=
-"mid")``) the walls' solids could overlap by 95 % of the thickness: a deeper
-navel, depth 0.33, axes ratio 1.02.  An earlier version of the code
-happened to reach 20 s without contact (axes ratio 0.13, "the rim rises
-above the poles"); max_passes 6 or 3 fails at the same step.
+"mid")``) the walls' solids could overlap by 95 % of the thickness (a deeper
+navel, depth 0.33 at 20 s).  An earlier version of the code happened to
+reach 20 s without contact (axes ratio 0.13, "the rim rises above the
+poles"); max_passes 6 or 3 fails at the same step.
 
 Why anisotropic growth.  Isotropic in-plane growth of a closed sphere with
 plastic embedding is a pure similarity: the grown rest shape is a larger
@@ -104,7 +107,7 @@ def build(**overrides):
     mat = LinearElastic(E, THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
     species = [Species("growth", D, growth=growth, subtype="stretch",
                        absorption=THESIS_DEFAULTS["absorption"])]
-    cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=20.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+    cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=19.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                damping_beta=THESIS_DEFAULTS["damping_beta"], remesh_interval=0.25,
                remesh=RemeshConfig(size_min=size_min, size_max=size_max) if remesh else None)
     unknown = set(overrides) - set(SceneConfig.__dataclass_fields__)
