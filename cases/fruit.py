@@ -10,8 +10,10 @@ in [0.05, 5], 20 s, dt 0.01 s.  Changed here: 3 subdivisions (1280 faces)
 the run), and the run ends at 19 s instead of 20 s.  Between 17 and 18 s
 the over-long equator snaps through, the mesh jumps from 4k to 15k
 elements and the shell folds onto itself, so the case has contact on (the
-thesis's collision pass, 3.9): the fold becomes a navel whose walls touch
-as solids instead of passing through each other.  The shell is thick (0.1)
+thesis's collision pass, 3.9): the fold becomes a deep navel whose walls
+touch as solids instead of passing through each other (navel depth 0.01 at
+16.5 s, 0.42 at 18 s, 0.52 at 19 s; 200 steps in contact, 1 cut short by
+the CCD; 443 s wall, shared).  The shell is thick (0.1)
 against its refined elements (size_min 0.05), so the contact acts on the
 front and back faces (skfgrow/collisions.py), held 0.005 apart (0.1 of
 size_min).  Pressed on by the growing shell, a wedge in the fold inverts
