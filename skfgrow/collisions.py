@@ -226,6 +226,7 @@ class Contact:
         self._edges = np.asarray(e, np.int32)
         self._mesh = None
         self._g_ref = None
+        self._T = None
         self._reference = None
         if reference is not None:
             self._reference = self.surface_points(reference)
@@ -301,12 +302,13 @@ class Contact:
         return np.concatenate([g[:n3] + g[n3:], 0.5 * (g[:n3] - g[n3:])])
 
     def _transform(self):
-        """(3 n_surface, 6n) sparse map from mid/director unknowns to the surface's."""
-        n3 = 3 * self.n_nodes
-        eye = sp.identity(n3, format="csr")
-        if self.surface == "mid":
-            return sp.hstack([eye, sp.csr_matrix((n3, n3))], format="csr")
-        return sp.bmat([[eye, 0.5 * eye], [eye, -0.5 * eye]], format="csr")
+        """(3 n_surface, 6n) sparse map from mid/director unknowns to the surface's (cached)."""
+        if self._T is None:
+            n3 = 3 * self.n_nodes
+            eye = sp.identity(n3, format="csr")
+            self._T = (sp.hstack([eye, sp.csr_matrix((n3, n3))], format="csr") if self.surface == "mid"
+                       else sp.bmat([[eye, 0.5 * eye], [eye, -0.5 * eye]], format="csr"))
+        return self._T
 
     def linearise(self, x, elastic_force=None, average_mass=1.0):
         """Barrier force and stiffness at a configuration ``x`` (see class docstring).
