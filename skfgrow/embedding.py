@@ -426,16 +426,14 @@ class EmbeddingSolver(TopologySolver):
         lumped = _lump(_volume_shares(rg.geom.dV, f.quadrature), self.triangles, n, self.material.density)
         v0 = front_back_to_mid_dir(velocity).reshape(-1)
         t1 = perf_counter()
-        t2 = perf_counter()
-        if contact is None:
-            v1 = self.implicit_velocity(lumped, K, v0, fp, h, pinned)
-            if timings is not None:
-                timings["MTXF"] = timings.get("MTXF", 0.0) + t1 - t0
-                timings["SOLV"] = timings.get("SOLV", 0.0) + perf_counter() - t2
-            return rest + h * v1, v1, rg
         if timings is not None:
             timings["MTXF"] = timings.get("MTXF", 0.0) + t1 - t0
-        v1 = self._contact_step(rest, lumped, K, v0, fp, h, pinned, contact, timings)
+        if contact is not None:
+            v1 = self._contact_step(rest, lumped, K, v0, fp, h, pinned, contact, timings)
+            return rest + h * v1, v1, rg
+        v1 = self.implicit_velocity(lumped, K, v0, fp, h, pinned)
+        if timings is not None:
+            timings["SOLV"] = timings.get("SOLV", 0.0) + perf_counter() - t1
         return rest + h * v1, v1, rg
 
     def _contact_step(self, rest, lumped, K, v0, fp, h, pinned, contact, timings):

@@ -205,7 +205,7 @@ def _contact_totals(scene) -> dict:
     fraction = np.array([r.step_fraction for r in reports])
     distance = np.array([r.min_distance for r in reports])
     return {
-        "surface": getattr(scene, "contact_surface", "mid"),
+        "surface": scene.contact_surface,
         "distance": float(scene.contact_distance) if scene.config.collisions.min_distance is None
         else float(scene.config.collisions.min_distance),
         "steps": len(reports),
@@ -216,7 +216,7 @@ def _contact_totals(scene) -> dict:
         # how much of its motion a step in contact kept on average: near 0 the
         # scene is frozen against its contacts (a stalled barrier), not at rest
         "mean_step_fraction_in_contact": float(fraction[pairs > 0].mean()) if (pairs > 0).any() else 1.0,
-        "solves": int(sum(getattr(r, "iterations", 1) for r in reports)),
+        "solves": int(sum(r.iterations for r in reports)),
         "min_distance": float(distance.min()),
         "remeshes_rejected": int(getattr(scene, "remesh_rejected", 0)),
     }
