@@ -19,6 +19,10 @@ front and back faces (skfgrow/collisions.py), held 0.005 apart (0.1 of
 size_min).  Pressed on by the growing shell, a wedge in the fold inverts
 at 19.12 s (GrowthError, last good state kept; measured also with the
 barrier's reference gap at 0.03 instead of 0.1 of the activation: 19.19 s).
+The error says why: the director at one vertex of the crease leans 78 deg
+from the element's normal, on a wedge 4 times taller (0.1) than its
+shortest edge (0.025); with dt halved the same element inverts at 19.11 s,
+so it is the fold's geometry, not the step.
 Before the barrier stiffness had its pressing-force floor the run reached
 20 s, with 230 steps cut short by the CCD (to 0.002 of their motion at
 worst): the fold was partly frozen against its contact, not at rest.

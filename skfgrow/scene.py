@@ -26,7 +26,8 @@ from .diffusion import Diffusion, Source
 from .corotation import CorotatedWorld
 from .embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
                         rest_geometry)
-from .shell.geometry import Shell
+from .shell.geometry import Shell, front_back_to_mid_dir
+from .shell.inversion import InvertedWedgeError, describe_wedges
 from .shell.kernels import get_formulation
 from .shell.material import LinearElastic
 from .state import State
@@ -526,6 +527,11 @@ class Scene:
             s = self.state
             try:
                 self._rg = rest_geometry(s.rest, s.triangles, self.config.formulation)
+            except InvertedWedgeError as exc:
+                bad = exc.elements
+                M, D = front_back_to_mid_dir(s.rest[:, s.triangles[bad]])
+                why = describe_wedges(M, D, vertices=s.triangles[bad], elements=bad)
+                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): {exc}. {why}") from None
             except ValueError as exc:
                 raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): {exc}") from None
         return self._rg

@@ -335,3 +335,59 @@ def test_level_metric_equals_point_by_point_metric(formulation):
     g_ref = assumed_metric(M, D, f)
     assert np.abs(G - G_ref).max() <= 1e-15 * np.abs(G_ref).max()
     assert np.abs(g - g_ref).max() <= 1e-14 * np.abs(g_ref).max()
+
+
+# ---------------------------------------------------------------- inverted wedges: what the error says
+def _wedge(size=0.05, thickness=0.1):
+    """One right triangle (legs ``size``) in z = 0 with straight directors (0, 0, thickness)."""
+    M = np.array([[0.0, 0, 0], [size, 0, 0], [0, size, 0]])
+    D = np.tile([0.0, 0, thickness], (3, 1))
+    return M, D
+
+
+def _lean(D, vertex, degrees, towards):
+    """Turn the director of ``vertex`` by ``degrees`` from the normal towards unit ``towards``."""
+    D = D.copy()
+    a = np.radians(degrees)
+    length = np.linalg.norm(D[vertex])
+    D[vertex] = length * (np.cos(a) * np.array([0, 0, 1.0]) + np.sin(a) * np.asarray(towards))
+    return D
+
+
+def test_inverted_wedge_error_names_the_elements_and_the_cause():
+    from skfgrow.shell.inversion import InvertedWedgeError, describe_wedges
+    from skfgrow.shell.kernels import strain_displacement
+    M, D = _wedge()
+    # each broken wedge, built so that its cause is known exactly
+    leaning = _lean(D, 1, 80.0, [-1.0, 0, 0])             # tall wedge, director of vertex 1 leans 80 deg
+    reversed_ = D.copy(); reversed_[2] *= -1              # thickness through zero at vertex 2
+    swapped = D.copy()                                     # back face = the triangle with vertices 1, 2 swapped
+    swapped[1, :2] = 2 * (M[1, :2] - M[2, :2])
+    swapped[2, :2] = 2 * (M[2, :2] - M[1, :2])
+    flat = M.copy(); flat[2] = [0.1, 0, 0]                 # collinear mid-surface vertices
+    Ms = np.stack([M, M, M, M, flat])
+    Ds = np.stack([D, leaning, reversed_, swapped, D])
+    strain_displacement(M[None], D[None])                  # the straight wedge is fine
+    with pytest.raises(InvertedWedgeError, match=r"elements \[1, 2, 3, 4\]") as err:
+        strain_displacement(Ms, Ds)
+    assert err.value.elements.tolist() == [1, 2, 3, 4]
+    text = describe_wedges(Ms[1:], Ds[1:], vertices=np.array([[10, 11, 12]] * 4),
+                           elements=[1, 2, 3, 4], limit=4)
+    parts = text.split("; element ")
+    assert "director at vertex 11 leans 80 deg" in parts[0]
+    assert "thickness / shortest edge 2" in parts[0]        # 0.1 / 0.05
+    assert "director at vertex 12 points through the mid-surface (director . normal -0.1 m" in parts[1]
+    # signed area of the swapped triangle: minus the mid-surface's 0.05^2 / 2
+    assert "back face is turned over (area -0.00125 m^2 against 0.00125" in parts[2]
+    assert "mid-surface triangle is degenerate" in parts[3]
+    # past the limit the rest are counted, not described
+    assert "and 1 more" in describe_wedges(Ms[1:], Ds[1:], limit=3)
+
+
+def test_describe_wedges_blames_the_lean_only_past_the_limit():
+    from skfgrow.shell.inversion import TILT_LIMIT_DEG, describe_wedges
+    M, D = _wedge()
+    below = describe_wedges(M[None], _lean(D, 0, TILT_LIMIT_DEG - 5, [1.0, 0, 0])[None])
+    above = describe_wedges(M[None], _lean(D, 0, TILT_LIMIT_DEG + 5, [1.0, 0, 0])[None])
+    assert "Jacobian changes sign inside (largest director lean 55 deg" in below
+    assert "director at vertex 0 leans 65 deg" in above

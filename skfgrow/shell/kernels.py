@@ -49,6 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .inversion import InvertedWedgeError
 from .material import LinearElastic
 from .quadrature import SHAPE_DERIVATIVES, ShellQuadrature, shape_functions, shell_quadrature
 
@@ -551,7 +552,8 @@ def strain_displacement(M, D, formulation="ans") -> ElementGeometry:
     coordinates (assumed ones substituted where the formulation says so),
     rotated into the lamina frame.  ``B`` is built lazily, see
     :class:`ElementGeometry`; ``dV``, ``frame`` and ``shear_factor`` at once.
-    Raises ValueError naming the elements whose rest wedge is inverted.
+    Raises :class:`~skfgrow.shell.inversion.InvertedWedgeError` (a ValueError)
+    naming the elements whose rest wedge is inverted.
     """
     f = get_formulation(formulation)
     rule = f.rule
@@ -566,8 +568,8 @@ def strain_displacement(M, D, formulation="ans") -> ElementGeometry:
     detJ = np.einsum("eli,eji->elj", c12, G2).reshape(m, 9)
     if np.any(detJ <= 0):
         bad = np.unique(np.nonzero(detJ <= 0)[0])
-        raise ValueError(f"inverted or degenerate wedge(s) in the rest configuration: "
-                         f"elements {bad[:10].tolist()}{' ...' if bad.size > 10 else ''}")
+        raise InvertedWedgeError(f"inverted or degenerate wedge(s) in the rest configuration: "
+                                 f"elements {bad[:10].tolist()}{' ...' if bad.size > 10 else ''}", bad)
     n = c12 / _norm(c12)[..., None]
     t1 = G0 / _norm(G0)[..., None]
     frame = np.repeat(np.stack([t1, _cross(n, t1), n], axis=-2), 3, axis=1)   # level-only
@@ -605,8 +607,8 @@ def _strain_displacement_reference(M, D, formulation="ans") -> ElementGeometry:
     detJ = _dot(c12, G[:, :, 2])
     if np.any(detJ <= 0):
         bad = np.unique(np.nonzero(detJ <= 0)[0])
-        raise ValueError(f"inverted or degenerate wedge(s) in the rest configuration: "
-                         f"elements {bad[:10].tolist()}{' ...' if bad.size > 10 else ''}")
+        raise InvertedWedgeError(f"inverted or degenerate wedge(s) in the rest configuration: "
+                                 f"elements {bad[:10].tolist()}{' ...' if bad.size > 10 else ''}", bad)
     contra = np.stack([_cross(G[:, :, 1], G[:, :, 2]), _cross(G[:, :, 2], G[:, :, 0]), c12],
                       axis=-2) / detJ[..., None, None]        # rows G^i
     n = c12 / np.linalg.norm(c12, axis=-1, keepdims=True)
