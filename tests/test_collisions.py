@@ -67,6 +67,35 @@ def test_a_step_ending_inside_min_distance_is_halved_until_clear():
     assert contact.clear_fraction(mid0, mid0 + [0, 0, 0.03], 1.0) == (1.0, pytest.approx(0.02))
 
 
+def test_a_step_is_out_of_reach_only_where_no_pair_can_close_to_min_distance():
+    # a triangle below a speck (gap g above it) moves up by `travel`; a pair closes
+    # by at most twice the largest vertex motion, so the step is out of reach
+    # iff g > min_distance + 2 travel (the distance query), and whenever it is,
+    # the CCD keeps the whole step and every intermediate state stays clear
+    tri = np.array([[0, 1, 2]])
+    speck = np.array([[0.25, 0.25, 0.0], [0.251, 0.25, 0.0], [0.25, 0.251, 0.0]])
+    dmin, dhat = 0.01, 0.005
+    mid0 = _triangle_and_point(0.0)[:3]
+    for g, travel, expected in ((0.05, 0.015, True),      # 3 activations of motion, far enough
+                                (0.05, 0.021, False),     # 2 travel + dmin = 0.052 > g
+                                (0.014, 0.002, True),     # motion below activation / 2: no query
+                                (0.05, 0.5, False)):      # past REACH_QUERY_LIMIT: the CCD decides
+        obstacle = speck + [0, 0, g]
+        contact = Contact(tri, 3, CollisionConfig(min_distance=dmin, activation=dhat,
+                                                  obstacles=((obstacle, tri),)), thickness=dmin)
+        mid1 = mid0 + [0, 0, travel]
+        assert contact.out_of_reach(mid0, mid1, 0) is expected, (g, travel)
+        assert not contact.out_of_reach(mid0, mid1, 1)            # a pair in the zone: never
+        if expected:
+            assert contact.safe_fraction(mid0, mid1) == 1.0
+            for f in np.linspace(0, 1, 11):
+                assert contact.minimum_distance(mid0 + f * (mid1 - mid0)) > dmin
+    # the vertex under the speck really comes within min_distance when not out of reach
+    contact = Contact(tri, 3, CollisionConfig(min_distance=dmin, activation=dhat,
+                                              obstacles=((speck + [0, 0, 0.05], tri),)), thickness=dmin)
+    assert contact.safe_fraction(mid0, mid0 + [0, 0, 0.045]) < 1.0
+
+
 def test_barrier_force_pushes_apart_and_vanishes_outside_its_zone():
     tri = np.array([[0, 1, 2]])
     speck = np.array([[0.25, 0.25, 0.0], [0.251, 0.25, 0.0], [0.25, 0.251, 0.0]])
