@@ -13,7 +13,10 @@ and through the sphere.
 The run ends at 23 s instead of the thesis's 40 s: on this fixed mesh (8
 segments per leaflet side, 512 elements) the leaflets reach the sphere at
 about 18 s and, jammed against it and against each other, keep growing
-until a wedge inverts at 23.34 s (reported, last good state kept).  In
+until a wedge inverts at 23.34 s (reported, last good state kept; the
+error reads a director leaning 99 deg from its element's normal: the
+leaflet creases across one 0.3 m element, its neighbours turned by up to
+120 deg).  In
 contact the steps keep their motion (37 of 2111 contact steps shortened, the
 shortest to 0.15).  Until the barrier stiffness had its pressing-force floor
 (skfgrow/collisions.py) the run went on to 28.9 s, but only because the

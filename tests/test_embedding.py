@@ -170,7 +170,7 @@ def test_too_fast_growth_stops_with_inversion_error():
     assert scene.state.step == 0
     assert "t = 0" in str(err.value)
     # and it says why: the bend growth of 400 in one step turned directors through the sheet
-    assert "points through the mid-surface" in str(err.value) and "thickness went through zero" in str(err.value)
+    assert "it points through the mid-surface" in str(err.value)
 
 
 # ---------------------------------------------------------------- fast paths against direct formulas

@@ -360,7 +360,7 @@ def test_inverted_wedge_error_names_the_elements_and_the_cause():
     M, D = _wedge()
     # each broken wedge, built so that its cause is known exactly
     leaning = _lean(D, 1, 80.0, [-1.0, 0, 0])             # tall wedge, director of vertex 1 leans 80 deg
-    reversed_ = D.copy(); reversed_[2] *= -1              # thickness through zero at vertex 2
+    reversed_ = D.copy(); reversed_[2] *= -1              # director of vertex 2 through the mid-surface
     swapped = D.copy()                                     # back face = the triangle with vertices 1, 2 swapped
     swapped[1, :2] = 2 * (M[1, :2] - M[2, :2])
     swapped[2, :2] = 2 * (M[2, :2] - M[1, :2])
@@ -376,7 +376,8 @@ def test_inverted_wedge_error_names_the_elements_and_the_cause():
     parts = text.split("; element ")
     assert "director at vertex 11 leans 80 deg" in parts[0]
     assert "thickness / shortest edge 2" in parts[0]        # 0.1 / 0.05
-    assert "director at vertex 12 points through the mid-surface (director . normal -0.1 m" in parts[1]
+    assert "director at vertex 12 leans 180 deg from the element's normal (past 90 deg: it points " \
+           "through the mid-surface)" in parts[1]
     # signed area of the swapped triangle: minus the mid-surface's 0.05^2 / 2
     assert "back face is turned over (area -0.00125 m^2 against 0.00125" in parts[2]
     assert "mid-surface triangle is degenerate" in parts[3]

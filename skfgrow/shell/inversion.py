@@ -42,13 +42,14 @@ def describe_wedges(M, D, vertices=None, elements=None, limit: int = 3) -> str:
     elements : (k,) int, optional, element numbers (named in the text).
 
     The causes, tested in this order: the mid-surface triangle is degenerate
-    (area below 1e-12 of its longest edge squared); the director is reversed
-    (director . normal <= 0: thickness through zero); the front or the back
-    face is turned over (signed area <= 0 along the mid-surface normal:
-    bending to a radius below half the thickness, or a face squeezed past zero
-    in the plane); a director leans more than :data:`TILT_LIMIT_DEG` from the
-    normal (a kink in the mid-surface sharper than the mesh resolves, or an
-    extreme transverse shear).  Each sentence also gives the thickness range
+    (area below 1e-12 of its longest edge squared); a director leans more
+    than :data:`TILT_LIMIT_DEG` from the element's normal, past 90 deg
+    pointing through the mid-surface (a kink in the mid-surface sharper
+    than the mesh resolves -- the vertex directors follow the neighbours --
+    or an extreme transverse shear); the front or the back face is turned
+    over (signed area <= 0 along the mid-surface normal: bending to a radius
+    below half the thickness, or a face squeezed past zero in the plane).
+    Each sentence also gives the thickness range
     and the ratio of the largest thickness to the shortest edge: a wedge much
     taller than wide inverts at a small tilt.
     """
@@ -73,20 +74,17 @@ def describe_wedges(M, D, vertices=None, elements=None, limit: int = 3) -> str:
                  f"thickness / shortest edge {aspect:.3g}")
         if 0.5 * twice_area[j] <= 1e-12 * edges[j].max() ** 2:
             why = f"its mid-surface triangle is degenerate (area {0.5 * twice_area[j]:.3g} m^2)"
-        elif along[j].min() <= 0:
-            v = int(np.argmin(along[j]))
-            why = (f"its director at vertex {int(vertices[j, v])} points through the mid-surface "
-                   f"(director . normal {along[j, v]:.3g} m: the thickness went through zero)")
+        elif tilt[j].max() > TILT_LIMIT_DEG:
+            v = int(np.argmax(tilt[j]))
+            beyond = (" (past 90 deg: it points through the mid-surface)" if tilt[j, v] > 90 else "")
+            why = (f"its director at vertex {int(vertices[j, v])} leans {tilt[j, v]:.0f} deg from the "
+                   f"element's normal{beyond}: a kink sharper than the mesh resolves, an extreme "
+                   f"transverse shear, or a step too large for the growth")
         elif min(front[j], back[j]) <= 0:
             face, a = ("front", front[j]) if front[j] <= back[j] else ("back", back[j])
             why = (f"its {face} face is turned over (area {a:.3g} m^2 against {0.5 * twice_area[j]:.3g} "
                    f"m^2 of the mid-surface): bent to a radius below half the thickness, or that "
                    f"face squeezed past zero")
-        elif tilt[j].max() > TILT_LIMIT_DEG:
-            v = int(np.argmax(tilt[j]))
-            why = (f"its director at vertex {int(vertices[j, v])} leans {tilt[j, v]:.0f} deg from the "
-                   f"element's normal: a kink in the mid-surface sharper than the mesh resolves, "
-                   f"or an extreme transverse shear")
         else:
             why = (f"its Jacobian changes sign inside (largest director lean {tilt[j].max():.0f} deg, "
                    f"face areas front {front[j]:.3g} / back {back[j]:.3g} m^2)")
