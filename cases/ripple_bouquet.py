@@ -9,10 +9,15 @@ layers touch.  With contact (the default; skfgrow/collisions.py) the layers
 stay at least one thickness apart; ``--set contact=False`` is the thesis's
 bottom row, where they pass through each other.
 
-The run ends at 21 s instead of the thesis's 25 s: on this fixed mesh (8
-rings per cap, 1650 elements) a wedge on the inner layer's rim inverts at
-21.34 s, when the rims have grown by about 100 % (reported, last good state
-kept).  The thesis remeshed this scene.
+The run ends at 22 s instead of the thesis's 25 s: on this fixed mesh (8
+rings per cap, 1650 elements) a wedge of the inner layer, halfway between
+its rims (polar angle 35 deg), inverts at 22.24 s, when the rims' edges
+have grown 2.3-fold (median): the error reads its director leaning 93 deg
+from its normal, a ripple creased across one element (reported, last good
+state kept).  The thesis remeshed this scene.  (An earlier contact pass,
+without the barrier stiffness's pressing-force floor and the re-solve of
+steps the CCD cuts, saw a rim wedge invert at 21.34 s; the run ended at
+21 s.)
 
 Run it:  skfgrow run cases/ripple_bouquet.py --out runs/ripple_bouquet
 Parameters: skfgrow/demos.py; override with ``--set key=value``.

@@ -459,10 +459,10 @@ def ripple_bouquet(**overrides) -> Scene:
     value = overrides.pop("source_value", 0.5)
     contact = bool(overrides.pop("contact", True))
     imperfection = overrides.pop("imperfection", 0.1 * thickness)
-    # 21 s instead of the thesis's 25 s: on this fixed mesh a wedge of the inner
-    # layer's rim inverts at 21.34 s (the rims have grown by ~100 %; the thesis
-    # remeshed this scene); the layers' ripples touch from about 15 s on
-    defaults = dict(dt=THESIS_DEFAULTS["dt"], end_time=21.0, output_interval=0.5, checkpoint_interval=200,
+    # 22 s instead of the thesis's 25 s: on this fixed mesh a wedge of the inner
+    # layer creases and inverts at 22.24 s (the rims' edges have grown 2.3-fold;
+    # the thesis remeshed this scene); the layers' ripples touch from about 15 s on
+    defaults = dict(dt=THESIS_DEFAULTS["dt"], end_time=22.0, output_interval=0.5, checkpoint_interval=200,
                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                     damping_beta=THESIS_DEFAULTS["damping_beta"])
     if contact:
