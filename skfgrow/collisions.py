@@ -291,6 +291,24 @@ class Contact:
         col.build(mesh, V, self.dhat, dmin=self.dmin, broad_phase=ipc.LBVH())
         return V, mesh, col
 
+    def vertices_in_reach(self, x, reach) -> np.ndarray:
+        """(n,) bool: sheet vertices of the pairs within ``min_distance + reach`` at ``x``.
+
+        For the faces surface a sheet vertex counts when its front or its
+        back node does; obstacle vertices are left out.
+        """
+        ipc = _ipctk()
+        V = self.vertices(x)
+        mesh = self.mesh(V)
+        col = ipc.NormalCollisions()
+        col.build(mesh, V, float(reach), dmin=self.dmin, broad_phase=ipc.LBVH())
+        ids = np.array([col[k].vertex_ids(mesh.edges, mesh.faces) for k in range(len(col))],
+                       dtype=np.int64).reshape(-1)
+        ids = ids[(ids >= 0) & (ids < self.n_surface)] % self.n_nodes
+        near = np.zeros(self.n_nodes, dtype=bool)
+        near[ids] = True
+        return near
+
     @staticmethod
     def _closest(V, mesh, col) -> float:
         if len(col) == 0:

@@ -218,7 +218,9 @@ def _contact_totals(scene) -> dict:
         "mean_step_fraction_in_contact": float(fraction[pairs > 0].mean()) if (pairs > 0).any() else 1.0,
         "solves": int(sum(r.iterations for r in reports)),
         "min_distance": float(distance.min()),
-        "remeshes_rejected": int(getattr(scene, "remesh_rejected", 0)),
+        "remeshes_rejected": int(scene.remesh_rejected),
+        # remeshes that kept the faces around contact pairs as they were
+        "remeshes_held": int(scene.remesh_held),
     }
 
 

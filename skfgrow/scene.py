@@ -264,6 +264,7 @@ class Scene:
         #: remeshes undone because they would have brought two elements closer
         #: than the contact distance
         self.remesh_rejected = 0
+        self.remesh_held = 0
         self.state = State(rest=rest, world=rest.copy(), velocity=np.zeros_like(rest),
                            world_velocity=np.zeros_like(rest), morphogen=morph, pinned=pinned,
                            sources=np.array(masks, bool).reshape(len(masks), n),
@@ -409,7 +410,7 @@ class Scene:
         s = self.state
         if cfg is None or s.step % self.remesh_every:
             return
-        from .remesh import MeshFields, remesh
+        from .remesh import HOLD_FLAG, MeshFields, remesh
         from .embedding import residual_strain
         from .shell.metric import local_to_covariant
         t0 = _time.perf_counter()
@@ -428,14 +429,22 @@ class Scene:
         flags = {"pinned": s.pinned}
         flags.update({f"source{k}": mask for k, mask in enumerate(s.sources)})
         new, report = remesh(MeshFields(s.triangles, vertex, flags, face_points), cfg)
-        self.remesh_reports.append(report)
         if report.changed and self._contact is not None and not self._remesh_keeps_contact(new):
-            # a split vertex sits on the chord of a curved edge, a collapse moves
+            # A split vertex sits on the chord of a curved edge, a collapse moves
             # one: on touching layers that can bring two elements closer than
-            # min_distance, where the barrier is undefined -- keep the old mesh
-            self.remesh_rejected += 1
-            self._timed("MESH", t0)
-            return
+            # min_distance, where the barrier is undefined.  Remesh again with
+            # the faces around every pair within reach held as they are (the
+            # rest of the sheet still adapts); if even that comes too close,
+            # keep the old mesh.
+            flags[HOLD_FLAG] = self._contact_zone(s)
+            new, report = remesh(MeshFields(s.triangles, vertex, flags, face_points), cfg)
+            if report.changed and not self._remesh_keeps_contact(new):
+                self.remesh_reports.append(report)
+                self.remesh_rejected += 1
+                self._timed("MESH", t0)
+                return
+            self.remesh_held += int(report.changed)
+        self.remesh_reports.append(report)
         if report.changed:
             v = new.vertex
             rest = np.stack([v["rest_front"], v["rest_back"]])
@@ -481,6 +490,15 @@ class Scene:
             return origin
         from .mesh import vertex_normals
         return np.stack([origin, origin - self.thickness * vertex_normals(origin, triangles)])
+
+    def _contact_zone(self, s) -> np.ndarray:
+        """(n,) bool: vertices of the faces that touch a contact pair within
+        ``min_distance + 2 activation`` (the margin covers the chordal sag of
+        a split and the motion of a collapse)."""
+        near = self._contact.vertices_in_reach(s.rest, 2.0 * self._contact.dhat)
+        zone = np.zeros_like(near)
+        zone[s.triangles[near[s.triangles].any(axis=1)].ravel()] = True
+        return zone
 
     def _remesh_keeps_contact(self, new) -> bool:
         """Whether a remeshed state keeps every pair of elements beyond min_distance."""

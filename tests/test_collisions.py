@@ -23,6 +23,7 @@ from skfgrow import LinearElastic, Shell, mesh                      # noqa: E402
 from skfgrow.collisions import CollisionConfig, Contact              # noqa: E402
 from skfgrow.demos import curling_sheet                              # noqa: E402
 from skfgrow.growth import Species                                   # noqa: E402
+from skfgrow.remesh import RemeshConfig                              # noqa: E402
 from skfgrow.runner import run                                       # noqa: E402
 from skfgrow.scene import GrowthError, Incision, MorphogenSource, Scene, SceneConfig  # noqa: E402
 
@@ -351,6 +352,52 @@ def test_a_remesh_that_would_bring_layers_too_close_is_undone():
         return MeshFields(tri, v, {}, {})
     assert scene._remesh_keeps_contact(layers(3 * dmin))
     assert not scene._remesh_keeps_contact(layers(0.5 * dmin))
+
+
+def _sheet_under_a_plate():
+    # a flat 8 x 8 sheet, its half x < 0 under a fixed plate 0.012 above it
+    # (within reach of min_distance 0.01 + activation 0.005); size_max 0.08
+    # below the edges (0.125) asks for splits everywhere
+    p, t = mesh.rectangle(8, 8, pattern="alternate")
+    plate, pt = mesh.rectangle(4, 8, 0.5, 1.0)
+    cfg = SceneConfig(dt=0.01, end_time=1.0,
+                      collisions=CollisionConfig(min_distance=0.01,
+                                                 obstacles=((plate + [-0.25, 0, 0.012], pt),)),
+                      remesh=RemeshConfig(size_min=0.05, size_max=0.08))
+    return Scene(Shell.from_surface(p, t, 0.002), LinearElastic(1e4, 0.3, density=100.0),
+                 [Species("g", 0.0)], config=cfg)
+
+
+def test_a_remesh_too_close_to_contact_is_redone_with_the_contact_zone_held(monkeypatch):
+    from skfgrow.scene import Scene as SceneClass
+    # Stand-in for a remesh that brings layers too close: one that puts a new
+    # vertex under the plate (x < -0.15) fails the check.  The scene then holds
+    # the faces around the pairs within reach; away from the plate the sheet refines.
+    def keeps(self, new):
+        old = {tuple(r) for r in self.state.rest[0]}
+        pts = new.vertex["rest_front"]
+        return all(tuple(r) in old for r in pts[pts[:, 0] < -0.15])
+    monkeypatch.setattr(SceneClass, "_remesh_keeps_contact", keeps)
+    scene = _sheet_under_a_plate()
+    before = scene.state.copy()
+    zone = scene._contact_zone(scene.state)
+    x = before.rest[0][:, 0]
+    assert zone[x < -0.01].all() and not zone[x > 0.3].any()
+    held = zone[before.triangles].all(axis=1)
+    scene.step()
+    assert scene.remesh_held == 1 and scene.remesh_rejected == 0
+    s = scene.state
+    assert s.n_elements > 2 * before.n_elements                 # the free half refined
+    # every held face is still there, same vertices (positions moved by the step only)
+    faces = {tuple(f) for f in np.sort(s.triangles, axis=1)}
+    assert all(tuple(f) in faces for f in np.sort(before.triangles[held], axis=1))
+    assert not np.any(s.rest[0][before.n_nodes:, 0] < -0.15)    # no new vertex under the plate
+    # negative control: with an empty zone the retry changes the same faces and is undone
+    monkeypatch.setattr(SceneClass, "_contact_zone", lambda self, state: np.zeros(state.n_nodes, bool))
+    scene = _sheet_under_a_plate()
+    scene.step()
+    assert scene.remesh_rejected == 1 and scene.remesh_held == 0
+    assert scene.state.n_elements == before.n_elements
 
 
 def test_default_distance_keeps_material_neighbours_out_of_the_barrier():

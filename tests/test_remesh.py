@@ -311,6 +311,35 @@ def test_flags_and_corners_are_never_removed_and_midpoints_inherit_flags():
     assert np.all(new.flags["pinned"][fresh & on_edge])
 
 
+def test_held_faces_come_out_exactly_as_they_went_in():
+    # A strain bump that refines the centre and a sheared (non-Delaunay) grid
+    # that flips everywhere; the faces of the disk r < 0.2 are held (all their
+    # vertices flagged "hold"): each comes out bit for bit, the rest is remeshed.
+    p, t = sheet(16, "right")
+    p[:, 0] += 0.3 * p[:, 1]
+    centre = np.linalg.norm(p[:, :2], axis=1) < 0.2
+    held = centre[t].all(axis=1)
+    assert held.sum() >= 10
+    for hold in (False, True):
+        flags = {"hold": centre} if hold else {}
+        f = make_fields(p, t, strain=gauss(400, 0.15), flags=flags)
+        cfg = RemeshConfig(size_min=0.01, size_max=0.2)
+        new, rep = remesh(f, cfg)
+        check_valid(f, new, rep, cfg)
+        assert rep.splits > 0 and rep.flips > 0, rep
+        kept = rep.face_origin[rep.face_origin >= 0]
+        if hold:
+            assert np.isin(np.flatnonzero(held), kept).all()
+            k = np.flatnonzero(np.isin(rep.face_origin, np.flatnonzero(held)))
+            for name in ("rest_front", "world_back"):
+                assert np.array_equal(new.vertex[name][new.triangles[k]],
+                                      f.vertex[name][t[rep.face_origin[k]]])
+            assert np.array_equal(new.face_points["plastic"][k], f.face_points["plastic"][rep.face_origin[k]])
+        else:
+            # negative control: without the hold the bump refines those faces
+            assert np.isin(np.flatnonzero(held), kept).sum() < 0.2 * held.sum()
+
+
 # ------------------------------------------------------------------ flips
 
 def delaunay_excess(p, t):

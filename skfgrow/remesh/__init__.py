@@ -12,8 +12,8 @@ Modules: :mod:`.config` (dataclasses), :mod:`.sizing` (mesh analysis),
 :mod:`.remesher` (the driver).
 """
 
-from .config import MeshFields, RemeshConfig, RemeshReport
+from .config import HOLD_FLAG, MeshFields, RemeshConfig, RemeshReport
 from .remesher import remesh
 from .sizing import Sizing, analyse
 
-__all__ = ["MeshFields", "RemeshConfig", "RemeshReport", "Sizing", "analyse", "remesh"]
+__all__ = ["HOLD_FLAG", "MeshFields", "RemeshConfig", "RemeshReport", "Sizing", "analyse", "remesh"]

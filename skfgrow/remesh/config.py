@@ -12,10 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["RemeshConfig", "MeshFields", "RemeshReport", "REQUIRED_VERTEX_FIELDS"]
+__all__ = ["RemeshConfig", "MeshFields", "RemeshReport", "REQUIRED_VERTEX_FIELDS", "HOLD_FLAG"]
 
 #: vertex arrays every :class:`MeshFields` must carry, each ``(n, 3)``.
 REQUIRED_VERTEX_FIELDS = ("rest_front", "rest_back", "world_front", "world_back")
+
+#: vertex flag that also holds faces (see :class:`MeshFields`)
+HOLD_FLAG = "hold"
 
 
 @dataclass(frozen=True)
@@ -207,6 +210,10 @@ class MeshFields:
     flags : dict[str, ndarray (n,) bool]
         E.g. ``"pinned"``, ``"source"``. A vertex with any flag set is never
         removed; a new midpoint gets a flag iff both parents have it.
+        :data:`HOLD_FLAG` (``"hold"``) also holds faces: a face whose three
+        vertices all carry it is never split, flipped or collapsed, so it
+        comes out exactly as it went in (the scene holds the faces in
+        contact this way).
     face_points : dict[str, ndarray (m, 9, ...)] of floats
         Per integration point ``q = 3 * level + inplane``. ``"plastic"``
         (``(m, 9, 3, 3)``, in GLOBAL axes) drives the plastic-strain metric.

@@ -223,6 +223,8 @@ class WorkMesh:
         self.Tflip = self.T.copy()
         self.corner = np.zeros(n, dtype=bool)      # set by mark_corners
         self.straight = np.zeros(n, dtype=bool)
+        # column of ``flags`` that holds faces (HOLD_FLAG), set by the driver
+        self.hold = None
 
     # ---------------------------------------------------------------- state
     @property
@@ -473,6 +475,17 @@ class WorkMesh:
     def removable(self):
         return ~(self.corner | self.flags.any(axis=1))
 
+    def _held_edges(self, edges):
+        """Mask ``(len(edges),)``: an edge next to a held face (all three
+        vertices flagged :data:`HOLD_FLAG`) is neither split nor flipped.
+        Collapses need no test: they change only faces around a removed
+        vertex, and a flagged vertex is never removed."""
+        if self.hold is None:
+            return np.zeros(len(edges), dtype=bool)
+        held_face = self.flags[:, self.hold][self.tris].all(axis=1)
+        h = self.topo.half[edges]
+        return np.any((h >= 0) & held_face[np.maximum(h, 0) // 3], axis=1)
+
     # ------------------------------------------------------------- helpers
     def _dirty_ring(self, col):
         """Dirty mask of column ``col`` grown by one ring; the column is then cleared."""
@@ -596,6 +609,7 @@ class WorkMesh:
             has = h >= 0
             terminal[has] &= longest[h[has] // 3, h[has] % 3]
         cand = cand[terminal]
+        cand = cand[~self._held_edges(cand)]
         if len(cand) == 0:
             return 0
         cand = cand[self._split_wedges_ok(cand, wedge_min)]
@@ -662,6 +676,7 @@ class WorkMesh:
         d2 = self._dirty_ring(1)
         e = topo.edges
         inner = np.flatnonzero(~topo.boundary_edge & (d2[e[:, 0]] | d2[e[:, 1]]))
+        inner = inner[~self._held_edges(inner)]
         if len(inner) == 0:
             return 0
         h0, h1 = topo.half[inner, 0], topo.half[inner, 1]

@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from .config import REQUIRED_VERTEX_FIELDS, MeshFields, RemeshConfig, RemeshReport
+from .config import HOLD_FLAG, REQUIRED_VERTEX_FIELDS, MeshFields, RemeshConfig, RemeshReport
 from .operations import WorkMesh, coarsen, refine
 from .sizing import face_tensors
 from .transfer import (idw_transfer, integration_points, pack_face_points, points_tree,
@@ -117,6 +117,7 @@ def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, 
         D, layout = pack_face_points(fields.face_points, fields.n_faces)
     # the work mesh computes the rest of the analysis: vertex sizing, edge sizes
     work = WorkMesh(fields.triangles, V, flags, S, D, previous, resized)
+    work.hold = flag_names.index(HOLD_FLAG) if HOLD_FLAG in flag_names else None
     work._S0 = S
     work._valence0 = np.bincount(work.tris.ravel(), minlength=work.n)
     work.mark_corners(config.corner_angle)
