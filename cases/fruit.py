@@ -8,21 +8,27 @@ icosphere of radius 0.5 with 4 subdivisions (5120 faces), thickness 0.1
 in [0.05, 5], 20 s, dt 0.01 s.  Changed here: 3 subdivisions (1280 faces)
 (the 5120-face start cost 0.65 s per step before any refinement, 22 min for
 the run), and the run ends at 19 s instead of 20 s.  Between 17 and 18 s
-the over-long equator snaps through, the mesh jumps from 4k to 15k
+the over-long equator snaps through, the mesh grows from 4k to 17k
 elements and the shell folds onto itself, so the case has contact on (the
 thesis's collision pass, 3.9): the fold becomes a deep navel whose walls
 touch as solids instead of passing through each other (navel depth 0.01 at
 16.5 s, 0.42 at 18 s, 0.52 at 19 s; 200 steps in contact, 1 cut short by
-the CCD; 443 s wall, shared).  The shell is thick (0.1)
+the CCD; 440 s wall, shared).  Once the walls touch, each remesh holds the
+faces around the contact pairs as they are and adapts the rest (5 such
+remeshes).  Before it could, the remesher's first attempt brought
+elements too close and the whole remesh was undone, which froze the mesh
+at 14886 elements from 17.6 s on; the shape at 19 s differs by 1 % (navel
+depth 0.516 both ways, axes ratio 0.416 against 0.420).  The shell is thick (0.1)
 against its refined elements (size_min 0.05), so the contact acts on the
 front and back faces (skfgrow/collisions.py), held 0.005 apart (0.1 of
 size_min).  Pressed on by the growing shell, a wedge in the fold inverts
-at 19.12 s (GrowthError, last good state kept; measured also with the
-barrier's reference gap at 0.03 instead of 0.1 of the activation: 19.19 s).
-The error says why: the director at one vertex of the crease leans 78 deg
-from the element's normal, on a wedge 4 times taller (0.1) than its
-shortest edge (0.025); with dt halved the same element inverts at 19.11 s,
-so it is the fold's geometry, not the step.
+at 19.10 s (GrowthError, last good state kept; 19.12 s on the frozen mesh;
+measured there also with the barrier's reference gap at 0.03 instead of
+0.1 of the activation: 19.19 s).  The error says why: the director at one
+vertex of the crease leans 78 deg from the element's normal, on a wedge 4
+times taller (0.1) than its shortest edge (0.025); with dt halved the same
+element inverts at 19.11 s, so it is the fold's geometry, not the step
+(the element lies in the held contact zone, so remeshing does not touch it).
 Before the barrier stiffness had its pressing-force floor the run reached
 20 s, with 230 steps cut short by the CCD (to 0.002 of their motion at
 worst): the fold was partly frozen against its contact, not at rest.

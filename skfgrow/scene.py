@@ -430,9 +430,10 @@ class Scene:
         flags.update({f"source{k}": mask for k, mask in enumerate(s.sources)})
         new, report = remesh(MeshFields(s.triangles, vertex, flags, face_points), cfg)
         if report.changed and self._contact is not None and not self._remesh_keeps_contact(new):
-            # A split vertex sits on the chord of a curved edge, a collapse moves
-            # one: on touching layers that can bring two elements closer than
-            # min_distance, where the barrier is undefined.  Remesh again with
+            # Smaller elements turn material neighbours into non-adjacent pairs,
+            # a flip or a collapse moves the surface: on touching layers that can
+            # bring two elements closer than min_distance, where the barrier is
+            # undefined.  Remesh again with
             # the faces around every pair within reach held as they are (the
             # rest of the sheet still adapts); if even that comes too close,
             # keep the old mesh.
