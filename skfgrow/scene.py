@@ -264,6 +264,7 @@ class Scene:
         #: remeshes undone because they would have brought two elements closer
         #: than the contact distance
         self.remesh_rejected = 0
+        #: remeshes redone with the faces around contact pairs held (:meth:`_contact_zone`)
         self.remesh_held = 0
         self.state = State(rest=rest, world=rest.copy(), velocity=np.zeros_like(rest),
                            world_velocity=np.zeros_like(rest), morphogen=morph, pinned=pinned,
@@ -433,10 +434,9 @@ class Scene:
             # Smaller elements turn material neighbours into non-adjacent pairs,
             # a flip or a collapse moves the surface: on touching layers that can
             # bring two elements closer than min_distance, where the barrier is
-            # undefined.  Remesh again with
-            # the faces around every pair within reach held as they are (the
-            # rest of the sheet still adapts); if even that comes too close,
-            # keep the old mesh.
+            # undefined.  Remesh again with the faces around every pair within
+            # reach held as they are (the rest of the sheet still adapts); if
+            # even that comes too close, keep the old mesh.
             flags[HOLD_FLAG] = self._contact_zone(s)
             new, report = remesh(MeshFields(s.triangles, vertex, flags, face_points), cfg)
             if report.changed and not self._remesh_keeps_contact(new):
@@ -494,8 +494,8 @@ class Scene:
 
     def _contact_zone(self, s) -> np.ndarray:
         """(n,) bool: vertices of the faces that touch a contact pair within
-        ``min_distance + 2 activation`` (the margin covers the chordal sag of
-        a split and the motion of a collapse)."""
+        ``min_distance + 2 activation`` (the margin covers the pairs that finer
+        elements and the small motions of flips and collapses bring closer)."""
         near = self._contact.vertices_in_reach(s.rest, 2.0 * self._contact.dhat)
         zone = np.zeros_like(near)
         zone[s.triangles[near[s.triangles].any(axis=1)].ravel()] = True
