@@ -11,7 +11,7 @@ all on the same machine in one process, with the Table 4.1 stage split
 closest distance of the rolled layers' mid-surfaces (an independent probe
 every 10 steps); below the thickness the solids overlap.  Medians are over
 the steps of each phase (before the layers touch / while they touch);
-ratios are between runs of this process.
+ratios are between runs of this process, within interleaved rounds.
 """
 from __future__ import annotations
 
@@ -31,6 +31,8 @@ N, GAIN, DT, END = 20, 0.3, 0.02, 15.0
 VARIANTS = {"no contact": None, "faces (default), additive CCD": CollisionConfig(),
             "faces, Tight-Inclusion CCD": CollisionConfig(ccd="tight"),
             "mid-surface at the cap, additive CCD": CollisionConfig(surface="mid")}
+ROUNDS = 3
+ONCE = ("faces, Tight-Inclusion CCD",)
 
 
 def one_run(collisions):
@@ -52,39 +54,64 @@ def one_run(collisions):
 
 
 def main():
-    rows, series = [], {}
-    first_touch = None
-    for name, cfg in VARIANTS.items():
-        scene, walls, touching, layers = one_run(cfg)
-        series[name] = walls
-        if cfg is not None and first_touch is None and touching.any():
-            first_touch = int(np.argmax(touching))
+    # Rounds interleave the variants (A B C A B C ...) so that a slow spell of
+    # the shared machine hits all of them; each ratio is taken within a round
+    # and the median over rounds is quoted.  Tight-Inclusion (about 3 minutes
+    # a run) runs in the first round only.
+    runs = {name: [] for name in VARIANTS}
+    for r in range(ROUNDS):
+        for name, cfg in VARIANTS.items():
+            if r and name in ONCE:
+                continue
+            scene, walls, touching, layers = one_run(cfg)
+            runs[name].append((r, scene, walls, touching, layers))
+    first = next(v for name, v in runs.items() if VARIANTS[name] is not None)[0]
+    k = int(np.argmax(first[3])) if first[3].any() else len(first[2])
+    base = {r: walls for r, _, walls, _, _ in runs["no contact"]}
+
+    def phases(w):
+        return np.median(w[:k]), (np.median(w[k:]) if k < len(w) else np.nan)
+
+    rows = []
+    for name, rr in runs.items():
+        cfg = VARIANTS[name]
+        before = [phases(w)[0] for _, _, w, _, _ in rr]
+        after = [phases(w)[1] for _, _, w, _, _ in rr]
+        ratio_before = [phases(w)[0] / phases(base[r])[0] for r, _, w, _, _ in rr]
+        ratio_after = [phases(w)[1] / phases(base[r])[1] for r, _, w, _, _ in rr]
+        _, scene, _, touching, layers = rr[0]
         reports = scene.contact_reports
-        shortened = sum(r.step_fraction < 1 for r in reports)
-        rows.append((name, scene.state.n_elements, walls.sum(), touching.sum(), shortened, layers,
-                     scene.timings, scene.contact_surface if cfg is not None else "-",
-                     scene.contact_distance if cfg is not None else np.nan))
+        rows.append(dict(name=name, elements=scene.state.n_elements, rounds=len(rr),
+                         total=np.median([w.sum() for _, _, w, _, _ in rr]),
+                         before=np.median(before), after=np.median(after),
+                         ratio_before=np.median(ratio_before), ratio_after=np.median(ratio_after),
+                         touching=int(touching.sum()),
+                         shortened=sum(r.step_fraction < 1 for r in reports), layers=layers,
+                         dect=np.median([sc.timings["DECT"] for _, sc, _, _, _ in rr]),
+                         reso=np.median([sc.timings["RESO"] for _, sc, _, _, _ in rr]),
+                         surface=scene.contact_surface if cfg is not None else "-",
+                         dmin=scene.contact_distance if cfg is not None else np.nan))
         thickness = scene.thickness
-    k = first_touch if first_touch is not None else len(series["no contact"])
-    base_before = np.median(series["no contact"][:k])
-    base_after = np.median(series["no contact"][k:]) if k < len(series["no contact"]) else np.nan
+    series = {name: rr[-1][2] for name, rr in runs.items()}
     lines = ["## Contact pass (benchmarks/contact.py)", "",
-             f"Curling sheet, {N} x {N} squares ({rows[0][1]} elements), gain {GAIN} (rolls about two "
-             f"turns), dt {DT} s, {END:g} s; the layers first touch at step {k}.  Per-step wall time "
-             "(median over the steps of each phase) and totals, one process, same machine.", "",
-             "| run | surface, distance (m) | total s | median s/step before contact "
+             f"Curling sheet, {N} x {N} squares ({rows[0]['elements']} elements), gain {GAIN} (rolls "
+             f"about two turns), dt {DT} s, {END:g} s; the layers first touch at step {k}.  Per-step "
+             "wall time (median over the steps of each phase, then over the rounds) and totals, one "
+             f"process, same machine; {ROUNDS} interleaved rounds ({', '.join(ONCE)}: one), each "
+             "ratio taken against the run without contact of its own round.", "",
+             "| run | surface, distance (m) | rounds | total s | median s/step before contact "
              "| median s/step in contact | steps in contact | steps shortened by CCD "
              "| closest layers' mid-surfaces (m) | solids overlap by | DECT s | RESO s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for (name, _, total, n_touch, shortened, closest, timings, surface, dmin) in rows:
-        w = series[name]
-        before, after = np.median(w[:k]), (np.median(w[k:]) if k < len(w) else np.nan)
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for row in rows:
+        closest = row["layers"]
         overlap = ("passes through itself" if closest == 0.0 else
                    f"{max(0.0, 1.0 - closest / thickness) * 100:.0f} % of the thickness")
-        lines.append(f"| {name} | {surface}, {dmin:.4g} | {total:.1f} | {before * 1e3:.1f} ms "
-                     f"({before / base_before:.2f}x) | {after * 1e3:.1f} ms ({after / base_after:.2f}x) | "
-                     f"{n_touch} | {shortened} | {'-' if closest in (0.0, np.inf) else f'{closest:.4g}'} | "
-                     f"{overlap} | {timings['DECT']:.1f} | {timings['RESO']:.1f} |")
+        lines.append(f"| {row['name']} | {row['surface']}, {row['dmin']:.4g} | {row['rounds']} | "
+                     f"{row['total']:.1f} | {row['before'] * 1e3:.1f} ms ({row['ratio_before']:.2f}x) | "
+                     f"{row['after'] * 1e3:.1f} ms ({row['ratio_after']:.2f}x) | {row['touching']} | "
+                     f"{row['shortened']} | {'-' if closest in (0.0, np.inf) else f'{closest:.4g}'} | "
+                     f"{overlap} | {row['dect']:.1f} | {row['reso']:.1f} |")
     lines += ["", "Ratios are against the run without contact over the same steps (which, having no "
               "contact, lets the sheet pass through itself).  On this mesh a mid-surface barrier may "
               "reach at most 0.2 of the smallest triangle altitude (0.00707 m), below the thickness "
