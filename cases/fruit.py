@@ -41,6 +41,16 @@ navel, depth 0.33 at 20 s).  An earlier version of the code happened to
 reach 20 s without contact (axes ratio 0.13, "the rim rises above the
 poles"); max_passes 6 or 3 fails at the same step.
 
+Mesh sensitivity (no oracle exists for the shape after the snap-through).
+With ``--set size_min=0.1`` (edges no shorter than the thickness, contact
+distance 0.01) the run reaches the thesis's 20 s (4800 elements, 181 s
+wall) but snaps through later (18-18.5 s) and folds far less: navel depth
+0.066 at 19 s against 0.52 at the default size_min 0.05 (axes ratio 0.67
+against 0.42; at its 20 s: navel depth 0.048, axes ratio 0.52).  Before the snap-through the two
+agree (16.5 s: navel depth 0.0091 / 0.0099, axes ratio 1.63 / 1.66).  So
+the growth up to the buckling is resolved; the depth of the fold after it
+is not mesh-converged, and the default's deep navel is one mesh's answer.
+
 Why anisotropic growth.  Isotropic in-plane growth of a closed sphere with
 plastic embedding is a pure similarity: the grown rest shape is a larger
 sphere, there is no residual stress and no shape change (tested).  The
