@@ -65,6 +65,8 @@ def picture(case, module, scene, state):
         module.render_figure(ROOT / "runs" / case, ROOT / "docs" / "img" / "cases" / f"{case}.png")
     else:
         render_picture(case, scene, state)
+    if scene.config.remesh is not None:
+        render_mesh_picture(case, state)
 
 
 #: cases whose morphogen sits on a few vertices: colour the picture by height instead
@@ -73,7 +75,7 @@ PICTURE_BY_HEIGHT = {"ripple_cascade", "delicate_wrinkle"}
 
 def render_picture(case, scene, s):
     """docs/img/cases/<case>.png: final world shape coloured by the first morphogen
-    (or by height); remeshed cases also get <case>_mesh.png, the rest mesh seen from above."""
+    (or by height)."""
     img = ROOT / "docs" / "img" / "cases" / f"{case}.png"
     img.parent.mkdir(parents=True, exist_ok=True)
     if case in PICTURE_BY_HEIGHT:
@@ -89,10 +91,14 @@ def render_picture(case, scene, s):
     render_surface(s.world[0], s.triangles, scalars, path=img, title=f"{case}, t = {s.time:g} s",
                    camera="iso", window_size=(900, 650), scalar_name=name,
                    show_edges=remeshed and s.n_elements < 6000)
-    if remeshed:
-        render_surface(s.rest[0], s.triangles, None, path=img.with_name(f"{case}_mesh.png"),
-                       title=f"{case}: rest mesh, {s.n_elements} elements", camera="top",
-                       window_size=(900, 650), show_edges=True)
+
+
+def render_mesh_picture(case, s):
+    """docs/img/cases/<case>_mesh.png (remeshed cases): the final rest mesh seen from above."""
+    render_surface(s.rest[0], s.triangles, None,
+                   path=ROOT / "docs" / "img" / "cases" / f"{case}_mesh.png",
+                   title=f"{case}: rest mesh, {s.n_elements} elements", camera="top",
+                   window_size=(900, 650), show_edges=True)
 
 
 def run_ablation(module) -> dict:
