@@ -41,15 +41,16 @@ navel, depth 0.33 at 20 s).  An earlier version of the code happened to
 reach 20 s without contact (axes ratio 0.13, "the rim rises above the
 poles"); max_passes 6 or 3 fails at the same step.
 
-Mesh sensitivity (no oracle exists for the shape after the snap-through).
-With ``--set size_min=0.1`` (edges no shorter than the thickness, contact
-distance 0.01) the run reaches the thesis's 20 s (4800 elements, 181 s
-wall) but snaps through later (18-18.5 s) and folds far less: navel depth
-0.066 at 19 s against 0.52 at the default size_min 0.05 (axes ratio 0.67
-against 0.42; at its 20 s: navel depth 0.048, axes ratio 0.52).  Before the snap-through the two
-agree (16.5 s: navel depth 0.0091 / 0.0099, axes ratio 1.63 / 1.66).  So
-the growth up to the buckling is resolved; the depth of the fold after it
-is not mesh-converged, and the default's deep navel is one mesh's answer.
+Mesh sensitivity (no oracle exists for the shape after the snap-through),
+at 19 s for size_min 0.1 / 0.05 (default) / 0.035: navel depth 0.066 /
+0.516 / 0.517, axes ratio 0.67 / 0.416 / 0.392 (4.7k / 17.3k / 19.2k
+elements; 411 s wall for 0.035).  The default's deep navel holds on the
+finer mesh; at 0.1 (edges as long as the thickness, contact distance
+0.01) the equator snaps through later (18-18.5 s against 17.3-17.6 s) and
+folds far less, though that run reaches the thesis's 20 s (4800
+elements, 181 s; navel depth 0.048, axes ratio 0.52).  Before the
+snap-through all three agree (16.5 s: navel depth 0.0091 / 0.0099 /
+0.0100, axes ratio 1.63 / 1.66 / 1.66).
 
 Why anisotropic growth.  Isotropic in-plane growth of a closed sphere with
 plastic embedding is a pure similarity: the grown rest shape is a larger
