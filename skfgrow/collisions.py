@@ -282,13 +282,15 @@ class Contact:
         V, mesh, col = self._pairs(x)
         return self._closest(V, mesh, col)
 
-    def _pairs(self, x):
-        """(vertices, collision mesh, pairs within ``dmin + dhat``) of a configuration ``x``."""
+    def _pairs(self, x, reach=None):
+        """(vertices, collision mesh, pairs within ``dmin + reach``) of a configuration
+        ``x``; ``reach`` [m] defaults to the activation ``dhat``."""
         ipc = _ipctk()
         V = self.vertices(x)
         mesh = self.mesh(V)
         col = ipc.NormalCollisions()
-        col.build(mesh, V, self.dhat, dmin=self.dmin, broad_phase=ipc.LBVH())
+        col.build(mesh, V, self.dhat if reach is None else float(reach), dmin=self.dmin,
+                  broad_phase=ipc.LBVH())
         return V, mesh, col
 
     def vertices_in_reach(self, x, reach) -> np.ndarray:
@@ -297,11 +299,7 @@ class Contact:
         For the faces surface a sheet vertex counts when its front or its
         back node does; obstacle vertices are left out.
         """
-        ipc = _ipctk()
-        V = self.vertices(x)
-        mesh = self.mesh(V)
-        col = ipc.NormalCollisions()
-        col.build(mesh, V, float(reach), dmin=self.dmin, broad_phase=ipc.LBVH())
+        V, mesh, col = self._pairs(x, reach)
         ids = np.array([col[k].vertex_ids(mesh.edges, mesh.faces) for k in range(len(col))],
                        dtype=np.int64).reshape(-1)
         ids = ids[(ids >= 0) & (ids < self.n_surface)] % self.n_nodes
@@ -458,12 +456,8 @@ class Contact:
             return True
         if delta > REACH_QUERY_LIMIT * self.dhat:
             return False
-        ipc = _ipctk()
-        V = self.vertices(x0)
-        col = ipc.NormalCollisions()
         # a hair wider than 2 delta: a pair exactly at the bound is still clear
-        col.build(self.mesh(V), V, 2.0 * delta * (1 + 1e-9), dmin=self.dmin, broad_phase=ipc.LBVH())
-        return len(col) == 0
+        return len(self._pairs(x0, 2.0 * delta * (1 + 1e-9))[2]) == 0
 
     def clear_fraction(self, x0, x1, fraction, halvings: int = 20):
         """``(fraction', closest)``: ``fraction`` of the step ``x0 -> x1``, halved
