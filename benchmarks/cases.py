@@ -137,6 +137,25 @@ bends (the ripple cascade); timings not reported.
     (ROOT / "docs" / "cases" / "ablation.md").write_text(text)
 
 
+def resolution_section(case, summary) -> str:
+    """The resolution table and warnings of the run's final rest state (summary.json, or for a
+    summary written before they existed, the same state from runs/<case>/checkpoint.npz)."""
+    from skfgrow.measures import mesh_resolution, resolution_warnings
+    res, warnings = summary.get("resolution"), summary.get("warnings")
+    if res is None:
+        state = load_run_checkpoint(ROOT / "runs" / case / "checkpoint.npz")[0]
+        res = mesh_resolution(state.rest[0], state.rest[1], state.triangles)
+        warnings = resolution_warnings(res)
+    rows = "\n".join(f"| {k} | {v:.3g} |" if isinstance(v, float) else f"| {k} | {v} |"
+                     for k, v in res.items())
+    said = "".join(f"\n- {w}" for w in warnings) if warnings else "\n- none"
+    return (f"\n## Resolution of the final rest mesh (summary.json)\n\n"
+            f"Bend angle: how far the mid-surface turns across an edge; director tilt: how far a "
+            f"wedge's director leans from its element's normal (a wedge inverts near 90 deg).  "
+            f"See docs/method.md, \"Does the mesh resolve the shape?\".\n\n"
+            f"| measure | value |\n|---|---|\n{rows}\n\nWarnings:{said}\n")
+
+
 def write_page(case, module, summary):
     doc = (module.__doc__ or "").strip().split("\n\nRun it:")[0]
     m = summary["measures"]
@@ -181,7 +200,7 @@ machine shared while measured).
 | measure | value |
 |---|---|
 {rows}
-
+{resolution_section(case, summary)}
 ## Time per step by stage (ms, thesis Table 4.1 columns)
 
 | {' | '.join(STAGES)} |

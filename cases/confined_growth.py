@@ -26,6 +26,14 @@ scene; ``--set adaptive=True`` does too (edges 0.1 to
 0.35), but it had refined to 8758 elements by 20 s and took over 20 minutes
 for those 20 s on the shared 2 cores.
 
+The mesh does not resolve this shell (docs/method.md, "Does the mesh
+resolve the shape?"): at 23 s the surface turns by a median 31 deg across
+an edge and the run's summary warns "under-resolved".  A finer fixed mesh
+inverts earlier (``--set n=16``, 2048 elements: 16.19 s), and so does the
+element without shear stabilisation (``--set
+formulation=ans-unstabilised``: 19.71 s): the jammed leaflets crumple at
+the element scale on any fixed mesh affordable here.
+
 Run it:  skfgrow run cases/confined_growth.py --out runs/confined_growth
 Parameters: skfgrow/demos.py; override with ``--set key=value``.
 """

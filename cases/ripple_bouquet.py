@@ -19,6 +19,15 @@ without the barrier stiffness's pressing-force floor and the re-solve of
 steps the CCD cuts, saw a rim wedge invert at 21.34 s; the run ended at
 21 s.)
 
+The mesh does not resolve this shell (docs/method.md, "Does the mesh
+resolve the shape?"): at 22 s the surface turns by a median 27 deg across
+an edge and the run's summary warns "under-resolved".  The ripples of a
+sheet this thin are shorter than the elements, so a finer fixed mesh does
+not help: on 12 rings (3840 elements) a wedge inverts already at 14.77 s;
+the element without shear stabilisation (``--set
+formulation=ans-unstabilised``) inverts at 18.81 s.  The end is the
+element-scale crumpling, not the time step or the element.
+
 Run it:  skfgrow run cases/ripple_bouquet.py --out runs/ripple_bouquet
 Parameters: skfgrow/demos.py; override with ``--set key=value``.
 """

@@ -169,6 +169,8 @@ def _cmd_run(args) -> int:
           f"{summary['wall_time_s']:.3g} s wall ({summary['seconds_per_step']:.3g} s per step)."
           f"{shape} {summary['frames']} frames ({out / 'frame.pvd'}), checkpoint "
           f"{out / CHECKPOINT_NAME}; summary: {out / SUMMARY_NAME}")
+    for warning in summary.get("warnings") or []:
+        print(f"{summary['case']}: warning: {warning}", file=sys.stderr)
     return EXIT_OK
 
 

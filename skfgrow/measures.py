@@ -67,6 +67,10 @@ __all__ = [
     "ripple_generations",
     "shape_summary",
     "SUMMARY_KINDS",
+    "bend_angles",
+    "mesh_resolution",
+    "resolution_warnings",
+    "UNRESOLVED_BEND_DEG",
 ]
 
 SUMMARY_KINDS = ("sheet", "strip", "curl", "closed")
@@ -729,6 +733,76 @@ def principal_axes_ratio(points, triangles=None):
     if var[0] <= 1e-14 * var[-1]:
         return math.inf
     return float(math.sqrt(var[-1] / var[0]) - 1.0)
+
+
+# --------------------------------------------------------------------------
+# resolution: does the mesh resolve the shape?
+# --------------------------------------------------------------------------
+
+#: A median bend angle across the edges above this [degrees] means the shape
+#: varies at the scale of one element: its measures then depend on the mesh.
+UNRESOLVED_BEND_DEG = 10.0
+
+
+def bend_angles(points, triangles, *, validate=True):
+    """Angle between the normals of the two triangles at every interior edge, ``(k,)`` [degrees].
+
+    0 where the surface is flat across the edge; a smooth surface of
+    curvature ``kappa`` meshed with edges ``h`` turns by about
+    ``degrees(kappa h)`` per edge, so the angle is the mesh's own measure of
+    how well it resolves the shape (an exact cylinder of ``N`` facets: 360 / N).
+    Boundary edges are left out.
+    """
+    p, t = _surface(points, triangles, validate, "bend_angles")
+    pair = _mesh.edge_triangles(t)
+    pair = pair[pair[:, 1] >= 0]
+    n = _mesh.triangle_normals(p, t)
+    a, b = n[pair[:, 0]], n[pair[:, 1]]
+    # atan2 of sine and cosine: accurate near 0 and 180, where arccos is not
+    return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.einsum("ki,ki->k", a, b)))
+
+
+def mesh_resolution(front, back, triangles) -> dict:
+    """How well a solid-shell mesh resolves its shape, as a JSON-friendly dict [degrees].
+
+    ``front, back`` (n, 3): the wedges' front and back nodes; ``triangles``
+    (m, 3).  ``bend_angle_{median,p99,max}_deg``: :func:`bend_angles` of the
+    mid-surface.  ``director_tilt_{median,p99,max}_deg``: the angle between a
+    vertex's director (back to front) and the normal of each element at that
+    vertex (:func:`skfgrow.shell.inversion.director_tilt`); a wedge turns
+    inside out near 90.  ``tilted_elements``: elements with a director past
+    :data:`skfgrow.shell.inversion.TILT_LIMIT_DEG`.
+    """
+    from .shell.inversion import TILT_LIMIT_DEG, director_tilt
+    front = np.asarray(front, dtype=float)
+    back = np.asarray(back, dtype=float)
+    t = np.asarray(triangles, dtype=np.int64)
+    mid = 0.5 * (front + back)
+    bend = bend_angles(mid, t, validate=False)
+    tilt = director_tilt(mid[t], (front - back)[t])
+    out = {}
+    for name, a in (("bend_angle", bend), ("director_tilt", tilt.ravel())):
+        q = np.percentile(a, [50, 99]) if a.size else (0.0, 0.0)
+        out.update({f"{name}_median_deg": float(q[0]), f"{name}_p99_deg": float(q[1]),
+                    f"{name}_max_deg": float(a.max()) if a.size else 0.0})
+    out["tilted_elements"] = int(np.count_nonzero(tilt.max(axis=1) > TILT_LIMIT_DEG))
+    return out
+
+
+def resolution_warnings(resolution: dict) -> list:
+    """Plain-language warnings from a :func:`mesh_resolution` dict (empty when all is well)."""
+    from .shell.inversion import TILT_LIMIT_DEG
+    out = []
+    if resolution["bend_angle_median_deg"] > UNRESOLVED_BEND_DEG:
+        out.append(f"under-resolved: the mid-surface turns by a median {resolution['bend_angle_median_deg']:.0f} "
+                   f"deg across an edge (> {UNRESOLVED_BEND_DEG:.0f}): the shape varies at the scale of one "
+                   f"element, so its measures depend on the mesh; refine it or remesh")
+    if resolution["tilted_elements"]:
+        out.append(f"{resolution['tilted_elements']} element(s) have a director leaning more than "
+                   f"{TILT_LIMIT_DEG:.0f} deg from their normal (up to {resolution['director_tilt_max_deg']:.0f}; "
+                   f"a wedge inverts near 90): there the shape bends faster than the mesh resolves or "
+                   f"the transverse shear is extreme")
+    return out
 
 
 # --------------------------------------------------------------------------

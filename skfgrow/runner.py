@@ -50,7 +50,8 @@ FRAME_NAME = "frame"
 
 #: Keys every summary.json has.
 SUMMARY_KEYS = ("case", "status", "message", "steps", "time", "elements", "nodes", "wall_time_s",
-                "seconds_per_step", "timings_s", "timings_per_step_s", "measures")
+                "seconds_per_step", "timings_s", "timings_per_step_s", "measures", "resolution",
+                "warnings")
 
 class RunSetupError(ValueError):
     """A run could not start: bad schedule, or nothing valid to resume from."""
@@ -171,6 +172,18 @@ def _measures(scene, measures) -> dict:
         return {"error": f"{type(exc).__name__}: {exc}"}
 
 
+def _resolution(scene) -> tuple[dict, list]:
+    """Resolution of the rest configuration (the one whose wedges can invert)
+    and its warnings; ``({"error": ...}, [])`` if the state cannot be measured."""
+    from .measures import mesh_resolution, resolution_warnings
+    s = scene.state
+    try:
+        res = mesh_resolution(s.rest[0], s.rest[1], s.triangles)
+    except Exception as exc:
+        return {"error": f"{type(exc).__name__}: {exc}"}, []
+    return res, resolution_warnings(res)
+
+
 def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
     s = scene.state
     steps = int(s.step)
@@ -190,6 +203,7 @@ def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
         "timings_per_step_s": {k: v * per for k, v in timings.items()},
         "measures": _measures(scene, measures),
     }
+    out["resolution"], out["warnings"] = _resolution(scene)
     if scene.remesh_reports:
         out["remesh"] = _remesh_totals(scene)
     if getattr(scene, "contact_reports", None):

@@ -27,7 +27,7 @@ from .corotation import CorotatedWorld
 from .embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
                         rest_geometry)
 from .shell.geometry import Shell, front_back_to_mid_dir
-from .shell.inversion import InvertedWedgeError, describe_wedges
+from .shell.inversion import InvertedWedgeError, describe_wedges, director_tilt
 from .shell.kernels import get_formulation
 from .shell.material import LinearElastic
 from .state import State
@@ -634,5 +634,18 @@ class Scene:
         tr = np.trace(eps, axis1=-2, axis2=-1)
         sigma = 2 * mu * eps + lam * tr[..., None, None] * np.eye(3)
         smag = np.sqrt(np.einsum("eqij,eqij->eq", sigma, sigma)).mean(axis=1)
+        # where the mesh does not resolve the shape: the largest director tilt
+        # of each rest wedge and the largest bend angle across its edges [deg]
+        from .measures import bend_angles
+        from .mesh import edge_triangles
+        mid = 0.5 * (s.rest[0] + s.rest[1])
+        tilt = director_tilt(mid[s.triangles], (s.rest[0] - s.rest[1])[s.triangles]).max(axis=1)
+        pair = edge_triangles(s.triangles)
+        pair = pair[pair[:, 1] >= 0]
+        bend = np.zeros(len(s.triangles))
+        angle = bend_angles(mid, s.triangles, validate=False)
+        np.maximum.at(bend, pair[:, 0], angle)
+        np.maximum.at(bend, pair[:, 1], angle)
         return {"plastic_strain": mag, "residual_stress": smag,
-                "quality": triangle_quality(s.world[0], s.triangles)}
+                "quality": triangle_quality(s.world[0], s.triangles),
+                "director_tilt": tilt, "bend_angle": bend}

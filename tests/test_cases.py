@@ -49,6 +49,19 @@ def test_arc_ridge_is_curved_across_the_strip(tmp_path):
     assert abs(m["curvature_across_centre"]) >= 3 * abs(m["curvature_along_centre"])
 
 
+def test_an_under_resolved_run_says_so(tmp_path):
+    # Negative control for the resolution check (skfgrow.measures.mesh_resolution): the thin
+    # ripples (L/t = 1e4) on a fixed 8 x 8 mesh buckle at the scale of one element -- their
+    # surface turns by a median 13.8 deg across an edge at t = 5 s -- and the summary warns;
+    # on 16 x 16 the median is 5.6 deg and it does not.  (The remeshed default ends at 1.8.)
+    coarse = _run("ripples", tmp_path / "coarse", n=8, remesh=None)
+    fine = _run("ripples", tmp_path / "fine", n=16, remesh=None)
+    assert coarse["resolution"]["bend_angle_median_deg"] > 10.0
+    assert any(w.startswith("under-resolved") for w in coarse["warnings"])
+    assert fine["resolution"]["bend_angle_median_deg"] < 10.0
+    assert not any(w.startswith("under-resolved") for w in fine["warnings"])
+
+
 def test_curling_sheet_rolls_half_a_turn(tmp_path):
     s = _run("curling_sheet", tmp_path)
     assert s["measures"]["rolled_angle_deg"] >= 180.0

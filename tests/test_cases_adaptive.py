@@ -126,6 +126,15 @@ def test_crater_refines_and_keeps_positive_centre_curvature(tmp_path):
     assert s["status"] == "finished"
     assert s["measures"]["gaussian_curvature_centre"] > 0
     assert s["history"][0]["elements"] == 200 and s["elements"] >= 10 * 200
+    # Known limit, shown (docs/method.md, "Does the mesh resolve the shape?"): with the
+    # element's shear stabilisation (t^2 / (t^2 + 0.2 h^2), about 1e-4 of the shear
+    # stiffness here) the embedding lets the rest directors lag behind the turning
+    # mid-surface -- median tilt 15.3 deg at 1 s -- while the unstabilised MITC3 keeps them
+    # within 3.4 deg on the same scene (at the price of bending locking at L/t >= 1000).
+    assert s["resolution"]["director_tilt_median_deg"] > 10.0
+    _, u = _run("crater", tmp_path / "unstabilised", end_time=1.0, formulation="ans-unstabilised")
+    assert u["resolution"]["director_tilt_median_deg"] < 6.0
+    assert u["measures"]["gaussian_curvature_centre"] > 0
 
 
 @pytest.mark.slow

@@ -341,3 +341,50 @@ def test_ripple_generations_from_a_history():
     assert g["ratio"] == pytest.approx(30 / 13)
     with pytest.raises(ValueError, match="never"):
         ripple_generations(history, buckle_height=1.0)
+
+
+# ------------------------------------------------------------------ resolution
+
+def test_bend_angles_of_a_faceted_cylinder_are_its_facet_angle():
+    # an open cylinder of N facets: adjacent facets meet at exactly 360 / N deg along the
+    # generators; the diagonals (inside one planar facet) and the ring edges bend by 0
+    from skfgrow.measures import bend_angles
+    for n_around in (8, 24):
+        p, t = M.open_cylinder(1.0, 2.0, n_around, 5)
+        a = bend_angles(p, t)
+        # interior edges: 4 inner rings, 5 rows of generators and 5 of diagonals, N each
+        assert len(a) == 14 * n_around
+        facet = 360.0 / n_around
+        assert a.max() == pytest.approx(facet, abs=1e-9)
+        assert np.all((np.abs(a) < 1e-9) | (np.abs(a - facet) < 1e-9))
+        assert np.count_nonzero(np.abs(a - facet) < 1e-9) == 5 * n_around   # the generator edges
+
+
+def test_mesh_resolution_reads_a_leaning_director_and_a_crumpled_sheet():
+    from skfgrow.measures import UNRESOLVED_BEND_DEG, mesh_resolution, resolution_warnings
+    from skfgrow.shell.inversion import TILT_LIMIT_DEG
+    p, t = M.rectangle(8, 8, 1.0, 1.0)
+    d = np.tile([0.0, 0.0, 0.01], (len(p), 1))
+    flat = mesh_resolution(p + 0.5 * d, p - 0.5 * d, t)
+    assert flat["bend_angle_max_deg"] == 0.0 and flat["director_tilt_max_deg"] == pytest.approx(0, abs=1e-6)
+    assert flat["tilted_elements"] == 0 and resolution_warnings(flat) == []
+    # one director tilted by 70 deg about x: it leans 70 deg from each of its elements'
+    # normals (all +z), the others 0; every element at that vertex counts as tilted
+    v = 40
+    theta = np.radians(70.0)
+    d2 = d.copy()
+    d2[v] = 0.01 * np.array([0.0, np.sin(theta), np.cos(theta)])
+    r = mesh_resolution(p + 0.5 * d2, p - 0.5 * d2, t)
+    assert r["director_tilt_max_deg"] == pytest.approx(70.0, abs=1e-9)
+    assert r["tilted_elements"] == np.count_nonzero((t == v).any(axis=1)) == 6
+    assert 70.0 > TILT_LIMIT_DEG
+    (warning,) = resolution_warnings(r)
+    assert "6 element(s)" in warning and "up to 70" in warning
+    # a sheet crumpled at the element scale (vertices raised at random by up to half an
+    # edge): most edges bend by far more than the limit -> "under-resolved"
+    q = p.copy()
+    q[:, 2] = 0.5 / 8 * np.random.default_rng(0).random(len(p))
+    nrm = M.vertex_normals(q, t) * 0.01
+    c = mesh_resolution(q + 0.5 * nrm, q - 0.5 * nrm, t)
+    assert c["bend_angle_median_deg"] > UNRESOLVED_BEND_DEG
+    assert any(w.startswith("under-resolved") for w in resolution_warnings(c))

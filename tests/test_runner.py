@@ -82,7 +82,7 @@ def test_schedule_frames_checkpoints_and_summary(tmp_path, monkeypatch):
     last = meshio.read(frames[-1][1])
     assert np.array_equal(last.points, scene.state.world[0])
     assert {"g", "displacement", "normal"} <= set(last.point_data)
-    assert {"plastic_strain", "residual_stress", "quality"} <= set(last.cell_data)
+    assert {"plastic_strain", "residual_stress", "quality", "director_tilt", "bend_angle"} <= set(last.cell_data)
 
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     for s in (summary, on_disk):
@@ -101,6 +101,11 @@ def test_schedule_frames_checkpoints_and_summary(tmp_path, monkeypatch):
     from skfgrow.measures import shape_summary
     direct = shape_summary(scene.state.world[0], scene.state.triangles, scene.origin)
     assert on_disk["measures"]["height_ratio"] == pytest.approx(direct["height_ratio"], rel=1e-12)
+    # the resolution of the final rest configuration and its warnings, against direct calls
+    from skfgrow.measures import mesh_resolution, resolution_warnings
+    res = mesh_resolution(scene.state.rest[0], scene.state.rest[1], scene.state.triangles)
+    assert on_disk["resolution"] == pytest.approx(res, rel=1e-12)
+    assert on_disk["warnings"] == resolution_warnings(res)
 
 
 def test_incommensurate_interval_and_no_output(tmp_path):

@@ -68,6 +68,15 @@ def test_plain_wedge_locks():
     assert r == pytest.approx(0.055, abs=0.003)
 
 
+def test_unstabilised_mitc3_locks_at_large_slenderness():
+    # negative control for the shear stabilisation: MITC3 tying alone on 16x16 at L/t = 1000
+    # gives 0.429 (simply supported) and 0.214 (clamped) of Kirchhoff (measured; the
+    # prototype in solid-shell-accuracy.md: 0.442 / 0.214), while "ans" is within 2 %
+    assert square_plate(16, 1000, formulation="ans-unstabilised").ratio == pytest.approx(0.429, abs=0.01)
+    assert square_plate(16, 1000, "clamped", formulation="ans-unstabilised").ratio == pytest.approx(
+        0.214, abs=0.01)
+
+
 # ---------------------------------------------------------------- curved shells
 def test_quarter_ring_free_of_trapezoidal_locking():
     # R/t = 1000, 16 elements along the arc: within 1 % of thin-beam theory

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["InvertedWedgeError", "describe_wedges", "TILT_LIMIT_DEG"]
+__all__ = ["InvertedWedgeError", "describe_wedges", "director_tilt", "TILT_LIMIT_DEG"]
 
 #: A director leaning further than this from its element's normal [degrees] is
 #: named as the cause: at 60 deg the transverse shear strain is tan(60) = 1.7.
@@ -29,6 +29,24 @@ class InvertedWedgeError(ValueError):
 def _signed_area(X, n):
     """(k,) area of triangles X (k, 3, 3) along the unit normals n (k, 3) [m^2]."""
     return 0.5 * np.einsum("ki,ki->k", np.cross(X[:, 1] - X[:, 0], X[:, 2] - X[:, 0]), n)
+
+
+def director_tilt(M, D) -> np.ndarray:
+    """Angle between each vertex director and its element's normal, ``(k, 3)`` [degrees].
+
+    ``M, D`` (k, 3, 3): mid-surface positions and directors (front - back) of
+    the wedges' vertices.  0 for a director along the right-hand normal of
+    ``(M0, M1, M2)``; past 90 it points through the mid-surface.  A degenerate
+    triangle or a zero director gives 90 (no direction to compare).
+    """
+    M = np.asarray(M, dtype=float)
+    D = np.asarray(D, dtype=float)
+    cross = np.cross(M[:, 1] - M[:, 0], M[:, 2] - M[:, 0])
+    twice_area = np.linalg.norm(cross, axis=1)
+    n = cross / np.where(twice_area > 0, twice_area, 1.0)[:, None]
+    thickness = np.linalg.norm(D, axis=2)
+    along = np.einsum("kvi,ki->kv", D, n)
+    return np.degrees(np.arccos(np.clip(along / np.where(thickness > 0, thickness, 1.0), -1, 1)))
 
 
 def describe_wedges(M, D, vertices=None, elements=None, limit: int = 3) -> str:
@@ -63,8 +81,7 @@ def describe_wedges(M, D, vertices=None, elements=None, limit: int = 3) -> str:
     edges = np.linalg.norm(M[:, [1, 2, 0]] - M, axis=2)               # (k, 3)
     n = cross / np.where(twice_area > 0, twice_area, 1.0)[:, None]
     thickness = np.linalg.norm(D, axis=2)                             # (k, 3)
-    along = np.einsum("kvi,ki->kv", D, n)
-    tilt = np.degrees(np.arccos(np.clip(along / np.where(thickness > 0, thickness, 1.0), -1, 1)))
+    tilt = director_tilt(M, D)
     front, back = _signed_area(M + 0.5 * D, n), _signed_area(M - 0.5 * D, n)
     out = []
     for j in range(min(k, limit)):

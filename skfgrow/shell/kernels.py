@@ -103,6 +103,10 @@ FORMULATIONS = {
     "plain": Formulation("plain"),
     "ans": Formulation("ans", shear="mitc3", thickness="ans", constitutive="shell",
                        shear_stabilization=0.2),
+    # the same without the shear stabilisation: locks in bending at L/t >= 1000 on coarse
+    # meshes, but its directors follow the mid-surface normal (docs/method.md, director tilt)
+    "ans-unstabilised": Formulation("ans-unstabilised", shear="mitc3", thickness="ans",
+                                    constitutive="shell", shear_stabilization=0.0),
 }
 
 
