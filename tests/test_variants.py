@@ -26,8 +26,8 @@ def _circle_curvature(mid):
     return 1.0 / np.sqrt(cx**2 / 4 + cz**2 / 4 - c)
 
 
-def _roll(method, turns, n_length=20, n_grow=100, n_relax=300):
-    length, width, th = 1.0, 0.1, 0.01
+def _roll(method, turns, n_length=20, n_grow=100, n_relax=300, th=0.01, formulation="ans"):
+    length, width = 1.0, 0.1
     p, t = meshes.rectangle(n_length, 2, length, width, pattern="alternate")
     shell = Shell.from_surface(p, t, th)
     mat = LinearElastic(1e5, 0.0, density=1.0)
@@ -37,12 +37,12 @@ def _roll(method, turns, n_length=20, n_grow=100, n_relax=300):
     species = [Species("b", 0.0, growth="PAR", subtype="bend")]
     absorbed = np.full((len(p), 1), g_total / n_grow)
     if method == "embed":
-        solver = EmbeddingSolver(t, len(p), mat)
+        solver = EmbeddingSolver(t, len(p), mat, formulation)
         rest, v = rest0.copy(), np.zeros_like(rest0)
-        target = initial_target(rest_geometry(rest, t))
+        target = initial_target(rest_geometry(rest, t, formulation))
         for k in range(n_grow + n_relax):
             if k < n_grow:
-                rg = rest_geometry(rest, t)
+                rg = rest_geometry(rest, t, formulation)
                 inc = plastic_increment(absorbed, t, species, growth_frames(rg.M, (1.0, 0, 0)))
                 target = add_growth(rg, target, inc)
             rest, v, _ = solver.step(rest, v, target, 0.01)
@@ -65,6 +65,20 @@ def _roll(method, turns, n_length=20, n_grow=100, n_relax=300):
 def test_embedding_rolls_a_full_turn_exactly():
     # one full turn of the strip, 20 elements along it: within 1 % of the predicted curvature
     assert abs(_roll("embed", 1.0) - 1) <= 0.01
+
+
+@pytest.mark.slow
+def test_thin_strip_reaches_the_cylinder_but_slowly():
+    # L/t = 1000, a fifth of a turn (3.6 deg per element).  The fixed point is the predicted
+    # cylinder (within 0.1 % after 3000 steps of relaxation, both elements), but a thin sheet
+    # approaches it slowly: after the 300 steps that suffice at L/t = 100 (there: 0.99998)
+    # the strip has 15 % of the curvature with the shear-stabilised "ans" (measured 0.148)
+    # and 73 % with MITC3 tying alone (0.727).  docs/method.md, "Thin sheets lag behind
+    # their growth".
+    assert _roll("embed", 0.2, th=0.001) < 0.3
+    assert _roll("embed", 0.2, th=0.001, formulation="ans-unstabilised") > 0.6
+    for f in ("ans", "ans-unstabilised"):
+        assert abs(_roll("embed", 0.2, th=0.001, n_relax=3000, formulation=f) - 1) <= 1e-3
 
 
 def test_multiplicative_decomposition_drifts_on_large_growth():
