@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from skfgrow.shell.kernels import FORMULATIONS                      # noqa: E402
-from skfgrow.verification import cantilever_frequency, quarter_ring, square_plate  # noqa: E402
+from skfgrow.verification import bend_roll, cantilever_frequency, quarter_ring, square_plate  # noqa: E402
 
 MESHES = (4, 8, 16, 32, 64)
 
@@ -33,6 +33,47 @@ def plate_table(support, formulation="ans"):
         rate = np.log(abs(r[1] - 1) / abs(r[-1] - 1)) / np.log(8)
         lines.append(f"| {slender} | " + " | ".join(f"{x:.4f}" for x in r) + f" | {rate:.2f} |")
     return "\n".join(lines)
+
+
+def thin_strip_section():
+    """Bend growth of a thin strip: the fixed point against the approach (table and chart)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    runs = {}
+    for slender, f, beta in ((100, "ans", 0.05), (100, "ans-unstabilised", 0.05), (1000, "ans", 0.05),
+                             (1000, "ans-unstabilised", 0.05), (1000, "ans", 0.005), (1000, "ans", 0.0)):
+        runs[slender, f, beta] = bend_roll(0.2, thickness=1.0 / slender, n_relax=3000, formulation=f,
+                                           beta=beta, every=25)
+    rows = []
+    for (slender, f, beta), (k, r) in runs.items():
+        at = {n: r[np.searchsorted(k, n)] for n in (400, 1100, 3100)}
+        rows.append(f"| {slender} | {f} | {beta:g} | {at[400]:.4f} | {at[1100]:.4f} | {at[3100]:.7f} |")
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    for (slender, f, beta), (k, r) in runs.items():
+        ax.plot(k, r, ("-" if f == "ans" else "--"), label=f"L/t = {slender}, {f}, beta = {beta:g} s")
+    ax.axvline(100, color="0.7", lw=0.8)
+    ax.set_xlabel("step (growth over the first 100, dt = 0.01 s)")
+    ax.set_ylabel("curvature / predicted")
+    ax.set_ylim(0, 1.1)
+    ax.legend(fontsize=8)
+    ax.set_title("Bend growth of a free strip, a fifth of a turn")
+    fig.tight_layout()
+    img = ROOT / "docs" / "img" / "thin_strip_lag.png"
+    fig.savefig(img, dpi=110)
+    plt.close(fig)
+    return ["### Thin sheets lag behind their growth", "",
+            "Bend growth for a fifth of a turn of a free strip (20 elements along, E = 1e5,",
+            "density 1, damping alpha = 1 /s and beta as listed), grown over 100 steps; the fitted curvature over the",
+            "predicted one (tests/test_variants.py: within 0.1 % after 3000 steps at L/t = 1000;",
+            "< 0.3 / > 0.6 after 300 for the two elements, within 10 % without beta).  The fixed",
+            "point is exact; with the thesis's damping (alpha = 1 /s, beta = 0.05 s) a thin sheet",
+            "takes thousands of steps to reach it, the shear-stabilised element several times",
+            "longer than MITC3 tying alone; the brake is the stiffness-proportional damping",
+            "beta K (method.md, \"Thin sheets lag behind their growth\").", "",
+            "| L/t | element | beta (s) | step 400 | step 1100 | step 3100 |", "|---|---|---|---|---|---|",
+            *rows, "",
+            "![thin strip](img/thin_strip_lag.png)", ""]
 
 
 def main():
@@ -52,7 +93,17 @@ def main():
     out += ["### `\"plain\"` (the thesis element: negative control), simply supported", "",
             plate_table("simply_supported", "plain"), "",
             "The plain wedge locks exactly as measured before the project started (0.055 at",
-            "16×16, L/t = 100; tested as < 0.1).", ""]
+            "16×16, L/t = 100; tested as < 0.1).", "",
+            "### `\"ans-unstabilised\"` (MITC3 tying without the shear stabilisation: negative "
+            "control), simply supported", "",
+            plate_table("simply_supported", "ans-unstabilised"), "",
+            f"Clamped, 16×16, L/t = 1000: "
+            f"{square_plate(16, 1000, 'clamped', formulation='ans-unstabilised').ratio:.3f} "
+            "(both tested to ±0.01; the prototype of",
+            "solid-shell-accuracy.md: 0.442 / 0.214).  The stabilisation is what makes \"ans\"",
+            "lock-free; its price in growth runs (thin sheets' rest directors lag behind the",
+            "mid-surface, and thin sheets lag behind their growth) is in section 6 and in",
+            "method.md, \"Does the mesh resolve the shape?\".", ""]
     # patterns and Poisson
     rows = []
     for pattern, pert in (("right", 0.0), ("left", 0.0), ("alternate", 0.0), ("crossed", 0.0),
@@ -100,7 +151,12 @@ def main():
             "| world solve, cantilever under gravity | linear static solution | within 0.1 % |",
             "| diffusion: Laplacian | cotangent formula | 1e-10 relative |",
             "| diffusion: unit sphere eigenvalues | 2, 6, 12 | within 1 % |",
-            "| diffusion: point release | variance 2Dt | within 3 % (measured 0.2 %) |", ""]
+            "| diffusion: point release | variance 2Dt | within 3 % (measured 0.2 %) |",
+            "| resolution check: faceted cylinder | bend angle 360/N on generators, 0 elsewhere | "
+            "to 1e-9 deg |",
+            "| resolution check: one director tilted by 70° | tilt 70°, its 6 elements counted | to 1e-9 deg |",
+            "| resolution check: thin ripples, fixed 8 × 8 vs 16 × 16 | under-resolved warned / not | "
+            "median bend 13.8° / 5.6° per edge |", "", *thin_strip_section()]
     frag = ROOT / "docs" / "verification_plate.md"
     if frag.exists():
         out += ["## 7. Plate speed against accuracy", "", frag.read_text()]

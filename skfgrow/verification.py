@@ -14,6 +14,9 @@ share one definition.  References:
   (3 pi / 4 - 2) P R^3 / (E I).
 * Euler-Bernoulli cantilever, first bending frequency
   omega_1 = 1.87510^2 sqrt(E I / (rho A L^4)).
+* Bend growth of a free strip (+g on the back, -g on the front, nu = 0): a
+  stress-free cylinder of curvature kappa = bend_curvature(g, t) (the
+  element's own quadrature; :func:`skfgrow.growth.bend_curvature`).
 """
 from __future__ import annotations
 
@@ -27,7 +30,7 @@ from .shell.geometry import Shell
 from .shell.material import LinearElastic
 
 __all__ = ["PLATE_COEFFICIENTS", "PlateResult", "square_plate", "quarter_ring",
-           "cantilever_frequency"]
+           "cantilever_frequency", "bend_roll"]
 
 #: Kirchhoff centre-deflection coefficients w = c q a^4 / D.
 PLATE_COEFFICIENTS = {"simply_supported": 0.00406235, "clamped": 0.00126532}
@@ -167,3 +170,76 @@ def cantilever_frequency(n_length: int = 40, n_width: int = 2, *, length: float 
     I = width * thickness**3 / 12
     omega_eb = 1.875104068711961**2 * np.sqrt(E * I / (density * width * thickness * length**4))
     return omega, omega_eb
+
+
+def _circle_curvature(x, z):
+    """Curvature of the least-squares circle through the points (x, z) [1/m]."""
+    A = np.column_stack([x, z, np.ones_like(x)])
+    cx, cz, c = np.linalg.lstsq(A, -(x**2 + z**2), rcond=None)[0]
+    return 1.0 / np.sqrt(cx**2 / 4 + cz**2 / 4 - c)
+
+
+def bend_roll(turns: float, *, method: str = "embed", thickness: float = 0.01, n_length: int = 20,
+              n_grow: int = 100, n_relax: int = 300, formulation="ans", E: float = 1e5,
+              dt: float = 0.01, alpha: float = 1.0, beta: float = 0.05, every: int = 0):
+    """Roll a free strip (1 x 0.1, nu = 0) by bend growth; curvature over the predicted one.
+
+    The growth for ``turns`` full turns of the strip's length is spread over
+    ``n_grow`` steps of ``dt`` [s], then the strip relaxes ``n_relax`` steps.
+    ``method``: ``"embed"`` (plastic embedding) or ``"multiplicative"`` (fixed
+    rest configuration, corotated linear world with the accumulated plastic
+    strain).  ``alpha`` [1/s], ``beta`` [s]: Rayleigh damping alpha M + beta K
+    (the thesis's 1.0 and 0.05).  Returns the ratio of the fitted circle's curvature to
+    ``turns * 2 pi / length``; with ``every > 0`` returns ``(steps, ratios)``
+    sampled every ``every`` steps instead.
+    """
+    from .embedding import EmbeddingSolver, add_growth, initial_target, rest_geometry
+    from .growth import Species, bend_curvature, growth_frames, plastic_increment
+    if method not in ("embed", "multiplicative"):
+        raise ValueError(f"bend_roll: method must be 'embed' or 'multiplicative', got {method!r}")
+    length, width = 1.0, 0.1
+    p, t = meshes.rectangle(n_length, 2, length, width, pattern="alternate")
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(E, 0.0, density=1.0)
+    rest0 = np.stack([shell.front, shell.back])
+    _, k1 = bend_curvature(1.0, thickness)
+    g_total = turns * 2 * np.pi / (abs(k1) * length)
+    species = [Species("b", 0.0, growth="PAR", subtype="bend")]
+    absorbed = np.full((len(p), 1), g_total / n_grow)
+    kappa = abs(k1) * g_total
+    samples = ([], [])
+
+    def sample(k, shape):
+        mid = 0.5 * (shape[0] + shape[1])
+        samples[0].append(k)
+        samples[1].append(_circle_curvature(mid[:, 0], mid[:, 2]) / kappa)
+
+    if method == "embed":
+        solver = EmbeddingSolver(t, len(p), mat, formulation, alpha=alpha, beta=beta)
+        shape, v = rest0.copy(), np.zeros_like(rest0)
+        target = initial_target(rest_geometry(shape, t, formulation))
+        for k in range(n_grow + n_relax):
+            if k < n_grow:
+                rg = rest_geometry(shape, t, formulation)
+                inc = plastic_increment(absorbed, t, species, growth_frames(rg.M, (1.0, 0, 0)))
+                target = add_growth(rg, target, inc)
+            shape, v, _ = solver.step(shape, v, target, dt)
+            if every and (k + 1) % every == 0:
+                sample(k + 1, shape)
+    else:
+        from .corotation import CorotatedWorld
+        world_solver = CorotatedWorld(t, len(p), mat, formulation, alpha=alpha, beta=beta)
+        rg0 = rest_geometry(rest0, t, formulation)
+        inc = plastic_increment(absorbed, t, species, growth_frames(rg0.M, (1.0, 0, 0)))
+        shape, v = rest0.copy(), np.zeros_like(rest0)
+        plastic = np.zeros_like(inc)
+        for k in range(n_grow + n_relax):
+            if k < n_grow:
+                plastic = plastic + inc
+            shape, v = world_solver.step(rest0, shape, v, dt, plastic=plastic)
+            if every and (k + 1) % every == 0:
+                sample(k + 1, shape)
+    if every:
+        return np.array(samples[0]), np.array(samples[1])
+    mid = 0.5 * (shape[0] + shape[1])
+    return _circle_curvature(mid[:, 0], mid[:, 2]) / kappa

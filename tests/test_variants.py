@@ -9,57 +9,17 @@ import numpy as np
 import pytest
 
 from skfgrow import mesh as meshes
-from skfgrow.corotation import CorotatedWorld
 from skfgrow.dynamics import solve_static
-from skfgrow.embedding import (EmbeddingSolver, add_growth, initial_target, lumped_masses,
-                               rest_geometry)
-from skfgrow.growth import Species, bend_curvature, growth_frames, plastic_increment
+from skfgrow.embedding import lumped_masses
+from skfgrow.growth import Species
 from skfgrow.scene import Scene, SceneConfig
 from skfgrow.shell.geometry import Shell
 from skfgrow.shell.material import LinearElastic
+from skfgrow.verification import bend_roll
 
 
-def _circle_curvature(mid):
-    x, z = mid[:, 0], mid[:, 2]
-    A = np.column_stack([x, z, np.ones_like(x)])
-    cx, cz, c = np.linalg.lstsq(A, -(x**2 + z**2), rcond=None)[0]
-    return 1.0 / np.sqrt(cx**2 / 4 + cz**2 / 4 - c)
-
-
-def _roll(method, turns, n_length=20, n_grow=100, n_relax=300, th=0.01, formulation="ans"):
-    length, width = 1.0, 0.1
-    p, t = meshes.rectangle(n_length, 2, length, width, pattern="alternate")
-    shell = Shell.from_surface(p, t, th)
-    mat = LinearElastic(1e5, 0.0, density=1.0)
-    rest0 = np.stack([shell.front, shell.back])
-    _, k1 = bend_curvature(1.0, th)
-    g_total = turns * 2 * np.pi / (abs(k1) * length)
-    species = [Species("b", 0.0, growth="PAR", subtype="bend")]
-    absorbed = np.full((len(p), 1), g_total / n_grow)
-    if method == "embed":
-        solver = EmbeddingSolver(t, len(p), mat, formulation)
-        rest, v = rest0.copy(), np.zeros_like(rest0)
-        target = initial_target(rest_geometry(rest, t, formulation))
-        for k in range(n_grow + n_relax):
-            if k < n_grow:
-                rg = rest_geometry(rest, t, formulation)
-                inc = plastic_increment(absorbed, t, species, growth_frames(rg.M, (1.0, 0, 0)))
-                target = add_growth(rg, target, inc)
-            rest, v, _ = solver.step(rest, v, target, 0.01)
-        shape = rest
-    else:
-        world_solver = CorotatedWorld(t, len(p), mat)
-        rg0 = rest_geometry(rest0, t)
-        inc = plastic_increment(absorbed, t, species, growth_frames(rg0.M, (1.0, 0, 0)))
-        world, v = rest0.copy(), np.zeros_like(rest0)
-        plastic = np.zeros_like(inc)
-        for k in range(n_grow + n_relax):
-            if k < n_grow:
-                plastic = plastic + inc
-            world, v = world_solver.step(rest0, world, v, 0.01, plastic=plastic)
-        shape = world
-    kappa = _circle_curvature(0.5 * (shape[0] + shape[1]))
-    return kappa / (abs(k1) * g_total)
+def _roll(method, turns, **kwargs):
+    return bend_roll(turns, method=method, **kwargs)
 
 
 def test_embedding_rolls_a_full_turn_exactly():
@@ -73,12 +33,15 @@ def test_thin_strip_reaches_the_cylinder_but_slowly():
     # cylinder (within 0.1 % after 3000 steps of relaxation, both elements), but a thin sheet
     # approaches it slowly: after the 300 steps that suffice at L/t = 100 (there: 0.99998)
     # the strip has 15 % of the curvature with the shear-stabilised "ans" (measured 0.148)
-    # and 73 % with MITC3 tying alone (0.727).  docs/method.md, "Thin sheets lag behind
+    # and 73 % with MITC3 tying alone (0.727).  The brake is the stiffness-proportional
+    # damping beta K (thesis: beta = 0.05 s): without it the same 300 steps give 1.069
+    # (still ringing), with beta = 0.005 s 0.880.  docs/method.md, "Thin sheets lag behind
     # their growth".
-    assert _roll("embed", 0.2, th=0.001) < 0.3
-    assert _roll("embed", 0.2, th=0.001, formulation="ans-unstabilised") > 0.6
+    assert _roll("embed", 0.2, thickness=0.001) < 0.3
+    assert _roll("embed", 0.2, thickness=0.001, formulation="ans-unstabilised") > 0.6
+    assert abs(_roll("embed", 0.2, thickness=0.001, beta=0.0) - 1) < 0.1
     for f in ("ans", "ans-unstabilised"):
-        assert abs(_roll("embed", 0.2, th=0.001, n_relax=3000, formulation=f) - 1) <= 1e-3
+        assert abs(_roll("embed", 0.2, thickness=0.001, n_relax=3000, formulation=f) - 1) <= 1e-3
 
 
 def test_multiplicative_decomposition_drifts_on_large_growth():
