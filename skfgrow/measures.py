@@ -68,6 +68,7 @@ __all__ = [
     "shape_summary",
     "SUMMARY_KINDS",
     "bend_angles",
+    "face_bend_angles",
     "mesh_resolution",
     "resolution_warnings",
     "UNRESOLVED_BEND_DEG",
@@ -754,12 +755,27 @@ def bend_angles(points, triangles, *, validate=True):
     Boundary edges are left out.
     """
     p, t = _surface(points, triangles, validate, "bend_angles")
+    return _edge_bends(p, t)[1]
+
+
+def face_bend_angles(points, triangles, *, validate=True):
+    """Largest :func:`bend_angles` over each triangle's interior edges, ``(m,)`` [degrees]."""
+    p, t = _surface(points, triangles, validate, "face_bend_angles")
+    pair, angle = _edge_bends(p, t)
+    out = np.zeros(len(t))
+    np.maximum.at(out, pair[:, 0], angle)
+    np.maximum.at(out, pair[:, 1], angle)
+    return out
+
+
+def _edge_bends(p, t):
+    """Triangle pairs ``(k, 2)`` of the interior edges and their bend angles ``(k,)`` [degrees]."""
     pair = _mesh.edge_triangles(t)
     pair = pair[pair[:, 1] >= 0]
     n = _mesh.triangle_normals(p, t)
     a, b = n[pair[:, 0]], n[pair[:, 1]]
     # atan2 of sine and cosine: accurate near 0 and 180, where arccos is not
-    return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.einsum("ki,ki->k", a, b)))
+    return pair, np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.einsum("ki,ki->k", a, b)))
 
 
 def mesh_resolution(front, back, triangles) -> dict:

@@ -636,16 +636,10 @@ class Scene:
         smag = np.sqrt(np.einsum("eqij,eqij->eq", sigma, sigma)).mean(axis=1)
         # where the mesh does not resolve the shape: the largest director tilt
         # of each rest wedge and the largest bend angle across its edges [deg]
-        from .measures import bend_angles
-        from .mesh import edge_triangles
+        from .measures import face_bend_angles
         mid = 0.5 * (s.rest[0] + s.rest[1])
         tilt = director_tilt(mid[s.triangles], (s.rest[0] - s.rest[1])[s.triangles]).max(axis=1)
-        pair = edge_triangles(s.triangles)
-        pair = pair[pair[:, 1] >= 0]
-        bend = np.zeros(len(s.triangles))
-        angle = bend_angles(mid, s.triangles, validate=False)
-        np.maximum.at(bend, pair[:, 0], angle)
-        np.maximum.at(bend, pair[:, 1], angle)
+        bend = face_bend_angles(mid, s.triangles, validate=False)
         return {"plastic_strain": mag, "residual_stress": smag,
                 "quality": triangle_quality(s.world[0], s.triangles),
                 "director_tilt": tilt, "bend_angle": bend}

@@ -348,7 +348,7 @@ def test_ripple_generations_from_a_history():
 def test_bend_angles_of_a_faceted_cylinder_are_its_facet_angle():
     # an open cylinder of N facets: adjacent facets meet at exactly 360 / N deg along the
     # generators; the diagonals (inside one planar facet) and the ring edges bend by 0
-    from skfgrow.measures import bend_angles
+    from skfgrow.measures import bend_angles, face_bend_angles
     for n_around in (8, 24):
         p, t = M.open_cylinder(1.0, 2.0, n_around, 5)
         a = bend_angles(p, t)
@@ -358,6 +358,9 @@ def test_bend_angles_of_a_faceted_cylinder_are_its_facet_angle():
         assert a.max() == pytest.approx(facet, abs=1e-9)
         assert np.all((np.abs(a) < 1e-9) | (np.abs(a - facet) < 1e-9))
         assert np.count_nonzero(np.abs(a - facet) < 1e-9) == 5 * n_around   # the generator edges
+        # per face: each triangle of a quad has one of the quad's sides (a generator) as an
+        # edge, so every face's largest bend is the facet angle
+        assert np.allclose(face_bend_angles(p, t), facet, atol=1e-9)
 
 
 def test_mesh_resolution_reads_a_leaning_director_and_a_crumpled_sheet():
