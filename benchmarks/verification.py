@@ -41,17 +41,20 @@ def thin_strip_section():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     runs = {}
-    for slender, f, beta in ((100, "ans", 0.05), (100, "ans-unstabilised", 0.05), (1000, "ans", 0.05),
-                             (1000, "ans-unstabilised", 0.05), (1000, "ans", 0.005), (1000, "ans", 0.0)):
-        runs[slender, f, beta] = bend_roll(0.2, thickness=1.0 / slender, n_relax=3000, formulation=f,
-                                           beta=beta, every=25)
+    for slender, f, beta, it in ((100, "ans", 0.05, 0), (100, "ans-unstabilised", 0.05, 0),
+                                 (1000, "ans", 0.05, 0), (1000, "ans-unstabilised", 0.05, 0),
+                                 (1000, "ans", 0.005, 0), (1000, "ans", 0.0, 0), (1000, "ans", 0.05, 2)):
+        runs[slender, f, beta, it] = bend_roll(0.2, thickness=1.0 / slender, n_relax=3000, formulation=f,
+                                               beta=beta, iterations=it, every=25)
     rows = []
-    for (slender, f, beta), (k, r) in runs.items():
-        at = {n: r[np.searchsorted(k, n)] for n in (400, 1100, 3100)}
-        rows.append(f"| {slender} | {f} | {beta:g} | {at[400]:.4f} | {at[1100]:.4f} | {at[3100]:.7f} |")
+    for (slender, f, beta, it), (k, r) in runs.items():
+        at = {n: r[np.searchsorted(k, n)] for n in (100, 400, 1100, 3100)}
+        rows.append(f"| {slender} | {f} | {beta:g} | {it} | {at[100]:.4f} | {at[400]:.4f} | {at[1100]:.4f} | "
+                    f"{at[3100]:.7f} |")
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
-    for (slender, f, beta), (k, r) in runs.items():
-        ax.plot(k, r, ("-" if f == "ans" else "--"), label=f"L/t = {slender}, {f}, beta = {beta:g} s")
+    for (slender, f, beta, it), (k, r) in runs.items():
+        ax.plot(k, r, ("-" if f == "ans" else "--"),
+                label=f"L/t = {slender}, {f}, beta = {beta:g} s" + (f", {it} iterations" if it else ""))
     ax.axvline(100, color="0.7", lw=0.8)
     ax.set_xlabel("step (growth over the first 100, dt = 0.01 s)")
     ax.set_ylabel("curvature / predicted")
@@ -70,9 +73,11 @@ def thin_strip_section():
             "point is exact; with the thesis's damping (alpha = 1 /s, beta = 0.05 s) a thin sheet",
             "takes thousands of steps to reach it, the shear-stabilised element several times",
             "longer than MITC3 tying alone; the brake is the stiffness-proportional damping",
-            "beta K (method.md, \"Thin sheets lag behind their growth\").", "",
-            "| L/t | element | beta (s) | step 400 | step 1100 | step 3100 |", "|---|---|---|---|---|---|",
-            *rows, "",
+            "beta K (method.md, \"Thin sheets lag behind their growth\").  Two equilibrium",
+            "iterations per step (`SceneConfig.equilibrium_iterations`) let it keep up (growth",
+            "ends at step 100, where a sheet at equilibrium would be at 1).", "",
+            "| L/t | element | beta (s) | iterations | step 100 | step 400 | step 1100 | step 3100 |",
+            "|---|---|---|---|---|---|---|---|", *rows, "",
             "![thin strip](img/thin_strip_lag.png)", ""]
 
 

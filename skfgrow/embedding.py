@@ -28,6 +28,7 @@ import numpy as np
 
 from .dynamics import TopologySolver
 from .shell.geometry import front_back_to_mid_dir, nodal_volume_shares
+from .shell.inversion import InvertedWedgeError
 from .shell.kernels import (_cross, _dot, _level_basis, _norm, _psi, _pull_back, _rotation_terms,
                             _rule_structure, element_forces,
                             element_stiffness_and_forces, get_formulation, strain_displacement,
@@ -377,6 +378,13 @@ def _volume_shares(dV, rule: str = "gauss") -> np.ndarray:
     return np.stack([np.einsum("eq,qa->ea", dV, front_w), np.einsum("eq,qa->ea", dV, back_w)], axis=1)
 
 
+#: Step [s] of the quasi-static corrections of :meth:`EmbeddingSolver.step`: long
+#: enough that mass and damping only regularise the Newton step (a thin strip
+#: rolls the same with 10 s and 1000 s: 0.7169 vs 0.7207 of its cylinder at the
+#: end of its growth).
+QUASI_STATIC_STEP = 100.0
+
+
 class EmbeddingSolver(TopologySolver):
     """Advances the rest configuration under plastic forces; caches the topology.
 
@@ -400,7 +408,7 @@ class EmbeddingSolver(TopologySolver):
         self.last_contact = None
 
     def step(self, rest, velocity, target, h, *, pinned=None, rg: RestGeometry | None = None,
-             timings: dict | None = None, contact=None):
+             timings: dict | None = None, contact=None, iterations: int = 0):
         """One implicit step; returns (new_rest, new_velocity, rg_old).
 
         rest, velocity : (2, n, 3) front/back rest positions [m] and rest velocities [m/s].
@@ -412,7 +420,28 @@ class EmbeddingSolver(TopologySolver):
             :class:`~skfgrow.collisions.ContactReport` is left in
             :attr:`last_contact`.  Its time counts as DECT (detection and
             barrier) and RESO (CCD filter).
+        iterations : quasi-static corrections after the step.  Each is the same
+            implicit step from rest with the long step :data:`QUASI_STATIC_STEP`
+            H: (M + H C + H^2 K) v = H f_p, X <- X + H v, i.e. the Newton step
+            (K + beta/H K + alpha/H M + M/H^2) dX = f_p on the plastic forces,
+            with the mass as a small regulariser of the rigid motions.  The
+            returned velocity is the dynamic step's.  Not with ``contact``.
         """
+        if iterations and contact is not None:
+            raise ValueError("EmbeddingSolver.step: equilibrium iterations do not pass the contact "
+                             "filter (CCD) yet; use iterations=0 with contact")
+        new, v1, rg = self._step(rest, velocity, target, h, pinned, rg, timings, contact)
+        for _ in range(int(iterations)):
+            try:
+                rg_k = rest_geometry(new, self.triangles, self.formulation)
+            except InvertedWedgeError as exc:
+                exc.rest = new             # the state that inverted, for the caller's message
+                raise
+            new, _, _ = self._step(new, np.zeros_like(velocity), target, QUASI_STATIC_STEP, pinned,
+                                   rg_k, timings, None)
+        return new, v1, rg
+
+    def _step(self, rest, velocity, target, h, pinned, rg, timings, contact):
         n = self.n_nodes
         f = self.formulation
         t0 = perf_counter()

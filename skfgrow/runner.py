@@ -97,6 +97,13 @@ def _config_dict(scene) -> dict:
     return json.loads(json.dumps(_to_json(dataclasses.asdict(scene.config), "config"), allow_nan=True))
 
 
+def _default_config_dict() -> dict:
+    """The defaults of :class:`SceneConfig` in the form of :func:`_config_dict`."""
+    from .io import _to_json
+    from .scene import SceneConfig
+    return json.loads(json.dumps(_to_json(dataclasses.asdict(SceneConfig()), "config"), allow_nan=True))
+
+
 def _save(scene, path: Path, extra: dict) -> None:
     arrays, meta = scene.state.to_arrays()
     arrays = {"state": arrays,
@@ -135,9 +142,11 @@ def _restore(scene, path: Path) -> dict:
         raise RunSetupError(f"cannot resume: checkpoint {str(path)!r} belongs to case {meta['case']!r}, "
                          f"not {scene.name!r}")
     mine = _config_dict(scene)
-    differ = sorted(k for k in mine if k not in _SCHEDULE_FIELDS and meta["config"].get(k) != mine[k])
+    # a field added after the checkpoint was written counts as its default there
+    theirs = {**_default_config_dict(), **meta["config"]}
+    differ = sorted(k for k in mine if k not in _SCHEDULE_FIELDS and theirs.get(k) != mine[k])
     if differ:
-        pairs = ", ".join(f"{k}: checkpoint {meta['config'].get(k)!r} vs scene {mine[k]!r}" for k in differ)
+        pairs = ", ".join(f"{k}: checkpoint {theirs.get(k)!r} vs scene {mine[k]!r}" for k in differ)
         raise RunSetupError(f"cannot resume from {str(path)!r}: the scene's configuration differs ({pairs})")
     scene.state = state
     scene.origin = origin

@@ -78,6 +78,14 @@ class SceneConfig:
         of the sheet with itself and with fixed obstacles, inside the
         embedding solve (barrier forces, CCD-shortened step).  None = no
         contact code at all.  Not combined with a world solve yet.
+    equilibrium_iterations : quasi-static corrections of the rest
+        configuration after each embedding step (0 = the thesis's single
+        damped step).  Each is a Newton step on the plastic forces
+        (:meth:`skfgrow.embedding.EmbeddingSolver.step`); two let a thin sheet
+        (L/t >= 1000) keep up with its growth, which it otherwise follows
+        hundreds of steps late (docs/method.md, "Thin sheets lag behind their
+        growth").  Each costs about one more step.  Not with collisions or the
+        multiplicative variant yet.
     """
 
     dt: float = 0.01
@@ -95,6 +103,7 @@ class SceneConfig:
     remesh: object = None
     remesh_interval: float = 0.25
     collisions: object = None
+    equilibrium_iterations: int = 0
 
     def __post_init__(self):
         if self.collisions is not None:
@@ -121,6 +130,13 @@ class SceneConfig:
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"SceneConfig.{name} = {value!r} must be finite and >= 0")
+        k = self.equilibrium_iterations
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
+            raise ValueError(f"SceneConfig.equilibrium_iterations must be an integer >= 0, got {k!r}")
+        if k and (self.collisions is not None or self.embedding == "multiplicative"):
+            raise ValueError("SceneConfig.equilibrium_iterations works on the embedding solve without "
+                             "contact: the corrections do not pass the contact filter (CCD) yet, and "
+                             "the multiplicative variant has no embedding solve")
         if int(self.diffusion_substeps) < 1:
             raise ValueError("SceneConfig.diffusion_substeps must be >= 1")
         if int(self.checkpoint_interval) < 0:
@@ -547,13 +563,18 @@ class Scene:
             try:
                 self._rg = rest_geometry(s.rest, s.triangles, self.config.formulation)
             except InvertedWedgeError as exc:
-                bad = exc.elements
-                M, D = front_back_to_mid_dir(s.rest[:, s.triangles[bad]])
-                why = describe_wedges(M, D, vertices=s.triangles[bad], elements=bad)
-                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): {exc}. {why}") from None
+                raise self._inversion_error(exc, s.rest) from None
             except ValueError as exc:
                 raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): {exc}") from None
         return self._rg
+
+    def _inversion_error(self, exc, rest, where="") -> GrowthError:
+        """GrowthError naming the inverted wedges of ``rest`` (2, n, 3) and why they inverted."""
+        s = self.state
+        bad = exc.elements
+        M, D = front_back_to_mid_dir(rest[:, s.triangles[bad]])
+        why = describe_wedges(M, D, vertices=s.triangles[bad], elements=bad)
+        return GrowthError(f"step {s.step} (t = {s.time:.6g} s){where}: {exc}. {why}")
 
     def _embed(self):
         """Lines 5-6: plastic forces and the implicit advance of the rest configuration."""
@@ -563,8 +584,12 @@ class Scene:
         rg = self._rest_geometry()
         try:
             s.rest, s.velocity, _ = self._embedder.step(s.rest, s.velocity, s.target, self.config.dt,
+                                                        iterations=self.config.equilibrium_iterations,
                                                         pinned=s.pinned, rg=rg, timings=self.timings,
                                                         contact=self._contact)
+        except InvertedWedgeError as exc:
+            # an equilibrium iteration turned a wedge inside out
+            raise self._inversion_error(exc, exc.rest, ", in an equilibrium iteration") from None
         except RuntimeError as exc:
             from .collisions import ContactError
             if isinstance(exc, ContactError):

@@ -171,6 +171,13 @@ def test_too_fast_growth_stops_with_inversion_error():
     assert "t = 0" in str(err.value)
     # and it says why: the bend growth of 400 in one step turned directors through the sheet
     assert "it points through the mid-surface" in str(err.value)
+    # with equilibrium iterations the inverted state is met inside the step's corrections:
+    # the same report (an error naming the step, the elements and why), the state kept
+    scene.config = SceneConfig(dt=0.01, end_time=1.0, equilibrium_iterations=2)
+    with pytest.raises(GrowthError, match=r"step 0 .*in an equilibrium iteration.*inverted.*elements \[") as err:
+        scene.step()
+    assert np.array_equal(scene.state.rest, before.rest) and scene.state.step == 0
+    assert "it points through the mid-surface" in str(err.value)
 
 
 # ---------------------------------------------------------------- fast paths against direct formulas

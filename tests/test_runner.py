@@ -8,6 +8,7 @@ code's float-modulo test violated (0.3 % 0.1 != 0 in floating point).
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -137,6 +138,29 @@ def test_resume_is_bit_identical(tmp_path, reference):
     assert (summary["resumed_from_step"], summary["steps"], summary["status"]) == (7, 20, "finished")
     times = [t for t, _ in read_pvd(tmp_path / "frame.pvd")]
     assert times == pytest.approx([0.0, 0.05, 0.07, 0.1, 0.15, 0.2], abs=1e-12)
+
+
+def test_resume_from_a_checkpoint_older_than_a_config_field(tmp_path, reference, monkeypatch):
+    # a checkpoint written before SceneConfig.equilibrium_iterations existed resumes as if it
+    # had the default (0); one that differs from the scene is still refused
+    full, _ = reference
+    original = runner._config_dict
+
+    def without_new_field(scene):
+        d = original(scene)
+        d.pop("equilibrium_iterations")
+        return d
+
+    monkeypatch.setattr(runner, "_config_dict", without_new_field)
+    run(_scene(), tmp_path, end_time=0.07, progress=False)
+    monkeypatch.setattr(runner, "_config_dict", original)
+    resumed = _scene()
+    run(resumed, tmp_path, resume=True, progress=False)
+    _assert_same_state(full, resumed)
+    other = _scene()
+    other.config = dataclasses.replace(other.config, equilibrium_iterations=1)
+    with pytest.raises(runner.RunSetupError, match="equilibrium_iterations: checkpoint 0 vs scene 1"):
+        run(other, tmp_path, resume=True, progress=False)
 
 
 def test_ctrl_c_mid_step_checkpoints_last_complete_step(tmp_path, reference):

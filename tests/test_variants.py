@@ -44,6 +44,28 @@ def test_thin_strip_reaches_the_cylinder_but_slowly():
         assert abs(_roll("embed", 0.2, thickness=0.001, n_relax=3000, formulation=f) - 1) <= 1e-3
 
 
+def test_equilibrium_iterations_let_a_thin_strip_keep_up_with_its_growth():
+    # the same thin strip (L/t = 1000) 50 steps after its growth ended: 0.041 of its cylinder
+    # with the thesis's single damped step, within 0.1 % with two quasi-static corrections
+    # per step (measured 1.0002); at L/t = 100: 1.0012 without, 0.99998 with
+    assert _roll("embed", 0.2, thickness=0.001, n_relax=50) < 0.1
+    assert abs(_roll("embed", 0.2, thickness=0.001, n_relax=50, iterations=2) - 1) <= 1e-3
+    assert abs(_roll("embed", 0.2, n_relax=50, iterations=2) - 1) <= 1e-3
+
+
+def test_equilibrium_iterations_are_refused_where_they_would_be_wrong():
+    from skfgrow.collisions import CollisionConfig
+    with pytest.raises(ValueError, match="equilibrium_iterations must be an integer"):
+        SceneConfig(equilibrium_iterations=-1)
+    with pytest.raises(ValueError, match="equilibrium_iterations must be an integer"):
+        SceneConfig(equilibrium_iterations=1.5)
+    with pytest.raises(ValueError, match="contact filter"):
+        SceneConfig(equilibrium_iterations=2, collisions=CollisionConfig())
+    with pytest.raises(ValueError, match="contact filter"):
+        SceneConfig(equilibrium_iterations=2, embedding="multiplicative")
+    assert SceneConfig(equilibrium_iterations=2).equilibrium_iterations == 2
+
+
 def test_multiplicative_decomposition_drifts_on_large_growth():
     # the same scene with a fixed rest configuration and a corotated linear world:
     # fine for a small roll, but one turn (18 degrees per element) is off by > 10 %
