@@ -406,6 +406,8 @@ class EmbeddingSolver(TopologySolver):
         self.geometric = bool(geometric)
         #: :class:`skfgrow.collisions.ContactReport` of the last step with contact
         self.last_contact = None
+        #: equilibrium corrections dropped because they would have inverted a wedge
+        self.dropped_corrections = 0
 
     def step(self, rest, velocity, target, h, *, pinned=None, rg: RestGeometry | None = None,
              timings: dict | None = None, contact=None, iterations: int = 0):
@@ -424,21 +426,32 @@ class EmbeddingSolver(TopologySolver):
             implicit step from rest with the long step :data:`QUASI_STATIC_STEP`
             H: (M + H C + H^2 K) v = H f_p, X <- X + H v, i.e. the Newton step
             (K + beta/H K + alpha/H M + M/H^2) dX = f_p on the plastic forces,
-            with the mass as a small regulariser of the rigid motions.  The
+            with the mass as a small regulariser of the rigid motions.  A
+            correction that would turn a wedge inside out is dropped (the state
+            before it is returned; counted in :attr:`dropped_corrections`).  The
             returned velocity is the dynamic step's.  Not with ``contact``.
         """
         if iterations and contact is not None:
             raise ValueError("EmbeddingSolver.step: equilibrium iterations do not pass the contact "
                              "filter (CCD) yet; use iterations=0 with contact")
         new, v1, rg = self._step(rest, velocity, target, h, pinned, rg, timings, contact)
+        if not iterations:
+            return new, v1, rg
+        try:
+            rg_k = rest_geometry(new, self.triangles, self.formulation)
+        except InvertedWedgeError:
+            return new, v1, rg             # the step itself inverted: the caller reports it
         for _ in range(int(iterations)):
+            trial, _, _ = self._step(new, np.zeros_like(velocity), target, QUASI_STATIC_STEP, pinned,
+                                     rg_k, timings, None)
             try:
-                rg_k = rest_geometry(new, self.triangles, self.formulation)
-            except InvertedWedgeError as exc:
-                exc.rest = new             # the state that inverted, for the caller's message
-                raise
-            new, _, _ = self._step(new, np.zeros_like(velocity), target, QUASI_STATIC_STEP, pinned,
-                                   rg_k, timings, None)
+                rg_k = rest_geometry(trial, self.triangles, self.formulation)
+            except InvertedWedgeError:
+                # a Newton step without a line search can overshoot: keep the state
+                # before it, and stop correcting this step
+                self.dropped_corrections += 1
+                break
+            new = trial
         return new, v1, rg
 
     def _step(self, rest, velocity, target, h, pinned, rg, timings, contact):

@@ -213,6 +213,9 @@ def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
         "measures": _measures(scene, measures),
     }
     out["resolution"], out["warnings"] = _resolution(scene)
+    if scene.config.equilibrium_iterations:
+        out["equilibrium"] = {"iterations_per_step": int(scene.config.equilibrium_iterations),
+                              "corrections_dropped": int(scene.corrections_dropped)}
     if scene.remesh_reports:
         out["remesh"] = _remesh_totals(scene)
     if getattr(scene, "contact_reports", None):

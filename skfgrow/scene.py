@@ -282,6 +282,8 @@ class Scene:
         self.remesh_rejected = 0
         #: remeshes redone with the faces around contact pairs held (:meth:`_contact_zone`)
         self.remesh_held = 0
+        #: equilibrium corrections dropped because they would have inverted a wedge
+        self.corrections_dropped = 0
         self.state = State(rest=rest, world=rest.copy(), velocity=np.zeros_like(rest),
                            world_velocity=np.zeros_like(rest), morphogen=morph, pinned=pinned,
                            sources=np.array(masks, bool).reshape(len(masks), n),
@@ -563,18 +565,13 @@ class Scene:
             try:
                 self._rg = rest_geometry(s.rest, s.triangles, self.config.formulation)
             except InvertedWedgeError as exc:
-                raise self._inversion_error(exc, s.rest) from None
+                bad = exc.elements
+                M, D = front_back_to_mid_dir(s.rest[:, s.triangles[bad]])
+                why = describe_wedges(M, D, vertices=s.triangles[bad], elements=bad)
+                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): {exc}. {why}") from None
             except ValueError as exc:
                 raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): {exc}") from None
         return self._rg
-
-    def _inversion_error(self, exc, rest, where="") -> GrowthError:
-        """GrowthError naming the inverted wedges of ``rest`` (2, n, 3) and why they inverted."""
-        s = self.state
-        bad = exc.elements
-        M, D = front_back_to_mid_dir(rest[:, s.triangles[bad]])
-        why = describe_wedges(M, D, vertices=s.triangles[bad], elements=bad)
-        return GrowthError(f"step {s.step} (t = {s.time:.6g} s){where}: {exc}. {why}")
 
     def _embed(self):
         """Lines 5-6: plastic forces and the implicit advance of the rest configuration."""
@@ -582,19 +579,18 @@ class Scene:
         if self.config.embedding == "multiplicative":
             return                                   # the rest configuration is the fixed template
         rg = self._rest_geometry()
+        dropped = self._embedder.dropped_corrections
         try:
             s.rest, s.velocity, _ = self._embedder.step(s.rest, s.velocity, s.target, self.config.dt,
                                                         iterations=self.config.equilibrium_iterations,
                                                         pinned=s.pinned, rg=rg, timings=self.timings,
                                                         contact=self._contact)
-        except InvertedWedgeError as exc:
-            # an equilibrium iteration turned a wedge inside out
-            raise self._inversion_error(exc, exc.rest, ", in an equilibrium iteration") from None
         except RuntimeError as exc:
             from .collisions import ContactError
             if isinstance(exc, ContactError):
                 raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): contact: {exc}") from None
             raise
+        self.corrections_dropped += self._embedder.dropped_corrections - dropped
         self._rg = None
 
     def _advance_world(self):

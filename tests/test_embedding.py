@@ -171,13 +171,39 @@ def test_too_fast_growth_stops_with_inversion_error():
     assert "t = 0" in str(err.value)
     # and it says why: the bend growth of 400 in one step turned directors through the sheet
     assert "it points through the mid-surface" in str(err.value)
-    # with equilibrium iterations the inverted state is met inside the step's corrections:
-    # the same report (an error naming the step, the elements and why), the state kept
+    # with equilibrium iterations: the step itself inverted, so no correction is tried and
+    # the same report comes, the state kept
     scene.config = SceneConfig(dt=0.01, end_time=1.0, equilibrium_iterations=2)
-    with pytest.raises(GrowthError, match=r"step 0 .*in an equilibrium iteration.*inverted.*elements \[") as err:
+    with pytest.raises(GrowthError, match=r"step 0 .*inverted.*elements \[") as err:
         scene.step()
     assert np.array_equal(scene.state.rest, before.rest) and scene.state.step == 0
     assert "it points through the mid-surface" in str(err.value)
+    assert scene.corrections_dropped == 0
+
+
+def test_a_correction_that_would_invert_is_dropped(monkeypatch):
+    # a Newton step without a line search can overshoot; here the second correction is made
+    # to turn every director through the sheet: the step returns the state after the first
+    p, t = meshes.rectangle(4, 4, 1.0, 1.0)
+    shell = Shell.from_surface(p, t, 0.05)
+    es = EmbeddingSolver(t, len(p), LinearElastic(1e5, 0.3, density=100.0))
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    target = add_growth(rg, initial_target(rg), np.broadcast_to(0.01 * np.eye(3), rg.G.shape).copy())
+    calls = []
+    original = es._step
+
+    def spy(r, v, tg, h, *args):
+        out = original(r, v, tg, h, *args)
+        calls.append(out[0])
+        if len(calls) == 3:                        # the step, correction 1, correction 2
+            return (out[0][::-1].copy(),) + out[1:]   # front and back swapped: all inverted
+        return out
+
+    monkeypatch.setattr(es, "_step", spy)
+    new, v, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=3)
+    assert len(calls) == 3 and es.dropped_corrections == 1
+    assert np.array_equal(new, calls[1])          # after the first correction, not the second
 
 
 # ---------------------------------------------------------------- fast paths against direct formulas
