@@ -8,6 +8,14 @@ where it buckles.  The summary's ``gaussian_curvature_centre`` (integrated
 angle defect over r < 0.25) is positive: a dome-like crater (theorema
 egregium); the history records the element count.
 
+Like every thin case it grows while lagging behind its growth (docs/method.md,
+"Thin sheets lag behind their growth"), so this is a dynamic shape, not an
+equilibrium: at 1 s it is 0.0609 high (height / size); with the smaller
+damping ``--set damping_beta=0.005`` 0.0726, with two quasi-static corrections
+per step ``--set equilibrium_iterations=2`` 0.1004.  Either variant folds the
+sheet faster than this mesh refines and inverts a wedge before 5 s (2.62 s,
+3.42 s).
+
 Run it:  skfgrow run cases/crater.py --out runs/crater
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
 override any of them with ``--set key=value``.
