@@ -90,18 +90,15 @@ def _check_interval(value, name):
 # checkpoints
 # ---------------------------------------------------------------------------
 
-def _config_dict(scene) -> dict:
+def _config_json(config) -> dict:
     # in the form the checkpoint's JSON gives back (tuples and arrays as lists),
     # so that a resumed scene compares equal to the one that wrote it
     from .io import _to_json
-    return json.loads(json.dumps(_to_json(dataclasses.asdict(scene.config), "config"), allow_nan=True))
+    return json.loads(json.dumps(_to_json(dataclasses.asdict(config), "config"), allow_nan=True))
 
 
-def _default_config_dict() -> dict:
-    """The defaults of :class:`SceneConfig` in the form of :func:`_config_dict`."""
-    from .io import _to_json
-    from .scene import SceneConfig
-    return json.loads(json.dumps(_to_json(dataclasses.asdict(SceneConfig()), "config"), allow_nan=True))
+def _config_dict(scene) -> dict:
+    return _config_json(scene.config)
 
 
 def _save(scene, path: Path, extra: dict) -> None:
@@ -143,7 +140,8 @@ def _restore(scene, path: Path) -> dict:
                          f"not {scene.name!r}")
     mine = _config_dict(scene)
     # a field added after the checkpoint was written counts as its default there
-    theirs = {**_default_config_dict(), **meta["config"]}
+    from .scene import SceneConfig
+    theirs = {**_config_json(SceneConfig()), **meta["config"]}
     differ = sorted(k for k in mine if k not in _SCHEDULE_FIELDS and theirs.get(k) != mine[k])
     if differ:
         pairs = ", ".join(f"{k}: checkpoint {theirs.get(k)!r} vs scene {mine[k]!r}" for k in differ)
