@@ -70,6 +70,7 @@ __all__ = [
     "bend_angles",
     "face_bend_angles",
     "mesh_resolution",
+    "wedge_director_tilts",
     "resolution_warnings",
     "UNRESOLVED_BEND_DEG",
 ]
@@ -789,13 +790,11 @@ def mesh_resolution(front, back, triangles) -> dict:
     inside out near 90.  ``tilted_elements``: elements with a director past
     :data:`skfgrow.shell.inversion.TILT_LIMIT_DEG`.
     """
-    from .shell.inversion import TILT_LIMIT_DEG, director_tilt
-    front = np.asarray(front, dtype=float)
-    back = np.asarray(back, dtype=float)
+    from .shell.inversion import TILT_LIMIT_DEG
     t = np.asarray(triangles, dtype=np.int64)
-    mid = 0.5 * (front + back)
+    mid = 0.5 * (np.asarray(front, dtype=float) + np.asarray(back, dtype=float))
     bend = bend_angles(mid, t, validate=False)
-    tilt = director_tilt(mid[t], (front - back)[t])
+    tilt = wedge_director_tilts(front, back, t)
     out = {}
     for name, a in (("bend_angle", bend), ("director_tilt", tilt.ravel())):
         q = np.percentile(a, [50, 99]) if a.size else (0.0, 0.0)
@@ -803,6 +802,15 @@ def mesh_resolution(front, back, triangles) -> dict:
                     f"{name}_max_deg": float(a.max()) if a.size else 0.0})
     out["tilted_elements"] = int(np.count_nonzero(tilt.max(axis=1) > TILT_LIMIT_DEG))
     return out
+
+
+def wedge_director_tilts(front, back, triangles) -> np.ndarray:
+    """:func:`skfgrow.shell.inversion.director_tilt` of every wedge, ``(m, 3)`` [degrees],
+    from the front and back nodes ``(n, 3)`` of a solid-shell mesh."""
+    from .shell.geometry import front_back_to_mid_dir
+    from .shell.inversion import director_tilt
+    M, D = front_back_to_mid_dir(np.stack([front, back])[:, np.asarray(triangles)])
+    return director_tilt(M, D)
 
 
 def resolution_warnings(resolution: dict) -> list:

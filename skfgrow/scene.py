@@ -27,7 +27,7 @@ from .corotation import CorotatedWorld
 from .embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
                         rest_geometry)
 from .shell.geometry import Shell, front_back_to_mid_dir
-from .shell.inversion import InvertedWedgeError, describe_wedges, director_tilt
+from .shell.inversion import InvertedWedgeError, describe_wedges
 from .shell.kernels import get_formulation
 from .shell.material import LinearElastic
 from .state import State
@@ -657,10 +657,9 @@ class Scene:
         smag = np.sqrt(np.einsum("eqij,eqij->eq", sigma, sigma)).mean(axis=1)
         # where the mesh does not resolve the shape: the largest director tilt
         # of each rest wedge and the largest bend angle across its edges [deg]
-        from .measures import face_bend_angles
-        mid = 0.5 * (s.rest[0] + s.rest[1])
-        tilt = director_tilt(mid[s.triangles], (s.rest[0] - s.rest[1])[s.triangles]).max(axis=1)
-        bend = face_bend_angles(mid, s.triangles, validate=False)
+        from .measures import face_bend_angles, wedge_director_tilts
+        tilt = wedge_director_tilts(s.rest[0], s.rest[1], s.triangles).max(axis=1)
+        bend = face_bend_angles(0.5 * (s.rest[0] + s.rest[1]), s.triangles, validate=False)
         return {"plastic_strain": mag, "residual_stress": smag,
                 "quality": triangle_quality(s.world[0], s.triangles),
                 "director_tilt": tilt, "bend_angle": bend}

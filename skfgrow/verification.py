@@ -30,7 +30,7 @@ from .shell.geometry import Shell
 from .shell.material import LinearElastic
 
 __all__ = ["PLATE_COEFFICIENTS", "PlateResult", "square_plate", "quarter_ring",
-           "cantilever_frequency", "bend_roll"]
+           "cantilever_frequency", "bend_roll", "circle_curvature"]
 
 #: Kirchhoff centre-deflection coefficients w = c q a^4 / D.
 PLATE_COEFFICIENTS = {"simply_supported": 0.00406235, "clamped": 0.00126532}
@@ -172,11 +172,14 @@ def cantilever_frequency(n_length: int = 40, n_width: int = 2, *, length: float 
     return omega, omega_eb
 
 
-def _circle_curvature(x, z):
-    """Curvature of the least-squares circle through the points (x, z) [1/m]."""
-    A = np.column_stack([x, z, np.ones_like(x)])
-    cx, cz, c = np.linalg.lstsq(A, -(x**2 + z**2), rcond=None)[0]
-    return 1.0 / np.sqrt(cx**2 / 4 + cz**2 / 4 - c)
+def circle_curvature(u, v):
+    """Curvature [1/m] of the least-squares circle through the plane points (u, v), each (k,).
+
+    Fits u^2 + v^2 + a u + b v + c = 0 (algebraic fit, exact for points on a circle).
+    """
+    u, v = np.asarray(u, dtype=float), np.asarray(v, dtype=float)
+    a, b, c = np.linalg.lstsq(np.column_stack([u, v, np.ones_like(u)]), -(u**2 + v**2), rcond=None)[0]
+    return 1.0 / np.sqrt(a * a / 4 + b * b / 4 - c)
 
 
 def bend_roll(turns: float, *, method: str = "embed", thickness: float = 0.01, n_length: int = 20,
@@ -211,10 +214,13 @@ def bend_roll(turns: float, *, method: str = "embed", thickness: float = 0.01, n
     kappa = abs(k1) * g_total
     samples = ([], [])
 
-    def sample(k, shape):
+    def ratio(shape):
         mid = 0.5 * (shape[0] + shape[1])
+        return circle_curvature(mid[:, 0], mid[:, 2]) / kappa
+
+    def sample(k, shape):
         samples[0].append(k)
-        samples[1].append(_circle_curvature(mid[:, 0], mid[:, 2]) / kappa)
+        samples[1].append(ratio(shape))
 
     if method == "embed":
         solver = EmbeddingSolver(t, len(p), mat, formulation, alpha=alpha, beta=beta)
@@ -243,5 +249,4 @@ def bend_roll(turns: float, *, method: str = "embed", thickness: float = 0.01, n
                 sample(k + 1, shape)
     if every:
         return np.array(samples[0]), np.array(samples[1])
-    mid = 0.5 * (shape[0] + shape[1])
-    return _circle_curvature(mid[:, 0], mid[:, 2]) / kappa
+    return ratio(shape)

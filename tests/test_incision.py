@@ -101,11 +101,11 @@ def _ring(cut_time=None, dt=0.1):
 
 def _circle_curvature(scene):
     """1 / radius of the least-squares circle through the mid-surface nodes (in their best plane)."""
+    from skfgrow.verification import circle_curvature
     mid = 0.5 * (scene.state.rest[0] + scene.state.rest[1])
     c = mid - mid.mean(0)
     xy = c @ np.linalg.svd(c, full_matrices=False)[2][:2].T
-    a, b, k = np.linalg.lstsq(np.c_[xy, np.ones(len(xy))], -(xy ** 2).sum(1), rcond=None)[0]
-    return 1.0 / np.sqrt(a * a / 4 + b * b / 4 - k)
+    return circle_curvature(xy[:, 0], xy[:, 1])
 
 
 def test_cut_ring_opens_to_its_grown_curvature():
