@@ -41,20 +41,27 @@ def thin_strip_section():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     runs = {}
-    for slender, f, beta, it in ((100, "ans", 0.05, 0), (100, "ans-unstabilised", 0.05, 0),
-                                 (1000, "ans", 0.05, 0), (1000, "ans-unstabilised", 0.05, 0),
-                                 (1000, "ans", 0.005, 0), (1000, "ans", 0.0, 0), (1000, "ans", 0.05, 2)):
-        runs[slender, f, beta, it] = bend_roll(0.2, thickness=1.0 / slender, n_relax=3000, formulation=f,
-                                               beta=beta, iterations=it, every=25)
+    for slender, f, beta, it, tol in ((100, "ans", 0.05, 0, 0), (100, "ans-unstabilised", 0.05, 0, 0),
+                                      (1000, "ans", 0.05, 0, 0), (1000, "ans-unstabilised", 0.05, 0, 0),
+                                      (1000, "ans", 0.005, 0, 0), (1000, "ans", 0.0, 0, 0),
+                                      (1000, "ans", 0.05, 2, 0), (1000, "ans", 0.05, 10, 1e-3)):
+        runs[slender, f, beta, it, tol] = bend_roll(0.2, thickness=1.0 / slender, n_relax=3000,
+                                                    formulation=f, beta=beta, iterations=it,
+                                                    tolerance=tol, every=25)
+
+    def corrections(it, tol):
+        return f"up to {it} to {tol:g}" if tol else str(it)
+
     rows = []
-    for (slender, f, beta, it), (k, r) in runs.items():
+    for (slender, f, beta, it, tol), (k, r) in runs.items():
         at = {n: r[np.searchsorted(k, n)] for n in (100, 400, 1100, 3100)}
-        rows.append(f"| {slender} | {f} | {beta:g} | {it} | {at[100]:.4f} | {at[400]:.4f} | {at[1100]:.4f} | "
-                    f"{at[3100]:.7f} |")
+        rows.append(f"| {slender} | {f} | {beta:g} | {corrections(it, tol)} | {at[100]:.4f} | {at[400]:.4f} | "
+                    f"{at[1100]:.4f} | {at[3100]:.7f} |")
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
-    for (slender, f, beta, it), (k, r) in runs.items():
+    for (slender, f, beta, it, tol), (k, r) in runs.items():
         ax.plot(k, r, ("-" if f == "ans" else "--"),
-                label=f"L/t = {slender}, {f}, beta = {beta:g} s" + (f", {it} iterations" if it else ""))
+                label=f"L/t = {slender}, {f}, beta = {beta:g} s"
+                + (f", corrections {corrections(it, tol)}" if it else ""))
     ax.axvline(100, color="0.7", lw=0.8)
     ax.set_xlabel("step (growth over the first 100, dt = 0.01 s)")
     ax.set_ylabel("curvature / predicted")
@@ -73,10 +80,12 @@ def thin_strip_section():
             "point is exact; with the thesis's damping (alpha = 1 /s, beta = 0.05 s) a thin sheet",
             "takes thousands of steps to reach it, the shear-stabilised element several times",
             "longer than MITC3 tying alone; the brake is the stiffness-proportional damping",
-            "beta K (method.md, \"Thin sheets lag behind their growth\").  Two equilibrium",
-            "iterations per step (`SceneConfig.equilibrium_iterations`) let it keep up (growth",
-            "ends at step 100, where a sheet at equilibrium would be at 1).", "",
-            "| L/t | element | beta (s) | iterations | step 100 | step 400 | step 1100 | step 3100 |",
+            "beta K (method.md, \"Thin sheets lag behind their growth\").  Equilibrium",
+            "corrections per step (`SceneConfig.equilibrium_iterations`, Newton steps with a line",
+            "search) let it keep up: two per step, or as many as it takes (at most ten) to lower the",
+            "residual energy by less than 1e-3 of it (`equilibrium_tolerance`) per step.  Growth",
+            "ends at step 100, where a sheet at equilibrium would be at 1.", "",
+            "| L/t | element | beta (s) | corrections per step | step 100 | step 400 | step 1100 | step 3100 |",
             "|---|---|---|---|---|---|---|---|", *rows, "",
             "![thin strip](img/thin_strip_lag.png)", ""]
 

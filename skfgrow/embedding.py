@@ -30,7 +30,7 @@ from .dynamics import TopologySolver
 from .shell.geometry import front_back_to_mid_dir, nodal_volume_shares
 from .shell.inversion import InvertedWedgeError
 from .shell.kernels import (_cross, _dot, _level_basis, _norm, _psi, _pull_back, _rotation_terms,
-                            _rule_structure, element_forces,
+                            _material_matrices, _rule_structure, element_forces,
                             element_stiffness_and_forces, get_formulation, strain_displacement,
                             voigt_to_tensor)
 from .shell.material import LinearElastic
@@ -38,7 +38,7 @@ from .shell.metric import element_frame, level_metric, point_rotations
 from .shell.quadrature import shell_quadrature
 
 __all__ = ["RestGeometry", "rest_geometry", "initial_target", "residual_strain", "residual_voigt",
-           "add_growth", "plastic_forces", "EmbeddingSolver", "lumped_masses"]
+           "add_growth", "plastic_forces", "residual_energy", "EmbeddingSolver", "lumped_masses"]
 
 
 @dataclass
@@ -207,6 +207,20 @@ def add_growth(rg: RestGeometry, target, increment) -> np.ndarray:
 def plastic_forces(rg: RestGeometry, target, material: LinearElastic, formulation="ans"):
     """Element plastic forces (m, 18) in mid/director unknowns [N]."""
     return element_forces(rg.geom, material, residual_voigt(rg, target), formulation)
+
+
+def residual_energy(rg: RestGeometry, target, material: LinearElastic, formulation="ans") -> float:
+    """Elastic energy of the residual plastic strain [J]: 1/2 sum_q e_q . C e_q dV_q.
+
+    With the transverse shear scaled as in the forces, so that the plastic
+    forces are minus its gradient in the rest positions (checked by finite
+    differences in the tests): the quantity the equilibrium corrections of
+    :meth:`EmbeddingSolver.step` decrease.
+    """
+    eps = residual_voigt(rg, target)
+    Ce = _material_matrices(rg.geom, material, formulation)
+    stress = np.matmul(Ce[:, None], eps[..., None])[..., 0]
+    return 0.5 * float(np.einsum("eqr,eqr,eq->", eps, stress, rg.geom.dV))
 
 
 #: Relative eigenvalue gap below which :func:`_tension_part` hands a tensor to LAPACK.
@@ -384,6 +398,9 @@ def _volume_shares(dV, rule: str = "gauss") -> np.ndarray:
 #: end of its growth).
 QUASI_STATIC_STEP = 100.0
 
+#: Halvings the line search of an equilibrium correction tries before it drops it.
+LINE_SEARCH_HALVINGS = 4
+
 
 class EmbeddingSolver(TopologySolver):
     """Advances the rest configuration under plastic forces; caches the topology.
@@ -406,11 +423,16 @@ class EmbeddingSolver(TopologySolver):
         self.geometric = bool(geometric)
         #: :class:`skfgrow.collisions.ContactReport` of the last step with contact
         self.last_contact = None
-        #: equilibrium corrections dropped because they would have inverted a wedge
+        #: equilibrium corrections made, cut short by the line search, dropped (no
+        #: acceptable fraction), and steps whose corrections met the tolerance
+        self.corrections = 0
+        self.halved_corrections = 0
         self.dropped_corrections = 0
+        self.converged_steps = 0
 
     def step(self, rest, velocity, target, h, *, pinned=None, rg: RestGeometry | None = None,
-             timings: dict | None = None, contact=None, iterations: int = 0):
+             timings: dict | None = None, contact=None, iterations: int = 0,
+             tolerance: float = 0.0):
         """One implicit step; returns (new_rest, new_velocity, rg_old).
 
         rest, velocity : (2, n, 3) front/back rest positions [m] and rest velocities [m/s].
@@ -426,10 +448,15 @@ class EmbeddingSolver(TopologySolver):
             implicit step from rest with the long step :data:`QUASI_STATIC_STEP`
             H: (M + H C + H^2 K) v = H f_p, X <- X + H v, i.e. the Newton step
             (K + beta/H K + alpha/H M + M/H^2) dX = f_p on the plastic forces,
-            with the mass as a small regulariser of the rigid motions.  A
-            correction that would turn a wedge inside out is dropped (the state
-            before it is returned; counted in :attr:`dropped_corrections`).  The
-            returned velocity is the dynamic step's.  Not with ``contact``.
+            with the mass as a small regulariser of the rigid motions.  Each
+            correction is cut by a line search (:meth:`_line_search`: halved
+            until no wedge turns inside out and the residual energy
+            :func:`residual_energy` does not rise); one that no fraction makes
+            acceptable ends the corrections (the state before it is returned;
+            counted in :attr:`dropped_corrections`).  The returned velocity is
+            the dynamic step's.  Not with ``contact``.
+        tolerance : stop the corrections once one lowers the residual energy by
+            no more than this fraction of it (0: always make ``iterations``).
         """
         if iterations and contact is not None:
             raise ValueError("EmbeddingSolver.step: equilibrium iterations do not pass the contact "
@@ -441,18 +468,51 @@ class EmbeddingSolver(TopologySolver):
             rg_k = rest_geometry(new, self.triangles, self.formulation)
         except InvertedWedgeError:
             return new, v1, rg             # the step itself inverted: the caller reports it
+        energy = residual_energy(rg_k, target, self.material, self.formulation)
         for _ in range(int(iterations)):
             trial, _, _ = self._step(new, np.zeros_like(velocity), target, QUASI_STATIC_STEP, pinned,
                                      rg_k, timings, None)
-            try:
-                rg_k = rest_geometry(trial, self.triangles, self.formulation)
-            except InvertedWedgeError:
-                # a Newton step without a line search can overshoot: keep the state
-                # before it, and stop correcting this step
+            found = self._line_search(new, trial - new, target, energy)
+            if found is None:                  # every fraction turned a wedge inside out
                 self.dropped_corrections += 1
                 break
-            new = trial
+            if found[1] is None:               # none lowered the energy: at its minimum
+                self.converged_steps += 1
+                break
+            new, rg_k, decrease = found
+            self.corrections += 1
+            converged = decrease <= tolerance * energy
+            energy -= decrease
+            if converged:
+                self.converged_steps += 1
+                break
         return new, v1, rg
+
+    def _line_search(self, rest, direction, target, energy):
+        """The largest of 1, 1/2, ..., 2^-LINE_SEARCH_HALVINGS of ``direction`` that
+        keeps every wedge the right way out and does not raise the residual energy.
+
+        Returns ``(rest + s direction, its RestGeometry, energy decrease [J])``;
+        ``(rest, None, 0.0)`` when some fraction keeps the wedges but none lowers
+        the energy (the state is at its minimum to round-off); None when every
+        fraction inverts a wedge.  Counts the halved corrections in
+        :attr:`halved_corrections`.
+        """
+        scale, upright = 1.0, False
+        for halving in range(LINE_SEARCH_HALVINGS + 1):
+            trial = rest + scale * direction
+            try:
+                rg = rest_geometry(trial, self.triangles, self.formulation)
+            except InvertedWedgeError:
+                rg = None
+            if rg is not None:
+                upright = True
+                decrease = energy - residual_energy(rg, target, self.material, self.formulation)
+                if decrease >= 0.0:
+                    self.halved_corrections += halving > 0
+                    return trial, rg, decrease
+            scale *= 0.5
+        return (rest, None, 0.0) if upright else None
 
     def _step(self, rest, velocity, target, h, pinned, rg, timings, contact):
         n = self.n_nodes

@@ -213,7 +213,8 @@ def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
     out["resolution"], out["warnings"] = _resolution(scene)
     if scene.config.equilibrium_iterations:
         out["equilibrium"] = {"iterations_per_step": int(scene.config.equilibrium_iterations),
-                              "corrections_dropped": int(scene.corrections_dropped)}
+                              "tolerance": float(scene.config.equilibrium_tolerance),
+                              **{k: int(v) for k, v in scene.equilibrium_counts.items()}}
     if scene.remesh_reports:
         out["remesh"] = _remesh_totals(scene)
     if getattr(scene, "contact_reports", None):

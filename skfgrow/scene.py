@@ -43,6 +43,10 @@ ABSORPTION_REFERENCE_DT = 0.01
 #: Timing columns of the thesis's Table 4.1.
 STAGES = ("DIFF", "MESH", "MTXF", "SOLV", "DECT", "RESO", "MISC")
 
+#: :attr:`Scene.equilibrium_counts` keys and the :class:`EmbeddingSolver` counters they sum
+EQUILIBRIUM_COUNTS = {"corrections": "corrections", "halved": "halved_corrections",
+                      "dropped": "dropped_corrections", "converged_steps": "converged_steps"}
+
 
 class GrowthError(RuntimeError):
     """A run stopped because the state became invalid (inversion, NaN)."""
@@ -78,14 +82,18 @@ class SceneConfig:
         of the sheet with itself and with fixed obstacles, inside the
         embedding solve (barrier forces, CCD-shortened step).  None = no
         contact code at all.  Not combined with a world solve yet.
-    equilibrium_iterations : quasi-static corrections of the rest
-        configuration after each embedding step (0 = the thesis's single
-        damped step).  Each is a Newton step on the plastic forces
-        (:meth:`skfgrow.embedding.EmbeddingSolver.step`); two let a thin sheet
+    equilibrium_iterations : at most this many quasi-static corrections of
+        the rest configuration after each embedding step (0 = the thesis's
+        single damped step).  Each is a Newton step on the plastic forces with
+        a line search on the residual energy
+        (:meth:`skfgrow.embedding.EmbeddingSolver.step`); they let a thin sheet
         (L/t >= 1000) keep up with its growth, which it otherwise follows
         hundreds of steps late (docs/method.md, "Thin sheets lag behind their
         growth").  Each costs about one more step.  Not with collisions or the
         multiplicative variant yet.
+    equilibrium_tolerance : the corrections of a step stop once one lowers
+        the residual elastic energy by no more than this fraction of it
+        (dimensionless; 0 = always make ``equilibrium_iterations``).
     """
 
     dt: float = 0.01
@@ -104,6 +112,7 @@ class SceneConfig:
     remesh_interval: float = 0.25
     collisions: object = None
     equilibrium_iterations: int = 0
+    equilibrium_tolerance: float = 1e-3
 
     def __post_init__(self):
         if self.collisions is not None:
@@ -137,6 +146,10 @@ class SceneConfig:
             raise ValueError("SceneConfig.equilibrium_iterations works on the embedding solve without "
                              "contact: the corrections do not pass the contact filter (CCD) yet, and "
                              "the multiplicative variant has no embedding solve")
+        tol = self.equilibrium_tolerance
+        if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) \
+                or not (np.isfinite(tol) and 0 <= tol < 1):
+            raise ValueError(f"SceneConfig.equilibrium_tolerance must be a number in [0, 1), got {tol!r}")
         if int(self.diffusion_substeps) < 1:
             raise ValueError("SceneConfig.diffusion_substeps must be >= 1")
         if int(self.checkpoint_interval) < 0:
@@ -282,8 +295,9 @@ class Scene:
         self.remesh_rejected = 0
         #: remeshes redone with the faces around contact pairs held (:meth:`_contact_zone`)
         self.remesh_held = 0
-        #: equilibrium corrections dropped because they would have inverted a wedge
-        self.corrections_dropped = 0
+        #: equilibrium corrections (``equilibrium_iterations``) over the run: made,
+        #: cut short by the line search, dropped, and steps that met the tolerance
+        self.equilibrium_counts = dict.fromkeys(EQUILIBRIUM_COUNTS, 0)
         self.state = State(rest=rest, world=rest.copy(), velocity=np.zeros_like(rest),
                            world_velocity=np.zeros_like(rest), morphogen=morph, pinned=pinned,
                            sources=np.array(masks, bool).reshape(len(masks), n),
@@ -579,18 +593,21 @@ class Scene:
         if self.config.embedding == "multiplicative":
             return                                   # the rest configuration is the fixed template
         rg = self._rest_geometry()
-        dropped = self._embedder.dropped_corrections
+        embedder = self._embedder
+        before = {k: getattr(embedder, attr) for k, attr in EQUILIBRIUM_COUNTS.items()}
         try:
-            s.rest, s.velocity, _ = self._embedder.step(s.rest, s.velocity, s.target, self.config.dt,
-                                                        iterations=self.config.equilibrium_iterations,
-                                                        pinned=s.pinned, rg=rg, timings=self.timings,
-                                                        contact=self._contact)
+            s.rest, s.velocity, _ = embedder.step(s.rest, s.velocity, s.target, self.config.dt,
+                                                  iterations=self.config.equilibrium_iterations,
+                                                  tolerance=self.config.equilibrium_tolerance,
+                                                  pinned=s.pinned, rg=rg, timings=self.timings,
+                                                  contact=self._contact)
         except RuntimeError as exc:
             from .collisions import ContactError
             if isinstance(exc, ContactError):
                 raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): contact: {exc}") from None
             raise
-        self.corrections_dropped += self._embedder.dropped_corrections - dropped
+        for k, attr in EQUILIBRIUM_COUNTS.items():
+            self.equilibrium_counts[k] += getattr(embedder, attr) - before[k]
         self._rg = None
 
     def _advance_world(self):

@@ -185,7 +185,7 @@ def circle_curvature(u, v):
 def bend_roll(turns: float, *, method: str = "embed", thickness: float = 0.01, n_length: int = 20,
               n_grow: int = 100, n_relax: int = 300, formulation="ans", E: float = 1e5,
               dt: float = 0.01, alpha: float = 1.0, beta: float = 0.05, iterations: int = 0,
-              every: int = 0):
+              tolerance: float = 0.0, every: int = 0):
     """Roll a free strip (1 x 0.1, nu = 0) by bend growth; curvature over the predicted one.
 
     The growth for ``turns`` full turns of the strip's length is spread over
@@ -194,7 +194,7 @@ def bend_roll(turns: float, *, method: str = "embed", thickness: float = 0.01, n
     rest configuration, corotated linear world with the accumulated plastic
     strain).  ``alpha`` [1/s], ``beta`` [s]: Rayleigh damping alpha M + beta K
     (the thesis's 1.0 and 0.05).  ``iterations``: quasi-static corrections per
-    step (:meth:`skfgrow.embedding.EmbeddingSolver.step`).  Returns the ratio of the fitted circle's curvature to
+    step, ``tolerance`` their stopping rule (:meth:`skfgrow.embedding.EmbeddingSolver.step`).  Returns the ratio of the fitted circle's curvature to
     ``turns * 2 pi / length``; with ``every > 0`` returns ``(steps, ratios)``
     sampled every ``every`` steps instead.
     """
@@ -231,7 +231,7 @@ def bend_roll(turns: float, *, method: str = "embed", thickness: float = 0.01, n
                 rg = rest_geometry(shape, t, formulation)
                 inc = plastic_increment(absorbed, t, species, growth_frames(rg.M, (1.0, 0, 0)))
                 target = add_growth(rg, target, inc)
-            shape, v, _ = solver.step(shape, v, target, dt, iterations=iterations)
+            shape, v, _ = solver.step(shape, v, target, dt, iterations=iterations, tolerance=tolerance)
             if every and (k + 1) % every == 0:
                 sample(k + 1, shape)
     else:

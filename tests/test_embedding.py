@@ -178,32 +178,152 @@ def test_too_fast_growth_stops_with_inversion_error():
         scene.step()
     assert np.array_equal(scene.state.rest, before.rest) and scene.state.step == 0
     assert "it points through the mid-surface" in str(err.value)
-    assert scene.corrections_dropped == 0
+    assert scene.equilibrium_counts == {"corrections": 0, "halved": 0, "dropped": 0,
+                                        "converged_steps": 0}
 
 
-def test_a_correction_that_would_invert_is_dropped(monkeypatch):
-    # a Newton step without a line search can overshoot; here the second correction is made
-    # to turn every director through the sheet: the step returns the state after the first
-    p, t = meshes.rectangle(4, 4, 1.0, 1.0)
-    shell = Shell.from_surface(p, t, 0.05)
-    es = EmbeddingSolver(t, len(p), LinearElastic(1e5, 0.3, density=100.0))
+def _grown_square(thickness=0.05, strain=0.05, n=6, jitter=0.03):
+    """An irregular free square, its rest shape (2, n, 3) and a target of isotropic
+    in-plane growth ``strain`` at every point (wants the pure scaling by 1 + strain)."""
+    rng = np.random.default_rng(1)
+    p, t = meshes.rectangle(n, n, 1.0, 1.0)
+    p[:, :2] += jitter * rng.uniform(-1, 1, (len(p), 2)) * (np.abs(p[:, :2]) < 0.49)
+    shell = Shell.from_surface(p, t, thickness)
     rest = np.stack([shell.front, shell.back])
     rg = rest_geometry(rest, t)
-    target = add_growth(rg, initial_target(rg), np.broadcast_to(0.01 * np.eye(3), rg.G.shape).copy())
-    calls = []
+    inc = np.zeros(rg.G.shape)
+    inc[..., 0, 0] = inc[..., 1, 1] = strain
+    return t, rest, add_growth(rg, initial_target(rg), inc)
+
+
+def test_plastic_forces_are_minus_the_gradient_of_the_residual_energy():
+    # oracle: central finite differences of residual_energy in the mid/director unknowns.
+    # The forces freeze the lamina frames and volume weights, so they are its gradient to
+    # first order in the residual strain: the mismatch falls tenfold with the strain
+    # (measured 7.05e-3, 6.85e-4, 6.82e-5 at strains of 2e-3, 2e-4, 2e-5; ans, t = 0.05)
+    from skfgrow.embedding import plastic_forces, residual_energy
+    from skfgrow.shell.geometry import element_dofs, front_back_to_mid_dir, mid_dir_to_front_back
+    from skfgrow.solvers import SparsePattern
+    rng = np.random.default_rng(0)
+    p, t = meshes.rectangle(3, 3, 1.0, 1.0)
+    p = p + 0.02 * rng.standard_normal(p.shape)
+    shell = Shell.from_surface(p, t, 0.05)
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    pattern = SparsePattern(element_dofs(t, len(p)), 6 * len(p))
+    md = front_back_to_mid_dir(rest).reshape(-1)
+    growth = rng.standard_normal(rg.G.shape)
+    d = 1e-7 * rng.standard_normal(md.shape)
+
+    def energy(x, target):
+        return residual_energy(rest_geometry(mid_dir_to_front_back(x.reshape(2, -1, 3)), t), target, mat)
+
+    mismatch = []
+    for scale in (2e-3, 2e-4, 2e-5):
+        target = add_growth(rg, initial_target(rg), scale * (growth + np.swapaxes(growth, -1, -2)))
+        f = pattern.assemble_vector(plastic_forces(rg, target, mat))
+        dE = 0.5 * (energy(md + d, target) - energy(md - d, target))
+        mismatch.append(abs(dE + f @ d) / abs(dE))
+    assert mismatch[0] <= 1e-2 and mismatch[2] <= 1e-4
+    assert mismatch[1] <= 0.12 * mismatch[0] and mismatch[2] <= 0.12 * mismatch[1]
+
+
+def test_equilibrium_corrections_converge_to_the_pure_scaling_of_isotropic_growth():
+    # oracle: isotropic in-plane growth of 5 % on a free irregular sheet is stress-free only
+    # as the scaling by 1.05.  The thesis's single damped step reaches a scale of 1.0076;
+    # each correction is a Newton step, so the residual energy falls quadratically
+    # (measured 13.3 J -> 1.6e-8 J after two -> 9e-28 J after five, t = 0.05) and the
+    # positions are the scaling to 1e-7 of the sheet's size.  With a tolerance the
+    # corrections stop by themselves once they no longer lower the energy.
+    from skfgrow.embedding import residual_energy
+    t, rest, target = _grown_square()
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+
+    def scaling_fit(new):
+        mid0, mid1 = rest.mean(axis=0), new.mean(axis=0)
+        a, b = (mid0 - mid0.mean(axis=0)).reshape(-1), (mid1 - mid1.mean(axis=0)).reshape(-1)
+        s = (a @ b) / (a @ a)
+        return s, np.abs(b - s * a).max()
+
+    energies = []
+    for iterations in (0, 2, 5):
+        es = EmbeddingSolver(t, rest.shape[1], mat)
+        new, _, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=iterations)
+        energies.append(residual_energy(rest_geometry(new, t), target, mat))
+        assert es.corrections == iterations and es.dropped_corrections == 0
+    s, err = scaling_fit(new)
+    assert abs(s - 1.05) <= 1e-12 and err <= 1e-7
+    assert 1e-3 < 1.05 - scaling_fit(EmbeddingSolver(t, rest.shape[1], mat).step(
+        rest, np.zeros_like(rest), target, 0.01)[0])[0]                # the lag without corrections
+    assert energies[1] <= 1e-8 * energies[0] and energies[2] <= 1e-20 * energies[0]
+    es = EmbeddingSolver(t, rest.shape[1], mat)
+    tol_new, _, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=50, tolerance=1e-8)
+    assert es.converged_steps == 1 and es.corrections < 50
+    assert np.allclose(scaling_fit(tol_new), (1.05, 0.0), rtol=0, atol=1e-7)
+
+
+def _corrupted(es, monkeypatch, corrupt):
+    """Make the first equilibrium correction of ``es`` go where ``corrupt(start, newton)`` says."""
+    calls = []                                     # (start, end) of every implicit solve
     original = es._step
 
     def spy(r, v, tg, h, *args):
         out = original(r, v, tg, h, *args)
-        calls.append(out[0])
-        if len(calls) == 3:                        # the step, correction 1, correction 2
-            return (out[0][::-1].copy(),) + out[1:]   # front and back swapped: all inverted
+        calls.append((r, out[0]))
+        if len(calls) == 2:                        # the step, then correction 1
+            return (corrupt(r, out[0]),) + out[1:]
         return out
 
     monkeypatch.setattr(es, "_step", spy)
-    new, v, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=3)
-    assert len(calls) == 3 and es.dropped_corrections == 1
-    assert np.array_equal(new, calls[1])          # after the first correction, not the second
+    return calls
+
+
+def test_the_line_search_halves_an_overshooting_correction(monkeypatch):
+    # a correction three times the Newton step raises the residual energy (for a quadratic
+    # energy E(s) = E0 - g.d (s - s^2/2): +1.5 g.d at s = 3); the line search takes
+    # half of it, which lowers the energy (-0.375 g.d), and then goes on correcting
+    t, rest, target = _grown_square()
+    es = EmbeddingSolver(t, rest.shape[1], LinearElastic(1e5, 0.3, density=100.0))
+    calls = _corrupted(es, monkeypatch, lambda start, newton: start + 3.0 * (newton - start))
+    new, _, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=3)
+    assert es.halved_corrections == 1 and es.corrections == 3 and es.dropped_corrections == 0
+    assert len(calls) == 4
+    (_, after_step), (_, newton) = calls[0], calls[1]
+    assert np.allclose(calls[2][0], after_step + 1.5 * (newton - after_step), rtol=0, atol=1e-14)
+
+
+def test_a_correction_that_inverts_at_every_fraction_is_dropped(monkeypatch):
+    # the first correction is made to turn every director a hundred times through the
+    # sheet: every fraction down to 1/16 still inverts the wedges, so it is dropped and the
+    # step returns the state before it
+    t, rest, target = _grown_square()
+    es = EmbeddingSolver(t, rest.shape[1], LinearElastic(1e5, 0.3, density=100.0))
+
+    def flip(start, newton):
+        mid, d = 0.5 * (start[0] + start[1]), start[0] - start[1]
+        return np.stack([mid - 49.5 * d, mid + 49.5 * d])      # director d -> -99 d
+
+    calls = _corrupted(es, monkeypatch, flip)
+    new, _, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=3)
+    assert len(calls) == 2 and es.dropped_corrections == 1 and es.corrections == 0
+    assert np.array_equal(new, calls[0][1])       # the dynamic step's state
+
+
+def test_a_correction_that_only_raises_the_energy_ends_the_corrections(monkeypatch):
+    # a "correction" that thickens every wedge by 10 % keeps the wedges upright but raises
+    # the residual energy at every fraction: the state is taken as converged, not moved
+    t, rest, target = _grown_square()
+    es = EmbeddingSolver(t, rest.shape[1], LinearElastic(1e5, 0.3, density=100.0))
+
+    def thicken(start, newton):
+        mid, d = 0.5 * (start[0] + start[1]), start[0] - start[1]
+        return np.stack([mid + 0.55 * d, mid - 0.55 * d])
+
+    calls = _corrupted(es, monkeypatch, thicken)
+    new, _, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=3)
+    assert es.converged_steps == 1 and es.corrections == 0 and es.dropped_corrections == 0
+    assert np.array_equal(new, calls[0][1])
 
 
 # ---------------------------------------------------------------- fast paths against direct formulas

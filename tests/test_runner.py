@@ -149,6 +149,7 @@ def test_resume_from_a_checkpoint_older_than_a_config_field(tmp_path, reference,
     def without_new_field(scene):
         d = original(scene)
         d.pop("equilibrium_iterations")
+        d.pop("equilibrium_tolerance")
         return d
 
     monkeypatch.setattr(runner, "_config_dict", without_new_field)
@@ -161,6 +162,19 @@ def test_resume_from_a_checkpoint_older_than_a_config_field(tmp_path, reference,
     other.config = dataclasses.replace(other.config, equilibrium_iterations=1)
     with pytest.raises(runner.RunSetupError, match="equilibrium_iterations: checkpoint 0 vs scene 1"):
         run(other, tmp_path, resume=True, progress=False)
+
+
+def test_summary_counts_the_equilibrium_corrections(tmp_path):
+    # 20 steps, at most 8 corrections each, stopped by the tolerance: the summary gives the
+    # scene's counts, and the corrections stop early (measured: 68 corrections, 19 of the
+    # 20 steps met 1e-3 before the eighth)
+    scene = _scene(equilibrium_iterations=8, equilibrium_tolerance=1e-3)
+    summary = run(scene, tmp_path, end_time=0.2, progress=False)
+    eq = summary["equilibrium"]
+    assert eq == {"iterations_per_step": 8, "tolerance": 1e-3, **scene.equilibrium_counts}
+    assert eq["converged_steps"] >= 18 and 20 <= eq["corrections"] < 4 * 20
+    assert eq["dropped"] == 0
+    assert "equilibrium" not in run(_scene(), tmp_path / "plain", end_time=0.05, progress=False)
 
 
 def test_ctrl_c_mid_step_checkpoints_last_complete_step(tmp_path, reference):

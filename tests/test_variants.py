@@ -53,6 +53,14 @@ def test_equilibrium_iterations_let_a_thin_strip_keep_up_with_its_growth():
     assert abs(_roll("embed", 0.2, n_relax=50, iterations=2) - 1) <= 1e-3
 
 
+def test_equilibrium_corrections_to_a_tolerance_hold_a_thin_strip_on_its_cylinder():
+    # iterated until a correction lowers the residual energy by less than 1e-3 of it (at most
+    # ten per step), the thin strip (L/t = 1000) is on its predicted cylinder at every step:
+    # at the end of its growth 0.9999 (two corrections: 0.720; none: 0.027)
+    assert abs(_roll("embed", 0.2, thickness=0.001, n_relax=0, iterations=10, tolerance=1e-3) - 1) <= 1e-3
+    assert _roll("embed", 0.2, thickness=0.001, n_relax=0, iterations=2) < 0.8
+
+
 def test_equilibrium_iterations_are_refused_where_they_would_be_wrong():
     from skfgrow.collisions import CollisionConfig
     with pytest.raises(ValueError, match="equilibrium_iterations must be an integer"):
@@ -64,6 +72,9 @@ def test_equilibrium_iterations_are_refused_where_they_would_be_wrong():
     with pytest.raises(ValueError, match="contact filter"):
         SceneConfig(equilibrium_iterations=2, embedding="multiplicative")
     assert SceneConfig(equilibrium_iterations=2).equilibrium_iterations == 2
+    for bad in (-1e-3, 1.0, float("nan"), "0.1", True):
+        with pytest.raises(ValueError, match="equilibrium_tolerance must be a number in"):
+            SceneConfig(equilibrium_iterations=2, equilibrium_tolerance=bad)
 
 
 def test_multiplicative_decomposition_drifts_on_large_growth():
