@@ -217,7 +217,11 @@ def residual_energy(rg: RestGeometry, target, material: LinearElastic, formulati
     differences in the tests): the quantity the equilibrium corrections of
     :meth:`EmbeddingSolver.step` decrease.
     """
-    eps = residual_voigt(rg, target)
+    return _strain_energy(rg, residual_voigt(rg, target), material, formulation)
+
+
+def _strain_energy(rg: RestGeometry, eps, material: LinearElastic, formulation) -> float:
+    """1/2 sum_q e_q . C e_q dV_q of the lamina-frame Voigt strains ``eps`` (m, 9, 6) [J]."""
     Ce = _material_matrices(rg.geom, material, formulation)
     stress = np.matmul(Ce[:, None], eps[..., None])[..., 0]
     return 0.5 * float(np.einsum("eqr,eqr,eq->", eps, stress, rg.geom.dV))
@@ -429,6 +433,9 @@ class EmbeddingSolver(TopologySolver):
         self.halved_corrections = 0
         self.dropped_corrections = 0
         self.converged_steps = 0
+        #: RestGeometry of the state the last step returned, when its corrections
+        #: built it (None after a step without corrections)
+        self.last_geometry = None
 
     def step(self, rest, velocity, target, h, *, pinned=None, rg: RestGeometry | None = None,
              timings: dict | None = None, contact=None, iterations: int = 0,
@@ -461,6 +468,7 @@ class EmbeddingSolver(TopologySolver):
         if iterations and contact is not None:
             raise ValueError("EmbeddingSolver.step: equilibrium iterations do not pass the contact "
                              "filter (CCD) yet; use iterations=0 with contact")
+        self.last_geometry = None
         new, v1, rg = self._step(rest, velocity, target, h, pinned, rg, timings, contact)
         if not iterations:
             return new, v1, rg
@@ -468,32 +476,38 @@ class EmbeddingSolver(TopologySolver):
             rg_k = rest_geometry(new, self.triangles, self.formulation)
         except InvertedWedgeError:
             return new, v1, rg             # the step itself inverted: the caller reports it
-        energy = residual_energy(rg_k, target, self.material, self.formulation)
+        eps = residual_voigt(rg_k, target)
+        energy = _strain_energy(rg_k, eps, self.material, self.formulation)
         for _ in range(int(iterations)):
             trial, _, _ = self._step(new, np.zeros_like(velocity), target, QUASI_STATIC_STEP, pinned,
-                                     rg_k, timings, None)
+                                     rg_k, timings, None, eps)
+            t0 = perf_counter()
             found = self._line_search(new, trial - new, target, energy)
+            if timings is not None:
+                timings["MTXF"] = timings.get("MTXF", 0.0) + perf_counter() - t0
             if found is None:                  # every fraction turned a wedge inside out
                 self.dropped_corrections += 1
                 break
             if found[1] is None:               # none lowered the energy: at its minimum
                 self.converged_steps += 1
                 break
-            new, rg_k, decrease = found
+            new, rg_k, eps, decrease = found
             self.corrections += 1
             converged = decrease <= tolerance * energy
             energy -= decrease
             if converged:
                 self.converged_steps += 1
                 break
+        self.last_geometry = rg_k
         return new, v1, rg
 
     def _line_search(self, rest, direction, target, energy):
         """The largest of 1, 1/2, ..., 2^-LINE_SEARCH_HALVINGS of ``direction`` that
         keeps every wedge the right way out and does not raise the residual energy.
 
-        Returns ``(rest + s direction, its RestGeometry, energy decrease [J])``;
-        ``(rest, None, 0.0)`` when some fraction keeps the wedges but none lowers
+        Returns ``(rest + s direction, its RestGeometry, its residual strain
+        (m, 9, 6), energy decrease [J])``; ``(rest, None, None, 0.0)`` when some
+        fraction keeps the wedges but none lowers
         the energy (the state is at its minimum to round-off); None when every
         fraction inverts a wedge.  Counts the halved corrections in
         :attr:`halved_corrections`.
@@ -507,19 +521,20 @@ class EmbeddingSolver(TopologySolver):
                 rg = None
             if rg is not None:
                 upright = True
-                decrease = energy - residual_energy(rg, target, self.material, self.formulation)
+                eps = residual_voigt(rg, target)
+                decrease = energy - _strain_energy(rg, eps, self.material, self.formulation)
                 if decrease >= 0.0:
                     self.halved_corrections += halving > 0
-                    return trial, rg, decrease
+                    return trial, rg, eps, decrease
             scale *= 0.5
-        return (rest, None, 0.0) if upright else None
+        return (rest, None, None, 0.0) if upright else None
 
-    def _step(self, rest, velocity, target, h, pinned, rg, timings, contact):
+    def _step(self, rest, velocity, target, h, pinned, rg, timings, contact, eps=None):
         n = self.n_nodes
         f = self.formulation
         t0 = perf_counter()
         rg = rest_geometry(rest, self.triangles, f) if rg is None else rg
-        eps = residual_voigt(rg, target)
+        eps = residual_voigt(rg, target) if eps is None else eps
         Ke, fe = element_stiffness_and_forces(rg.geom, self.material, eps, f)
         if self.geometric:
             _add_node_blocks(Ke, _geometric_blocks(rg, eps, self.material, f))

@@ -608,7 +608,8 @@ class Scene:
             raise
         for k, attr in EQUILIBRIUM_COUNTS.items():
             self.equilibrium_counts[k] += getattr(embedder, attr) - before[k]
-        self._rg = None
+        # the corrections already built the new rest geometry (None without them)
+        self._rg = embedder.last_geometry
 
     def _advance_world(self):
         """Line 7: world configuration; mirrors the rest shape unless external forces act."""
