@@ -55,7 +55,8 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
         sheet starts coarse (default ``n`` 10) and refines adaptively (thesis
         3.8): remeshing every 0.25 s with edge lengths in [0.01, 0.1] (the
         thesis's sizes) and a strong plastic-strain metric, so that the
-        compressed regions refine before they buckle; time step 0.02 s.
+        compressed regions refine before they buckle; time step 0.02 s; two
+        equilibrium corrections per step (``equilibrium_iterations``).
     overrides : ``n`` (squares along the short side, default 20, thin 10),
         ``thickness``, ``E``, ``diffusion``, ``source_value``, ``source_until``,
         ``imperfection``, for thin sheets ``size_min``, ``size_max``,
@@ -78,7 +79,14 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
         # absorption is converted per step (Scene).  Measured on the thin crater
         # at t = 1 s: height 0.0608 (dt 0.02) vs 0.0585 (dt 0.01), +4 %; centre
         # integrated Gaussian curvature 0.280 vs 0.286.
-        remeshing = dict(dt=0.02, remesh_interval=0.25, remesh=RemeshConfig(
+        # Two equilibrium corrections per step (the thesis: none): a sheet this thin
+        # otherwise lags hundreds of steps behind its growth under the thesis's
+        # damping, so its shape at a given time is not the grown shape (the thin
+        # strip's roll: docs/method.md, "Thin sheets lag behind their growth").
+        # Measured on the thin crater at 1 s, height / size: 0.0609 without, 0.1095
+        # with two, 0.1051 / 0.1056 with up to four / eight; --set
+        # equilibrium_iterations=0 runs the thesis's dynamics.
+        remeshing = dict(dt=0.02, remesh_interval=0.25, equilibrium_iterations=2, remesh=RemeshConfig(
             size_min=float(overrides.pop("size_min", 0.01)), size_max=float(overrides.pop("size_max", 0.1)),
             refine_plastic=float(overrides.pop("refine_plastic", 0.001))))
     if placement == "strip":

@@ -54,8 +54,9 @@ def test_an_under_resolved_run_says_so(tmp_path):
     # ripples (L/t = 1e4) on a fixed 8 x 8 mesh buckle at the scale of one element -- their
     # surface turns by a median 13.8 deg across an edge at t = 5 s -- and the summary warns;
     # on 16 x 16 the median is 5.6 deg and it does not.  (The remeshed default ends at 1.8.)
-    coarse = _run("ripples", tmp_path / "coarse", n=8, remesh=None)
-    fine = _run("ripples", tmp_path / "fine", n=16, remesh=None)
+    # Measured with the thesis's single damped step (no equilibrium corrections).
+    coarse = _run("ripples", tmp_path / "coarse", n=8, remesh=None, equilibrium_iterations=0)
+    fine = _run("ripples", tmp_path / "fine", n=16, remesh=None, equilibrium_iterations=0)
     assert coarse["resolution"]["bend_angle_median_deg"] > 10.0
     assert any(w.startswith("under-resolved") for w in coarse["warnings"])
     assert fine["resolution"]["bend_angle_median_deg"] < 10.0

@@ -126,13 +126,21 @@ def test_crater_refines_and_keeps_positive_centre_curvature(tmp_path):
     assert s["status"] == "finished"
     assert s["measures"]["gaussian_curvature_centre"] > 0
     assert s["history"][0]["elements"] == 200 and s["elements"] >= 10 * 200
-    # Known limit, shown (docs/method.md, "Does the mesh resolve the shape?"): with the
-    # element's shear stabilisation (t^2 / (t^2 + 0.2 h^2), about 1e-4 of the shear
-    # stiffness here) the embedding lets the rest directors lag behind the turning
-    # mid-surface -- median tilt 15.3 deg at 1 s -- while the unstabilised MITC3 keeps them
-    # within 3.4 deg on the same scene (at the price of bending locking at L/t >= 1000).
-    assert s["resolution"]["director_tilt_median_deg"] > 10.0
-    _, u = _run("crater", tmp_path / "unstabilised", end_time=1.0, formulation="ans-unstabilised")
+    assert s["equilibrium"]["corrections"] >= 50 and s["equilibrium"]["dropped"] == 0
+    # Known lag, shown (docs/method.md, "Thin sheets lag behind their growth"): with the
+    # thesis's single damped step (no equilibrium corrections) the same sheet is 0.0609
+    # high at 1 s against 0.1095 with the case's two corrections per step (up to four
+    # or eight: 0.1051, 0.1056), and its rest directors lag behind the turning
+    # mid-surface: median tilt 15.3 deg (with the corrections 12.3).  The tilt is mostly
+    # the element's shear stabilisation (t^2 / (t^2 + 0.2 h^2), about 1e-4 of the shear
+    # stiffness here): the unstabilised MITC3 keeps it within 3.4 deg on the same scene
+    # (at the price of bending locking at L/t >= 1000).
+    _, lag = _run("crater", tmp_path / "thesis", end_time=1.0, equilibrium_iterations=0)
+    assert s["measures"]["height_ratio"] >= 1.5 * lag["measures"]["height_ratio"]
+    assert lag["measures"]["gaussian_curvature_centre"] > 0
+    assert lag["resolution"]["director_tilt_median_deg"] > 10.0
+    _, u = _run("crater", tmp_path / "unstabilised", end_time=1.0, formulation="ans-unstabilised",
+                equilibrium_iterations=0)
     assert u["resolution"]["director_tilt_median_deg"] < 6.0
     assert u["measures"]["gaussian_curvature_centre"] > 0
 
