@@ -6,7 +6,8 @@ Fragments (each written by its script): benchmarks_element.md (assembly.py),
 benchmarks_solvers.md (solvers.py), step_cost.md (step_cost.py),
 growth_speed_accuracy.md (growth_speed_accuracy.py), benchmarks_diffusion.md
 (diffusion.py), benchmarks_remesh.md
-(remesh.py).  A missing fragment is listed as not yet measured.
+(remesh.py), benchmarks_contact.md (contact.py), benchmarks_equilibrium.md
+(equilibrium.py).  A missing fragment is listed as not yet measured.
 """
 from pathlib import Path
 
@@ -17,7 +18,8 @@ FRAGMENTS = [("benchmarks_element.md", "benchmarks/assembly.py"),
              ("growth_speed_accuracy.md", "benchmarks/growth_speed_accuracy.py"),
              ("benchmarks_diffusion.md", "benchmarks/diffusion.py"),
              ("benchmarks_remesh.md", "benchmarks/remesh.py"),
-             ("benchmarks_contact.md", "benchmarks/contact.py")]
+             ("benchmarks_contact.md", "benchmarks/contact.py"),
+             ("benchmarks_equilibrium.md", "benchmarks/equilibrium.py")]
 
 parts = ["# Benchmarks", "",
          "Speed is measured here, never in tests.  Every table is written by the script named",

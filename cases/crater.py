@@ -8,13 +8,16 @@ where it buckles.  The summary's ``gaussian_curvature_centre`` (integrated
 angle defect over r < 0.25) is positive: a dome-like crater (theorema
 egregium); the history records the element count.
 
-Like every thin case it grows while lagging behind its growth (docs/method.md,
-"Thin sheets lag behind their growth"), so this is a dynamic shape, not an
-equilibrium: at 1 s it is 0.0609 high (height / size); with the smaller
-damping ``--set damping_beta=0.005`` 0.0726, with two quasi-static corrections
-per step ``--set equilibrium_iterations=2`` 0.1004.  Either variant folds the
-sheet faster than this mesh refines and inverts a wedge before 5 s (2.62 s,
-3.42 s).
+Two equilibrium corrections per step (Newton steps with a line search,
+``equilibrium_iterations=2``; docs/method.md, "Thin sheets lag behind their
+growth") keep the sheet near its grown shape; under the thesis's single damped
+step (``--set equilibrium_iterations=0``) it lags far behind its growth: at
+1 s 0.0609 high (height / size) against 0.1095 with two corrections and
+0.1051 / 0.1056 with up to four / eight.  At 5 s the thesis's dynamics give
+0.169 high, centre Gaussian curvature 1.58 rad, 18270 elements, rest
+directors tilted by a median 20.7 deg (386 past 60 deg); with the corrections
+0.239, 2.05 rad, 9224 elements, 8.8 deg (173 past 60 deg: the folds of the
+crater wall are still sharper than its mesh, see the warning below).
 
 Run it:  skfgrow run cases/crater.py --out runs/crater
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);

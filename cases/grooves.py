@@ -10,6 +10,15 @@ path).  The history records ``band_extrema``: turning points of the height
 along the band's centre line y = 0 (5 % hysteresis) -- a row of grooves --
 and ``band_height``, their height range.
 
+Two equilibrium corrections per step (``equilibrium_iterations=2``; docs/
+method.md, "Thin sheets lag behind their growth") keep the sheet near its
+grown shape.  At 5 s: 7 turning points along the band (three to four longer
+grooves), height / size 0.149, 13123 elements, median director tilt 7.2 deg;
+under the thesis's single damped step (``--set equilibrium_iterations=0``)
+the lagging band shows 20 turning points (short grooves), 0.087, 21892
+elements and 13.7 deg.  Which wavelength a growing band picks depends on how
+it is driven: the damped dynamics select the fast short modes.
+
 Run it:  skfgrow run cases/grooves.py --out runs/grooves
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
 override any of them with ``--set key=value``.
