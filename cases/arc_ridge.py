@@ -29,7 +29,10 @@ curvature across is k^2 w -- the same as along (ratio 1).  Only membrane
 tension in the stretched ungrown halves sharpens the section (measured 1.6
 to 2.2 on the crest).  Not the thesis's scene, only to bound the question:
 pinning the strip's far ends (y = +-2), so that the band cannot widen in
-the plane either, gives 1.06 (crest 1.84).
+the plane either, gives 1.06 (crest 1.84).  Nor is it the thesis's damped
+dynamics lagging behind the growth: with up to four equilibrium corrections
+per step (``--set equilibrium_iterations=4``) the centre gives 1.87 across,
+2.12 along (0.88), so the ratio belongs to the equilibrium shape.
 
 Run it:  skfgrow run cases/arc_ridge.py --out runs/arc_ridge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);

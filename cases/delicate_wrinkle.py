@@ -35,6 +35,15 @@ machine, CHOLMOD): 200 -> 46 906 elements at 3 s, density ratio 233 (centre
 (6.7 min; SOLV 41 %, MTXF 38 %, MESH 5 %).  SciPy's SuperLU instead of
 CHOLMOD: about 7 s per solve at 47k elements, over the 15-minute budget.
 
+It runs the thesis's single damped step, and at L/t = 1e4 the sheet lags far
+behind its growth (docs/method.md, "Thin sheets lag behind their growth"):
+with two equilibrium corrections per step (``--set equilibrium_iterations=2``,
+as the thin basic shapes use) it is 0.183 high (height / size) at 2.09 s
+against 0.040 at 3 s here, and then a fold sharper than its mesh inverts a
+wedge (16 691 elements, director at 105 deg; 29 corrections halved, none
+dropped).  So this page's wrinkles are a picture of the dynamics, not of the
+grown shape; a mesh that resolves the equilibrium folds is the next step.
+
 Run it:  skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle
 """
 import numpy as np
