@@ -175,6 +175,12 @@ def test_summary_counts_the_equilibrium_corrections(tmp_path):
     assert eq["converged_steps"] >= 18 and 20 <= eq["corrections"] < 4 * 20
     assert eq["dropped"] == 0
     assert "equilibrium" not in run(_scene(), tmp_path / "plain", end_time=0.05, progress=False)
+    # with corrections, too, a resumed run is bit-identical to the uninterrupted one
+    part = tmp_path / "part"
+    run(_scene(equilibrium_iterations=8, equilibrium_tolerance=1e-3), part, end_time=0.07, progress=False)
+    resumed = _scene(equilibrium_iterations=8, equilibrium_tolerance=1e-3)
+    run(resumed, part, end_time=0.2, resume=True, progress=False)
+    _assert_same_state(scene, resumed)
 
 
 def test_ctrl_c_mid_step_checkpoints_last_complete_step(tmp_path, reference):
