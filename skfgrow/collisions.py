@@ -307,6 +307,23 @@ class Contact:
         near[ids] = True
         return near
 
+    def barrier_energy(self, x, stiffness: float) -> tuple:
+        """``(stiffness * B(x) [J], closest distance [m])`` of a configuration ``x``.
+
+        B is the unit IPC barrier summed over the pairs within ``min_distance
+        + activation`` (0 and inf without any); a pair at or inside
+        ``min_distance``, where the barrier is undefined, gives an infinite
+        energy.  The merit of an equilibrium correction in contact
+        (:meth:`skfgrow.embedding.EmbeddingSolver.step`).
+        """
+        V, mesh, col = self._pairs(x)
+        closest = self._closest(V, mesh, col)
+        if len(col) == 0:
+            return 0.0, closest
+        if not closest > self.dmin:
+            return np.inf, closest
+        return float(stiffness) * float(_ipctk().BarrierPotential(self.dhat, 1.0)(col, mesh, V)), closest
+
     @staticmethod
     def _closest(V, mesh, col) -> float:
         if len(col) == 0:

@@ -22,7 +22,9 @@ element -- the approach the thesis's ablation (4.6) compares against.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 from time import perf_counter
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,6 +38,7 @@ from .shell.kernels import (_cross, _dot, _level_basis, _norm, _psi, _pull_back,
 from .shell.material import LinearElastic
 from .shell.metric import element_frame, level_metric, point_rotations
 from .shell.quadrature import shell_quadrature
+from .solvers import SolverError
 
 __all__ = ["RestGeometry", "rest_geometry", "initial_target", "residual_strain", "residual_voigt",
            "add_growth", "plastic_forces", "residual_energy", "EmbeddingSolver", "lumped_masses"]
@@ -406,6 +409,29 @@ QUASI_STATIC_STEP = 100.0
 LINE_SEARCH_HALVINGS = 4
 
 
+def _timed(function, clock):
+    """``function`` that adds its run time [s] to ``clock[0]``."""
+    def timed(*args, **kwargs):
+        t0 = perf_counter()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            clock[0] += perf_counter() - t0
+    return timed
+
+
+class _Accepted(NamedTuple):
+    """What the line search of an equilibrium correction accepted."""
+
+    rest: np.ndarray          # (2, n, 3) state [m]
+    geometry: object          # its RestGeometry (None: not moved, at the minimum)
+    residual: np.ndarray      # (m, 9, 6) residual strain
+    energy: float             # its residual elastic energy [J]
+    merit: float              # merit before the correction [J] (energy + barrier)
+    decrease: float           # how much the correction lowered the merit [J]
+    closest: float | None     # closest contact pair after it [m] (None without contact)
+
+
 class EmbeddingSolver(TopologySolver):
     """Advances the rest configuration under plastic forces; caches the topology.
 
@@ -433,6 +459,8 @@ class EmbeddingSolver(TopologySolver):
         self.halved_corrections = 0
         self.dropped_corrections = 0
         self.converged_steps = 0
+        #: corrections the CCD cut short (only with contact)
+        self.cut_corrections = 0
         #: RestGeometry of the state the last step returned, when its corrections
         #: built it (None after a step without corrections)
         self.last_geometry = None
@@ -459,15 +487,20 @@ class EmbeddingSolver(TopologySolver):
             correction is cut by a line search (:meth:`_line_search`: halved
             until no wedge turns inside out and the residual energy
             :func:`residual_energy` does not rise); one that no fraction makes
-            acceptable ends the corrections (the state before it is returned;
-            counted in :attr:`dropped_corrections`).  The returned velocity is
-            the dynamic step's.  Not with ``contact``.
+            acceptable, or whose matrix is too ill-conditioned to factor
+            (:class:`skfgrow.solvers.SolverError`), ends the corrections (the
+            state before it is returned; counted in :attr:`dropped_corrections`).  The returned velocity is
+            the dynamic step's.  With ``contact`` each correction is the contact
+            step itself (barrier linearised, cut to its collision-free
+            fraction by the CCD), and its line search lowers the residual
+            energy plus the barrier energy at the correction's stiffness
+            (:meth:`skfgrow.collisions.Contact.barrier_energy`), which is
+            infinite at or inside ``min_distance``; :attr:`last_contact`
+            reports the whole step (the dynamic step's pairs, stiffness and
+            fraction, the solves of all, the distance at the end).
         tolerance : stop the corrections once one lowers the residual energy by
             no more than this fraction of it (0: always make ``iterations``).
         """
-        if iterations and contact is not None:
-            raise ValueError("EmbeddingSolver.step: equilibrium iterations do not pass the contact "
-                             "filter (CCD) yet; use iterations=0 with contact")
         self.last_geometry = None
         new, v1, rg = self._step(rest, velocity, target, h, pinned, rg, timings, contact)
         if not iterations:
@@ -478,40 +511,62 @@ class EmbeddingSolver(TopologySolver):
             return new, v1, rg             # the step itself inverted: the caller reports it
         eps = residual_voigt(rg_k, target)
         energy = _strain_energy(rg_k, eps, self.material, self.formulation)
+        report = self.last_contact if contact is not None else None
+        solves, closest = 0, None
         for _ in range(int(iterations)):
-            trial, _, _ = self._step(new, np.zeros_like(velocity), target, QUASI_STATIC_STEP, pinned,
-                                     rg_k, timings, None, eps)
+            try:
+                trial, _, _ = self._step(new, np.zeros_like(velocity), target, QUASI_STATIC_STEP,
+                                         pinned, rg_k, timings, contact, eps)
+            except SolverError:
+                # the long step's matrix (M + H C + H^2 (K + barrier)) can be too ill-conditioned
+                # to factor where a stiff barrier meets a thin sheet; the dynamic step was not
+                self.dropped_corrections += 1
+                break
+            barrier, detection = None, [0.0]
+            if contact is not None:
+                cut = self.last_contact
+                solves += cut.iterations
+                self.cut_corrections += cut.step_fraction < 1.0
+                barrier = _timed(partial(contact.barrier_energy, stiffness=cut.stiffness), detection)
             t0 = perf_counter()
-            found = self._line_search(new, trial - new, target, energy)
+            found = self._line_search(new, trial - new, target, energy, barrier)
             if timings is not None:
-                timings["MTXF"] = timings.get("MTXF", 0.0) + perf_counter() - t0
+                timings["MTXF"] = timings.get("MTXF", 0.0) + perf_counter() - t0 - detection[0]
+                timings["DECT"] = timings.get("DECT", 0.0) + detection[0]
             if found is None:                  # every fraction turned a wedge inside out
                 self.dropped_corrections += 1
                 break
-            if found[1] is None:               # none lowered the energy: at its minimum
+            if found.geometry is None:         # none lowered the merit: at its minimum
                 self.converged_steps += 1
                 break
-            new, rg_k, eps, decrease = found
+            new, rg_k, eps, closest = found.rest, found.geometry, found.residual, found.closest
             self.corrections += 1
-            converged = decrease <= tolerance * energy
-            energy -= decrease
+            converged = found.decrease <= tolerance * found.merit
+            energy = found.energy
             if converged:
                 self.converged_steps += 1
                 break
+        if report is not None:
+            from .collisions import ContactReport
+            if closest is None:                # no correction moved the state
+                closest = report.min_distance
+            self.last_contact = ContactReport(report.pairs, report.stiffness, report.step_fraction,
+                                              closest, report.iterations + solves)
         self.last_geometry = rg_k
         return new, v1, rg
 
-    def _line_search(self, rest, direction, target, energy):
+    def _line_search(self, rest, direction, target, energy, barrier=None):
         """The largest of 1, 1/2, ..., 2^-LINE_SEARCH_HALVINGS of ``direction`` that
-        keeps every wedge the right way out and does not raise the residual energy.
+        keeps every wedge the right way out and does not raise the merit: the
+        residual energy ``energy`` [J] of ``rest``, plus ``barrier(x)`` =
+        (barrier energy [J], closest distance [m]) where contact acts.
 
-        Returns ``(rest + s direction, its RestGeometry, its residual strain
-        (m, 9, 6), energy decrease [J])``; ``(rest, None, None, 0.0)`` when some
-        fraction keeps the wedges but none lowers
-        the energy (the state is at its minimum to round-off); None when every
-        fraction inverts a wedge.  Counts the halved corrections in
-        :attr:`halved_corrections`.
+        Returns a :class:`_Accepted`; one with ``geometry`` None when some
+        fraction keeps the wedges but none lowers the merit (the state is at
+        its minimum to round-off); None when every fraction inverts a wedge.
+        Counts the halved corrections in :attr:`halved_corrections`.
         """
+        merit = energy + (barrier(rest)[0] if barrier else 0.0)
         scale, upright = 1.0, False
         for halving in range(LINE_SEARCH_HALVINGS + 1):
             trial = rest + scale * direction
@@ -522,12 +577,14 @@ class EmbeddingSolver(TopologySolver):
             if rg is not None:
                 upright = True
                 eps = residual_voigt(rg, target)
-                decrease = energy - _strain_energy(rg, eps, self.material, self.formulation)
+                strain = _strain_energy(rg, eps, self.material, self.formulation)
+                contact, closest = barrier(trial) if barrier else (0.0, None)
+                decrease = merit - (strain + contact)
                 if decrease >= 0.0:
                     self.halved_corrections += halving > 0
-                    return trial, rg, eps, decrease
+                    return _Accepted(trial, rg, eps, strain, merit, decrease, closest)
             scale *= 0.5
-        return (rest, None, None, 0.0) if upright else None
+        return _Accepted(rest, None, None, energy, merit, 0.0, None) if upright else None
 
     def _step(self, rest, velocity, target, h, pinned, rg, timings, contact, eps=None):
         n = self.n_nodes

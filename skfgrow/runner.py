@@ -212,6 +212,7 @@ def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
     }
     out["resolution"], out["warnings"] = _resolution(scene)
     if scene.config.equilibrium_iterations:
+        # counts of this process, like the remesh and contact totals: a resumed run counts its own
         out["equilibrium"] = {"iterations_per_step": int(scene.config.equilibrium_iterations),
                               "tolerance": float(scene.config.equilibrium_tolerance),
                               **{k: int(v) for k, v in scene.equilibrium_counts.items()}}

@@ -45,7 +45,8 @@ STAGES = ("DIFF", "MESH", "MTXF", "SOLV", "DECT", "RESO", "MISC")
 
 #: :attr:`Scene.equilibrium_counts` keys and the :class:`EmbeddingSolver` counters they sum
 EQUILIBRIUM_COUNTS = {"corrections": "corrections", "halved": "halved_corrections",
-                      "dropped": "dropped_corrections", "converged_steps": "converged_steps"}
+                      "dropped": "dropped_corrections", "converged_steps": "converged_steps",
+                      "cut_by_ccd": "cut_corrections"}
 
 
 class GrowthError(RuntimeError):
@@ -89,8 +90,9 @@ class SceneConfig:
         (:meth:`skfgrow.embedding.EmbeddingSolver.step`); they let a thin sheet
         (L/t >= 1000) keep up with its growth, which it otherwise follows
         hundreds of steps late (docs/method.md, "Thin sheets lag behind their
-        growth").  Each costs about one more step.  Not with collisions or the
-        multiplicative variant yet.
+        growth").  Each costs about one more step.  With collisions each is cut
+        by the CCD and its line search includes the barrier energy.  Not with
+        the multiplicative variant (no embedding solve).
     equilibrium_tolerance : the corrections of a step stop once one lowers
         the residual elastic energy by no more than this fraction of it
         (dimensionless; 0 = always make ``equilibrium_iterations``).
@@ -142,10 +144,9 @@ class SceneConfig:
         k = self.equilibrium_iterations
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
             raise ValueError(f"SceneConfig.equilibrium_iterations must be an integer >= 0, got {k!r}")
-        if k and (self.collisions is not None or self.embedding == "multiplicative"):
-            raise ValueError("SceneConfig.equilibrium_iterations works on the embedding solve without "
-                             "contact: the corrections do not pass the contact filter (CCD) yet, and "
-                             "the multiplicative variant has no embedding solve")
+        if k and self.embedding == "multiplicative":
+            raise ValueError("SceneConfig.equilibrium_iterations corrects the embedding solve, which "
+                             "the multiplicative variant does not have (its rest configuration is fixed)")
         tol = self.equilibrium_tolerance
         if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) \
                 or not (np.isfinite(tol) and 0 <= tol < 1):

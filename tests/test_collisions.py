@@ -178,6 +178,31 @@ def test_growth_inside_a_sphere_without_contact_leaves_it():
     assert _inset(mid, sphere).min() < -0.05
 
 
+def test_equilibrium_corrections_keep_the_growing_disk_inside_the_sphere():
+    # the same disk with two equilibrium corrections per step: each correction is cut by
+    # the CCD and its line search counts the barrier, so the plane-geometry oracle holds
+    # at every step while the disk presses on the wall (measured over 2 s: 400
+    # corrections, 73 steps in contact, closest 0.0213 to a facet).  Before it touches
+    # (1 s) it is on its stress-free scaling, which the damped step trails (residual
+    # energy 3.6e-7 J against 6.9e-3 J without corrections)
+    from skfgrow.embedding import residual_energy
+    energies = []
+    for k in (0, 2):
+        scene, sphere = _confined(equilibrium_iterations=k)
+        for _ in range(100):
+            scene.step()
+        energies.append(residual_energy(scene._rest_geometry(), scene.state.target, scene.material))
+    assert energies[1] <= 1e-3 * energies[0], energies
+    dmin, worst = scene._contact.dmin, np.inf
+    for _ in range(100):
+        scene.step()
+        mid = 0.5 * (scene.state.rest[0] + scene.state.rest[1])
+        worst = min(worst, _inset(mid, sphere).min())
+    assert sum(1 for r in scene.contact_reports if r.pairs) > 50
+    assert scene.equilibrium_counts["corrections"] >= 300
+    assert worst >= dmin * (1 - 1e-3), worst
+
+
 @pytest.mark.parametrize("surface", ["auto", "mid"])
 def test_a_thick_sheet_stays_inside_as_a_solid(surface):
     # thickness 0.06, three times what a mid-surface barrier may use on this mesh

@@ -179,7 +179,7 @@ def test_too_fast_growth_stops_with_inversion_error():
     assert np.array_equal(scene.state.rest, before.rest) and scene.state.step == 0
     assert "it points through the mid-surface" in str(err.value)
     assert scene.equilibrium_counts == {"corrections": 0, "halved": 0, "dropped": 0,
-                                        "converged_steps": 0}
+                                        "converged_steps": 0, "cut_by_ccd": 0}
 
 
 def _grown_square(thickness=0.05, strain=0.05, n=6, jitter=0.03):
@@ -263,6 +263,57 @@ def test_equilibrium_corrections_converge_to_the_pure_scaling_of_isotropic_growt
     assert np.allclose(scaling_fit(tol_new), (1.05, 0.0), rtol=0, atol=1e-7)
 
 
+def _wall_at(x):
+    """A large square obstacle (two triangles) in the plane x = ``x`` [m]."""
+    return (np.array([[x, -2, -2], [x, 2, -2], [x, 2, 2], [x, -2, 2]], float),
+            np.array([[0, 1, 2], [0, 2, 3]]))
+
+
+def _procrustes(a, b):
+    """(scale, largest residual) of the best b ~ s R a + c over rotations R and shifts c."""
+    a0, b0 = a - a.mean(axis=0), b - b.mean(axis=0)
+    u, sv, vt = np.linalg.svd(a0.T @ b0)
+    d = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+    s = np.trace(np.diag(sv) @ d) / np.sum(a0 ** 2)
+    return s, np.abs(s * a0 @ (u @ d @ vt) - b0).max()
+
+
+def test_equilibrium_corrections_in_contact_reach_the_scaling_pushed_off_a_wall():
+    # the free square of 5 % isotropic growth next to a wall 0.02 beyond its edge (x = 0.52;
+    # mid-surface contact, min_distance 0.005, activation 0.0025).  Oracle: a free sheet has
+    # no stress-free shape but the scaling by 1.05 up to a rigid motion, and a barrier force
+    # on a free body can only be balanced by none, so the equilibrium is the scaling moved
+    # off the wall to the edge of the barrier's zone (gap 0.0075).  Without contact the
+    # corrections take the sheet 0.005 through the wall; with it the first correction is cut
+    # by the CCD and thirty reach the scaling to 1e-14 (rotated 0.33 deg), residual energy
+    # 9e-25 J, gap 0.0074999 (measured)
+    from skfgrow.collisions import CollisionConfig, Contact
+    from skfgrow.embedding import residual_energy
+    pytest.importorskip("ipctk")
+    t, rest, target = _grown_square()
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+    n = rest.shape[1]
+    contact = Contact(t, n, CollisionConfig(min_distance=0.005, obstacles=(_wall_at(0.52),)), 0.05,
+                      reference=rest)
+    free, _, _ = EmbeddingSolver(t, n, mat).step(rest, np.zeros_like(rest), target, 0.01, iterations=10)
+    assert 0.52 - free[..., 0].max() < -0.004                        # through the wall
+    es = EmbeddingSolver(t, n, mat)
+    new, _, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=30, contact=contact)
+    assert es.corrections == 30 and es.cut_corrections >= 1 and es.dropped_corrections == 0
+    gap = 0.52 - new.mean(axis=0)[:, 0].max()                      # of the mid-surface
+    assert abs(gap - 0.0075) <= 1e-4, gap
+    assert es.last_contact.min_distance == pytest.approx(gap, rel=1e-6)
+    s, err = _procrustes(rest.mean(axis=0), new.mean(axis=0))
+    assert abs(s - 1.05) <= 1e-10 and err <= 1e-10
+    assert residual_energy(rest_geometry(new, t), target, mat) <= 1e-20
+    # out of reach (wall at x = 2) the contact path changes nothing, bit for bit
+    far = Contact(t, n, CollisionConfig(min_distance=0.005, obstacles=(_wall_at(2.0),)), 0.05,
+                  reference=rest)
+    out = [EmbeddingSolver(t, n, mat).step(rest, np.zeros_like(rest), target, 0.01, iterations=5,
+                                           contact=c)[0] for c in (None, far)]
+    assert np.array_equal(out[0], out[1])
+
+
 def _corrupted(es, monkeypatch, corrupt):
     """Make the first equilibrium correction of ``es`` go where ``corrupt(start, newton)`` says."""
     calls = []                                     # (start, end) of every implicit solve
@@ -324,6 +375,28 @@ def test_a_correction_that_only_raises_the_energy_ends_the_corrections(monkeypat
     new, _, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=3)
     assert es.converged_steps == 1 and es.corrections == 0 and es.dropped_corrections == 0
     assert np.array_equal(new, calls[0][1])
+
+
+def test_a_correction_whose_matrix_cannot_be_factored_is_dropped(monkeypatch):
+    # the long step's matrix of a correction can be too ill-conditioned to factor (the
+    # ripple bouquet with two corrections per step, at 10.28 s: cholmod pivot ratio
+    # 2.8e-17 with a stiff barrier on a 1e-3 thick sheet); the correction is dropped and
+    # the step keeps the state before it instead of ending the run
+    from skfgrow.solvers import SolverError
+    t, rest, target = _grown_square()
+    es = EmbeddingSolver(t, rest.shape[1], LinearElastic(1e5, 0.3, density=100.0))
+    original, calls = es._step, []
+
+    def singular_second(*args):
+        calls.append(args[0])
+        if len(calls) == 3:                        # the step, correction 1, then correction 2
+            raise SolverError("cholmod", "matrix is numerically singular")
+        return original(*args)
+
+    monkeypatch.setattr(es, "_step", singular_second)
+    new, _, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=3)
+    assert es.corrections == 1 and es.dropped_corrections == 1 and len(calls) == 3
+    assert np.array_equal(new, calls[2])           # the state correction 1 reached
 
 
 # ---------------------------------------------------------------- fast paths against direct formulas

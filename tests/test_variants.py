@@ -67,10 +67,10 @@ def test_equilibrium_iterations_are_refused_where_they_would_be_wrong():
         SceneConfig(equilibrium_iterations=-1)
     with pytest.raises(ValueError, match="equilibrium_iterations must be an integer"):
         SceneConfig(equilibrium_iterations=1.5)
-    with pytest.raises(ValueError, match="contact filter"):
-        SceneConfig(equilibrium_iterations=2, collisions=CollisionConfig())
-    with pytest.raises(ValueError, match="contact filter"):
+    with pytest.raises(ValueError, match="multiplicative variant does not have"):
         SceneConfig(equilibrium_iterations=2, embedding="multiplicative")
+    # with contact the corrections pass the CCD (tests/test_collisions.py)
+    assert SceneConfig(equilibrium_iterations=2, collisions=CollisionConfig()).equilibrium_iterations == 2
     assert SceneConfig(equilibrium_iterations=2).equilibrium_iterations == 2
     for bad in (-1e-3, 1.0, float("nan"), "0.1", True):
         with pytest.raises(ValueError, match="equilibrium_tolerance must be a number in"):
