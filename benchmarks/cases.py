@@ -160,7 +160,7 @@ def write_page(case, module, summary):
     doc = (module.__doc__ or "").strip().split("\n\nRun it:")[0]
     m = summary["measures"]
     rows = "\n".join(f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |"
-                     for k, v in m.items())
+                     for k, v in sorted(m.items()))     # the same order from a run or its summary.json
     per_step = summary["timings_per_step_s"]
     trow = " | ".join(f"{per_step.get(k, 0.0) * 1e3:.1f}" for k in STAGES)
     mesh_png = ROOT / "docs" / "img" / "cases" / f"{case}_mesh.png"

@@ -34,6 +34,11 @@ element without shear stabilisation (``--set
 formulation=ans-unstabilised``: 19.71 s): the jammed leaflets crumple at
 the element scale on any fixed mesh affordable here.
 
+With two equilibrium corrections per step (``--set
+equilibrium_iterations=2``; they pass the CCD) the leaflets do not lag in
+the plane (area 17.94 at 14.79 s against 17.97 without) and a wedge inverts
+already at 14.79 s, so the case keeps the thesis's dynamics.
+
 Run it:  skfgrow run cases/confined_growth.py --out runs/confined_growth
 Parameters: skfgrow/demos.py; override with ``--set key=value``.
 """

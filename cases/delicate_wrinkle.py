@@ -30,9 +30,9 @@ strain 0.05-0.09 at 1 s) asks for 0.01-0.02 before it buckles, as in the
 thesis's fig. 4.3 B.  summary.json["history"] records the element density
 (elements per unit template area) of the centre (r < 0.25) and of the
 boundary band (within 0.1 of the edge) and their ratio.  Measured (2-core
-machine, CHOLMOD): 200 -> 46 906 elements at 3 s, density ratio 233 (centre
-202 128, boundary 868 per unit area), height / size 0.040, 404 s wall
-(6.7 min; SOLV 41 %, MTXF 38 %, MESH 5 %).  SciPy's SuperLU instead of
+machine, CHOLMOD): 200 -> 46 644 elements at 3 s, density ratio 229 (centre
+199 754, boundary 871 per unit area), height / size 0.040, 379 s wall
+(6.3 min; SOLV 38 %, MTXF 32 %, MESH 5 %).  SciPy's SuperLU instead of
 CHOLMOD: about 7 s per solve at 47k elements, over the 15-minute budget.
 
 It runs the thesis's single damped step, and at L/t = 1e4 the sheet lags far

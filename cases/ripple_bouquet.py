@@ -28,6 +28,13 @@ the element without shear stabilisation (``--set
 formulation=ans-unstabilised``) inverts at 18.81 s.  The end is the
 element-scale crumpling, not the time step or the element.
 
+With two equilibrium corrections per step (``--set
+equilibrium_iterations=2``; they pass the CCD) the bouquet does not lag in
+the plane (area 55.0 at 11.03 s against 54.5 without) and inverts sooner:
+from 10.28 s on every correction's long-step matrix is too ill-conditioned
+to factor (dropped), and a wedge inverts at 11.03 s, so the case keeps the
+thesis's dynamics.
+
 Run it:  skfgrow run cases/ripple_bouquet.py --out runs/ripple_bouquet
 Parameters: skfgrow/demos.py; override with ``--set key=value``.
 """

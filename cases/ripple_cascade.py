@@ -6,6 +6,14 @@ into 4 ripples (8 turning points at 10 sheet thicknesses, t = 0.48 s), which
 ripple again and again: 48 turning points at the end (6x, issue 4 asks
 >= 2x).  The rest mesh (second picture) is finest along the rippling edge.
 
+It runs the thesis's single damped step, and at L/t = 1000 the edge lags
+behind its growth: with two equilibrium corrections per step (``--set
+equilibrium_iterations=2``) it is 0.657 high at 19.2 s (0.446 at 18.72 s
+here) with 43 turning points (32 here), but at 19.2 s three wedges on its
+folds invert (directors at 109-140 deg, 20 368 elements, 643 s), so the
+case keeps the thesis's dynamics (docs/method.md, "Thin sheets lag behind
+their growth").
+
 Run it:  skfgrow run cases/ripple_cascade.py --out runs/ripple_cascade
 Parameters: skfgrow/demos.py (ripple_cascade); override with ``--set key=value``.
 """

@@ -18,6 +18,9 @@ cannot leave the sheet intersecting:
    intersection-free therefore stays so, however fast the sheet moves --
    the failure of the thesis's discrete proximity test, where a vertex that
    crosses a triangle within one step goes unseen (tests show both).
+   Equilibrium corrections (``SceneConfig.equilibrium_iterations``) are such
+   steps too, and their line search counts the barrier energy
+   (:meth:`Contact.barrier_energy`).
 
 Which surface touches (``CollisionConfig.surface``):
 
