@@ -489,8 +489,9 @@ class EmbeddingSolver(TopologySolver):
             :func:`residual_energy` does not rise); one that no fraction makes
             acceptable, or whose matrix is too ill-conditioned to factor
             (:class:`skfgrow.solvers.SolverError`), ends the corrections (the
-            state before it is returned; counted in :attr:`dropped_corrections`).  The returned velocity is
-            the dynamic step's.  With ``contact`` each correction is the contact
+            state before it is returned; counted in :attr:`dropped_corrections`).
+            The returned velocity is the dynamic step's.  With ``contact`` each
+            correction is the contact
             step itself (barrier linearised, cut to its collision-free
             fraction by the CCD), and its line search lowers the residual
             energy plus the barrier energy at the correction's stiffness
@@ -498,8 +499,9 @@ class EmbeddingSolver(TopologySolver):
             infinite at or inside ``min_distance``; :attr:`last_contact`
             reports the whole step (the dynamic step's pairs, stiffness and
             fraction, the solves of all, the distance at the end).
-        tolerance : stop the corrections once one lowers the residual energy by
-            no more than this fraction of it (0: always make ``iterations``).
+        tolerance : stop the corrections once one lowers the residual energy
+            (with contact: plus the barrier energy) by no more than this
+            fraction of it (0: always make ``iterations``).
         """
         self.last_geometry = None
         new, v1, rg = self._step(rest, velocity, target, h, pinned, rg, timings, contact)
