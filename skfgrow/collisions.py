@@ -310,13 +310,14 @@ class Contact:
         near[ids] = True
         return near
 
-    def barrier_energy(self, x, stiffness: float) -> tuple:
-        """``(stiffness * B(x) [J], closest distance [m])`` of a configuration ``x``.
+    def barrier_energy(self, x) -> tuple:
+        """``(B(x), closest distance [m])`` of a configuration ``x``.
 
-        B is the unit IPC barrier summed over the pairs within ``min_distance
-        + activation`` (0 and inf without any); a pair at or inside
-        ``min_distance``, where the barrier is undefined, gives an infinite
-        energy.  The merit of an equilibrium correction in contact
+        B is the unit IPC barrier (stiffness 1: times the barrier stiffness
+        [J/m^4] it is an energy [J]) summed over the pairs within
+        ``min_distance + activation`` (0 and inf without any); a pair at or
+        inside ``min_distance``, where the barrier is undefined, gives
+        B = inf.  Part of the merit of an equilibrium correction in contact
         (:meth:`skfgrow.embedding.EmbeddingSolver.step`).
         """
         V, mesh, col = self._pairs(x)
@@ -325,7 +326,7 @@ class Contact:
             return 0.0, closest
         if not closest > self.dmin:
             return np.inf, closest
-        return float(stiffness) * float(_ipctk().BarrierPotential(self.dhat, 1.0)(col, mesh, V)), closest
+        return float(_ipctk().BarrierPotential(self.dhat, 1.0)(col, mesh, V)), closest
 
     @staticmethod
     def _closest(V, mesh, col) -> float:

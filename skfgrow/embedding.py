@@ -22,7 +22,6 @@ element -- the approach the thesis's ablation (4.6) compares against.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import partial
 from time import perf_counter
 from typing import NamedTuple
 
@@ -430,6 +429,7 @@ class _Accepted(NamedTuple):
     merit: float              # merit before the correction [J] (energy + barrier)
     decrease: float           # how much the correction lowered the merit [J]
     closest: float | None     # closest contact pair after it [m] (None without contact)
+    barrier: float            # unit barrier energy B of ``rest`` (0 without contact)
 
 
 class EmbeddingSolver(TopologySolver):
@@ -514,7 +514,7 @@ class EmbeddingSolver(TopologySolver):
         eps = residual_voigt(rg_k, target)
         energy = _strain_energy(rg_k, eps, self.material, self.formulation)
         report = self.last_contact if contact is not None else None
-        solves, closest = 0, None
+        solves, closest, unit_barrier = 0, None, None
         for _ in range(int(iterations)):
             try:
                 trial, _, _ = self._step(new, np.zeros_like(velocity), target, QUASI_STATIC_STEP,
@@ -524,14 +524,14 @@ class EmbeddingSolver(TopologySolver):
                 # to factor where a stiff barrier meets a thin sheet; the dynamic step was not
                 self.dropped_corrections += 1
                 break
-            barrier, detection = None, [0.0]
+            barrier, stiffness, detection = None, 0.0, [0.0]
             if contact is not None:
                 cut = self.last_contact
                 solves += cut.iterations
                 self.cut_corrections += cut.step_fraction < 1.0
-                barrier = _timed(partial(contact.barrier_energy, stiffness=cut.stiffness), detection)
+                barrier, stiffness = _timed(contact.barrier_energy, detection), cut.stiffness
             t0 = perf_counter()
-            found = self._line_search(new, trial - new, target, energy, barrier)
+            found = self._line_search(new, trial - new, target, energy, barrier, stiffness, unit_barrier)
             if timings is not None:
                 timings["MTXF"] = timings.get("MTXF", 0.0) + perf_counter() - t0 - detection[0]
                 timings["DECT"] = timings.get("DECT", 0.0) + detection[0]
@@ -542,6 +542,7 @@ class EmbeddingSolver(TopologySolver):
                 self.converged_steps += 1
                 break
             new, rg_k, eps, closest = found.rest, found.geometry, found.residual, found.closest
+            unit_barrier = found.barrier
             self.corrections += 1
             converged = found.decrease <= tolerance * found.merit
             energy = found.energy
@@ -557,18 +558,26 @@ class EmbeddingSolver(TopologySolver):
         self.last_geometry = rg_k
         return new, v1, rg
 
-    def _line_search(self, rest, direction, target, energy, barrier=None):
+    def _line_search(self, rest, direction, target, energy, barrier=None, stiffness=0.0,
+                     barrier_at_rest=None):
         """The largest of 1, 1/2, ..., 2^-LINE_SEARCH_HALVINGS of ``direction`` that
         keeps every wedge the right way out and does not raise the merit: the
-        residual energy ``energy`` [J] of ``rest``, plus ``barrier(x)`` =
-        (barrier energy [J], closest distance [m]) where contact acts.
+        residual energy ``energy`` [J] of ``rest``, plus, where contact acts,
+        ``stiffness`` [J/m^4] times the unit barrier energy from ``barrier(x)`` =
+        (B, closest distance [m]) (:meth:`skfgrow.collisions.Contact.barrier_energy`;
+        ``barrier_at_rest``: B of ``rest`` if known).
 
         Returns a :class:`_Accepted`; one with ``geometry`` None when some
         fraction keeps the wedges but none lowers the merit (the state is at
         its minimum to round-off); None when every fraction inverts a wedge.
         Counts the halved corrections in :attr:`halved_corrections`.
         """
-        merit = energy + (barrier(rest)[0] if barrier else 0.0)
+        def contact_energy(unit):
+            return np.inf if unit == np.inf else stiffness * unit   # inf even at stiffness 0
+
+        if barrier is not None and barrier_at_rest is None:
+            barrier_at_rest = barrier(rest)[0]
+        merit = energy + (contact_energy(barrier_at_rest) if barrier else 0.0)
         scale, upright = 1.0, False
         for halving in range(LINE_SEARCH_HALVINGS + 1):
             trial = rest + scale * direction
@@ -580,13 +589,15 @@ class EmbeddingSolver(TopologySolver):
                 upright = True
                 eps = residual_voigt(rg, target)
                 strain = _strain_energy(rg, eps, self.material, self.formulation)
-                contact, closest = barrier(trial) if barrier else (0.0, None)
-                decrease = merit - (strain + contact)
+                unit, closest = barrier(trial) if barrier else (0.0, None)
+                decrease = merit - (strain + contact_energy(unit))
                 if decrease >= 0.0:
                     self.halved_corrections += halving > 0
-                    return _Accepted(trial, rg, eps, strain, merit, decrease, closest)
+                    return _Accepted(trial, rg, eps, strain, merit, decrease, closest, unit)
             scale *= 0.5
-        return _Accepted(rest, None, None, energy, merit, 0.0, None) if upright else None
+        if not upright:
+            return None
+        return _Accepted(rest, None, None, energy, merit, 0.0, None, barrier_at_rest or 0.0)
 
     def _step(self, rest, velocity, target, h, pinned, rg, timings, contact, eps=None):
         n = self.n_nodes
