@@ -8,6 +8,8 @@
    residual strain it keeps, over three ring resolutions.
 2. Contact: the scenes of tests/test_collisions.py with their oracles
    (plane geometry of the faceted sphere, exact intersection test).
+3. Equilibrium corrections in contact: the grown square of
+   tests/test_embedding.py next to a wall, against its stress-free scaling.
 """
 from __future__ import annotations
 
@@ -119,6 +121,7 @@ def main():
         + " / ".join(f"{v:.4f}" for v in stops)
         + f" | end-state intersection test: {'misses it' if missed else 'sees it'} |", ""]
     lines += thick_sheets(tc)
+    lines += corrections_at_a_wall()
     (ROOT / "docs" / "verification_cuts_contact.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
@@ -150,6 +153,43 @@ def thick_sheets(tc):
         out.append(f"| {label} | {s1}, {d1:.4g} | {w:.4f} | {s2}, {d2:.4g} | {c:.4f} | "
                    f"{'yes' if x else 'no'} |")
     return out + [""]
+
+
+
+def corrections_at_a_wall():
+    """Equilibrium corrections in contact against the scaling of a free grown square."""
+    import test_embedding as te
+    from skfgrow.collisions import CollisionConfig, Contact
+    from skfgrow.embedding import EmbeddingSolver, residual_energy
+    wall, dmin = 0.52, 0.005
+    t, rest, target = te._grown_square()
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+    n = rest.shape[1]
+    rows = []
+    for contact in (False, True):
+        for k in (1, 3, 10, 30):
+            c = (Contact(t, n, CollisionConfig(min_distance=dmin, obstacles=(te._wall_at(wall),)), 0.05,
+                         reference=rest) if contact else None)
+            es = EmbeddingSolver(t, n, mat)
+            new, _, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=k, contact=c)
+            err, scale = te._similarity_residual(rest.mean(axis=0), new.mean(axis=0))
+            gap = wall - new.mean(axis=0)[:, 0].max()
+            energy = residual_energy(rest_geometry(new, t), target, mat)
+            rows.append(f"| {'yes' if contact else 'no'} | {k} | {scale:.10f} | {err:.1e} | {energy:.1e} "
+                        f"| {gap:+.6f} | {es.cut_corrections} |")
+    return ["### Equilibrium corrections in contact", "",
+            "An irregular free square (6 x 6, t 0.05, E 1e5) with a target of 5 % isotropic in-plane "
+            f"growth, its edge 0.02 from a wall (x = {wall:g}); mid-surface contact, min_distance "
+            f"{dmin:g}, activation {dmin / 2:g}; one step of 0.01 s with k corrections.  Oracle: "
+            "the only stress-free shape of a free sheet is the scaling by 1.05 up to a rigid motion, "
+            "and a barrier force on a free body has nothing to balance it, so the equilibrium is "
+            f"the scaling moved off the wall to the edge of the barrier's zone, gap {1.5 * dmin:g}.  "
+            "Scale and residual: best similarity of the mid-surfaces (residual relative to the "
+            "size).  Test (tests/test_embedding.py): with contact and 30 corrections scale and "
+            "residual to 1e-10, gap within 1e-4 of 0.0075, residual energy <= 1e-20 J; without, "
+            "through the wall.", "",
+            "| contact | corrections | scale | similarity residual | residual energy (J) | gap to the "
+            "wall (m) | corrections cut by the CCD |", "|---|---|---|---|---|---|---|", *rows, ""]
 
 
 if __name__ == "__main__":

@@ -269,15 +269,6 @@ def _wall_at(x):
             np.array([[0, 1, 2], [0, 2, 3]]))
 
 
-def _procrustes(a, b):
-    """(scale, largest residual) of the best b ~ s R a + c over rotations R and shifts c."""
-    a0, b0 = a - a.mean(axis=0), b - b.mean(axis=0)
-    u, sv, vt = np.linalg.svd(a0.T @ b0)
-    d = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
-    s = np.trace(np.diag(sv) @ d) / np.sum(a0 ** 2)
-    return s, np.abs(s * a0 @ (u @ d @ vt) - b0).max()
-
-
 def test_equilibrium_corrections_in_contact_reach_the_scaling_pushed_off_a_wall():
     # the free square of 5 % isotropic growth next to a wall 0.02 beyond its edge (x = 0.52;
     # mid-surface contact, min_distance 0.005, activation 0.0025).  Oracle: a free sheet has
@@ -303,7 +294,7 @@ def test_equilibrium_corrections_in_contact_reach_the_scaling_pushed_off_a_wall(
     gap = 0.52 - new.mean(axis=0)[:, 0].max()                      # of the mid-surface
     assert abs(gap - 0.0075) <= 1e-4, gap
     assert es.last_contact.min_distance == pytest.approx(gap, rel=1e-6)
-    s, err = _procrustes(rest.mean(axis=0), new.mean(axis=0))
+    err, s = _similarity_residual(rest.mean(axis=0), new.mean(axis=0))
     assert abs(s - 1.05) <= 1e-10 and err <= 1e-10
     assert residual_energy(rest_geometry(new, t), target, mat) <= 1e-20
     # out of reach (wall at x = 2) the contact path changes nothing, bit for bit
