@@ -272,15 +272,16 @@ def _wall_at(x):
 def test_equilibrium_corrections_in_contact_reach_the_scaling_pushed_off_a_wall():
     # the free square of 5 % isotropic growth next to a wall 0.02 beyond its edge (x = 0.52;
     # mid-surface contact, min_distance 0.005, activation 0.0025).  Oracle: a free sheet has
-    # no stress-free shape but the scaling by 1.05 up to a rigid motion, and a barrier force
-    # on a free body can only be balanced by none, so the equilibrium is the scaling moved
-    # off the wall to the edge of the barrier's zone (gap 0.0075).  Without contact the
+    # no stress-free shape but the scaling by 1.05 up to a rigid motion, and nothing can
+    # balance a barrier force on a free body, so the equilibrium is the scaling moved off
+    # the wall to the edge of the barrier's zone (gap 0.0075).  Without contact the
     # corrections take the sheet 0.005 through the wall; with it the first correction is cut
-    # by the CCD and thirty reach the scaling to 1e-14 (rotated 0.33 deg), residual energy
-    # 9e-25 J, gap 0.0074999 (measured)
+    # by the CCD and thirty reach the scaling (similarity residual 2.4e-14 of the size,
+    # rotated 0.33 deg), residual energy 9e-25 J, gap 0.0074999 (measured; table in
+    # docs/verification.md, section 8)
+    pytest.importorskip("ipctk")
     from skfgrow.collisions import CollisionConfig, Contact
     from skfgrow.embedding import residual_energy
-    pytest.importorskip("ipctk")
     t, rest, target = _grown_square()
     mat = LinearElastic(1e5, 0.3, density=100.0)
     n = rest.shape[1]
