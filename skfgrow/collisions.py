@@ -165,12 +165,14 @@ class ContactReport:
 
     pairs : number of active barrier pairs at the start of the step.
     stiffness : barrier stiffness used [J/m^4] (0 without pairs).
-    step_fraction : fraction of the step kept by the CCD filter (1 = whole step).
+    step_fraction : fraction of the step kept by the CCD filter (1 = whole step;
+        with equilibrium corrections, the dynamic step's).
     min_distance : smallest distance between contact-surface elements (and obstacles)
-        after the step [m], among pairs within ``min_distance + activation``;
-        inf when none is (not evaluated when the step was out of reach of any
-        pair, see :meth:`Contact.out_of_reach`).
-    iterations : solves the step took (``CollisionConfig.iterations`` at most).
+        after the step and its equilibrium corrections [m], among pairs within
+        ``min_distance + activation``; inf when none is (not evaluated when the
+        step was out of reach of any pair, see :meth:`Contact.out_of_reach`).
+    iterations : solves the step took (``CollisionConfig.iterations`` at most,
+        plus those of its equilibrium corrections).
     """
 
     pairs: int
