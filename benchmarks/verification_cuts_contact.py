@@ -155,7 +155,6 @@ def thick_sheets(tc):
     return out + [""]
 
 
-
 def corrections_at_a_wall():
     """Equilibrium corrections in contact against the scaling of a free grown square."""
     import test_embedding as te

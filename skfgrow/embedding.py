@@ -490,11 +490,11 @@ class EmbeddingSolver(TopologySolver):
             acceptable, or whose matrix is too ill-conditioned to factor
             (:class:`skfgrow.solvers.SolverError`), ends the corrections (the
             state before it is returned; counted in :attr:`dropped_corrections`).
-            The returned velocity is the dynamic step's.  With ``contact`` each
-            correction is the contact
-            step itself (barrier linearised, cut to its collision-free
-            fraction by the CCD), and its line search lowers the residual
-            energy plus the barrier energy at the correction's stiffness
+            The returned velocity is the dynamic step's.  With ``contact``
+            each correction is the contact step itself (barrier linearised,
+            cut to its collision-free fraction by the CCD), and its line
+            search lowers the residual energy plus the barrier energy at the
+            correction's stiffness
             (:meth:`skfgrow.collisions.Contact.barrier_energy`), which is
             infinite at or inside ``min_distance``; :attr:`last_contact`
             reports the whole step (the dynamic step's pairs, stiffness and

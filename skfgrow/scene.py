@@ -94,8 +94,9 @@ class SceneConfig:
         by the CCD and its line search includes the barrier energy.  Not with
         the multiplicative variant (no embedding solve).
     equilibrium_tolerance : the corrections of a step stop once one lowers
-        the residual elastic energy by no more than this fraction of it
-        (dimensionless; 0 = always make ``equilibrium_iterations``).
+        the residual elastic energy (with collisions: plus the barrier energy)
+        by no more than this fraction of it (dimensionless; 0 = always make
+        ``equilibrium_iterations``).
     """
 
     dt: float = 0.01
