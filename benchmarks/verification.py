@@ -5,8 +5,9 @@
 The same problems are asserted in tests/ (test_shell.py, test_embedding.py,
 test_variants.py); this script tabulates them over more meshes and
 thicknesses and pulls in the plate speed/accuracy fragment written by
-benchmarks/plate_speed_accuracy.py (docs/verification_plate.md) and of
-benchmarks/verification_cuts_contact.py (docs/verification_cuts_contact.md).
+benchmarks/plate_speed_accuracy.py (docs/verification_plate.md), of
+benchmarks/verification_cuts_contact.py (docs/verification_cuts_contact.md) and of
+benchmarks/arc_ridge_buckling.py (docs/verification_buckling.md).
 """
 from __future__ import annotations
 
@@ -170,13 +171,25 @@ def main():
             "to 1e-9 deg |",
             "| resolution check: one director tilted by 70° | tilt 70°, its 6 elements counted | to 1e-9 deg |",
             "| resolution check: thin ripples, fixed 8 × 8 vs 16 × 16 | under-resolved warned / not | "
-            "median bend 13.8° / 5.6° per edge |", "", *thin_strip_section()]
+            "median bend 13.8° / 5.6° per edge |",
+            "| buckling oracle (FvK plate, Morley): simply supported square | 4π²D/a², 6.25π²D/a², "
+            "2π²D/a² | within 1 % (measured 0.9977, 0.9977, 0.9995 on 32 × 32) |",
+            "| buckling oracle: membrane state of a grown band in a long strip | Saint-Venant: "
+            "N_xx = E t ḡ outside the band | within 1 % (measured 0.2 %) |",
+            "| arc ridge, ratio across / along in the centre (10 × 40) | first buckling mode "
+            "of the FvK plate under the run's growth | within 10 % (0.866 vs 0.924; section 9) |",
+            "| arc ridge onset with 4 equilibrium corrections / thesis damping (10 × 40) | the "
+            "FvK plate's buckling growth | within 10 % and below (−5 %) / > 20 % late (+30 %) |",
+            "", *thin_strip_section()]
     frag = ROOT / "docs" / "verification_plate.md"
     if frag.exists():
         out += ["## 7. Plate speed against accuracy", "", frag.read_text()]
     frag = ROOT / "docs" / "verification_cuts_contact.md"
     if frag.exists():
         out += ["## 8. Incisions and contact", "", frag.read_text()]
+    frag = ROOT / "docs" / "verification_buckling.md"
+    if frag.exists():
+        out += ["## 9. The arc ridge against its buckling mode", "", frag.read_text()]
     (ROOT / "docs" / "verification.md").write_text("\n".join(out) + "\n")
 
 

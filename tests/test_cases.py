@@ -38,12 +38,15 @@ def test_saddle_has_negative_centre_curvature(tmp_path):
     assert s["measures"]["gaussian_curvature_centre"] < 0
 
 
-@pytest.mark.xfail(strict=True, reason="target not met yet: the band arches along its length about "
+@pytest.mark.xfail(strict=True, reason="target not met: the band arches along its length about "
                    "as strongly as it curves across (default 20 x 80: across 1.86, along 2.06 1/m "
-                   "in the centre; 10 x 40: 1.57 / 1.81)")
+                   "in the centre, ratio 0.90; 10 x 40: 0.87), as the first buckling mode of "
+                   "the layout does (FvK oracle: 0.935; tests/test_buckling.py)")
 def test_arc_ridge_is_curved_across_the_strip(tmp_path):
     # on 10 x 40 squares to keep the suite short; the default 20 x 80 run gives the same
-    # picture (across 1.86, along 2.06; docs/cases/arc_ridge.md)
+    # picture (across 1.86, along 2.06; docs/cases/arc_ridge.md).  The independent
+    # oracle (skfgrow/buckling.py) puts the ratio of this layout's first buckling mode
+    # at 0.935, whatever E and the thickness: docs/verification.md section 9.
     s = _run("arc_ridge", tmp_path, n=10)
     m = s["measures"]
     assert abs(m["curvature_across_centre"]) >= 3 * abs(m["curvature_along_centre"])

@@ -1,0 +1,201 @@
+"""The arc ridge against an independent oracle: docs/verification_buckling.md.
+
+    python benchmarks/arc_ridge_buckling.py [n]     (then python benchmarks/verification.py)
+
+Runs cases/arc_ridge.py (``n`` squares across the strip, default 20: the
+case's default) and records the growth it absorbs at every vertex.  The same
+growth, on the flat template, is handed to the Foppl-von Karman buckling
+oracle of :mod:`skfgrow.buckling` (Kirchhoff plate, Morley element: no code
+shared with the solid-shell).  Both shapes are measured by the same function
+(:func:`skfgrow.measures.shape_summary` with the case's options), the
+oracle's on its mode lifted by a small amplitude.  The table compares the
+ratio that issue 3 asks to be >= 3: mean curvature across the band over
+that along it, in the centre disk and on the crest.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import LinearNDInterpolator
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from skfgrow import mesh as meshes                     # noqa: E402
+from skfgrow.buckling import AbsorbedGrowth, growth_buckling, mode_surface   # noqa: E402
+from skfgrow.cli import load_case                      # noqa: E402
+from skfgrow.measures import directional_curvature, shape_summary   # noqa: E402
+from skfgrow.runner import run                         # noqa: E402
+
+DOC = ROOT / "docs" / "verification_buckling.md"
+IMG = ROOT / "docs" / "img" / "arc_ridge_buckling.png"
+ORACLE_N = (40, 80)          # oracle squares per unit length (mesh convergence)
+ONSET_HEIGHT = 0.01          # [m] = 10 % of the thickness: "buckled"
+
+
+def crest_ratio(points, triangles, rest, half):
+    """Across / along mean curvature on the crest: |x| < 0.25, |y| < half of the template."""
+    crest = (np.abs(rest[:, 1]) < half + 1e-9) & (np.abs(rest[:, 0]) < 0.25 + 1e-9)
+    across = directional_curvature(points, triangles, [0, 1, 0], crest, rest_points=rest)
+    along = directional_curvature(points, triangles, [1, 0, 0], crest, rest_points=rest)
+    return across / along
+
+
+def oracle(template, growth, n, measure_options, crest, *, thickness, E, nu):
+    """Buckling factor, centre and crest ratios of the oracle's first mode on an n-per-unit mesh."""
+    p, t = meshes.rectangle(n, 4 * n, 1.0, 4.0, pattern="alternate")
+    g = LinearNDInterpolator(template[:, :2], growth)(p[:, :2])
+    t0 = time.perf_counter()
+    res = growth_buckling(p, t, g, thickness=thickness, E=E, nu=nu, n_modes=2)
+    wall = time.perf_counter() - t0
+    lifted = mode_surface(p, res.modes[0], 1e-4)
+    m = shape_summary(lifted, t, rest_points=np.c_[p[:, :2], np.zeros(len(p))], **measure_options)
+    return {"n": n, "factor": float(res.factors[0]), "peak_growth": float(res.factors[0] * g.max()),
+            "ratio_centre": m["curvature_across_centre"] / m["curvature_along_centre"],
+            "ratio_crest": crest_ratio(lifted, t, np.c_[p[:, :2], np.zeros(len(p))], crest),
+            "wall": wall, "points": p, "mode": res.modes[0]}
+
+
+def sections(points, height, ends=(0.5, 0.5)):
+    """Normalised sections along the crest line (y = 0) and across the band (x = 0).
+
+    points : (n, 2) template coordinates; height : (n,) out-of-plane height.
+    Returns ((x, h), (y, h)): on each line up to ``|coordinate| = ends[axis]``,
+    the height above the chord between its two end points, divided by that at
+    the centre (1 at the centre, 0 at the ends), so that rigid tilts drop out
+    and only the arch / section shape remains.
+    """
+    tol = 1e-9
+    out = []
+    for axis in (0, 1):
+        on = np.flatnonzero(np.abs(points[:, 1 - axis]) < tol)
+        on = on[np.argsort(points[on, axis])]
+        c, h = points[on, axis], height[on]
+        keep = np.abs(c) <= ends[axis] + tol
+        c, h = c[keep], h[keep]
+        base = np.interp(c, [c[0], c[-1]], [h[0], h[-1]])     # the chord: tilts drop out
+        i0 = np.argmin(np.abs(c))
+        out.append((c, (h - base) / (h[i0] - base[i0])))
+    return out
+
+
+def picture(runs, modes):
+    """Crest-line and cross-band sections of the runs and of the oracle's mode."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    curves = [(label, r["scene"].origin[:, :2],
+               0.5 * (r["scene"].state.rest[0] + r["scene"].state.rest[1])[:, 2], "-")
+              for label, r in runs.items()]
+    curves += [(label, p[:, :2], w, "--") for label, (p, w) in modes.items()]
+    for label, p, h, style in curves:
+        for ax, (c, v) in zip(axes, sections(p, h)):
+            ax.plot(c, v, style, label=label)
+    axes[0].set(xlabel="x along the band (template) [m]", ylabel="height / centre height",
+                title="along the crest (y = 0)")
+    axes[1].set(xlabel="y across the band (template) [m]", title="across the band (x = 0)")
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(IMG, dpi=120)
+    plt.close(fig)
+
+
+def simulate(n, **overrides):
+    """Run the arc ridge; its ratios at the end, its onset and the growth it absorbed."""
+    module = load_case(str(ROOT / "cases" / "arc_ridge.py"))
+    scene = module.build(n=n, **overrides)
+    rec = AbsorbedGrowth(scene)
+    thickness = float(np.linalg.norm(scene.state.rest[0] - scene.state.rest[1], axis=1).mean())
+    t0 = time.perf_counter()
+    summary = run(scene, None, progress=False, callback=rec, measures=scene.measure_options)
+    wall = time.perf_counter() - t0
+    s, rest = scene.state, scene.origin
+    mid = 0.5 * (s.rest[0] + s.rest[1])
+    m = summary["measures"]
+    # the crest: |y| < 0.05 or, on a coarser mesh, one row of triangles either side of y = 0
+    crest = max(0.05, float(np.median(meshes.edge_lengths(rest, s.triangles))))
+    onset = next((i for i, h in enumerate(rec.heights) if h > ONSET_HEIGHT), None)
+    return {"scene": scene, "rec": rec, "wall": wall, "crest": crest, "onset": onset,
+            "time": s.time, "thickness": thickness,
+            "centre": m["curvature_across_centre"] / m["curvature_along_centre"],
+            "crest_ratio": crest_ratio(mid, s.triangles, rest, crest)}
+
+
+def main(n=20):
+    runs = {"thesis's damped step": simulate(n),
+            "4 equilibrium corrections per step (quasi-static)":
+                simulate(n, equilibrium_iterations=4)}
+    first = runs["thesis's damped step"]
+    crest = first["crest"]
+    lines = [f"Computed by `python benchmarks/arc_ridge_buckling.py {n}` (arc ridge on {n} x "
+             f"{4 * n} squares: {first['wall']:.0f} s with the thesis's damped step, "
+             f"{runs['4 equilibrium corrections per step (quasi-static)']['wall']:.0f} s with "
+             "corrections).", "",
+             "The arc ridge (cases/arc_ridge.py) against the linear buckling mode of a "
+             "Foppl-von Karman plate under the same growth (skfgrow/buckling.py: Kirchhoff "
+             "plate, scikit-fem's Morley element, the membrane state of the grown flat sheet; it "
+             "shares no code with the solid-shell and is checked against the classical "
+             "4 pi^2 D / a^2 and 2 pi^2 D / a^2 of a simply supported square in "
+             "tests/test_buckling.py). The oracle gets the growth the run has absorbed at every "
+             f"vertex, at the onset (the height first exceeds {ONSET_HEIGHT} = 10 % of the "
+             "thickness) and at the end; both shapes are measured by `shape_summary` with the "
+             "case's options (the mode lifted by 1e-4). Ratio = mean curvature across the band / "
+             "along it; issue 3 asks for >= 3 in the centre. Centre disk: r < 0.25; crest: "
+             f"|x| < 0.25, |y| < {crest:g}. Buckling growth: the peak growth of the band at the "
+             "onset (run) or the plate's load factor times the peak (oracle).", "",
+             "| shape | growth profile | mesh | ratio, centre disk | ratio, crest | "
+             "buckling growth (peak) |",
+             "|---|---|---|---|---|---|"]
+    for label, r in runs.items():
+        rec, k = r["rec"], r["onset"]
+        onset = (f"onset at t = {rec.times[k]:.2f} s: {rec.growth[k].max():.3f}"
+                 if k is not None else "no onset")
+        lines.append(f"| solid-shell, {label}, t = {r['time']:g} s | its own | {n} x {4 * n} | "
+                     f"{r['centre']:.3f} | {r['crest_ratio']:.3f} | {onset} |")
+    mat = first["scene"].material
+    args = dict(thickness=first["thickness"], E=mat.E, nu=mat.nu)
+    opts = first["scene"].measure_options
+    modes = {}
+    for label, r in runs.items():
+        rec, k = r["rec"], r["onset"]
+        profiles = ([("at its onset", rec.growth[k])] if k is not None else []) + \
+            [("at its end", rec.growth[-1])]
+        for when, g in profiles:
+            for nn in ORACLE_N:
+                o = oracle(r["scene"].origin, g, nn, opts, crest, **args)
+                if label == "thesis's damped step" and when == "at its end" and nn == ORACLE_N[-1]:
+                    modes[f"oracle: first mode ({nn} x {4 * nn})"] = (o["points"], o["mode"])
+                lines.append(f"| oracle, first mode | {label.split(' (')[0]}, {when} | {nn} x "
+                             f"{4 * nn} | {o['ratio_centre']:.3f} | {o['ratio_crest']:.3f} | "
+                             f"{o['peak_growth']:.3f} |")
+    lines += ["",
+              "The oracle's mode is the shape at the onset of buckling, the runs' are after a "
+              f"finite post-buckling growth (the band's peak growth reaches "
+              f"{first['rec'].growth[-1].max():.3f} at the end); the ratio of the "
+              "runs stays near the mode's, so the ridge is the first buckling mode of this "
+              "layout: it arches along the band about as strongly as it curves across it. The "
+              "mode does not depend on E or the thickness (both stiffnesses scale together), "
+              "only on the layout (band profile, sheet, nu), so no material reaches 3 here. "
+              "Onset: with equilibrium corrections the sheet buckles a little before the "
+              "Kirchhoff plate's load (transverse shear, which the plate lacks, softens a "
+              "sheet at L/t = 10); the thesis's single damped step lags behind the growth and "
+              "rises well after it.", ""]
+    picture({f"solid-shell, {k.split(' (')[0]}, t = {r['time']:g} s": r for k, r in runs.items()},
+             modes)
+    lines += [f"![sections](img/{IMG.name})", "",
+              "Sections of the runs' mid-surfaces at the end and of the oracle's mode: along "
+              "the crest line to the band's free ends (x = +-0.5) and across the band to "
+              "y = +-0.5, each as the height above the chord between its two end points, scaled to 1 "
+              "at the centre (so rigid tilts drop out). After the post-buckling growth the runs' "
+              "section across the band is narrower than the mode's and their arch along it a "
+              "little fuller; both sharpen together.", ""]
+    DOC.write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 20)

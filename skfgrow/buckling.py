@@ -1,0 +1,312 @@
+"""Independent oracle: linear buckling of a flat Kirchhoff plate under growth.
+
+The grown shapes of thesis 4.1 (bulge, arc ridge, ...) start as the buckling
+of a flat sheet whose grown region is compressed by the ungrown rest.  Their
+first shape can be checked against a model that shares no code with the
+solid-shell: the Foppl-von Karman plate, linearised about the flat state.
+
+1. **Pre-buckling membrane state.**  Plane stress on the flat template, P1
+   displacements (scikit-fem ``ElementVector(ElementTriP1)``), an isotropic
+   eigenstrain ``g I`` from the growth strain ``g`` (per vertex, its element
+   mean), free edges (three displacement components pinned against the rigid
+   motions; the stress is self-equilibrated, so they carry no reaction):
+   ``N = t C (eps(u) - g I)``, constant per element [force/length].
+2. **Buckling.**  Kirchhoff bending (scikit-fem's Morley element,
+   ``D = E t^3 / (12 (1 - nu^2))``) and the geometric stiffness of the
+   membrane force, ``K_g(w, v) = int N grad w . grad v``.  A growth ``lambda g``
+   buckles where ``(K_b + lambda K_g) w = 0``; the smallest positive
+   ``lambda`` (the load factor) and its mode ``w`` are returned.  The three
+   rigid out-of-plane motions of a free plate are removed by pinning ``w`` at
+   three far-apart vertices (they add a plane, which has no curvature).
+
+The mode's shape does not depend on ``E`` or on the thickness (``K_b`` scales
+with ``t^3``, ``K_g`` with ``t``; only the load factor does, as ``t^2``), and
+it is linear theory: it is the shape at the onset, not after a finite
+post-buckling growth.  Plate theory neglects transverse shear, which at
+``L/t = 10`` softens the real sheet by a few per cent (lower load factor,
+nearly the same mode).
+
+Checked against the classical load of a simply supported square plate under
+uniaxial compression, ``N_cr = 4 pi^2 D / a^2`` (Timoshenko & Gere, Theory
+of Elastic Stability, 2nd ed., section 9.2), in tests/test_buckling.py.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse.linalg as spla
+from skfem import Basis, BilinearForm, ElementTriMorley, ElementTriP0, ElementTriP1, ElementVector
+from skfem import LinearForm, MeshTri, asm, condense
+from skfem.helpers import dd, ddot, dot, eye, grad, sym_grad, trace
+
+from . import mesh as _mesh
+from .shell.material import LinearElastic
+from .solvers import LinearSolver
+
+__all__ = ["PlateBuckling", "growth_membrane_force", "plate_buckling", "growth_buckling",
+           "mode_surface", "AbsorbedGrowth"]
+
+
+@dataclass
+class PlateBuckling:
+    """Buckling load factors and modes of a flat plate.
+
+    factors : (k,) smallest positive load factors, ascending [-]: the load
+        (membrane force or growth) times ``factors[j]`` buckles into mode j.
+    modes : (k, n) deflection of each mode at the mesh vertices, scaled to
+        ``max |w| = 1`` [length].
+    hessians : (k, m, 2, 2) element mean of each scaled mode's Hessian
+        ``d^2 w / dx_i dx_j`` [1/length] (Morley: constant per element).
+    areas : (m,) triangle areas [length^2].
+    """
+
+    factors: np.ndarray
+    modes: np.ndarray
+    hessians: np.ndarray
+    areas: np.ndarray
+
+    def mean_curvature_along(self, j: int, direction, elements=None) -> float:
+        """Area-weighted mean of ``d^2 w / ds^2`` along a unit in-plane ``direction`` (2,).
+
+        ``elements`` : (m,) bool, the region (all triangles if None).  The
+        linearised normal curvature of the scaled mode j [1/length].
+        """
+        d = np.asarray(direction, float).reshape(2)
+        d = d / np.linalg.norm(d)
+        kappa = np.einsum("i,mij,j->m", d, self.hessians[j], d)
+        sel = np.ones(len(kappa), bool) if elements is None else np.asarray(elements, bool)
+        return float(np.sum(kappa[sel] * self.areas[sel]) / self.areas[sel].sum())
+
+
+def _mesh_tri(points, triangles, name):
+    p = np.asarray(points, float)
+    t = np.asarray(triangles, np.int64)
+    if p.ndim != 2 or p.shape[1] not in (2, 3):
+        raise ValueError(f"{name}: points must be (n, 2) or (n, 3), got shape {p.shape}")
+    _mesh.validate_surface(p if p.shape[1] == 3 else np.c_[p, np.zeros(len(p))], t, name=name)
+    if p.shape[1] == 3:
+        if not np.allclose(p[:, 2], p[0, 2], rtol=0.0, atol=1e-12 * max(np.ptp(p[:, :2]), 1.0)):
+            raise ValueError(f"{name}: the plate must be flat in a plane z = const")
+        p = p[:, :2]
+    e1, e2 = p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]]
+    area2 = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    if np.any(area2 <= 0):
+        raise ValueError(f"{name}: triangles {np.flatnonzero(area2 <= 0)[:10].tolist()} are not "
+                         f"counter-clockwise in the xy plane")
+    return MeshTri(np.ascontiguousarray(p.T), np.ascontiguousarray(t.T)), p, t
+
+
+def _material(E, nu, thickness, name):
+    """Validate through LinearElastic (E > 0, nu in (-1, 0.5)) and check the thickness."""
+    if not np.isfinite(thickness) or thickness <= 0:
+        raise ValueError(f"{name}: thickness must be positive and finite, got {thickness!r}")
+    try:
+        LinearElastic(E, nu)
+    except ValueError as exc:
+        raise ValueError(f"{name}: {exc}") from None
+
+
+def growth_membrane_force(points, triangles, growth, *, thickness, E, nu):
+    """Membrane force of a free flat sheet under isotropic growth: ``(m, 2, 2)`` [force/length].
+
+    points : (n, 2) or flat (n, 3) vertices [length]; triangles : (m, 3),
+    counter-clockwise.  growth : (n,) in-plane growth strain per vertex [-]
+    (its element mean is the eigenstrain ``g I``).  Negative = compression.
+    """
+    name = "growth_membrane_force"
+    mesh, p, t = _mesh_tri(points, triangles, name)
+    _material(E, nu, thickness, name)
+    g = np.asarray(growth, float)
+    if g.shape != (len(p),) or not np.isfinite(g).all():
+        raise ValueError(f"{name}: growth must be finite with shape ({len(p)},), got {g.shape}")
+    g_el = g[t].mean(axis=1)
+    lam = E * nu / (1.0 - nu**2)       # plane stress
+    mu = E / (2.0 * (1.0 + nu))
+
+    def stress(eps):
+        return 2.0 * mu * eps + lam * eye(trace(eps), 2)
+
+    vb = Basis(mesh, ElementVector(ElementTriP1()))
+    gb = vb.with_element(ElementTriP0())
+    g_q = gb.interpolate(g_el)
+
+    @BilinearForm
+    def membrane(u, v, w):
+        return thickness * ddot(stress(sym_grad(u)), sym_grad(v))
+
+    @LinearForm
+    def eigenstrain(v, w):
+        return thickness * ddot(stress(eye(w["g"], 2)), sym_grad(v))
+
+    K = asm(membrane, vb)
+    f = asm(eigenstrain, vb, g=g_q)
+    # pin the three rigid motions: both components at the vertex nearest the
+    # centroid, one at the vertex farthest from it (perpendicular to the line)
+    c = p.mean(axis=0)
+    a = int(np.argmin(np.linalg.norm(p - c, axis=1)))
+    b = int(np.argmax(np.linalg.norm(p - p[a], axis=1)))
+    along = np.abs(p[b] - p[a])
+    comp = 1 if along[0] >= along[1] else 0
+    D = np.array([vb.nodal_dofs[0, a], vb.nodal_dofs[1, a], vb.nodal_dofs[comp, b]])
+    A, rhs, u, interior = condense(K, f, D=D)
+    u = u.copy()
+    u[interior] = LinearSolver("auto").factorize(A.tocsr()).solve(rhs)
+    grad_u = np.zeros((len(t), 2, 2))
+    for i in range(2):                  # P1: the displacement gradient is constant per element
+        ui = u[vb.nodal_dofs[i]][t]     # (m, 3)
+        grad_u[:, i, :] = _p1_gradient(p, t, ui)
+    eps = 0.5 * (grad_u + grad_u.transpose(0, 2, 1)) - g_el[:, None, None] * np.eye(2)
+    tr = np.trace(eps, axis1=1, axis2=2)
+    return thickness * (2.0 * mu * eps + lam * tr[:, None, None] * np.eye(2))
+
+
+def _p1_gradient(p, t, values):
+    """Gradient (m, 2) of the P1 interpolant of per-corner ``values (m, 3)``."""
+    e1 = p[t[:, 1]] - p[t[:, 0]]
+    e2 = p[t[:, 2]] - p[t[:, 0]]
+    J = np.stack([e1, e2], axis=2)                 # (m, 2, 2): columns e1, e2
+    dv = np.stack([values[:, 1] - values[:, 0], values[:, 2] - values[:, 0]], axis=1)
+    return np.linalg.solve(J.transpose(0, 2, 1), dv[:, :, None])[:, :, 0]
+
+
+def plate_buckling(points, triangles, membrane_force, *, thickness, E, nu, supported=None,
+                   n_modes=4) -> PlateBuckling:
+    """Linear buckling of a flat Kirchhoff plate (Morley element) under a membrane force.
+
+    points, triangles : as :func:`growth_membrane_force`.
+    membrane_force : (2, 2) or (m, 2, 2) membrane force ``N`` [force/length],
+        negative in compression; buckling where ``(K_b + lambda K_g) w = 0``.
+    supported : (n,) bool, vertices held at ``w = 0`` (simply supported:
+        the slopes stay free); None = a free plate (``w`` pinned at three
+        far-apart vertices against the rigid motions).
+    n_modes : number of modes sought (at least 1).
+
+    Raises ValueError where fewer than one positive load factor exists (the
+    force compresses nothing).
+    """
+    name = "plate_buckling"
+    mesh, p, t = _mesh_tri(points, triangles, name)
+    _material(E, nu, thickness, name)
+    N = np.asarray(membrane_force, float)
+    if N.shape == (2, 2):
+        N = np.broadcast_to(N, (len(t), 2, 2))
+    if N.shape != (len(t), 2, 2) or not np.isfinite(N).all():
+        raise ValueError(f"{name}: membrane_force must be finite, (2, 2) or ({len(t)}, 2, 2), got "
+                         f"shape {np.shape(membrane_force)}")
+    if int(n_modes) < 1:
+        raise ValueError(f"{name}: n_modes must be at least 1, got {n_modes!r}")
+    Dp = E * thickness**3 / (12.0 * (1.0 - nu**2))
+    mb = Basis(mesh, ElementTriMorley())
+    N_q = np.broadcast_to(N.transpose(1, 2, 0)[:, :, :, None], (2, 2, len(t), mb.X.shape[1]))
+
+    @BilinearForm
+    def bending(u, v, w):
+        k = dd(u)
+        return Dp * ddot((1.0 - nu) * k + nu * eye(trace(k), 2), dd(v))
+
+    @BilinearForm
+    def geometric(u, v, w):
+        return dot(np.einsum("ij...,j...->i...", w["N"], grad(u)), grad(v))
+
+    Kb = asm(bending, mb)
+    Kg = asm(geometric, mb, N=N_q)
+    if supported is None:
+        c = p.mean(axis=0)
+        a = int(np.argmax(np.linalg.norm(p - c, axis=1)))
+        b = int(np.argmax(np.linalg.norm(p - p[a], axis=1)))
+        ab = p[b] - p[a]
+        r = p - p[a]
+        c3 = int(np.argmax(np.abs(ab[0] * r[:, 1] - ab[1] * r[:, 0])))
+        pinned = np.array([a, b, c3])
+    else:
+        s = np.asarray(supported, bool)
+        if s.shape != (len(p),):
+            raise ValueError(f"{name}: supported must be a ({len(p)},) bool mask, got {s.shape}")
+        pinned = np.flatnonzero(s)
+    fixed = mb.nodal_dofs[0, pinned]
+    keep = np.setdiff1d(np.arange(mb.N), fixed)
+    Kb_ = Kb[keep][:, keep].tocsc()
+    G_ = (-Kg)[keep][:, keep].tocsc()
+    k = min(int(n_modes) + 2, len(keep) - 2)
+    # -K_g w = mu K_b w with K_b positive definite: the largest mu = 1 / lambda
+    mu_, V = spla.eigsh(G_, k=k, M=Kb_, which="LA", ncv=min(len(keep) - 1, max(4 * k, 40)))
+    pos = np.flatnonzero(mu_ > 1e-12 * np.abs(mu_).max())
+    if len(pos) == 0:
+        raise ValueError(f"{name}: no positive load factor: the membrane force compresses nothing")
+    order = pos[np.argsort(-mu_[pos])][: int(n_modes)]
+    factors = 1.0 / mu_[order]
+    full = np.zeros((len(order), mb.N))
+    full[:, keep] = V[:, order].T
+    w_nodes = full[:, mb.nodal_dofs[0]]
+    scale = np.abs(w_nodes).max(axis=1)
+    full /= scale[:, None]
+    w_nodes = w_nodes / scale[:, None]
+    sign = np.sign(w_nodes[np.arange(len(order)), np.abs(w_nodes).argmax(axis=1)])
+    full *= sign[:, None]
+    w_nodes *= sign[:, None]
+    hess = np.stack([mb.interpolate(x).hess.mean(axis=3).transpose(2, 0, 1) for x in full])
+    areas = _mesh.triangle_areas(np.c_[p, np.zeros(len(p))], t)
+    return PlateBuckling(factors=factors, modes=w_nodes, hessians=hess, areas=areas)
+
+
+def growth_buckling(points, triangles, growth, *, thickness, E, nu, n_modes=4) -> PlateBuckling:
+    """Buckling of a free flat sheet under isotropic growth ``growth (n,)`` [-].
+
+    ``factors[j] * growth`` is the growth at which mode j appears.  Arguments
+    as :func:`growth_membrane_force` and :func:`plate_buckling`.
+    """
+    N = growth_membrane_force(points, triangles, growth, thickness=thickness, E=E, nu=nu)
+    return plate_buckling(points, triangles, N, thickness=thickness, E=E, nu=nu, n_modes=n_modes)
+
+
+def mode_surface(points, mode, amplitude=1e-4):
+    """A flat mesh lifted by ``amplitude * mode``: (n, 3) points [length].
+
+    With a small amplitude the surface measures of :mod:`skfgrow.measures`
+    (e.g. ``directional_curvature``) read the mode's linearised curvature
+    times ``amplitude`` from the same operator as a simulated shape.
+    """
+    p = np.asarray(points, float)[:, :2]
+    w = np.asarray(mode, float)
+    if w.shape != (len(p),):
+        raise ValueError(f"mode_surface: mode must have shape ({len(p)},), got {w.shape}")
+    return np.c_[p, amplitude * w]
+
+
+class AbsorbedGrowth:
+    """Callback for :func:`skfgrow.runner.run`: the growth a scene absorbed, per template vertex.
+
+    For a scene with one isotropic stretch species on a fixed mesh (no
+    remeshing).  Every step absorbs the fraction ``a`` of the morphogen left
+    after diffusion, so what it absorbed is ``a / (1 - a)`` times what is left
+    after the step; times the species' gain it stretches the target metric by
+    ``1 + gain * absorbed`` (compounded over the steps).
+
+    Attributes after the run: ``times (k,)`` [s], ``heights (k,)`` (peak to
+    peak z of the mid-surface [length]) and ``growth (k, n)`` (the in-plane
+    growth strain ``stretch - 1`` per vertex [-]) after each step.
+    """
+
+    def __init__(self, scene):
+        from .scene import ABSORPTION_REFERENCE_DT
+        if len(scene.species) != 1 or scene.species[0].growth != "ISO" \
+                or scene.species[0].subtype != "stretch":
+            raise ValueError("AbsorbedGrowth: the scene must have one species of growth 'ISO', "
+                             f"subtype 'stretch'; got {[(s.name, s.growth, s.subtype) for s in scene.species]}")
+        if scene.config.remesh is not None:
+            raise ValueError("AbsorbedGrowth: the scene must not remesh (the record is per vertex "
+                             "of the template)")
+        sp = scene.species[0]
+        self.a = 1.0 - (1.0 - sp.absorption) ** (scene.config.dt / ABSORPTION_REFERENCE_DT)
+        self.gain = sp.gain
+        self._log_stretch = np.zeros(scene.state.n_nodes)
+        self.times, self.heights, self.growth = [], [], []
+
+    def __call__(self, scene):
+        s = scene.state
+        self._log_stretch += np.log1p(self.gain * self.a / (1.0 - self.a) * s.morphogen[:, 0])
+        mid = 0.5 * (s.rest[0] + s.rest[1])
+        self.times.append(float(s.time))
+        self.heights.append(float(np.ptp(mid[:, 2])))
+        self.growth.append(np.expm1(self._log_stretch))

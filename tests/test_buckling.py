@@ -1,0 +1,186 @@
+"""The buckling oracle (skfgrow/buckling.py) and the arc ridge checked against it.
+
+The oracle is a Foppl-von Karman (Kirchhoff) plate linearised about the flat
+state, on scikit-fem's Morley element: it shares no code with the solid-shell.
+It is checked first against the classical buckling loads of a simply supported
+square plate (Timoshenko & Gere, Theory of Elastic Stability, 2nd ed., 9.2):
+uniaxial N_cr = (m + 1/m)^2 pi^2 D / a^2 (m half-waves: 4 for m = 1, 6.25 for
+m = 2), equal biaxial N_cr = 2 pi^2 D / a^2.
+"""
+import numpy as np
+import pytest
+
+from skfgrow import mesh as meshes
+from skfgrow.buckling import (AbsorbedGrowth, growth_buckling, growth_membrane_force,
+                              mode_surface, plate_buckling)
+from skfgrow.cli import load_case
+from skfgrow.measures import shape_summary
+from skfgrow.runner import run
+
+E, NU, T = 1.0e6, 0.3, 0.01
+D = E * T**3 / (12 * (1 - NU**2))
+
+
+def _square(n=32):
+    p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
+    return p, t, meshes.boundary_vertices(t, len(p))
+
+
+def test_simply_supported_square_buckles_at_the_classical_loads():
+    p, t, edge = _square()
+    uni = plate_buckling(p, t, [[-1.0, 0.0], [0.0, 0.0]], thickness=T, E=E, nu=NU, supported=edge,
+                         n_modes=2)
+    # measured on 32 x 32: 0.9977 and 1.5589 / 1.5625 of the analytic loads
+    assert uni.factors[0] == pytest.approx(4 * np.pi**2 * D, rel=0.01)
+    assert uni.factors[1] == pytest.approx(6.25 * np.pi**2 * D, rel=0.01)
+    bi = plate_buckling(p, t, -np.eye(2), thickness=T, E=E, nu=NU, supported=edge, n_modes=1)
+    assert bi.factors[0] == pytest.approx(2 * np.pi**2 * D, rel=0.005)      # measured 0.99950
+    # the first uniaxial mode is sin(pi x) sin(pi y): its curvatures at the centre
+    # are -pi^2 both ways (scaled to max |w| = 1)
+    centre = np.linalg.norm(p[t].mean(axis=1)[:, :2], axis=1) < 0.1
+    assert uni.mean_curvature_along(0, [1, 0], centre) == pytest.approx(-np.pi**2, rel=0.03)
+    assert uni.mean_curvature_along(0, [0, 1], centre) == pytest.approx(-np.pi**2, rel=0.03)
+
+
+def test_membrane_state_of_a_grown_band_in_a_long_strip():
+    # Saint-Venant, far from the free ends of a long strip (8 x 1) whose band |y| < 0.1
+    # grows by g: no bending by symmetry, so eps_xx is uniform and equal to the mean
+    # growth g_bar over the section, sigma_yy = 0, and N_xx = E t (g_bar - g(y)) -- in
+    # the ungrown part a tension E t g_bar.  Measured within 0.2 % (20 squares across).
+    # A uniform growth of a free sheet is stress-free (measured 2e-12 of E t g).
+    Eb, nub, tb, g0 = 1e5, 0.33, 0.1, 0.01
+    p, t = meshes.rectangle(160, 20, 8.0, 1.0, pattern="alternate")
+    g = np.where(np.abs(p[:, 1]) < 0.1 + 1e-9, g0, 0.0)
+    N = growth_membrane_force(p, t, g, thickness=tb, E=Eb, nu=nub)
+    c = p[t].mean(axis=1)
+    area = meshes.triangle_areas(p, t)
+    mid = np.abs(c[:, 0]) < 1.0
+    g_bar = np.sum(g[t].mean(axis=1)[mid] * area[mid]) / area[mid].sum()
+    out = mid & (np.abs(c[:, 1]) > 0.3)
+    assert np.allclose(N[out, 0, 0], Eb * tb * g_bar, rtol=0.01)
+    assert np.abs(N[out][:, [1, 0], [1, 1]]).max() < 0.01 * Eb * tb * g_bar
+    assert abs(np.sum(N[mid, 0, 0] * area[mid])) < 1e-10 * Eb * tb * g0 * area[mid].sum()
+    uniform = growth_membrane_force(p, t, np.full(len(p), g0), thickness=tb, E=Eb, nu=nub)
+    assert np.abs(uniform).max() < 1e-10 * Eb * tb * g0
+
+
+def test_growth_mode_does_not_depend_on_thickness_and_its_load_scales_as_t_squared():
+    # K_b ~ t^3, K_g ~ t: same mode, load factor ~ t^2 (and independent of E)
+    p, t = meshes.rectangle(16, 16, 1.0, 1.0, pattern="alternate")
+    g = np.where(np.linalg.norm(p[:, :2], axis=1) < 0.2, 1.0, 0.0)
+    a = growth_buckling(p, t, g, thickness=0.01, E=1e5, nu=0.33, n_modes=1)
+    b = growth_buckling(p, t, g, thickness=0.02, E=3e7, nu=0.33, n_modes=1)
+    assert b.factors[0] / a.factors[0] == pytest.approx(4.0, rel=1e-8)
+    assert np.allclose(a.modes[0], b.modes[0], atol=1e-7)
+
+
+def test_growth_that_compresses_nothing_is_refused_and_bad_input_is_named():
+    p, t, edge = _square(4)
+    with pytest.raises(ValueError, match="compresses nothing"):
+        plate_buckling(p, t, np.eye(2), thickness=T, E=E, nu=NU, supported=edge)
+    with pytest.raises(ValueError, match="nu = 0.5 must lie"):
+        plate_buckling(p, t, -np.eye(2), thickness=T, E=E, nu=0.5, supported=edge)
+    with pytest.raises(ValueError, match="thickness must be positive"):
+        growth_buckling(p, t, np.ones(len(p)), thickness=-1.0, E=E, nu=NU)
+    with pytest.raises(ValueError, match="growth must be finite"):
+        growth_buckling(p, t, np.ones(len(p) - 1), thickness=T, E=E, nu=NU)
+    bent = p.copy()
+    bent[0, 2] = 0.1
+    with pytest.raises(ValueError, match="flat"):
+        growth_buckling(bent, t, np.ones(len(p)), thickness=T, E=E, nu=NU)
+    with pytest.raises(ValueError, match="counter-clockwise"):
+        plate_buckling(p, t[:, ::-1], -np.eye(2), thickness=T, E=E, nu=NU, supported=edge)
+
+
+@pytest.mark.parametrize("layout,sign", [("centre", +1), ("boundary", -1)])
+def test_first_buckling_modes_of_the_bulge_and_saddle_layouts_are_a_dome_and_a_saddle(layout, sign):
+    # The oracle's side of tests/test_cases.py's bulge and saddle: growth on the thesis's
+    # source disk (|x| < 0.1) or a boundary band 0.025 wide on the 1 x 1 sheet
+    # buckles first into a dome (positive integrated Gaussian curvature in the centre)
+    # or a saddle (negative).  Gaussian curvature is quadratic in the deflection, so
+    # divided by amplitude^2; measured 8.97 and -13.9 on 40 x 40 (8.99, -13.8 on 80 x 80).
+    p, t = meshes.rectangle(40, 40, 1.0, 1.0, pattern="alternate")
+    if layout == "centre":
+        g = (np.linalg.norm(p[:, :2], axis=1) < 0.1 + 1e-9).astype(float)
+    else:
+        g = (np.abs(p[:, :2]).max(axis=1) > 0.5 - 0.025 - 1e-9).astype(float)
+    mode = growth_buckling(p, t, g, thickness=0.1, E=1e8, nu=0.33, n_modes=1)
+    amplitude = 1e-3
+    m = shape_summary(mode_surface(p, mode.modes[0], amplitude), t,
+                      rest_points=np.c_[p[:, :2], np.zeros(len(p))], kind="sheet")
+    assert sign * m["gaussian_curvature_centre"] / amplitude**2 > 1.0
+
+
+@pytest.mark.slow
+def test_arc_ridge_has_the_shape_of_its_first_buckling_mode(tmp_path):
+    # The independent oracle of the arc ridge (thesis 4.1, C1): the solid-shell run's
+    # ratio of mean curvature across the band to along it, in the centre disk, against
+    # the FvK plate's first buckling mode under the growth the run absorbed, both read
+    # by the same shape_summary.  Measured: run on 10 x 40 0.866, oracle on 40 x 160
+    # 0.924 (the default 20 x 80 run: 0.902, its oracle on 80 x 320: 0.935).  Tolerance 10 %: the run is after a
+    # finite post-buckling growth and on a coarse mesh, the oracle at the onset.
+    # This is why the issue-3 target (>= 3, tests/test_cases.py) is not met: the
+    # layout's first buckling mode itself has a ratio near 1.
+    module = load_case("cases/arc_ridge.py")
+    scene = module.build(n=10)
+    rec = AbsorbedGrowth(scene)
+    s = run(scene, None, progress=False, callback=rec, measures=scene.measure_options)
+    m = s["measures"]
+    ratio_run = m["curvature_across_centre"] / m["curvature_along_centre"]
+
+    from scipy.interpolate import LinearNDInterpolator
+    p, t = meshes.rectangle(40, 160, 1.0, 4.0, pattern="alternate")
+    g = LinearNDInterpolator(scene.origin[:, :2], rec.growth[-1])(p[:, :2])
+    thickness = 0.1
+    mode = growth_buckling(p, t, g, thickness=thickness, E=scene.material.E, nu=scene.material.nu,
+                           n_modes=1)
+    flat = np.c_[p[:, :2], np.zeros(len(p))]
+    mo = shape_summary(mode_surface(p, mode.modes[0]), t, rest_points=flat, **scene.measure_options)
+    ratio_mode = mo["curvature_across_centre"] / mo["curvature_along_centre"]
+    # the measure on the lifted mode agrees with the mode's own (Morley) curvature
+    disk = np.linalg.norm(p[t].mean(axis=1)[:, :2], axis=1) < 0.25
+    exact = mode.mean_curvature_along(0, [0, 1], disk) / mode.mean_curvature_along(0, [1, 0], disk)
+    assert ratio_mode == pytest.approx(exact, rel=0.05)
+    assert ratio_run == pytest.approx(ratio_mode, rel=0.10), (ratio_run, ratio_mode)
+    # both arch the same way (a dome-like centre: same sign across and along)
+    assert ratio_run > 0 and ratio_mode > 0
+    # the growth at which the plate buckles (peak ~0.27) is reached during the run
+    assert mode.factors[0] < 1.0
+
+
+def _onset(scene, end_time, height=0.01):
+    """(growth per vertex, time) when the ridge first rises above ``height`` (10 % of t)."""
+    rec = AbsorbedGrowth(scene)
+    run(scene, None, end_time=end_time, progress=False, callback=rec, measures=False)
+    k = int(np.argmax(np.array(rec.heights) > height))
+    assert rec.heights[k] > height, "no buckling before end_time"
+    return rec.growth[k], rec.times[k]
+
+
+def _oracle_load(scene, growth):
+    from scipy.interpolate import LinearNDInterpolator
+    p, t = meshes.rectangle(40, 160, 1.0, 4.0, pattern="alternate")
+    g = LinearNDInterpolator(scene.origin[:, :2], growth)(p[:, :2])
+    res = growth_buckling(p, t, g, thickness=0.1, E=scene.material.E, nu=scene.material.nu,
+                          n_modes=1)
+    return res.factors[0] * g.max()
+
+
+@pytest.mark.slow
+def test_arc_ridge_buckles_at_the_plate_load_when_quasi_static_and_late_with_thesis_damping():
+    # Onset of the arc ridge (10 x 40 squares) against the FvK plate's buckling growth
+    # for the growth profile the run has absorbed by then (peak of the band).
+    # Quasi-static (up to 4 equilibrium corrections per step): measured peak growth at
+    # the onset 0.258 against the plate's 0.272 (-5 %; 20 x 80: 0.253 / 0.263, -4 %; the
+    # solid-shell at L/t = 10 has transverse shear, which a Kirchhoff plate lacks and
+    # which lowers the load).  Negative control: the thesis's single damped step lags
+    # behind the growth and rises only at 0.356, 30 % past the plate's 0.273.
+    case = load_case("cases/arc_ridge.py")
+    scene = case.build(n=10, equilibrium_iterations=4)
+    g, _ = _onset(scene, 2.7)
+    load = _oracle_load(scene, g)
+    assert g.max() == pytest.approx(load, rel=0.10), (g.max(), load)
+    assert g.max() < load                       # shear makes the shell softer than Kirchhoff
+    scene = case.build(n=10)
+    g, _ = _onset(scene, 3.7)
+    assert g.max() > 1.2 * _oracle_load(scene, g)
