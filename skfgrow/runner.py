@@ -101,11 +101,54 @@ def _config_dict(scene) -> dict:
     return _config_json(scene.config)
 
 
+#: the scalar fields of the per-call reports a checkpoint keeps (the summary's
+#: remesh and contact totals are computed from them), and their types
+_REPORT_FIELDS = {
+    "remesh": {"splits": int, "flips": int, "collapses": int, "rounds": int, "passes": int,
+               "analysis_time": float, "operations_time": float, "transfer_time": float,
+               "changed": bool, "converged": bool},
+    "contact": {"pairs": int, "stiffness": float, "step_fraction": float, "min_distance": float,
+                "iterations": int},
+}
+
+
+def _counters(scene) -> dict:
+    """What a scene has counted so far, as arrays: its remesh and contact reports
+    (one row per call, :data:`_REPORT_FIELDS`), equilibrium counts and remesh
+    rejections, so that a resumed run's summary counts the whole run."""
+    out = {}
+    for kind, reports in (("remesh", scene.remesh_reports), ("contact", scene.contact_reports)):
+        fields = _REPORT_FIELDS[kind]
+        out[kind] = np.array([[float(getattr(r, f)) for f in fields] for r in reports],
+                             dtype=float).reshape(len(reports), len(fields))
+    out["equilibrium"] = {k: np.int64(v) for k, v in scene.equilibrium_counts.items()}
+    out["remesh_rejected"] = np.int64(scene.remesh_rejected)
+    out["remesh_held"] = np.int64(scene.remesh_held)
+    return out
+
+
+def _restore_counters(scene, counters: dict) -> None:
+    """Inverse of :func:`_counters` (reports rebuilt with their scalar fields only)."""
+    from .collisions import ContactReport
+    from .remesh import RemeshReport
+    for kind, cls, attr in (("remesh", RemeshReport, "remesh_reports"),
+                            ("contact", ContactReport, "contact_reports")):
+        fields = _REPORT_FIELDS[kind]
+        rows = np.asarray(counters[kind], dtype=float).reshape(-1, len(fields))
+        setattr(scene, attr, [cls(**{f: typ(v) for (f, typ), v in zip(fields.items(), row)})
+                              for row in rows])
+    for k in scene.equilibrium_counts:
+        scene.equilibrium_counts[k] = int(counters["equilibrium"].get(k, 0))
+    scene.remesh_rejected = int(counters["remesh_rejected"])
+    scene.remesh_held = int(counters["remesh_held"])
+
+
 def _save(scene, path: Path, extra: dict) -> None:
     arrays, meta = scene.state.to_arrays()
     arrays = {"state": arrays,
               "origin": np.asarray(scene.origin),
-              "timings": {s: np.float64(scene.timings.get(s, 0.0)) for s in STAGES}}
+              "timings": {s: np.float64(scene.timings.get(s, 0.0)) for s in STAGES},
+              "counters": _counters(scene)}
     meta = dict(meta, case=scene.name, config=_config_dict(scene), **extra)
     save_checkpoint(path, arrays, meta)
 
@@ -113,8 +156,10 @@ def _save(scene, path: Path, extra: dict) -> None:
 def load_run_checkpoint(path) -> tuple[State, np.ndarray, dict, dict]:
     """Read a checkpoint written by :func:`run`.
 
-    Returns ``(state, origin (n0, 3), timings {stage: s}, meta)``.  Raises
-    ValueError if the file is missing, corrupt or not a run checkpoint.
+    Returns ``(state, origin (n0, 3), timings {stage: s}, meta)``; ``meta``
+    holds, under ``"counters"``, the scene's counts (remesh and contact
+    reports, equilibrium corrections) as arrays.  Raises ValueError if the
+    file is missing, corrupt or not a run checkpoint.
     """
     arrays, meta = load_checkpoint(path, require=("origin",))
     if "state" not in arrays or "timings" not in arrays:
@@ -124,11 +169,14 @@ def load_run_checkpoint(path) -> tuple[State, np.ndarray, dict, dict]:
             raise ValueError(f"checkpoint file {str(path)!r} has no metadata {key!r}")
     state = State.from_arrays(arrays["state"], meta)
     timings = {s: float(arrays["timings"].get(s, 0.0)) for s in STAGES}
+    # the counts travel in the metadata returned (checkpoints older than them have none)
+    if "counters" in arrays:
+        meta = dict(meta, counters=arrays["counters"])
     return state, np.asarray(arrays["origin"]), timings, meta
 
 
 def _restore(scene, path: Path) -> dict:
-    """Load ``path`` into ``scene`` (state, origin, timings, caches); return its metadata."""
+    """Load ``path`` into ``scene`` (state, origin, timings, counts, caches); return its metadata."""
     if not path.is_file():
         raise RunSetupError(f"cannot resume: no checkpoint {str(path)!r} (run without resume first)")
     try:
@@ -149,6 +197,8 @@ def _restore(scene, path: Path) -> dict:
     scene.state = state
     scene.origin = origin
     scene.timings = timings
+    if "counters" in meta:
+        _restore_counters(scene, meta["counters"])
     # Topology caches (sparsity pattern, factorisations, diffusion operators)
     # are never saved; rebuild them from the restored state exactly as the
     # constructor builds them, so the next step starts from the same caches
@@ -212,7 +262,7 @@ def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
     }
     out["resolution"], out["warnings"] = _resolution(scene)
     if scene.config.equilibrium_iterations:
-        # counts of this process, like the remesh and contact totals: a resumed run counts its own
+        # counts of the whole run, like the remesh and contact totals (a checkpoint carries them)
         out["equilibrium"] = {"iterations_per_step": int(scene.config.equilibrium_iterations),
                               "tolerance": float(scene.config.equilibrium_tolerance),
                               **{k: int(v) for k, v in scene.equilibrium_counts.items()}}
@@ -225,7 +275,7 @@ def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
 
 
 def _contact_totals(scene) -> dict:
-    """Totals over the contact passes of this process (a resumed run counts its own)."""
+    """Totals over the contact passes of the run (a checkpoint carries the reports)."""
     reports = scene.contact_reports
     pairs = np.array([r.pairs for r in reports])
     fraction = np.array([r.step_fraction for r in reports])
@@ -251,7 +301,7 @@ def _contact_totals(scene) -> dict:
 
 
 def _remesh_totals(scene) -> dict:
-    """Totals over the remesh calls of this process (a resumed run counts its own)."""
+    """Totals over the remesh calls of the run (a checkpoint carries the reports)."""
     reports = scene.remesh_reports
     passes = np.array([r.passes for r in reports])
     return {

@@ -324,7 +324,7 @@ def test_the_pressing_force_floor_keeps_contact_steps_whole(floor, monkeypatch):
 
 def test_contact_run_resumes_bit_identically(tmp_path):
     full, _ = _confined(end_time=3.0)
-    run(full, tmp_path / "full", progress=False)
+    whole = run(full, tmp_path / "full", progress=False)
     assert any(r.pairs for r in full.contact_reports)
     part, _ = _confined(end_time=3.0)
     run(part, tmp_path / "part", end_time=2.5, progress=False)      # checkpoint at step 200
@@ -333,6 +333,8 @@ def test_contact_run_resumes_bit_identically(tmp_path):
     for key, value in full.state.to_arrays()[0].items():
         assert np.array_equal(getattr(resumed.state, key), value), key
     assert summary["contact"]["steps_with_contact"] > 0
+    # the checkpoint carries the contact reports: the totals are the whole run's
+    assert summary["contact"] == whole["contact"]
 
 
 def test_collision_config_is_checked():

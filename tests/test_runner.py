@@ -140,6 +140,26 @@ def test_resume_is_bit_identical(tmp_path, reference):
     assert times == pytest.approx([0.0, 0.05, 0.07, 0.1, 0.15, 0.2], abs=1e-12)
 
 
+def test_a_resumed_run_counts_the_whole_run(tmp_path):
+    # The summary's remesh and equilibrium totals of a run resumed from a checkpoint
+    # equal an uninterrupted run's (the checkpoint carries the reports), not only
+    # what the resumed process did.  Timings are wall clock and excluded.  Remeshes at
+    # steps 0, 3, ..., 18 of 20: 7 calls, 4 before the checkpoint at step 10.
+    from skfgrow.remesh import RemeshConfig
+    kw = dict(remesh=RemeshConfig(size_min=0.1, size_max=0.4), remesh_interval=0.03,
+              equilibrium_iterations=2)
+    whole = run(_scene(**kw), tmp_path / "whole", progress=False)
+    run(_scene(**kw), tmp_path / "part", end_time=0.1, progress=False)
+    resumed = run(_scene(**kw), tmp_path / "part", resume=True, progress=False)
+    assert whole["remesh"]["calls"] == 7 and whole["remesh"]["changed"] > 0
+    assert whole["equilibrium"]["corrections"] > 0
+    counts = [k for k in whole["remesh"] if not k.endswith("_s")]
+    assert {k: resumed["remesh"][k] for k in counts} == {k: whole["remesh"][k] for k in counts}
+    assert resumed["equilibrium"] == whole["equilibrium"]
+    part = load_run_checkpoint(tmp_path / "part" / "checkpoint.npz")[3]
+    assert len(part["counters"]["remesh"]) == whole["remesh"]["calls"]
+
+
 def test_resume_from_a_checkpoint_older_than_a_config_field(tmp_path, reference, monkeypatch):
     # a checkpoint written before SceneConfig.equilibrium_iterations existed resumes as if it
     # had the default (0); one that differs from the scene is still refused
