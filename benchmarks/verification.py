@@ -7,7 +7,7 @@ test_variants.py); this script tabulates them over more meshes and
 thicknesses and pulls in the plate speed/accuracy fragment written by
 benchmarks/plate_speed_accuracy.py (docs/verification_plate.md), of
 benchmarks/verification_cuts_contact.py (docs/verification_cuts_contact.md) and of
-benchmarks/arc_ridge_buckling.py (docs/verification_buckling.md).
+benchmarks/buckling.py (docs/verification_buckling.md).
 """
 from __future__ import annotations
 
@@ -189,7 +189,7 @@ def main():
         out += ["## 8. Incisions and contact", "", frag.read_text()]
     frag = ROOT / "docs" / "verification_buckling.md"
     if frag.exists():
-        out += ["## 9. The arc ridge against its buckling mode", "", frag.read_text()]
+        out += ["## 9. Grown shapes against their buckling modes", "", frag.read_text()]
     (ROOT / "docs" / "verification.md").write_text("\n".join(out) + "\n")
 
 

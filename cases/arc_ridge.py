@@ -16,7 +16,9 @@ mode of a Foppl-von Karman plate under the growth this run absorbs
 shared with the solid-shell) has the ratio 0.935 in the centre and 1.55 on
 the crest (80 x 320 mesh; docs/verification.md section 9,
 tests/test_buckling.py).  The mode does not depend on E or the thickness,
-only on the layout, so no choice of material reaches 3 in this layout.
+only on the layout, so at the onset no material changes it; after the onset
+the measured variants below move the ratio down (a thinner sheet buckles
+earlier and grows further past its onset), not up.
 Variants measured with the solid-shell (centre, then crest): thickness 0.05:
 0.55, crest 1.13; thickness 0.2: no buckling in 5 s; the crest ratio stays
 <= 1.71 at every frame after buckling (t = 3.5 s on); a band along the long

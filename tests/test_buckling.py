@@ -90,6 +90,11 @@ def test_growth_that_compresses_nothing_is_refused_and_bad_input_is_named():
         growth_buckling(bent, t, np.ones(len(p)), thickness=T, E=E, nu=NU)
     with pytest.raises(ValueError, match="counter-clockwise"):
         plate_buckling(p, t[:, ::-1], -np.eye(2), thickness=T, E=E, nu=NU, supported=edge)
+    # the growth record needs one isotropic stretch species on a fixed mesh
+    with pytest.raises(ValueError, match="must not remesh"):
+        AbsorbedGrowth(load_case("cases/crater.py").build())
+    with pytest.raises(ValueError, match="one species of growth 'ISO'"):
+        AbsorbedGrowth(load_case("cases/curling_sheet.py").build())
 
 
 @pytest.mark.parametrize("layout,sign", [("centre", +1), ("boundary", -1)])

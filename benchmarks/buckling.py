@@ -1,6 +1,6 @@
-"""The arc ridge against an independent oracle: docs/verification_buckling.md.
+"""Grown shapes against an independent oracle: docs/verification_buckling.md.
 
-    python benchmarks/arc_ridge_buckling.py [n]     (then python benchmarks/verification.py)
+    python benchmarks/buckling.py [n]     (then python benchmarks/verification.py)
 
 Runs cases/arc_ridge.py (``n`` squares across the strip, default 20: the
 case's default) and records the growth it absorbs at every vertex.  The same
@@ -10,7 +10,8 @@ shared with the solid-shell).  Both shapes are measured by the same function
 (:func:`skfgrow.measures.shape_summary` with the case's options), the
 oracle's on its mode lifted by a small amplitude.  The table compares the
 ratio that issue 3 asks to be >= 3: mean curvature across the band over
-that along it, in the centre disk and on the crest.
+that along it, in the centre disk and on the crest.  A second table puts the
+onset of the bulge (cases/bulge.py) next to the plate's buckling growth.
 """
 from __future__ import annotations
 
@@ -32,6 +33,7 @@ from skfgrow.runner import run                         # noqa: E402
 
 DOC = ROOT / "docs" / "verification_buckling.md"
 IMG = ROOT / "docs" / "img" / "arc_ridge_buckling.png"
+BULGE_N = (40, 80)           # oracle squares per side for the 1 x 1 bulge
 ORACLE_N = (40, 80)          # oracle squares per unit length (mesh convergence)
 ONSET_HEIGHT = 0.01          # [m] = 10 % of the thickness: "buckled"
 
@@ -125,16 +127,60 @@ def simulate(n, **overrides):
             "crest_ratio": crest_ratio(mid, s.triangles, rest, crest)}
 
 
+def bulge_section():
+    """Onset of the bulge (default mesh) against the plate's buckling growth."""
+    from scipy.interpolate import LinearNDInterpolator
+    rows = []
+    for label, overrides, end in (("thesis's damped step", {}, 5.0),
+                                  ("4 equilibrium corrections per step", {"equilibrium_iterations": 4},
+                                   3.5)):
+        scene = load_case(str(ROOT / "cases" / "bulge.py")).build(**overrides)
+        rec = AbsorbedGrowth(scene)
+        thickness = float(np.linalg.norm(scene.state.rest[0] - scene.state.rest[1], axis=1).mean())
+        run(scene, None, end_time=end, progress=False, callback=rec, measures=False)
+        k = next((i for i, h in enumerate(rec.heights) if h > ONSET_HEIGHT), None)
+        if k is None:
+            rows.append(f"| {label} | no onset by t = {end:g} s | | | |")
+            continue
+        loads, domes = [], []
+        for nn in BULGE_N:
+            p, t = meshes.rectangle(nn, nn, 1.0, 1.0, pattern="alternate")
+            g = LinearNDInterpolator(scene.origin[:, :2], rec.growth[k])(p[:, :2])
+            res = growth_buckling(p, t, g, thickness=thickness, E=scene.material.E,
+                                  nu=scene.material.nu, n_modes=1)
+            m = shape_summary(mode_surface(p, res.modes[0], 1e-3), t,
+                              rest_points=np.c_[p[:, :2], np.zeros(len(p))], kind="sheet")
+            loads.append(res.factors[0] * g.max())
+            domes.append(m["gaussian_curvature_centre"] > 0)
+        peak = rec.growth[k].max()
+        rows.append(f"| {label} | t = {rec.times[k]:.2f} s: {peak:.3f} | "
+                    f"{loads[0]:.3f} / {loads[1]:.3f} | {peak / loads[-1] - 1:+.1%} | "
+                    f"{'dome' if all(domes) else 'not a dome'} |")
+    return ["### The bulge's onset", "",
+            "cases/bulge.py (20 x 20 squares, disk of growth r < 0.1, L/t = 10, E = 1e8): "
+            "the peak growth when the height first exceeds 0.01 against the plate's buckling "
+            "growth for the profile the run has absorbed by then.", "",
+            "| dynamics | onset: peak growth | plate's buckling growth "
+            f"({BULGE_N[0]} x {BULGE_N[0]} / {BULGE_N[1]} x {BULGE_N[1]}) | run vs plate | "
+            "plate's first mode |", "|---|---|---|---|---|", *rows, "",
+            "The disk of growth has the radius of one thickness, so transverse shear (absent "
+            "from the Kirchhoff plate) matters more than for the arc ridge's mode: the "
+            "quasi-static sheet buckles earlier than the plate. The thesis's damped step "
+            "lags behind the quasi-static onset (about 0.6 s here); that it lands near the "
+            "plate's load is the lag and the shear softening cancelling, not agreement.", ""]
+
+
 def main(n=20):
     runs = {"thesis's damped step": simulate(n),
             "4 equilibrium corrections per step (quasi-static)":
                 simulate(n, equilibrium_iterations=4)}
     first = runs["thesis's damped step"]
     crest = first["crest"]
-    lines = [f"Computed by `python benchmarks/arc_ridge_buckling.py {n}` (arc ridge on {n} x "
+    lines = [f"Computed by `python benchmarks/buckling.py {n}` (arc ridge on {n} x "
              f"{4 * n} squares: {first['wall']:.0f} s with the thesis's damped step, "
              f"{runs['4 equilibrium corrections per step (quasi-static)']['wall']:.0f} s with "
-             "corrections).", "",
+             "corrections; the bulge on its default mesh).", "",
+             "### The arc ridge's shape", "",
              "The arc ridge (cases/arc_ridge.py) against the linear buckling mode of a "
              "Foppl-von Karman plate under the same growth (skfgrow/buckling.py: Kirchhoff "
              "plate, scikit-fem's Morley element, the membrane state of the grown flat sheet; it "
@@ -179,7 +225,9 @@ def main(n=20):
               "runs stays near the mode's, so the ridge is the first buckling mode of this "
               "layout: it arches along the band about as strongly as it curves across it. The "
               "mode does not depend on E or the thickness (both stiffnesses scale together), "
-              "only on the layout (band profile, sheet, nu), so no material reaches 3 here. "
+              "only on the layout (band profile, sheet, nu), so at the onset no material changes "
+              "it (after the onset a thinner sheet, t = 0.05, measured 0.55: lower, not higher; "
+              "cases/arc_ridge.py). "
               "Onset: with equilibrium corrections the sheet buckles a little before the "
               "Kirchhoff plate's load (transverse shear, which the plate lacks, softens a "
               "sheet at L/t = 10); the thesis's single damped step lags behind the growth and "
@@ -193,6 +241,7 @@ def main(n=20):
               "at the centre (so rigid tilts drop out). After the post-buckling growth the runs' "
               "section across the band is narrower than the mode's and their arch along it a "
               "little fuller; both sharpen together.", ""]
+    lines += bulge_section()
     DOC.write_text("\n".join(lines))
     print("\n".join(lines))
 
