@@ -34,6 +34,9 @@ from skfgrow.runner import run                         # noqa: E402
 DOC = ROOT / "docs" / "verification_buckling.md"
 IMG = ROOT / "docs" / "img" / "arc_ridge_buckling.png"
 BULGE_N = (40, 80)           # oracle squares per side for the 1 x 1 bulge
+#: the plate with transverse shear; shear factor 1 = the solid-shell's constant shear strain
+MINDLIN = {"theory": "mindlin", "shear_factor": 1.0}
+MINDLIN_N = 40               # P2 Mindlin: 40 -> 20 per unit changes the load by 1.6 %
 ORACLE_N = (40, 80)          # oracle squares per unit length (mesh convergence)
 ONSET_HEIGHT = 0.01          # [m] = 10 % of the thickness: "buckled"
 
@@ -46,12 +49,13 @@ def crest_ratio(points, triangles, rest, half):
     return across / along
 
 
-def oracle(template, growth, n, measure_options, crest, *, thickness, E, nu):
-    """Buckling factor, centre and crest ratios of the oracle's first mode on an n-per-unit mesh."""
+def oracle(template, growth, n, measure_options, crest, *, thickness, E, nu, **theory):
+    """Buckling factor, centre and crest ratios of the oracle's first mode on an n-per-unit mesh
+    (``theory``: keyword arguments of :func:`skfgrow.buckling.growth_buckling`)."""
     p, t = meshes.rectangle(n, 4 * n, 1.0, 4.0, pattern="alternate")
     g = LinearNDInterpolator(template[:, :2], growth)(p[:, :2])
     t0 = time.perf_counter()
-    res = growth_buckling(p, t, g, thickness=thickness, E=E, nu=nu, n_modes=2)
+    res = growth_buckling(p, t, g, thickness=thickness, E=E, nu=nu, n_modes=2, **theory)
     wall = time.perf_counter() - t0
     lifted = mode_surface(p, res.modes[0], 1e-4)
     m = shape_summary(lifted, t, rest_points=np.c_[p[:, :2], np.zeros(len(p))], **measure_options)
@@ -140,34 +144,38 @@ def bulge_section():
         run(scene, None, end_time=end, progress=False, callback=rec, measures=False)
         k = next((i for i, h in enumerate(rec.heights) if h > ONSET_HEIGHT), None)
         if k is None:
-            rows.append(f"| {label} | no onset by t = {end:g} s | | | |")
+            rows.append(f"| {label} | no onset by t = {end:g} s | | | | | |")
             continue
         loads, domes = [], []
-        for nn in BULGE_N:
+        for nn, theory in [(nn, {}) for nn in BULGE_N] + [(MINDLIN_N, MINDLIN)]:
             p, t = meshes.rectangle(nn, nn, 1.0, 1.0, pattern="alternate")
             g = LinearNDInterpolator(scene.origin[:, :2], rec.growth[k])(p[:, :2])
             res = growth_buckling(p, t, g, thickness=thickness, E=scene.material.E,
-                                  nu=scene.material.nu, n_modes=1)
+                                  nu=scene.material.nu, n_modes=1, **theory)
             m = shape_summary(mode_surface(p, res.modes[0], 1e-3), t,
                               rest_points=np.c_[p[:, :2], np.zeros(len(p))], kind="sheet")
             loads.append(res.factors[0] * g.max())
             domes.append(m["gaussian_curvature_centre"] > 0)
         peak = rec.growth[k].max()
         rows.append(f"| {label} | t = {rec.times[k]:.2f} s: {peak:.3f} | "
-                    f"{loads[0]:.3f} / {loads[1]:.3f} | {peak / loads[-1] - 1:+.1%} | "
+                    f"{loads[0]:.3f} / {loads[1]:.3f} | {peak / loads[1] - 1:+.1%} | "
+                    f"{loads[2]:.3f} | {peak / loads[2] - 1:+.1%} | "
                     f"{'dome' if all(domes) else 'not a dome'} |")
     return ["### The bulge's onset", "",
             "cases/bulge.py (20 x 20 squares, disk of growth r < 0.1, L/t = 10, E = 1e8): "
             "the peak growth when the height first exceeds 0.01 against the plate's buckling "
             "growth for the profile the run has absorbed by then.", "",
-            "| dynamics | onset: peak growth | plate's buckling growth "
-            f"({BULGE_N[0]} x {BULGE_N[0]} / {BULGE_N[1]} x {BULGE_N[1]}) | run vs plate | "
-            "plate's first mode |", "|---|---|---|---|---|", *rows, "",
+            "| dynamics | onset: peak growth | Kirchhoff plate's buckling growth "
+            f"({BULGE_N[0]} x {BULGE_N[0]} / {BULGE_N[1]} x {BULGE_N[1]}) | run vs Kirchhoff | "
+            f"Mindlin plate, shear factor 1 ({MINDLIN_N} x {MINDLIN_N}) | run vs Mindlin | "
+            "plates' first modes |", "|---|---|---|---|---|---|---|", *rows, "",
             "The disk of growth has the radius of one thickness, so transverse shear (absent "
             "from the Kirchhoff plate) matters more than for the arc ridge's mode: the "
-            "quasi-static sheet buckles earlier than the plate. The thesis's damped step "
+            "quasi-static sheet buckles well before the Kirchhoff plate and close to the "
+            "Mindlin plate. The thesis's damped step "
             "lags behind the quasi-static onset (about 0.6 s here); that it lands near the "
-            "plate's load is the lag and the shear softening cancelling, not agreement.", ""]
+            "Kirchhoff plate's load is the lag and the shear softening cancelling, not "
+            "agreement.", ""]
 
 
 def main(n=20):
@@ -183,9 +191,10 @@ def main(n=20):
              "### The arc ridge's shape", "",
              "The arc ridge (cases/arc_ridge.py) against the linear buckling mode of a "
              "Foppl-von Karman plate under the same growth (skfgrow/buckling.py: Kirchhoff "
-             "plate, scikit-fem's Morley element, the membrane state of the grown flat sheet; it "
-             "shares no code with the solid-shell and is checked against the classical "
-             "4 pi^2 D / a^2 and 2 pi^2 D / a^2 of a simply supported square in "
+             "plate, scikit-fem's Morley element, or a Mindlin plate with transverse shear; "
+             "the membrane state of the grown flat sheet; it shares no code with the "
+             "solid-shell and is checked against the classical 4 pi^2 D / a^2 and "
+             "2 pi^2 D / a^2 of a simply supported square and their shear-reduced values in "
              "tests/test_buckling.py). The oracle gets the growth the run has absorbed at every "
              f"vertex, at the onset (the height first exceeds {ONSET_HEIGHT} = 10 % of the "
              "thickness) and at the end; both shapes are measured by `shape_summary` with the "
@@ -215,8 +224,14 @@ def main(n=20):
                 o = oracle(r["scene"].origin, g, nn, opts, crest, **args)
                 if label == "thesis's damped step" and when == "at its end" and nn == ORACLE_N[-1]:
                     modes[f"oracle: first mode ({nn} x {4 * nn})"] = (o["points"], o["mode"])
-                lines.append(f"| oracle, first mode | {label.split(' (')[0]}, {when} | {nn} x "
-                             f"{4 * nn} | {o['ratio_centre']:.3f} | {o['ratio_crest']:.3f} | "
+                lines.append(f"| Kirchhoff plate, first mode | {label.split(' (')[0]}, {when} | "
+                             f"{nn} x {4 * nn} | {o['ratio_centre']:.3f} | {o['ratio_crest']:.3f} | "
+                             f"{o['peak_growth']:.3f} |")
+            if when == "at its onset":
+                o = oracle(r["scene"].origin, g, MINDLIN_N, opts, crest, **args, **MINDLIN)
+                lines.append(f"| Mindlin plate (shear factor 1), first mode | "
+                             f"{label.split(' (')[0]}, {when} | {MINDLIN_N} x {4 * MINDLIN_N} | "
+                             f"{o['ratio_centre']:.3f} | {o['ratio_crest']:.3f} | "
                              f"{o['peak_growth']:.3f} |")
     lines += ["",
               "The oracle's mode is the shape at the onset of buckling, the runs' are after a "
@@ -228,10 +243,12 @@ def main(n=20):
               "only on the layout (band profile, sheet, nu), so at the onset no material changes "
               "it (after the onset a thinner sheet, t = 0.05, measured 0.55: lower, not higher; "
               "cases/arc_ridge.py). "
-              "Onset: with equilibrium corrections the sheet buckles a little before the "
-              "Kirchhoff plate's load (transverse shear, which the plate lacks, softens a "
-              "sheet at L/t = 10); the thesis's single damped step lags behind the growth and "
-              "rises well after it.", ""]
+              "Onset: with equilibrium corrections the sheet buckles between the Kirchhoff "
+              "plate's load (no transverse shear) and the Mindlin plate's (shear factor 1, as "
+              "the solid-shell's constant transverse shear strain); the thesis's single damped "
+              "step lags behind the growth and rises well after both. The oracle is linear "
+              "about the flat state while the band buckles at a growth of about 25 %, so its "
+              "load is approximate.", ""]
     picture({f"solid-shell, {k.split(' (')[0]}, t = {r['time']:g} s": r for k, r in runs.items()},
              modes)
     lines += [f"![sections](img/{IMG.name})", "",

@@ -178,8 +178,11 @@ def main():
             "N_xx = E t ḡ outside the band | within 1 % (measured 0.2 %) |",
             "| arc ridge, ratio across / along in the centre (10 × 40) | first buckling mode "
             "of the FvK plate under the run's growth | within 10 % (0.866 vs 0.924; section 9) |",
+            "| buckling oracle, Mindlin plate: simply supported square, L/t = 10 | shear-reduced "
+            "N_K / (1 + D k² / (κ G t)) | within 0.1 % (measured 2e-4 on 16 × 16) |",
             "| arc ridge onset with 4 equilibrium corrections / thesis damping (10 × 40) | the "
-            "FvK plate's buckling growth | within 10 % and below (−5 %) / > 20 % late (+30 %) |",
+            "plates' buckling growth | between Mindlin (shear factor 1) and Kirchhoff, within "
+            "10 % of Kirchhoff (−5 %) / > 20 % late (+30 %) |",
             "", *thin_strip_section()]
     frag = ROOT / "docs" / "verification_plate.md"
     if frag.exists():

@@ -14,8 +14,8 @@ tests/test_cases.py.  **The independent oracle says why**: the first buckling
 mode of a Foppl-von Karman plate under the growth this run absorbs
 (skfgrow/buckling.py: Kirchhoff plate on scikit-fem's Morley element, no code
 shared with the solid-shell) has the ratio 0.935 in the centre and 1.55 on
-the crest (80 x 320 mesh; docs/verification.md section 9,
-tests/test_buckling.py).  The mode does not depend on E or the thickness,
+the crest (80 x 320 mesh; a Mindlin plate, with transverse shear: 0.91 and
+1.70; docs/verification.md section 9, tests/test_buckling.py).  The mode does not depend on E or the thickness,
 only on the layout, so at the onset no material changes it; after the onset
 the measured variants below move the ratio down (a thinner sheet buckles
 earlier and grows further past its onset), not up.

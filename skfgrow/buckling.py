@@ -1,4 +1,4 @@
-"""Independent oracle: linear buckling of a flat Kirchhoff plate under growth.
+"""Independent oracle: linear buckling of a flat plate under growth.
 
 The grown shapes of thesis 4.1 (bulge, arc ridge, ...) start as the buckling
 of a flat sheet whose grown region is compressed by the ungrown rest.  Their
@@ -19,16 +19,19 @@ solid-shell: the Foppl-von Karman plate, linearised about the flat state.
    rigid out-of-plane motions of a free plate are removed by pinning ``w`` at
    three far-apart vertices (they add a plane, which has no curvature).
 
-The mode's shape does not depend on ``E`` or on the thickness (``K_b`` scales
-with ``t^3``, ``K_g`` with ``t``; only the load factor does, as ``t^2``), and
-it is linear theory: it is the shape at the onset, not after a finite
-post-buckling growth.  Plate theory neglects transverse shear, which at
-``L/t = 10`` softens the real sheet by a few per cent (lower load factor,
-nearly the same mode).
+The Kirchhoff mode's shape does not depend on ``E`` or on the thickness
+(``K_b`` scales with ``t^3``, ``K_g`` with ``t``; only the load factor does,
+as ``t^2``), and it is linear theory: it is the shape at the onset, not after
+a finite post-buckling growth.  ``theory="mindlin"`` adds transverse shear
+(Reissner-Mindlin plate, P2 deflection and rotations, shear stiffness
+``shear_factor * G * t``), which lowers the load of thick sheets: for the
+arc ridge's band at ``L/t = 10`` by 11-13 %.
 
-Checked against the classical load of a simply supported square plate under
-uniaxial compression, ``N_cr = 4 pi^2 D / a^2`` (Timoshenko & Gere, Theory
-of Elastic Stability, 2nd ed., section 9.2), in tests/test_buckling.py.
+Checked in tests/test_buckling.py against the classical loads of a simply
+supported square (Timoshenko & Gere, Theory of Elastic Stability, 2nd ed.,
+section 9.2: ``4 pi^2 D / a^2`` uniaxial, ``2 pi^2 D / a^2`` biaxial) and,
+for the Mindlin plate, their shear-reduced values
+``N_K / (1 + D k^2 / (kappa G t))`` (hard simple support).
 """
 from __future__ import annotations
 
@@ -36,7 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse.linalg as spla
-from skfem import Basis, BilinearForm, ElementTriMorley, ElementTriP0, ElementTriP1, ElementVector
+from skfem import (Basis, BilinearForm, ElementComposite, ElementTriMorley, ElementTriP0,
+                   ElementTriP1, ElementTriP2, ElementVector)
 from skfem import LinearForm, MeshTri, asm, condense
 from skfem.helpers import dd, ddot, dot, eye, grad, sym_grad, trace
 
@@ -44,7 +48,7 @@ from . import mesh as _mesh
 from .shell.material import LinearElastic
 from .solvers import LinearSolver
 
-__all__ = ["PlateBuckling", "growth_membrane_force", "plate_buckling", "growth_buckling",
+__all__ = ["THEORIES", "PlateBuckling", "growth_membrane_force", "plate_buckling", "growth_buckling",
            "mode_surface", "AbsorbedGrowth"]
 
 
@@ -56,14 +60,16 @@ class PlateBuckling:
         (membrane force or growth) times ``factors[j]`` buckles into mode j.
     modes : (k, n) deflection of each mode at the mesh vertices, scaled to
         ``max |w| = 1`` [length].
-    hessians : (k, m, 2, 2) element mean of each scaled mode's Hessian
-        ``d^2 w / dx_i dx_j`` [1/length] (Morley: constant per element).
+    curvatures : (k, m, 2, 2) element mean of each scaled mode's curvature
+        [1/length]: the Hessian ``d^2 w / dx_i dx_j`` of a Kirchhoff plate
+        (Morley: constant per element), the symmetric gradient of the rotation
+        of a Mindlin plate.
     areas : (m,) triangle areas [length^2].
     """
 
     factors: np.ndarray
     modes: np.ndarray
-    hessians: np.ndarray
+    curvatures: np.ndarray
     areas: np.ndarray
 
     def mean_curvature_along(self, j: int, direction, elements=None) -> float:
@@ -74,7 +80,7 @@ class PlateBuckling:
         """
         d = np.asarray(direction, float).reshape(2)
         d = d / np.linalg.norm(d)
-        kappa = np.einsum("i,mij,j->m", d, self.hessians[j], d)
+        kappa = np.einsum("i,mij,j->m", d, self.curvatures[j], d)
         sel = np.ones(len(kappa), bool) if elements is None else np.asarray(elements, bool)
         return float(np.sum(kappa[sel] * self.areas[sel]) / self.areas[sel].sum())
 
@@ -170,35 +176,22 @@ def _p1_gradient(p, t, values):
     return np.linalg.solve(J.transpose(0, 2, 1), dv[:, :, None])[:, :, 0]
 
 
-def plate_buckling(points, triangles, membrane_force, *, thickness, E, nu, supported=None,
-                   n_modes=4) -> PlateBuckling:
-    """Linear buckling of a flat Kirchhoff plate (Morley element) under a membrane force.
+THEORIES = ("kirchhoff", "mindlin")
 
-    points, triangles : as :func:`growth_membrane_force`.
-    membrane_force : (2, 2) or (m, 2, 2) membrane force ``N`` [force/length],
-        negative in compression; buckling where ``(K_b + lambda K_g) w = 0``.
-    supported : (n,) bool, vertices held at ``w = 0`` (simply supported:
-        the slopes stay free); None = a free plate (``w`` pinned at three
-        far-apart vertices against the rigid motions).
-    n_modes : number of modes sought (at least 1).
 
-    Raises ValueError where fewer than one positive load factor exists (the
-    force compresses nothing).
-    """
-    name = "plate_buckling"
-    mesh, p, t = _mesh_tri(points, triangles, name)
-    _material(E, nu, thickness, name)
-    N = np.asarray(membrane_force, float)
-    if N.shape == (2, 2):
-        N = np.broadcast_to(N, (len(t), 2, 2))
-    if N.shape != (len(t), 2, 2) or not np.isfinite(N).all():
-        raise ValueError(f"{name}: membrane_force must be finite, (2, 2) or ({len(t)}, 2, 2), got "
-                         f"shape {np.shape(membrane_force)}")
-    if int(n_modes) < 1:
-        raise ValueError(f"{name}: n_modes must be at least 1, got {n_modes!r}")
-    Dp = E * thickness**3 / (12.0 * (1.0 - nu**2))
-    mb = Basis(mesh, ElementTriMorley())
-    N_q = np.broadcast_to(N.transpose(1, 2, 0)[:, :, :, None], (2, 2, len(t), mb.X.shape[1]))
+def _free_pins(p):
+    """Three far-apart vertices: pinning ``w`` there removes the rigid out-of-plane motions."""
+    c = p.mean(axis=0)
+    a = int(np.argmax(np.linalg.norm(p - c, axis=1)))
+    b = int(np.argmax(np.linalg.norm(p - p[a], axis=1)))
+    ab, r = p[b] - p[a], p - p[a]
+    return np.array([a, b, int(np.argmax(np.abs(ab[0] * r[:, 1] - ab[1] * r[:, 0])))])
+
+
+def _kirchhoff(mesh, N, Dp, nu):
+    """(basis, K_b, K_g, curvature of a dof vector (m, 2, 2)): Morley element."""
+    basis = Basis(mesh, ElementTriMorley())
+    N_q = np.broadcast_to(N.transpose(1, 2, 0)[:, :, :, None], (2, 2, N.shape[0], basis.X.shape[1]))
 
     @BilinearForm
     def bending(u, v, w):
@@ -209,55 +202,137 @@ def plate_buckling(points, triangles, membrane_force, *, thickness, E, nu, suppo
     def geometric(u, v, w):
         return dot(np.einsum("ij...,j...->i...", w["N"], grad(u)), grad(v))
 
-    Kb = asm(bending, mb)
-    Kg = asm(geometric, mb, N=N_q)
-    if supported is None:
-        c = p.mean(axis=0)
-        a = int(np.argmax(np.linalg.norm(p - c, axis=1)))
-        b = int(np.argmax(np.linalg.norm(p - p[a], axis=1)))
-        ab = p[b] - p[a]
-        r = p - p[a]
-        c3 = int(np.argmax(np.abs(ab[0] * r[:, 1] - ab[1] * r[:, 0])))
-        pinned = np.array([a, b, c3])
+    def curvature(x):
+        return basis.interpolate(x).hess.mean(axis=3).transpose(2, 0, 1)
+
+    return basis, asm(bending, basis), asm(geometric, basis, N=N_q), curvature
+
+
+def _mindlin(mesh, N, Dp, nu, shear_stiffness):
+    """Reissner-Mindlin plate, P2 deflection and P2 rotations ``theta`` (shear strain
+    ``grad w - theta``; no locking remedy, sound while the elements are not much larger
+    than the thickness)."""
+    basis = Basis(mesh, ElementComposite(ElementTriP2(), ElementVector(ElementTriP2())))
+    N_q = np.broadcast_to(N.transpose(1, 2, 0)[:, :, :, None], (2, 2, N.shape[0], basis.X.shape[1]))
+
+    @BilinearForm
+    def stiffness(w, th, v, ps, _):
+        k = sym_grad(th)
+        bend = Dp * ddot((1.0 - nu) * k + nu * eye(trace(k), 2), sym_grad(ps))
+        return bend + shear_stiffness * dot(grad(w) - th, grad(v) - ps)
+
+    @BilinearForm
+    def geometric(w, th, v, ps, p):
+        return dot(np.einsum("ij...,j...->i...", p["N"], grad(w)), grad(v))
+
+    def curvature(x):
+        th = basis.interpolate(x)[1]
+        g = th.grad.mean(axis=3)                          # (2, 2, m): d theta_i / d x_j
+        return 0.5 * (g + g.transpose(1, 0, 2)).transpose(2, 0, 1)
+
+    return basis, asm(stiffness, basis), asm(geometric, basis, N=N_q), curvature
+
+
+def _supported_dofs(basis, mesh, p, supported, theory, name):
+    """Dofs fixed by a simple support on the vertex mask ``supported``."""
+    s = np.asarray(supported, bool)
+    if s.shape != (len(p),):
+        raise ValueError(f"{name}: supported must be a ({len(p)},) bool mask, got {s.shape}")
+    fixed = [basis.nodal_dofs[0, np.flatnonzero(s)]]
+    if theory == "mindlin":
+        # w = 0 on the supported edges' midpoints too, and the hard condition: the
+        # rotation along the edge is zero (dw/ds = 0), for axis-aligned edges
+        f = mesh.boundary_facets()
+        f = f[s[mesh.facets[:, f]].all(axis=0)]
+        fixed.append(basis.facet_dofs[0, f])
+        tangent = p[mesh.facets[1, f]] - p[mesh.facets[0, f]]
+        tangent /= np.linalg.norm(tangent, axis=1)[:, None]
+        for axis in (0, 1):
+            along = np.abs(tangent[:, axis]) > 1.0 - 1e-9
+            ends = mesh.facets[:, f[along]].ravel()
+            fixed += [basis.nodal_dofs[1 + axis, ends], basis.facet_dofs[1 + axis, f[along]]]
+        if not (np.abs(tangent).max(axis=1) > 1.0 - 1e-9).all():
+            raise ValueError(f"{name}: a simple support of the Mindlin plate needs axis-aligned "
+                             f"edges (its hard condition fixes the rotation along the edge)")
+    return np.unique(np.concatenate(fixed))
+
+
+def plate_buckling(points, triangles, membrane_force, *, thickness, E, nu, supported=None,
+                   n_modes=4, theory="kirchhoff", shear_factor=5.0 / 6.0) -> PlateBuckling:
+    """Linear buckling of a flat plate under a membrane force.
+
+    points, triangles : as :func:`growth_membrane_force`.
+    membrane_force : (2, 2) or (m, 2, 2) membrane force ``N`` [force/length],
+        negative in compression; buckling where ``(K + lambda K_g) u = 0``.
+    supported : (n,) bool, vertices held at ``w = 0`` (simply supported: the
+        slopes stay free; a Mindlin plate also keeps the rotation along the
+        edge at zero, the hard support, for axis-aligned edges); None = a
+        free plate (``w`` pinned at three far-apart vertices against the
+        rigid motions).
+    n_modes : number of modes sought (at least 1).
+    theory : ``"kirchhoff"`` (Morley element, no transverse shear) or
+        ``"mindlin"`` (Reissner-Mindlin, P2 deflection and rotations, shear
+        stiffness ``shear_factor * G * t``).
+    shear_factor : [-] 5/6 (Reissner); the solid-shell's constant transverse
+        shear strain corresponds to 1.
+
+    Raises ValueError where fewer than one positive load factor exists (the
+    force compresses nothing).
+    """
+    name = "plate_buckling"
+    mesh, p, t = _mesh_tri(points, triangles, name)
+    _material(E, nu, thickness, name)
+    if theory not in THEORIES:
+        raise ValueError(f"{name}: theory must be one of {THEORIES}, got {theory!r}")
+    if not np.isfinite(shear_factor) or shear_factor <= 0:
+        raise ValueError(f"{name}: shear_factor must be positive, got {shear_factor!r}")
+    N = np.asarray(membrane_force, float)
+    if N.shape == (2, 2):
+        N = np.broadcast_to(N, (len(t), 2, 2))
+    if N.shape != (len(t), 2, 2) or not np.isfinite(N).all():
+        raise ValueError(f"{name}: membrane_force must be finite, (2, 2) or ({len(t)}, 2, 2), got "
+                         f"shape {np.shape(membrane_force)}")
+    if int(n_modes) < 1:
+        raise ValueError(f"{name}: n_modes must be at least 1, got {n_modes!r}")
+    Dp = E * thickness**3 / (12.0 * (1.0 - nu**2))
+    if theory == "kirchhoff":
+        basis, K, Kg, curvature = _kirchhoff(mesh, N, Dp, nu)
     else:
-        s = np.asarray(supported, bool)
-        if s.shape != (len(p),):
-            raise ValueError(f"{name}: supported must be a ({len(p)},) bool mask, got {s.shape}")
-        pinned = np.flatnonzero(s)
-    fixed = mb.nodal_dofs[0, pinned]
-    keep = np.setdiff1d(np.arange(mb.N), fixed)
-    Kb_ = Kb[keep][:, keep].tocsc()
+        G = E / (2.0 * (1.0 + nu))
+        basis, K, Kg, curvature = _mindlin(mesh, N, Dp, nu, shear_factor * G * thickness)
+    fixed = (basis.nodal_dofs[0, _free_pins(p)] if supported is None
+             else _supported_dofs(basis, mesh, p, supported, theory, name))
+    keep = np.setdiff1d(np.arange(basis.N), fixed)
+    K_ = K[keep][:, keep].tocsc()
     G_ = (-Kg)[keep][:, keep].tocsc()
     k = min(int(n_modes) + 2, len(keep) - 2)
-    # -K_g w = mu K_b w with K_b positive definite: the largest mu = 1 / lambda
-    mu_, V = spla.eigsh(G_, k=k, M=Kb_, which="LA", ncv=min(len(keep) - 1, max(4 * k, 40)))
+    # -K_g u = mu K u with K positive definite: the largest mu = 1 / lambda
+    mu_, V = spla.eigsh(G_, k=k, M=K_, which="LA", ncv=min(len(keep) - 1, max(4 * k, 40)))
     pos = np.flatnonzero(mu_ > 1e-12 * np.abs(mu_).max())
     if len(pos) == 0:
         raise ValueError(f"{name}: no positive load factor: the membrane force compresses nothing")
     order = pos[np.argsort(-mu_[pos])][: int(n_modes)]
-    factors = 1.0 / mu_[order]
-    full = np.zeros((len(order), mb.N))
+    full = np.zeros((len(order), basis.N))
     full[:, keep] = V[:, order].T
-    w_nodes = full[:, mb.nodal_dofs[0]]
-    scale = np.abs(w_nodes).max(axis=1)
+    w_nodes = full[:, basis.nodal_dofs[0]]
+    # scale to max |w| = 1 at the vertices, positive at the extreme
+    scale = w_nodes[np.arange(len(order)), np.abs(w_nodes).argmax(axis=1)]
     full /= scale[:, None]
-    w_nodes = w_nodes / scale[:, None]
-    sign = np.sign(w_nodes[np.arange(len(order)), np.abs(w_nodes).argmax(axis=1)])
-    full *= sign[:, None]
-    w_nodes *= sign[:, None]
-    hess = np.stack([mb.interpolate(x).hess.mean(axis=3).transpose(2, 0, 1) for x in full])
-    areas = _mesh.triangle_areas(np.c_[p, np.zeros(len(p))], t)
-    return PlateBuckling(factors=factors, modes=w_nodes, hessians=hess, areas=areas)
+    return PlateBuckling(factors=1.0 / mu_[order], modes=w_nodes / scale[:, None],
+                         curvatures=np.stack([curvature(x) for x in full]),
+                         areas=_mesh.triangle_areas(np.c_[p, np.zeros(len(p))], t))
 
 
-def growth_buckling(points, triangles, growth, *, thickness, E, nu, n_modes=4) -> PlateBuckling:
+def growth_buckling(points, triangles, growth, *, thickness, E, nu, n_modes=4,
+                    theory="kirchhoff", shear_factor=5.0 / 6.0) -> PlateBuckling:
     """Buckling of a free flat sheet under isotropic growth ``growth (n,)`` [-].
 
     ``factors[j] * growth`` is the growth at which mode j appears.  Arguments
     as :func:`growth_membrane_force` and :func:`plate_buckling`.
     """
     N = growth_membrane_force(points, triangles, growth, thickness=thickness, E=E, nu=nu)
-    return plate_buckling(points, triangles, N, thickness=thickness, E=E, nu=nu, n_modes=n_modes)
+    return plate_buckling(points, triangles, N, thickness=thickness, E=E, nu=nu, n_modes=n_modes,
+                          theory=theory, shear_factor=shear_factor)
 
 
 def mode_surface(points, mode, amplitude=1e-4):

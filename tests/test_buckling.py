@@ -42,6 +42,27 @@ def test_simply_supported_square_buckles_at_the_classical_loads():
     assert uni.mean_curvature_along(0, [0, 1], centre) == pytest.approx(-np.pi**2, rel=0.03)
 
 
+@pytest.mark.parametrize("force", ["biaxial", "uniaxial"])
+def test_thick_mindlin_plate_buckles_at_the_shear_reduced_load(force):
+    # Hard simply supported square, L/t = 10: the Navier mode sin(pi x) sin(pi y) gives
+    # N_M = N_K / (1 + D k^2 / (kappa G t)) with k^2 = 2 pi^2 (the Mindlin-Kirchhoff buckling
+    # relationship of simply supported plates: Wang, Reddy & Lee, Shear Deformable Beams and
+    # Plates, 2000); N_K = 2 pi^2 D / a^2 (biaxial), 4 pi^2 D / a^2 (uniaxial).  Measured on 16 x 16: 1.00023 / 1.00023 of N_M; the Kirchhoff plate
+    # on the same mesh stays about 5 % above it (shear lowers the load).
+    t_thick, kappa = 0.1, 5.0 / 6.0
+    Dt = E * t_thick**3 / (12 * (1 - NU**2))
+    G = E / (2 * (1 + NU))
+    N, NK = {"biaxial": (-np.eye(2), 2 * np.pi**2 * Dt),
+             "uniaxial": ([[-1.0, 0.0], [0.0, 0.0]], 4 * np.pi**2 * Dt)}[force]
+    NM = NK / (1 + Dt * 2 * np.pi**2 / (kappa * G * t_thick))
+    p, t, edge = _square(16)
+    mindlin = plate_buckling(p, t, N, thickness=t_thick, E=E, nu=NU, supported=edge, n_modes=1,
+                             theory="mindlin", shear_factor=kappa)
+    assert mindlin.factors[0] == pytest.approx(NM, rel=1e-3)
+    kirchhoff = plate_buckling(p, t, N, thickness=t_thick, E=E, nu=NU, supported=edge, n_modes=1)
+    assert kirchhoff.factors[0] > 1.03 * NM          # 5.2 % (biaxial), 4.7 % (uniaxial) above
+
+
 def test_membrane_state_of_a_grown_band_in_a_long_strip():
     # Saint-Venant, far from the free ends of a long strip (8 x 1) whose band |y| < 0.1
     # grows by g: no bending by symmetry, so eps_xx is uniform and equal to the mean
@@ -162,30 +183,32 @@ def _onset(scene, end_time, height=0.01):
     return rec.growth[k], rec.times[k]
 
 
-def _oracle_load(scene, growth):
+def _oracle_load(scene, growth, **theory):
     from scipy.interpolate import LinearNDInterpolator
     p, t = meshes.rectangle(40, 160, 1.0, 4.0, pattern="alternate")
     g = LinearNDInterpolator(scene.origin[:, :2], growth)(p[:, :2])
     res = growth_buckling(p, t, g, thickness=0.1, E=scene.material.E, nu=scene.material.nu,
-                          n_modes=1)
+                          n_modes=1, **theory)
     return res.factors[0] * g.max()
 
 
 @pytest.mark.slow
-def test_arc_ridge_buckles_at_the_plate_load_when_quasi_static_and_late_with_thesis_damping():
+def test_arc_ridge_buckles_between_the_plate_loads_when_quasi_static_and_late_with_thesis_damping():
     # Onset of the arc ridge (10 x 40 squares) against the FvK plate's buckling growth
     # for the growth profile the run has absorbed by then (peak of the band).
     # Quasi-static (up to 4 equilibrium corrections per step): measured peak growth at
-    # the onset 0.258 against the plate's 0.272 (-5 %; 20 x 80: 0.253 / 0.263, -4 %; the
-    # solid-shell at L/t = 10 has transverse shear, which a Kirchhoff plate lacks and
-    # which lowers the load).  Negative control: the thesis's single damped step lags
-    # behind the growth and rises only at 0.356, 30 % past the plate's 0.273.
+    # the onset 0.258 against the Kirchhoff plate's 0.272 (-5 %; 20 x 80: 0.253 / 0.263)
+    # and the Mindlin plate's (shear factor 1, the solid-shell's constant transverse
+    # shear) 0.241: the shell lies between the plate without shear and the plate with it.
+    # Negative control: the thesis's single damped step lags behind the growth and rises
+    # only at 0.356, 30 % past the Kirchhoff plate's 0.273.
     case = load_case("cases/arc_ridge.py")
     scene = case.build(n=10, equilibrium_iterations=4)
     g, _ = _onset(scene, 2.7)
-    load = _oracle_load(scene, g)
-    assert g.max() == pytest.approx(load, rel=0.10), (g.max(), load)
-    assert g.max() < load                       # shear makes the shell softer than Kirchhoff
+    kirchhoff = _oracle_load(scene, g)
+    mindlin = _oracle_load(scene, g, theory="mindlin", shear_factor=1.0)
+    assert g.max() == pytest.approx(kirchhoff, rel=0.10), (g.max(), kirchhoff)
+    assert mindlin < g.max() < kirchhoff, (mindlin, g.max(), kirchhoff)
     scene = case.build(n=10)
     g, _ = _onset(scene, 3.7)
     assert g.max() > 1.2 * _oracle_load(scene, g)
