@@ -307,8 +307,15 @@ def plate_buckling(points, triangles, membrane_force, *, thickness, E, nu, suppo
     G_ = (-Kg)[keep][:, keep].tocsc()
     k = min(int(n_modes) + 2, len(keep) - 2)
     # -K_g u = mu K u with K positive definite: the largest mu = 1 / lambda
-    mu_, V = spla.eigsh(G_, k=k, M=K_, which="LA", ncv=min(len(keep) - 1, max(4 * k, 40)))
-    pos = np.flatnonzero(mu_ > 1e-12 * np.abs(mu_).max())
+    try:
+        mu_, V = spla.eigsh(G_, k=k, M=K_, which="LA", ncv=min(len(keep) - 1, max(4 * k, 40)))
+    except spla.ArpackNoConvergence as exc:
+        # a force that compresses nothing leaves only the (many) zero eigenvalues of the
+        # rotations, which ARPACK may not resolve; whatever converged is judged below
+        mu_, V = exc.eigenvalues, exc.eigenvectors
+    # round-off of a zero eigenvalue is small against the entry scale of -K_g / K
+    scale = abs(G_).max() / abs(K_).max()
+    pos = np.flatnonzero(mu_ > 1e-10 * scale) if len(mu_) else np.array([], int)
     if len(pos) == 0:
         raise ValueError(f"{name}: no positive load factor: the membrane force compresses nothing")
     order = pos[np.argsort(-mu_[pos])][: int(n_modes)]

@@ -97,8 +97,11 @@ def test_growth_mode_does_not_depend_on_thickness_and_its_load_scales_as_t_squar
 
 def test_growth_that_compresses_nothing_is_refused_and_bad_input_is_named():
     p, t, edge = _square(4)
-    with pytest.raises(ValueError, match="compresses nothing"):
-        plate_buckling(p, t, np.eye(2), thickness=T, E=E, nu=NU, supported=edge)
+    for theory in ("kirchhoff", "mindlin"):
+        with pytest.raises(ValueError, match="compresses nothing"):
+            plate_buckling(p, t, np.eye(2), thickness=T, E=E, nu=NU, supported=edge, theory=theory)
+    with pytest.raises(ValueError, match="theory must be one of"):
+        plate_buckling(p, t, -np.eye(2), thickness=T, E=E, nu=NU, theory="timoshenko")
     with pytest.raises(ValueError, match="nu = 0.5 must lie"):
         plate_buckling(p, t, -np.eye(2), thickness=T, E=E, nu=0.5, supported=edge)
     with pytest.raises(ValueError, match="thickness must be positive"):
