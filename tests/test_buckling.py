@@ -45,9 +45,11 @@ def test_simply_supported_square_buckles_at_the_classical_loads():
 @pytest.mark.parametrize("force", ["biaxial", "uniaxial"])
 def test_thick_mindlin_plate_buckles_at_the_shear_reduced_load(force):
     # Hard simply supported square, L/t = 10: the Navier mode sin(pi x) sin(pi y) gives
-    # N_M = N_K / (1 + D k^2 / (kappa G t)) with k^2 = 2 pi^2 (the Mindlin-Kirchhoff buckling
-    # relationship of simply supported plates: Wang, Reddy & Lee, Shear Deformable Beams and
-    # Plates, 2000); N_K = 2 pi^2 D / a^2 (biaxial), 4 pi^2 D / a^2 (uniaxial).  Measured on 16 x 16: 1.00023 / 1.00023 of N_M; the Kirchhoff plate
+    # N_M = N_K / (1 + D k^2 / (kappa G t)) with k^2 = 2 pi^2: the Navier solution of the hard
+    # simply supported Mindlin plate (shear lowers the bending stiffness of a mode of wave
+    # number k by that factor; for an isotropic load it is Wang's Mindlin-Kirchhoff buckling
+    # relationship, Wang, Reddy & Lee, Shear Deformable Beams and Plates, 2000);
+    # N_K = 2 pi^2 D / a^2 (biaxial), 4 pi^2 D / a^2 (uniaxial).  Measured on 16 x 16: 1.00023 / 1.00023 of N_M; the Kirchhoff plate
     # on the same mesh stays about 5 % above it (shear lowers the load).
     t_thick, kappa = 0.1, 5.0 / 6.0
     Dt = E * t_thick**3 / (12 * (1 - NU**2))
