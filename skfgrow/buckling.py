@@ -158,22 +158,11 @@ def growth_membrane_force(points, triangles, growth, *, thickness, E, nu):
     A, rhs, u, interior = condense(K, f, D=D)
     u = u.copy()
     u[interior] = LinearSolver("auto").factorize(A.tocsr()).solve(rhs)
-    grad_u = np.zeros((len(t), 2, 2))
-    for i in range(2):                  # P1: the displacement gradient is constant per element
-        ui = u[vb.nodal_dofs[i]][t]     # (m, 3)
-        grad_u[:, i, :] = _p1_gradient(p, t, ui)
+    # P1: the displacement gradient is constant per element, [e, i, j] = d u_i / d x_j
+    grad_u = vb.interpolate(u).grad.mean(axis=3).transpose(2, 0, 1)
     eps = 0.5 * (grad_u + grad_u.transpose(0, 2, 1)) - g_el[:, None, None] * np.eye(2)
     tr = np.trace(eps, axis1=1, axis2=2)
     return thickness * (2.0 * mu * eps + lam * tr[:, None, None] * np.eye(2))
-
-
-def _p1_gradient(p, t, values):
-    """Gradient (m, 2) of the P1 interpolant of per-corner ``values (m, 3)``."""
-    e1 = p[t[:, 1]] - p[t[:, 0]]
-    e2 = p[t[:, 2]] - p[t[:, 0]]
-    J = np.stack([e1, e2], axis=2)                 # (m, 2, 2): columns e1, e2
-    dv = np.stack([values[:, 1] - values[:, 0], values[:, 2] - values[:, 0]], axis=1)
-    return np.linalg.solve(J.transpose(0, 2, 1), dv[:, :, None])[:, :, 0]
 
 
 THEORIES = ("kirchhoff", "mindlin")
