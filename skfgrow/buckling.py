@@ -158,11 +158,10 @@ def growth_membrane_force(points, triangles, growth, *, thickness, E, nu):
     A, rhs, u, interior = condense(K, f, D=D)
     u = u.copy()
     u[interior] = LinearSolver("auto").factorize(A.tocsr()).solve(rhs)
-    # P1: the displacement gradient is constant per element, [e, i, j] = d u_i / d x_j
-    grad_u = vb.interpolate(u).grad.mean(axis=3).transpose(2, 0, 1)
-    eps = 0.5 * (grad_u + grad_u.transpose(0, 2, 1)) - g_el[:, None, None] * np.eye(2)
-    tr = np.trace(eps, axis1=1, axis2=2)
-    return thickness * (2.0 * mu * eps + lam * tr[:, None, None] * np.eye(2))
+    # P1: the displacement gradient is constant per element, [i, j, e] = d u_i / d x_j
+    grad_u = vb.interpolate(u).grad.mean(axis=3)
+    eps = 0.5 * (grad_u + grad_u.transpose(1, 0, 2)) - eye(g_el, 2)
+    return (thickness * stress(eps)).transpose(2, 0, 1)
 
 
 THEORIES = ("kirchhoff", "mindlin")
