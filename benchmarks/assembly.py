@@ -27,8 +27,6 @@ Writes docs/benchmarks_element.md (a fragment for docs/benchmarks.md).
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import sys
 import time
@@ -40,6 +38,7 @@ import scipy.sparse as sp
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from machine import describe, loadavg  # noqa: E402
 from skfgrow import mesh as meshes  # noqa: E402
 from skfgrow.shell import kernels  # noqa: E402
 from skfgrow.shell.forms import assemble_plain  # noqa: E402
@@ -204,41 +203,13 @@ def bench(n_target, repeat, skfem_max, rng):
     return rows
 
 
-def machine_notes():
-    import importlib.metadata as md
-
-    def version(pkg):
-        try:
-            return md.version(pkg)
-        except md.PackageNotFoundError:
-            return "not installed"
-
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{cpu}, nproc = {os.cpu_count()}, Python {platform.python_version()}, numpy {np.__version__}, "
-            f"scikit-fem {version('scikit-fem')}, numba {version('numba')}")
-
-
-def loadavg():
-    try:
-        return Path("/proc/loadavg").read_text().split()[0]
-    except OSError:
-        return "?"
-
-
 def us(seconds, m):
     return f"{1e6 * seconds / m:.2f}"
 
 
 def render(rows, repeat, skfem_max, load0, load1):
     o = ["## Element kernels: stiffness + internal force (skfgrow.shell.kernels)", ""]
-    o.append(f"Machine: {machine_notes()}. Load average (1 min) {load0} at the start and {load1} at the end "
+    o.append(f"Machine: {describe('scikit-fem', 'numba')}. Load average (1 min) {load0} at the start and {load1} at the end "
              "of the run: the 2 cores were shared with other jobs throughout. Every figure is the median of "
              f"{repeat} runs of **process CPU time** in µs per element (wall-clock medians, in brackets for "
              "the totals, were 1–3× larger because of the other jobs; CPU time is still inflated by the "

@@ -42,6 +42,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from machine import loadavg  # noqa: E402
 from skfem import Basis, BilinearForm, LinearForm, MeshTri, asm, condense  # noqa: E402
 from skfem.element import ElementTriMorley  # noqa: E402
 from skfem.helpers import dd, ddot, eye, trace  # noqa: E402
@@ -269,13 +270,6 @@ def render(rows, conv, meshes_n, slenderness_list, conv_slenderness, supports, r
                      + f" | {rates} | {overall} |")
     o.append("")
     return "\n".join(o) + "\n"
-
-
-def loadavg():
-    try:
-        return Path("/proc/loadavg").read_text().split()[0]
-    except OSError:
-        return "?"
 
 
 def main():

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import sys
 import time
@@ -33,6 +32,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
+from machine import describe, loadavg  # noqa: E402
 from skfgrow import mesh as M  # noqa: E402
 from skfgrow.remesh import MeshFields, RemeshConfig, remesh  # noqa: E402
 from skfgrow.remesh.transfer import INPLANE_POINTS  # noqa: E402
@@ -205,9 +205,8 @@ def main():
         "by two finest elements (a remesh between growth steps), *idle* = the same adapted state",
         "remeshed unchanged, *cold* = a 1600-face grid adapted in one call. Median of "
         f"{repeats} runs; seconds per remesh call (all passes). "
-        f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-        f"Python {platform.python_version()}, numpy {np.__version__}; load average during the "
-        f"run {os.getloadavg()[0]:.1f} (other processes share the cores, so timings are upper bounds).",
+        f"Machine: {describe()}; load average during the "
+        f"run {loadavg()} (other processes share the cores, so timings are upper bounds).",
         "",
         "| faces (adapted) | case | total s | analysis s | operations s | transfer s | splits | flips | collapses | passes |",
         "|---|---|---|---|---|---|---|---|---|---|",

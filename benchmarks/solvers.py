@@ -14,14 +14,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-import scipy
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
@@ -29,6 +27,7 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from machine import describe  # noqa: E402
 from skfgrow.solvers import PREFERENCE, LinearSolver, SparsePattern, available_methods  # noqa: E402
 
 
@@ -170,33 +169,13 @@ def bench_size(n_target: int, repeat: int, methods, rng):
 
 
 def machine_notes():
-    import importlib.metadata as md
-
-    def version(pkg):
-        try:
-            return md.version(pkg)
-        except md.PackageNotFoundError:
-            return "not installed"
-
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
     blas = "unknown"
     try:
         blas = os.path.realpath("/usr/lib/x86_64-linux-gnu/libblas.so.3")
     except OSError:
         pass
-    return (
-        f"{cpu}, nproc = {os.cpu_count()}, Python {platform.python_version()}, "
-        f"numpy {np.__version__}, scipy {scipy.__version__}, "
-        f"scikit-sparse {version('scikit-sparse')}, pypardiso {version('pypardiso')}, "
-        f"mkl {version('mkl')}; system BLAS (used by CHOLMOD): {blas}"
-    )
+    return (describe("scipy", "scikit-sparse", "pypardiso", "mkl")
+            + f"; system BLAS (used by CHOLMOD): {blas}")
 
 
 def render(rows, repeat, methods):

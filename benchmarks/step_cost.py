@@ -10,7 +10,6 @@ step.  Writes docs/step_cost.md (merged into docs/benchmarks.md).
 from __future__ import annotations
 
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -20,6 +19,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from machine import describe              # noqa: E402
 from skfgrow.demos import basic_shape     # noqa: E402
 from skfgrow.scene import STAGES          # noqa: E402
 from skfgrow.solvers import LinearSolver  # noqa: E402
@@ -63,7 +63,7 @@ def main():
     before = "; ".join(f"{m} elements {t:.3f} s (MTXF {a:.3f}, SOLV {b:.3f}, DIFF {c:.3f})"
                        for m, (t, a, b, c) in BEFORE.items())
     text = ["## Growth step cost (bulge scene, s per step)", "",
-            f"Machine: {platform.machine()}, {os.cpu_count()} cores, shared while measured; "
+            f"Machine: {describe()}, shared while measured; "
             f"BLAS threads: {threads}; sparse solver: {solver}; numpy kernels (no numba); "
             "median of 3 × 10 steps.", "",
             "| elements | total | " + " | ".join(STAGES) + " | unaccounted |",
