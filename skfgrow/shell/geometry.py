@@ -50,7 +50,7 @@ def _check_array(name, a, shape):
     bad = np.argwhere(~np.isfinite(a))
     if bad.size:
         idx = ", ".join(str(int(i)) for i in bad[0])
-        raise ValueError(f"{name}[{idx}] is not finite ({a[tuple(bad[0])]!r})")
+        raise ValueError(f"{name}[{idx}] is not finite ({float(a[tuple(bad[0])])})")
     return a
 
 
@@ -109,7 +109,8 @@ class Shell:
                 raise ValueError(f"thickness must be a scalar or have shape ({n},)")
             bad = np.nonzero(t <= 0)[0]
             if bad.size:
-                raise ValueError(f"thickness must be > 0; node {bad[0]} has {t[bad[0]]!r}")
+                raise ValueError(f"thickness must be > 0; node {bad[0]} has {float(t[bad[0]]):g} "
+                                 f"({bad.size} of {n} nodes are <= 0)")
             directors = vertex_normals(points, triangles) * t[:, None]
         else:
             directors = _check_array("directors", directors, (n, 3))
