@@ -36,7 +36,8 @@ def test_simply_supported_square_buckles_at_the_classical_loads():
     bi = plate_buckling(p, t, -np.eye(2), thickness=T, E=E, nu=NU, supported=edge, n_modes=1)
     assert bi.factors[0] == pytest.approx(2 * np.pi**2 * D, rel=0.005)      # measured 0.99950
     # the first uniaxial mode is sin(pi x) sin(pi y): its curvatures at the centre
-    # are -pi^2 both ways (scaled to max |w| = 1)
+    # are -pi^2 both ways (scaled to max |w| = 1).  Over the disk r < 0.1 the exact
+    # mode's mean is 0.975 of it; measured 0.977 (along x) and 0.970 (along y)
     centre = np.linalg.norm(p[t].mean(axis=1)[:, :2], axis=1) < 0.1
     assert uni.mean_curvature_along(0, [1, 0], centre) == pytest.approx(-np.pi**2, rel=0.03)
     assert uni.mean_curvature_along(0, [0, 1], centre) == pytest.approx(-np.pi**2, rel=0.03)
@@ -123,8 +124,8 @@ def test_growth_that_compresses_nothing_is_refused_and_bad_input_is_named():
         AbsorbedGrowth(load_case("cases/curling_sheet.py").build())
 
 
-@pytest.mark.parametrize("layout,sign", [("centre", +1), ("boundary", -1)])
-def test_first_buckling_modes_of_the_bulge_and_saddle_layouts_are_a_dome_and_a_saddle(layout, sign):
+@pytest.mark.parametrize("layout,expected", [("centre", 8.97), ("boundary", -13.9)])
+def test_first_buckling_modes_of_the_bulge_and_saddle_layouts_are_a_dome_and_a_saddle(layout, expected):
     # The oracle's side of tests/test_cases.py's bulge and saddle: growth on the thesis's
     # source disk (|x| < 0.1) or a boundary band 0.025 wide on the 1 x 1 sheet
     # buckles first into a dome (positive integrated Gaussian curvature in the centre)
@@ -139,7 +140,8 @@ def test_first_buckling_modes_of_the_bulge_and_saddle_layouts_are_a_dome_and_a_s
     amplitude = 1e-3
     m = shape_summary(mode_surface(p, mode.modes[0], amplitude), t,
                       rest_points=np.c_[p[:, :2], np.zeros(len(p))], kind="sheet")
-    assert sign * m["gaussian_curvature_centre"] / amplitude**2 > 1.0
+    # a dome (> 0) or a saddle (< 0), of the measured size: 40 -> 80 changes it by 0.2 / 0.7 %
+    assert m["gaussian_curvature_centre"] / amplitude**2 == pytest.approx(expected, rel=0.02)
 
 
 @pytest.mark.slow

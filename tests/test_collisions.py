@@ -154,7 +154,7 @@ def _inset(points, sphere):
 def test_growth_inside_a_sphere_stays_inside():
     scene, sphere = _confined()
     dmin = scene._contact.dmin
-    assert dmin == 0.02                             # the sheet's thickness
+    assert dmin == 0.02                             # the configured min_distance reaches the contact
     worst = np.inf
     for k in range(500):
         scene.step()

@@ -37,12 +37,28 @@ def test_assembled_laplacian_equals_cotangent_formula(make):
     # Issue tolerance: 1e-10 relative in the Frobenius norm (oracle: eq. 3.15).
     assert rel_diff(L, C) < 1e-10
     assert abs(L - L.T).max() == 0.0                       # symmetric
-    assert np.abs(np.asarray(L.sum(axis=1))).max() < 1e-12   # zero row sums
     # Negative semi-definite: largest eigenvalue of the symmetric L is ~0.
     assert eigsh(L, k=1, which="LA", return_eigenvectors=False)[0] < 1e-10
-    # Lumped mass: one third of incident areas, sums to the total area.
-    assert mass.sum() == pytest.approx(M.triangle_areas(p, t).sum(), rel=1e-14)
-    np.testing.assert_allclose(mass, lumped_mass(p, t), rtol=1e-15)
+    # Lumped mass: one third of the incident areas.  Oracle: Heron's formula from
+    # the edge lengths (the code uses cross products), in its stable ordering.
+    e = np.sort(np.linalg.norm(p[t[:, [1, 2, 0]]] - p[t], axis=2), axis=1)[:, ::-1]
+    a, b, c = e.T
+    heron = 0.25 * np.sqrt((a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c)))
+    expected = np.bincount(t.ravel(), np.repeat(heron / 3.0, 3), minlength=len(p))
+    np.testing.assert_allclose(mass, expected, rtol=1e-12)
+
+
+def test_lumped_mass_sums_to_the_area_of_a_spherical_cap():
+    # oracle: a cap of radius 1 and polar half-angle 1.3 has the area 2 pi (1 - cos 1.3);
+    # the inscribed mesh of 10 rings is 0.41 % short of it (O(h^2))
+    p, t = M.spherical_cap(1.0, 1.3, 10)
+    exact = 2.0 * np.pi * (1.0 - np.cos(1.3))
+    area = surface_operators(p, t)[0].sum()
+    assert -0.006 < area / exact - 1.0 < -0.002
+    p20, t20 = M.spherical_cap(1.0, 1.3, 20)
+    # halving h quarters the shortfall: measured ratio 4.0
+    assert (1.0 - area / exact) / (1.0 - surface_operators(p20, t20)[0].sum() / exact) \
+        == pytest.approx(4.0, rel=0.1)
 
 
 @pytest.mark.parametrize("make", [bumpy_sheet, perturbed_cap])

@@ -110,8 +110,11 @@ def test_bend_growth_rolls_a_free_strip_into_the_predicted_cylinder(nu):
     cx, cz, c = np.linalg.lstsq(A, -(x**2 + z**2), rcond=None)[0]
     R = np.sqrt(cx**2 / 4 + cz**2 / 4 - c)
     _, kappa = bend_curvature(g, th)
-    assert abs(1 / R / abs(kappa) - 1) <= 0.02, (1 / R, kappa)
-    assert length * abs(kappa) <= 1.0              # small total rotation, as asked
+    # the linear profile through +-g at the Gauss levels: |kappa| = 2 sqrt(5/3) g / h
+    # (bend_curvature's docstring; 0.775 here, a total rotation of 0.775 rad <= 1 as asked)
+    assert abs(kappa) == pytest.approx(2.0 * np.sqrt(5.0 / 3.0) * g / th, rel=1e-12)
+    # issue 3 asks 2 %; measured 1 + 3e-10 (nu = 0) and 1 + 4e-11 (nu = 0.33)
+    assert abs(1 / R / abs(kappa) - 1) <= 1e-6, (1 / R, kappa)
     # bends towards the front (normal side) for +g on the back: the centre lies on +z
     assert -cz / 2 > 0
     eps = residual_in_element_frame(rest_geometry(new, t), target)

@@ -123,8 +123,9 @@ def test_cut_ring_opens_to_its_grown_curvature():
     assert scene.state.n_nodes == n_closed + 3   # the generator's 3 vertices split
     # open: the analytic curvature 1/R + kappa_g = 0.7, and (nearly) stress free -- what is
     # left is transverse shear of the faceted ring, first order in the element size
-    # (measured 1.9e-4 / 9.6e-5 / 4.8e-5 at 24 / 48 / 96 segments)
-    assert _circle_curvature(scene) == pytest.approx(1 / RING_R + RING_KAPPA, rel=0.01)
+    # (measured 1.9e-4 / 9.6e-5 / 4.8e-5 at 24 / 48 / 96 segments); the curvature:
+    # measured 1 + 1.1e-6 of the analytic
+    assert _circle_curvature(scene) == pytest.approx(1 / RING_R + RING_KAPPA, rel=1e-4)
     assert np.abs(scene.residual_strain()).max() <= 0.05 * before
 
 

@@ -71,11 +71,20 @@ def test_remesh_in_the_loop_carries_every_field():
     assert scene.timings["MESH"] > 0
 
 
-def test_remesh_keeps_untouched_faces_exactly_and_converts_the_rest():
+def test_remesh_keeps_untouched_faces_exactly_and_converts_the_rest(monkeypatch):
     # oracle: a face the remesher did not touch (report.face_origin >= 0) has the
     # same vertices, so its target metric must be the old one bit for bit; on a
     # changed face the residual strain of the new rest geometry must equal the
     # transferred (global-tensor) residual to round-off (the conversion's inverse)
+    import skfgrow.remesh
+    remesh, transferred = skfgrow.remesh.remesh, []
+
+    def recording_remesh(fields, config):
+        new, report = remesh(fields, config)
+        transferred.append(new.face_points["plastic"])
+        return new, report
+
+    monkeypatch.setattr(skfgrow.remesh, "remesh", recording_remesh)
     scene = _grown_scene()
     scene._remesh()                               # sizes met everywhere
     # a local bump near a corner: only the faces around it need refining
@@ -100,6 +109,11 @@ def test_remesh_keeps_untouched_faces_exactly_and_converts_the_rest():
     # kept faces: the round trip old -> new gives the same global residual (1e-12 of its size)
     scale = np.abs(old_global).max()
     assert np.abs(new_global[kept] - old_global[origin[kept]]).max() <= 1e-12 * scale
+    # changed faces: the new rest geometry carries exactly the residual the remesher
+    # transferred to them (the frame -> covariant conversion and back)
+    changed = np.abs(new_global[~kept] - transferred[-1][~kept]).max()
+    assert changed <= 1e-12 * scale, changed / scale
+    assert np.abs(transferred[-1][~kept]).max() > 0.1 * scale     # a residual was carried
 
 
 def test_summary_counts_the_remesh_calls(tmp_path):

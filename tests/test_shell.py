@@ -157,7 +157,8 @@ def test_thesis_quadrature_is_softer_in_bending():
 # ---------------------------------------------------------------- dynamics
 def test_cantilever_first_frequency():
     omega, omega_eb = cantilever_frequency()
-    assert abs(omega / omega_eb - 1) <= 0.03, (omega, omega_eb)
+    # measured 0.99962 of Euler-Bernoulli's 3.516 sqrt(EI / (rho A L^4))
+    assert abs(omega / omega_eb - 1) <= 0.005, (omega, omega_eb)
 
 
 def test_backward_euler_huge_step_is_bounded_and_dissipative():
