@@ -65,12 +65,15 @@ class PlateBuckling:
         (Morley: constant per element), the symmetric gradient of the rotation
         of a Mindlin plate.
     areas : (m,) triangle areas [length^2].
+    dofs : (k, N) each scaled mode's whole dof vector (Morley: vertex values, then
+        the normal slopes at the edge midpoints; Mindlin: the composite P2 dofs).
     """
 
     factors: np.ndarray
     modes: np.ndarray
     curvatures: np.ndarray
     areas: np.ndarray
+    dofs: np.ndarray
 
     def mean_curvature_along(self, j: int, direction, elements=None) -> float:
         """Area-weighted mean of ``d^2 w / ds^2`` along a unit in-plane ``direction`` (2,).
@@ -147,21 +150,25 @@ def growth_membrane_force(points, triangles, growth, *, thickness, E, nu):
 
     K = asm(membrane, vb)
     f = asm(eigenstrain, vb, g=g_q)
-    # pin the three rigid motions: both components at the vertex nearest the
-    # centroid, one at the vertex farthest from it (perpendicular to the line)
-    c = p.mean(axis=0)
-    a = int(np.argmin(np.linalg.norm(p - c, axis=1)))
-    b = int(np.argmax(np.linalg.norm(p - p[a], axis=1)))
-    along = np.abs(p[b] - p[a])
-    comp = 1 if along[0] >= along[1] else 0
-    D = np.array([vb.nodal_dofs[0, a], vb.nodal_dofs[1, a], vb.nodal_dofs[comp, b]])
-    A, rhs, u, interior = condense(K, f, D=D)
+    A, rhs, u, interior = condense(K, f, D=_membrane_pins(vb, p))
     u = u.copy()
     u[interior] = LinearSolver("auto").factorize(A.tocsr()).solve(rhs)
     # P1: the displacement gradient is constant per element, [i, j, e] = d u_i / d x_j
     grad_u = vb.interpolate(u).grad.mean(axis=3)
     eps = 0.5 * (grad_u + grad_u.transpose(1, 0, 2)) - eye(g_el, 2)
     return (thickness * stress(eps)).transpose(2, 0, 1)
+
+
+def _membrane_pins(vector_basis, p):
+    """Three in-plane dofs that remove the rigid motions: both components at the vertex
+    nearest the centroid, one at the vertex farthest from it (across the line between them)."""
+    c = p.mean(axis=0)
+    a = int(np.argmin(np.linalg.norm(p - c, axis=1)))
+    b = int(np.argmax(np.linalg.norm(p - p[a], axis=1)))
+    along = np.abs(p[b] - p[a])
+    comp = 1 if along[0] >= along[1] else 0
+    return np.array([vector_basis.nodal_dofs[0, a], vector_basis.nodal_dofs[1, a],
+                     vector_basis.nodal_dofs[comp, b]])
 
 
 THEORIES = ("kirchhoff", "mindlin")
@@ -315,7 +322,7 @@ def plate_buckling(points, triangles, membrane_force, *, thickness, E, nu, suppo
     full /= scale[:, None]
     return PlateBuckling(factors=1.0 / mu_[order], modes=w_nodes / scale[:, None],
                          curvatures=np.stack([curvature(x) for x in full]),
-                         areas=_mesh.triangle_areas(np.c_[p, np.zeros(len(p))], t))
+                         areas=_mesh.triangle_areas(np.c_[p, np.zeros(len(p))], t), dofs=full)
 
 
 def growth_buckling(points, triangles, growth, *, thickness, E, nu, n_modes=4,

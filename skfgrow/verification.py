@@ -17,6 +17,12 @@ share one definition.  References:
 * Bend growth of a free strip (+g on the back, -g on the front, nu = 0): a
   stress-free cylinder of curvature kappa = bend_curvature(g, t) (the
   element's own quadrature; :func:`skfgrow.growth.bend_curvature`).
+* Post-buckling of a strip clamped at both ends (immovable) under uniform
+  isotropic growth g, nu = 0: von Karman's strip buckles at the Euler strain
+  g_c = pi^2 t^2 / (3 L^2) into w = (A / 2) (1 - cos(2 pi x / L)) with the
+  exact amplitude A = (2 L / pi) sqrt(g - g_c) (the membrane force stays at
+  the Euler load and the growth in excess of g_c is taken up by the arc
+  length: Timoshenko & Gere, Theory of Elastic Stability, 2nd ed., 2.7).
 """
 from __future__ import annotations
 
@@ -30,7 +36,8 @@ from .shell.geometry import Shell
 from .shell.material import LinearElastic
 
 __all__ = ["PLATE_COEFFICIENTS", "PlateResult", "square_plate", "quarter_ring",
-           "cantilever_frequency", "bend_roll", "circle_curvature"]
+           "cantilever_frequency", "bend_roll", "circle_curvature", "StripBuckling",
+           "clamped_strip_buckling"]
 
 #: Kirchhoff centre-deflection coefficients w = c q a^4 / D.
 PLATE_COEFFICIENTS = {"simply_supported": 0.00406235, "clamped": 0.00126532}
@@ -250,3 +257,66 @@ def bend_roll(turns: float, *, method: str = "embed", thickness: float = 0.01, n
     if every:
         return np.array(samples[0]), np.array(samples[1])
     return ratio(shape)
+
+
+@dataclass
+class StripBuckling:
+    """Post-buckling path of a clamped strip, sampled during the run.
+
+    growth : (k,) growth strain over the Euler strain, g / g_c [-].
+    amplitude : (k,) peak deflection of the mid-surface over the thickness, A / t [-].
+    exact : (k,) von Karman's amplitude (2 L / pi) sqrt(g - g_c) / t (0 below g_c) [-].
+    wall : seconds for the run.
+    """
+
+    growth: np.ndarray
+    amplitude: np.ndarray
+    exact: np.ndarray
+    wall: float
+
+
+def clamped_strip_buckling(n_length: int = 40, *, thickness: float = 0.01, corrections: int = 2,
+                           overshoot: float = 4.0, steps: int = 400, every: int = 40,
+                           imperfection: float = 1e-4, formulation: str = "ans") -> StripBuckling:
+    """Grow a 1 x 0.05 strip, clamped and immovable at both ends, past its Euler strain.
+
+    The whole scene pipeline (:class:`skfgrow.scene.Scene`): a morphogen held
+    at 1 on every node, one isotropic stretch species whose gain brings the
+    growth to ``overshoot * g_c`` in ``steps`` steps of 0.01 s, both end rows
+    pinned (front and back nodes: clamped), ``nu = 0`` (so that the plate strip
+    is exactly the beam of the analytic solution), E = 1e5, a random
+    imperfection of ``imperfection * thickness``.  ``corrections``: quasi-static
+    corrections per step (``SceneConfig.equilibrium_iterations``; 0 = the
+    thesis's single damped step).  Sampled every ``every`` steps.
+    """
+    import time
+
+    from .buckling import AbsorbedGrowth
+    from .growth import Species
+    from .scene import MorphogenSource, Scene, SceneConfig
+    length, width = 1.0, 0.05
+    p, t = meshes.rectangle(n_length, 2, length, width, pattern="alternate")
+    ends = np.abs(np.abs(p[:, 0]) - length / 2) < 1e-9
+    g_c = np.pi**2 * thickness**2 / (3.0 * length**2)
+    absorption = 1e-3                      # the Species default, per 0.01 s
+    scene = Scene(Shell.from_surface(p, t, thickness), LinearElastic(1e5, 0.0, density=100.0),
+                  [Species("g", 0.0, growth="ISO", absorption=absorption,
+                           gain=overshoot * g_c / (steps * absorption))],
+                  sources=[MorphogenSource(np.ones(len(p), bool), {"g": 1.0})], pinned=ends,
+                  imperfection=imperfection * thickness, seed=0,
+                  config=SceneConfig(dt=0.01, end_time=steps * 0.01, equilibrium_iterations=corrections,
+                                     formulation=formulation), name="clamped strip")
+    record = AbsorbedGrowth(scene)
+    out = ([], [])
+    t0 = time.perf_counter()
+    for k in range(1, steps + 1):
+        scene.step()
+        record(scene)
+        if k % every == 0:
+            mid = 0.5 * (scene.state.rest[0] + scene.state.rest[1])
+            out[0].append(float(record.growth[-1].mean()) / g_c)
+            out[1].append(float(np.abs(mid[:, 2]).max()) / thickness)
+    wall = time.perf_counter() - t0
+    growth = np.array(out[0])
+    exact = 2.0 * length / np.pi * np.sqrt(np.maximum(growth - 1.0, 0.0) * g_c) / thickness
+    return StripBuckling(growth=growth, amplitude=np.array(out[1]), exact=exact, wall=wall)

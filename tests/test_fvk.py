@@ -1,0 +1,79 @@
+"""The nonlinear Foppl-von Karman oracle (skfgrow.fvk) against an exact post-buckling solution."""
+import numpy as np
+import pytest
+
+from skfgrow import mesh as meshes
+from skfgrow.fvk import fvk_growth_path
+
+L, WIDTH, T, E = 1.0, 0.2, 0.01, 1e5
+K = np.pi / L
+G_C = T**2 * K**2 / 12.0            # Euler strain of the strip, nu = 0
+A0 = 0.05 * T                       # imperfection amplitude
+
+
+def exact_amplitude(s):
+    """Amplitude A of w = A sin(pi x / L) for the growth s, imperfection A0 sin(pi x / L).
+
+    Strip pinned at x = 0, L with immovable ends, free sides, nu = 0 (so the
+    plate is a beam, D = E t^3 / 12): the membrane force is uniform,
+    N = E t (k^2 (A^2 - A0^2) / 4 - s), and D k^4 (A - A0) + N k^2 A = 0, i.e.
+    g_c (A - A0) = (s - k^2 (A^2 - A0^2) / 4) A (von Karman's strip: Timoshenko &
+    Gere, Theory of Elastic Stability, 2nd ed., sections 1.12 and 2.7).  The root
+    of the imperfection's sign on the stable branch.
+    """
+    r = np.roots([K**2 / 4, 0.0, G_C - s - K**2 * A0**2 / 4, -G_C * A0])
+    r = r[np.abs(r.imag) < 1e-12].real
+    return float(r[r > 0].max())
+
+
+def strip(nx, loads, **kw):
+    p, t = meshes.rectangle(nx, max(2, nx // 5), L, WIDTH, pattern="alternate")
+    ends = np.abs(np.abs(p[:, 0] - p[:, 0].mean()) - L / 2) < 1e-9
+    held = np.zeros((len(p), 2), bool)
+    held[ends, 0] = True
+    held[np.argmin(np.linalg.norm(p[:, :2] - p[:, :2].mean(axis=0), axis=1)), 1] = True
+    return fvk_growth_path(p, t, np.ones(len(p)), loads, thickness=T, E=E, nu=0.0,
+                           imperfection=A0, supported=ends, held=held, **kw)
+
+
+def test_strip_follows_the_exact_post_buckling_amplitude():
+    loads = G_C * np.array([0.5, 1.0, 1.5, 2.0, 3.0, 4.0])
+    exact = np.array([exact_amplitude(s) for s in loads])
+    errors = {}
+    for nx in (10, 20):
+        path = strip(nx, loads)
+        errors[nx] = np.abs(path.heights / exact - 1.0).max()
+        # the linear oracle's onset on the same mesh (Morley): 0.99616 / 0.99906 of g_c
+        assert path.onset == pytest.approx(G_C, rel=5e-3)
+        # heights pass from 0.0965 t below the onset to 1.009 t at 4 g_c
+        assert np.all(np.diff(path.heights) > 0)
+    # measured: 0.94 % on 10 x 2, 0.25 % on 20 x 4 (0.054 % on 40 x 8): O(h^2)
+    assert errors[20] < 4e-3
+    assert errors[10] / errors[20] > 3.0
+    assert exact[-1] == pytest.approx(1.0095 * T, rel=1e-3)    # the analytic root itself
+
+
+def test_strip_amplitude_is_the_sqrt_law_far_past_the_onset():
+    # without imperfection A = (2 L / pi) sqrt(s - g_c); at 4 g_c the imperfection
+    # changes it by 0.9 %: the path has reached the post-buckling branch, not the flat state
+    path = strip(20, G_C * np.linspace(0.25, 4.0, 6))
+    perfect = 2 * L / np.pi * np.sqrt(3.0 * G_C)
+    assert path.heights[-1] == pytest.approx(perfect, rel=0.015)
+
+
+def test_newton_failure_and_bad_input_are_reported():
+    with pytest.raises(RuntimeError, match="did not converge at load factor"):
+        strip(10, G_C * np.array([2.0]), max_iterations=1)
+    p, t = meshes.rectangle(4, 2, 1.0, 0.5)
+    g = np.ones(len(p))
+    common = dict(thickness=T, E=E, nu=0.3, imperfection=1e-4)
+    with pytest.raises(ValueError, match="loads must be finite, positive and increasing"):
+        fvk_growth_path(p, t, g, [0.2, 0.1], **common)
+    with pytest.raises(ValueError, match="growth must be finite"):
+        fvk_growth_path(p, t, g[:-1], [0.1], **common)
+    with pytest.raises(ValueError, match="imperfection must be a positive length"):
+        fvk_growth_path(p, t, g, [0.1], **{**common, "imperfection": 0.0})
+    with pytest.raises(ValueError, match="held must be an"):
+        fvk_growth_path(p, t, g, [0.1], held=np.zeros(len(p), bool), **common)
+    with pytest.raises(ValueError, match="nu = 0.5"):
+        fvk_growth_path(p, t, g, [0.1], **{**common, "nu": 0.5})
