@@ -7,7 +7,8 @@ test_variants.py); this script tabulates them over more meshes and
 thicknesses and pulls in the plate speed/accuracy fragment written by
 benchmarks/plate_speed_accuracy.py (docs/verification_plate.md), of
 benchmarks/verification_cuts_contact.py (docs/verification_cuts_contact.md) and of
-benchmarks/buckling.py (docs/verification_buckling.md).
+benchmarks/buckling.py (docs/verification_buckling.md) and of
+benchmarks/postbuckling.py (docs/verification_postbuckling.md).
 """
 from __future__ import annotations
 
@@ -151,20 +152,22 @@ def main():
     w, w_eb = cantilever_frequency()
     out += ["## 5. Dynamics", "",
             f"First bending frequency of a cantilever strip (40×2 squares, L/t = 100, ν = 0, lumped mass):",
-            f"ω_FE / ω_Euler-Bernoulli = {w / w_eb:.4f} (test: within 3 %).",
+            f"ω_FE / ω_Euler-Bernoulli = {w / w_eb:.4f} (test: within 0.5 %).",
             "Backward Euler with a step of 1000 periods: energy decays monotonically (test).", "",
             "## 6. Growth and plastic embedding", "",
             "| check | oracle | result (test tolerance) |", "|---|---|---|",
             "| isotropic in-plane growth, free flat sheet, perturbed mesh | similarity, scale 1 + g | "
             "similarity residual < 1e-8, scale exact to 1e-10, residual strain < 1e-10 |",
             "| isotropic 3D growth, free spherical cap, perturbed mesh | similarity | same (measured 6e-16) |",
-            "| bend growth, free strip, ν = 0 and 0.33 | cylinder, κ = (10/3)√(3/5) g/t | within 2 % "
-            "(measured 0.9999 after convergence) |",
+            "| bend growth, free strip, ν = 0 and 0.33 | cylinder, κ = (10/3)√(3/5) g/t | issue: 2 %; "
+            "tested to 1e-6 (measured 1 + 3e-10, 1 + 4e-11) |",
             "| bend growth rolled one full turn | same | embedding within 1 %; multiplicative "
             "decomposition off by > 10 % (measured 0.84) |",
             "| rigid rotation by 90° of a part-grown sheet | same increment, rotated | to 1e-8 |",
             "| world solve, cantilever under gravity | linear static solution | within 0.1 % |",
             "| diffusion: Laplacian | cotangent formula | 1e-10 relative |",
+            "| diffusion: lumped mass | Heron's formula per triangle; a spherical cap's area "
+            "2πR²(1 − cos θ) | 1e-12; cap 0.41 % short on 10 rings, 4.0× less on 20 (O(h²)) |",
             "| diffusion: unit sphere eigenvalues | 2, 6, 12 | within 1 % |",
             "| diffusion: point release | variance 2Dt | within 3 % (measured 0.2 %) |",
             "| resolution check: faceted cylinder | bend angle 360/N on generators, 0 elsewhere | "
@@ -183,6 +186,15 @@ def main():
             "| arc ridge onset with 4 equilibrium corrections / thesis damping (10 × 40) | the "
             "plates' buckling growth | between Mindlin (shear factor 1) and Kirchhoff, within "
             "10 % of Kirchhoff (−5 %) / > 20 % late (+30 %) |",
+            "| post-buckling oracle (FvK, P2 + Morley): imperfect pinned strip | von Kármán's "
+            "amplitude | within 0.4 % on 20 elements, O(h²) (measured 0.25 %, section 10) |",
+            "| clamped strip grown past its Euler strain (scene pipeline, 2 corrections/step) | "
+            "A = (2L/π)√(g − g_c) | within 0.5 % from 2 to 4 g_c (measured 0.9982–1.0013) |",
+            "| same, the thesis's single damped step (negative control) | same | < 5 % of it at "
+            "4 g_c (measured 0.026 t against 2.0 t) |",
+            "| free thin sheet grown on the bulge's disk, L/t = 100, 20 × 20 | nonlinear FvK plate, "
+            "same growth and mesh | within 3 % from 2 to 4 × the onset (measured 0.973–0.985; "
+            "40 × 40: 0.991–0.996) |",
             "", *thin_strip_section()]
     frag = ROOT / "docs" / "verification_plate.md"
     if frag.exists():
@@ -193,6 +205,9 @@ def main():
     frag = ROOT / "docs" / "verification_buckling.md"
     if frag.exists():
         out += ["## 9. Grown shapes against their buckling modes", "", frag.read_text()]
+    frag = ROOT / "docs" / "verification_postbuckling.md"
+    if frag.exists():
+        out += ["## 10. Past the onset: post-buckling", "", frag.read_text()]
     (ROOT / "docs" / "verification.md").write_text("\n".join(out) + "\n")
 
 

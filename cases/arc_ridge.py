@@ -18,7 +18,12 @@ the crest (80 x 320 mesh; a Mindlin plate, with transverse shear: 0.91 and
 1.70; docs/verification.md section 9, tests/test_buckling.py).  The mode does not depend on E or the thickness,
 only on the layout, so at the onset no material changes it; after the onset
 the measured variants below move the ratio down (a thinner sheet buckles
-earlier and grows further past its onset), not up.
+earlier and grows further past its onset), not up.  The nonlinear
+Foppl-von Karman plate (skfgrow/fvk.py) says the same past the onset: under
+this run's growth profile on a thin sheet (L/t = 100, 40 x 160 squares) its
+centre ratio falls from 0.94 at the onset to about 0.7 from twice the onset
+growth to six times it, and its crest ratio stays between 1.4 and 1.8
+(docs/verification.md section 10).
 Variants measured with the solid-shell (centre, then crest): thickness 0.05:
 0.55, crest 1.13; thickness 0.2: no buckling in 5 s; the crest ratio stays
 <= 1.71 at every frame after buckling (t = 3.5 s on); a band along the long

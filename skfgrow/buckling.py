@@ -116,6 +116,16 @@ def _material(E, nu, thickness, name):
         raise ValueError(f"{name}: {exc}") from None
 
 
+def _growth_problem(points, triangles, growth, E, nu, thickness, name):
+    """Checked (MeshTri, points (n, 2), triangles, growth (n,)) of a growing flat plate."""
+    mesh, p, t = _mesh_tri(points, triangles, name)
+    _material(E, nu, thickness, name)
+    g = np.asarray(growth, float)
+    if g.shape != (len(p),) or not np.isfinite(g).all():
+        raise ValueError(f"{name}: growth must be finite with shape ({len(p)},), got {g.shape}")
+    return mesh, p, t, g
+
+
 def growth_membrane_force(points, triangles, growth, *, thickness, E, nu):
     """Membrane force of a free flat sheet under isotropic growth: ``(m, 2, 2)`` [force/length].
 
@@ -123,12 +133,8 @@ def growth_membrane_force(points, triangles, growth, *, thickness, E, nu):
     counter-clockwise.  growth : (n,) in-plane growth strain per vertex [-]
     (its element mean is the eigenstrain ``g I``).  Negative = compression.
     """
-    name = "growth_membrane_force"
-    mesh, p, t = _mesh_tri(points, triangles, name)
-    _material(E, nu, thickness, name)
-    g = np.asarray(growth, float)
-    if g.shape != (len(p),) or not np.isfinite(g).all():
-        raise ValueError(f"{name}: growth must be finite with shape ({len(p)},), got {g.shape}")
+    mesh, p, t, g = _growth_problem(points, triangles, growth, E, nu, thickness,
+                                    "growth_membrane_force")
     g_el = g[t].mean(axis=1)
     lam = E * nu / (1.0 - nu**2)       # plane stress
     mu = E / (2.0 * (1.0 + nu))

@@ -42,7 +42,7 @@ from skfem import Functional, LinearForm, asm
 from skfem.helpers import dd, ddot, dot, eye, grad, sym_grad, trace
 
 from . import mesh as _mesh
-from .buckling import _free_pins, _material, _membrane_pins, _mesh_tri, plate_buckling
+from .buckling import _free_pins, _growth_problem, _membrane_pins, plate_buckling
 
 __all__ = ["FvkPath", "fvk_growth_path"]
 
@@ -56,7 +56,7 @@ class FvkPath:
     loads : (k,) load factors [-]: the growth is ``loads[i] * growth``.
     surfaces : (k, n, 3) deformed vertices ``(x + u_x, y + u_y, w)`` [length].
     heights : (k,) peak-to-peak deflection ``w`` at the vertices [length].
-    iterations : (k,) Newton iterations of each equilibrium.
+    iterations : (k,) Newton iterations to each equilibrium (sub-steps included).
     unstable_directions : (k,) negative eigenvalues of the tangent at each
         equilibrium, with the supports held (0: stable; -1: not known).
     onset : load factor of the first buckling mode about the flat state
@@ -123,7 +123,7 @@ def _held_dofs(ub, mesh, held, name):
 
 def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imperfection,
                     imperfection_shape=None, supported=None, held=None, tol=1e-10,
-                    max_iterations=40) -> FvkPath:
+                    max_iterations=40, max_bisections=5) -> FvkPath:
     """Follow a growing Foppl-von Karman plate through ``loads``.
 
     points : (n, 2) or flat (n, 3) vertices [length]; triangles : (m, 3),
@@ -142,16 +142,17 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         components pinned against the rigid motions).
     tol : Newton stops where the energy norm of the step ``|dx . R|`` falls
         below ``tol`` times that of the first step of the path.
+    max_iterations : Newton iterations per load at most.
+    max_bisections : a load step whose Newton fails, or ends on an unstable
+        equilibrium (a negative eigenvalue of the tangent: typically the flat
+        state past the onset), is halved up to this many times.  What is still
+        unstable is reported in ``FvkPath.unstable_directions``.
 
     Raises ValueError on bad input and RuntimeError where Newton does not
-    converge at a load (the message names it; lower the load step).
+    converge at a load even in the smallest steps (the message names the load).
     """
     name = "fvk_growth_path"
-    mesh, p, t = _mesh_tri(points, triangles, name)
-    _material(E, nu, thickness, name)
-    g = np.asarray(growth, float)
-    if g.shape != (len(p),) or not np.isfinite(g).all():
-        raise ValueError(f"{name}: growth must be finite with shape ({len(p)},), got {g.shape}")
+    mesh, p, t, g = _growth_problem(points, triangles, growth, E, nu, thickness, name)
     loads = np.asarray(loads, float).reshape(-1)
     if len(loads) == 0 or not np.isfinite(loads).all() or loads[0] <= 0 or np.any(np.diff(loads) <= 0):
         raise ValueError(f"{name}: loads must be finite, positive and increasing, got {loads[:5]}...")
@@ -260,45 +261,58 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         shape = shape / np.abs(shape[wb.nodal_dofs[0]]).max()
     w0 = imperfection * shape
 
-    x = np.r_[np.zeros(nu_), w0]
-    first = None
-    out = {"surfaces": [], "iterations": [], "curvatures": [], "negative": []}
-    last = []                                  # the last two equilibria (load, state)
-    for s in loads:
-        if len(last) == 2:                     # secant predictor along the path
-            (s1, x1), (s2, x2) = last
-            x = x2 + (s - s2) / (s2 - s1) * (x2 - x1)
+    scale = {}                                 # the first Newton step's |dx . R|
+
+    def newton(x, s):
+        """Equilibrium at load s from x: (x, iterations, negative eigenvalues) or None."""
         R = residual(x, w0, s)
         for it in range(1, max_iterations + 1):
             dx = np.zeros_like(x)
             # LDL^T, not Cholesky: near the onset the tangent may be indefinite
             dx[free], negative = _solve(tangent(x, w0, s)[free][:, free], -R[free])
             size = abs(float(dx @ R))
-            first = size if first is None else first
-            if size <= tol * first:                # converged: the last step is round-off
-                x = x + dx
-                break
+            scale.setdefault("first", size)
+            if size <= tol * scale["first"]:       # converged: the last step is round-off
+                return x + dx, it, negative
             # backtrack on the energy (a free sheet's soft modes let a full Newton step
-            # near the onset overshoot into another branch); not where the change is
-            # round-off against the energy, nor along a direction that is not descent
+            # overshoot into another branch); not where the change is round-off against
+            # the energy, nor along a direction that is not descent
             slope, alpha = float(dx @ R), 1.0
-            x_try = x + dx
             if slope < -1e-12 * abs(energy(x, w0, s)):
                 e0 = energy(x, w0, s)
-                while energy(x_try, w0, s) > e0 + 1e-4 * alpha * slope and alpha > 1.0 / 64:
+                while energy(x + alpha * dx, w0, s) > e0 + 1e-4 * alpha * slope and alpha > 1.0 / 64:
                     alpha *= 0.5
-                    x_try = x + alpha * dx
-            R_try = residual(x_try, w0, s)
-            x, R = x + alpha * dx, R_try
-        else:
-            raise RuntimeError(f"{name}: Newton did not converge at load factor {s:g} in "
-                               f"{max_iterations} iterations (|dx . R| = {size:.3e}); use smaller "
-                               f"load steps")
-        last = (last + [(s, x.copy())])[-2:]
+            x = x + alpha * dx
+            R = residual(x, w0, s)
+        scale["failed"] = size
+        return None
+
+    def advance(s0, x0, s1, rate, depth=0):
+        """Equilibrium at s1 from the one at s0; ``rate`` = dx/ds there (secant predictor).
+        A step that does not converge, or lands on an unstable equilibrium (the flat
+        state past the onset), is split in two, down to 1/2^max_bisections of it."""
+        found = newton(x0 + (s1 - s0) * rate, s1)
+        if (found is None or found[2] > 0) and depth < max_bisections:
+            sm = 0.5 * (s0 + s1)
+            xm, its_m, _ = advance(s0, x0, sm, rate, depth + 1)
+            x1, its, negative = advance(sm, xm, s1, (xm - x0) / (sm - s0), depth + 1)
+            return x1, its_m + its, negative
+        if found is None:
+            raise RuntimeError(f"{name}: Newton did not converge at load factor {s1:g} in "
+                               f"{max_iterations} iterations (|dx . R| = {scale['failed']:.3e}), "
+                               f"even in steps of 1/{2**max_bisections} of the load step")
+        return found
+
+    out = {"surfaces": [], "iterations": [], "curvatures": [], "negative": []}
+    s_prev, x, rate = 0.0, np.r_[np.zeros(nu_), w0], np.zeros(nu_ + nw)   # w0 rests at load 0
+    for s in loads:
+        x_new, its, negative = advance(s_prev, x, s, rate)
+        rate = (x_new - x) / (s - s_prev)
+        s_prev, x = s, x_new
         u_v = x[ub.nodal_dofs].T                   # (n, 2)
         w_v = x[nu_ + wb.nodal_dofs[0]]
         out["surfaces"].append(np.c_[p + u_v, w_v])
-        out["iterations"].append(it)
+        out["iterations"].append(its)
         out["negative"].append(negative)
         out["curvatures"].append(wb.interpolate(x[nu_:]).hess.mean(axis=3).transpose(2, 0, 1))
     surfaces = np.array(out["surfaces"])

@@ -26,7 +26,7 @@ share one definition.  References:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -37,7 +37,7 @@ from .shell.material import LinearElastic
 
 __all__ = ["PLATE_COEFFICIENTS", "PlateResult", "square_plate", "quarter_ring",
            "cantilever_frequency", "bend_roll", "circle_curvature", "StripBuckling",
-           "clamped_strip_buckling"]
+           "clamped_strip_buckling", "FreeSheetBuckling", "free_sheet_buckling"]
 
 #: Kirchhoff centre-deflection coefficients w = c q a^4 / D.
 PLATE_COEFFICIENTS = {"simply_supported": 0.00406235, "clamped": 0.00126532}
@@ -320,3 +320,88 @@ def clamped_strip_buckling(n_length: int = 40, *, thickness: float = 0.01, corre
     growth = np.array(out[0])
     exact = 2.0 * length / np.pi * np.sqrt(np.maximum(growth - 1.0, 0.0) * g_c) / thickness
     return StripBuckling(growth=growth, amplitude=np.array(out[1]), exact=exact, wall=wall)
+
+
+@dataclass
+class FreeSheetBuckling:
+    """A free thin sheet grown past its onset, by the solid-shell and by the FvK plate.
+
+    points, triangles : the flat template, (n, 3) and (m, 3).
+    onset : growth at the onset (the linear FvK oracle's) [-].
+    loads : (k,) sampled growth of the source nodes over ``onset`` [-].
+    shell : (k, n, 3) solid-shell mid-surfaces at those samples [length].
+    fvk : :class:`skfgrow.fvk.FvkPath` at the same growths.
+    wall_shell, wall_fvk : seconds.
+    """
+
+    points: np.ndarray
+    triangles: np.ndarray
+    onset: float
+    loads: np.ndarray
+    shell: np.ndarray
+    fvk: object
+    wall_shell: float
+    wall_fvk: float
+
+
+def free_sheet_buckling(layout: str = "disk", n: int = 20, *, thickness: float = 0.01,
+                        E: float = 1e5, nu: float = 0.33, steps: int = 400, overshoot: float = 4.0,
+                        corrections: int = 2, samples: int = 10) -> FreeSheetBuckling:
+    """Grow a free flat sheet on the bulge's disk or the arc ridge's band past its onset.
+
+    ``layout``: ``"disk"`` (1 x 1, source r < 0.2) or ``"band"`` (1 x 4, source
+    |y| < 0.1); ``n`` squares per unit length.  The source nodes hold the
+    morphogen at 1 and absorb it; there is no diffusion, so the growth keeps
+    its profile (1 on the source nodes, 0 elsewhere, linear in each triangle)
+    and only its size grows, to ``overshoot`` times the onset in ``steps``
+    steps of 0.01 s.  The solid-shell scene takes ``corrections`` quasi-static
+    corrections per step (random imperfection 1e-4 t); the FvK plate
+    (:func:`skfgrow.fvk.fvk_growth_path`, imperfection 0.01 t in its first
+    mode) is followed through the growths the scene reached.
+    """
+    import time
+
+    from .buckling import AbsorbedGrowth, growth_buckling
+    from .fvk import fvk_growth_path
+    from .growth import Species
+    from .scene import MorphogenSource, Scene, SceneConfig
+    if layout == "disk":
+        p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
+        source = np.linalg.norm(p[:, :2], axis=1) < 0.2 + 1e-9
+    elif layout == "band":
+        p, t = meshes.rectangle(n, 4 * n, 1.0, 4.0, pattern="alternate")
+        source = np.abs(p[:, 1]) < 0.1 + 1e-9
+    else:
+        raise ValueError(f"free_sheet_buckling: layout must be 'disk' or 'band', got {layout!r}")
+    growth = source.astype(float)
+    onset = float(growth_buckling(p, t, growth, thickness=thickness, E=E, nu=nu, n_modes=1).factors[0])
+    absorption = 1e-3
+    scene = Scene(Shell.from_surface(p, t, thickness), LinearElastic(E, nu, density=100.0),
+                  [Species("g", 0.0, growth="ISO", absorption=absorption,
+                           gain=overshoot * onset / (steps * absorption))],
+                  sources=[MorphogenSource(source, {"g": 1.0})], imperfection=1e-4 * thickness, seed=0,
+                  config=SceneConfig(dt=0.01, end_time=steps * 0.01, equilibrium_iterations=corrections),
+                  name=f"free sheet, {layout}")
+    record = AbsorbedGrowth(scene)
+    shapes, loads = [], []
+    t0 = time.perf_counter()
+    for k in range(1, steps + 1):
+        scene.step()
+        record(scene)
+        if k % max(1, steps // samples) == 0:
+            shapes.append(0.5 * (scene.state.rest[0] + scene.state.rest[1]))
+            loads.append(float(record.growth[-1][source].mean()))
+    wall_shell = time.perf_counter() - t0
+    # the oracle's path through the onset in steps of 0.1 of it (larger steps cross the
+    # bifurcation and are halved by fvk_growth_path until they land on the buckled branch)
+    grid = np.union1d(loads, onset * np.arange(0.1, loads[-1] / onset, 0.1))
+    t0 = time.perf_counter()
+    path = fvk_growth_path(p, t, growth, grid, thickness=thickness, E=E, nu=nu,
+                           imperfection=0.01 * thickness)
+    wall_fvk = time.perf_counter() - t0
+    keep = np.searchsorted(grid, loads)
+    path = replace(path, loads=path.loads[keep], surfaces=path.surfaces[keep], heights=path.heights[keep],
+                   iterations=path.iterations[keep], unstable_directions=path.unstable_directions[keep],
+                   curvatures=path.curvatures[keep])
+    return FreeSheetBuckling(points=p, triangles=t, onset=onset, loads=np.array(loads) / onset,
+                             shell=np.array(shapes), fvk=path, wall_shell=wall_shell, wall_fvk=wall_fvk)

@@ -19,7 +19,7 @@ import pytest
 
 from skfgrow import mesh as meshes
 from skfgrow.cli import load_case
-from skfgrow.measures import (boundary_region, centre_region, edge_ripples, element_density,
+from skfgrow.measures import (boundary_region, centre_region, element_density,
                               element_density_ratio, navel_depth)
 from skfgrow.runner import run
 

@@ -13,8 +13,8 @@ import pytest
 from skfgrow import mesh as meshes
 from skfgrow.embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
                                rest_geometry)
-from skfgrow.growth import Species, bend_curvature, plastic_increment, thickness_profile
-from skfgrow.scene import GrowthError, MorphogenSource, Scene, SceneConfig
+from skfgrow.growth import Species, bend_curvature, plastic_increment
+from skfgrow.scene import GrowthError, Scene, SceneConfig
 from skfgrow.shell.geometry import Shell
 from skfgrow.shell.material import LinearElastic
 

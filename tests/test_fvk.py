@@ -47,7 +47,7 @@ def test_strip_follows_the_exact_post_buckling_amplitude():
         assert path.onset == pytest.approx(G_C, rel=5e-3)
         # heights pass from 0.0965 t below the onset to 1.009 t at 4 g_c
         assert np.all(np.diff(path.heights) > 0)
-    # measured: 0.94 % on 10 x 2, 0.25 % on 20 x 4 (0.054 % on 40 x 8): O(h^2)
+    # measured: 1.02 % on 10 x 2, 0.25 % on 20 x 4 (0.06 % on 40 x 8): O(h^2)
     assert errors[20] < 4e-3
     assert errors[10] / errors[20] > 3.0
     assert exact[-1] == pytest.approx(1.0095 * T, rel=1e-3)    # the analytic root itself
@@ -77,3 +77,25 @@ def test_newton_failure_and_bad_input_are_reported():
         fvk_growth_path(p, t, g, [0.1], held=np.zeros(len(p), bool), **common)
     with pytest.raises(ValueError, match="nu = 0.5"):
         fvk_growth_path(p, t, g, [0.1], **{**common, "nu": 0.5})
+
+
+def _disk_sheet(n=20):
+    p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
+    return p, t, (np.linalg.norm(p[:, :2], axis=1) < 0.2 + 1e-9).astype(float)
+
+
+def test_a_step_past_the_onset_lands_on_the_buckled_branch_and_the_flat_one_is_reported():
+    # A free sheet grown on the bulge's disk (L/t = 100).  Stepping from 0.8 to 1.6 times the
+    # onset, Newton alone converges to the flat equilibrium, which is unstable past the onset:
+    # the tangent's LDL^T inertia reports its negative eigenvalue.  Halving the step (the
+    # default) follows the stable buckled branch: measured height 1.99 t at 1.6 x the onset.
+    p, t, g = _disk_sheet()
+    args = dict(thickness=T, E=E, nu=0.33, imperfection=0.01 * T)
+    onset = fvk_growth_path(p, t, g, [1e-6], **args).onset
+    loads = onset * np.array([0.8, 1.6])
+    flat = fvk_growth_path(p, t, g, loads, max_bisections=0, **args)
+    assert flat.unstable_directions[-1] >= 1
+    assert flat.heights[-1] < 0.1 * T
+    buckled = fvk_growth_path(p, t, g, loads, **args)
+    np.testing.assert_array_equal(buckled.unstable_directions, [0, 0])
+    assert buckled.heights[-1] == pytest.approx(1.99 * T, rel=0.02)

@@ -15,7 +15,6 @@ from skfgrow.demos import basic_shape
 from skfgrow.diffusion import lumped_mass
 from skfgrow.embedding import residual_strain
 from skfgrow.remesh import RemeshConfig
-from skfgrow.shell.geometry import nodal_volume_shares
 
 
 def _scene(interval=0.03):
