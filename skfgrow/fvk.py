@@ -213,12 +213,12 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         fixed_w = wb.nodal_dofs[0, np.flatnonzero(s_mask)]
     free = np.setdiff1d(np.arange(nu_ + nw), np.r_[fixed_u, nu_ + fixed_w])
 
-    def fields(x, w0, s):
-        return dict(U=ub.interpolate(x[:nu_]), W=wb.interpolate(x[nu_:]), W0=wb.interpolate(w0),
-                    g=g_q, s=s)
+    # W0: the imperfection's field, interpolated once (it does not change along the path)
+    def fields(x, W0, s):
+        return dict(U=ub.interpolate(x[:nu_]), W=wb.interpolate(x[nu_:]), W0=W0, g=g_q, s=s)
 
-    def residual(x, w0, s):
-        f = fields(x, w0, s)
+    def residual(x, W0, s):
+        f = fields(x, W0, s)
         return np.r_[asm(r_u, ub, **f), asm(r_w, wb, **f)]
 
     @Functional
@@ -227,23 +227,23 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         k = dd(w["W"]) - dd(w["W0"])
         return 0.5 * thickness * ddot(S(e), e) + 0.5 * ddot(bending(k), k)
 
-    def energy(x, w0, s):
-        return float(asm(potential, wb, **fields(x, w0, s)))
+    def energy(x, W0, s):
+        return float(asm(potential, wb, **fields(x, W0, s)))
 
-    def tangent(x, w0, s):
-        f = fields(x, w0, s)
+    def tangent(x, W0, s):
+        f = fields(x, W0, s)
         Kuu = asm(k_uu, ub, **f)
         Kwu = asm(k_wu, wb, ub, **f)            # (nu, nw): test u, trial w
         Kww = asm(k_ww, wb, **f)
         return sp.bmat([[Kuu, Kwu], [Kwu.T, Kww]], format="csr")
 
     # the flat membrane state at load 1 and its buckling mode: the default imperfection
-    zero_w = np.zeros(nw)
+    flat = wb.interpolate(np.zeros(nw))
     x_flat = np.zeros(nu_ + nw)
-    f = fields(x_flat, zero_w, 1.0)
+    f = fields(x_flat, flat, 1.0)
     free_u = free[free < nu_]
     x_flat[free_u] = _solve(asm(k_uu, ub, **f)[free_u][:, free_u], -asm(r_u, ub, **f)[free_u])[0]
-    eps = membrane_strain(fields(x_flat, zero_w, 1.0))
+    eps = membrane_strain(fields(x_flat, flat, 1.0))
     N_el = (thickness * S(eps)).mean(axis=3).transpose(2, 0, 1)
     try:
         mode = plate_buckling(p, t, N_el, thickness=thickness, E=E, nu=nu, supported=supported,
@@ -260,16 +260,17 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         shape = wb.project(imperfection_shape)
         shape = shape / np.abs(shape[wb.nodal_dofs[0]]).max()
     w0 = imperfection * shape
+    W0 = wb.interpolate(w0)
 
     scale = {}                                 # the first Newton step's |dx . R|
 
     def newton(x, s):
         """Equilibrium at load s from x: (x, iterations, negative eigenvalues) or None."""
-        R = residual(x, w0, s)
+        R = residual(x, W0, s)
         for it in range(1, max_iterations + 1):
             dx = np.zeros_like(x)
             # LDL^T, not Cholesky: near the onset the tangent may be indefinite
-            dx[free], negative = _solve(tangent(x, w0, s)[free][:, free], -R[free])
+            dx[free], negative = _solve(tangent(x, W0, s)[free][:, free], -R[free])
             size = abs(float(dx @ R))
             scale.setdefault("first", size)
             if size <= tol * scale["first"]:       # converged: the last step is round-off
@@ -278,12 +279,12 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
             # overshoot into another branch); not where the change is round-off against
             # the energy, nor along a direction that is not descent
             slope, alpha = float(dx @ R), 1.0
-            if slope < -1e-12 * abs(energy(x, w0, s)):
-                e0 = energy(x, w0, s)
-                while energy(x + alpha * dx, w0, s) > e0 + 1e-4 * alpha * slope and alpha > 1.0 / 64:
+            e0 = energy(x, W0, s)
+            if slope < -1e-12 * abs(e0):
+                while energy(x + alpha * dx, W0, s) > e0 + 1e-4 * alpha * slope and alpha > 1.0 / 64:
                     alpha *= 0.5
             x = x + alpha * dx
-            R = residual(x, w0, s)
+            R = residual(x, W0, s)
         scale["failed"] = size
         return None
 
