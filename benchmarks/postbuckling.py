@@ -1,6 +1,6 @@
 """Past the onset: grown shapes against post-buckling oracles (docs/verification_postbuckling.md).
 
-    python benchmarks/postbuckling.py          (about 20 minutes; then python benchmarks/verification.py)
+    python benchmarks/postbuckling.py          (about 10 minutes; then python benchmarks/verification.py)
     python benchmarks/postbuckling.py --quick  (coarse meshes, writes /tmp: checks the script)
 
 The buckling oracle (benchmarks/buckling.py) checks the onset and the first
