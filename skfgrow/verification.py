@@ -259,6 +259,41 @@ def bend_roll(turns: float, *, method: str = "embed", thickness: float = 0.01, n
     return ratio(shape)
 
 
+def _grow_held_source(p, t, source, total_growth, *, thickness, E, nu, steps, corrections,
+                      imperfection, every, pinned=None, formulation="ans", name="scene"):
+    """Grow a flat sheet whose ``source`` nodes hold the morphogen at 1 and absorb it.
+
+    One isotropic stretch species without diffusion, absorbing 1e-3 per step of 0.01 s,
+    with the gain that brings the source nodes' growth to ``total_growth`` in ``steps``
+    steps; ``corrections`` quasi-static corrections per step; a random imperfection of
+    ``imperfection`` [length].  Returns the mean growth of the source nodes (k,) and the
+    mid-surfaces (k, n, 3) every ``every`` steps, and the wall time [s].
+    """
+    import time
+
+    from .buckling import AbsorbedGrowth
+    from .growth import Species
+    from .scene import MorphogenSource, Scene, SceneConfig
+    absorption = 1e-3                      # the Species default, per 0.01 s
+    scene = Scene(Shell.from_surface(p, t, thickness), LinearElastic(E, nu, density=100.0),
+                  [Species("g", 0.0, growth="ISO", absorption=absorption,
+                           gain=total_growth / (steps * absorption))],
+                  sources=[MorphogenSource(source, {"g": 1.0})], pinned=pinned,
+                  imperfection=imperfection, seed=0,
+                  config=SceneConfig(dt=0.01, end_time=steps * 0.01, equilibrium_iterations=corrections,
+                                     formulation=formulation), name=name)
+    record = AbsorbedGrowth(scene)
+    growth, shapes = [], []
+    t0 = time.perf_counter()
+    for k in range(1, steps + 1):
+        scene.step()
+        record(scene)
+        if k % every == 0:
+            growth.append(float(record.growth[-1][source].mean()))
+            shapes.append(0.5 * (scene.state.rest[0] + scene.state.rest[1]))
+    return np.array(growth), np.array(shapes), time.perf_counter() - t0
+
+
 @dataclass
 class StripBuckling:
     """Post-buckling path of a clamped strip, sampled during the run.
@@ -289,37 +324,18 @@ def clamped_strip_buckling(n_length: int = 40, *, thickness: float = 0.01, corre
     corrections per step (``SceneConfig.equilibrium_iterations``; 0 = the
     thesis's single damped step).  Sampled every ``every`` steps.
     """
-    import time
-
-    from .buckling import AbsorbedGrowth
-    from .growth import Species
-    from .scene import MorphogenSource, Scene, SceneConfig
     length, width = 1.0, 0.05
     p, t = meshes.rectangle(n_length, 2, length, width, pattern="alternate")
     ends = np.abs(np.abs(p[:, 0]) - length / 2) < 1e-9
     g_c = np.pi**2 * thickness**2 / (3.0 * length**2)
-    absorption = 1e-3                      # the Species default, per 0.01 s
-    scene = Scene(Shell.from_surface(p, t, thickness), LinearElastic(1e5, 0.0, density=100.0),
-                  [Species("g", 0.0, growth="ISO", absorption=absorption,
-                           gain=overshoot * g_c / (steps * absorption))],
-                  sources=[MorphogenSource(np.ones(len(p), bool), {"g": 1.0})], pinned=ends,
-                  imperfection=imperfection * thickness, seed=0,
-                  config=SceneConfig(dt=0.01, end_time=steps * 0.01, equilibrium_iterations=corrections,
-                                     formulation=formulation), name="clamped strip")
-    record = AbsorbedGrowth(scene)
-    out = ([], [])
-    t0 = time.perf_counter()
-    for k in range(1, steps + 1):
-        scene.step()
-        record(scene)
-        if k % every == 0:
-            mid = 0.5 * (scene.state.rest[0] + scene.state.rest[1])
-            out[0].append(float(record.growth[-1].mean()) / g_c)
-            out[1].append(float(np.abs(mid[:, 2]).max()) / thickness)
-    wall = time.perf_counter() - t0
-    growth = np.array(out[0])
+    growth, shapes, wall = _grow_held_source(
+        p, t, np.ones(len(p), bool), overshoot * g_c, thickness=thickness, E=1e5, nu=0.0,
+        steps=steps, corrections=corrections, imperfection=imperfection * thickness, every=every,
+        pinned=ends, formulation=formulation, name="clamped strip")
+    growth = growth / g_c
+    amplitude = np.abs(shapes[:, :, 2]).max(axis=1) / thickness
     exact = 2.0 * length / np.pi * np.sqrt(np.maximum(growth - 1.0, 0.0) * g_c) / thickness
-    return StripBuckling(growth=growth, amplitude=np.array(out[1]), exact=exact, wall=wall)
+    return StripBuckling(growth=growth, amplitude=amplitude, exact=exact, wall=wall)
 
 
 @dataclass
@@ -361,10 +377,8 @@ def free_sheet_buckling(layout: str = "disk", n: int = 20, *, thickness: float =
     """
     import time
 
-    from .buckling import AbsorbedGrowth, growth_buckling
+    from .buckling import growth_buckling
     from .fvk import fvk_growth_path
-    from .growth import Species
-    from .scene import MorphogenSource, Scene, SceneConfig
     if layout == "disk":
         p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
         source = np.linalg.norm(p[:, :2], axis=1) < 0.2 + 1e-9
@@ -375,23 +389,10 @@ def free_sheet_buckling(layout: str = "disk", n: int = 20, *, thickness: float =
         raise ValueError(f"free_sheet_buckling: layout must be 'disk' or 'band', got {layout!r}")
     growth = source.astype(float)
     onset = float(growth_buckling(p, t, growth, thickness=thickness, E=E, nu=nu, n_modes=1).factors[0])
-    absorption = 1e-3
-    scene = Scene(Shell.from_surface(p, t, thickness), LinearElastic(E, nu, density=100.0),
-                  [Species("g", 0.0, growth="ISO", absorption=absorption,
-                           gain=overshoot * onset / (steps * absorption))],
-                  sources=[MorphogenSource(source, {"g": 1.0})], imperfection=1e-4 * thickness, seed=0,
-                  config=SceneConfig(dt=0.01, end_time=steps * 0.01, equilibrium_iterations=corrections),
-                  name=f"free sheet, {layout}")
-    record = AbsorbedGrowth(scene)
-    shapes, loads = [], []
-    t0 = time.perf_counter()
-    for k in range(1, steps + 1):
-        scene.step()
-        record(scene)
-        if k % max(1, steps // samples) == 0:
-            shapes.append(0.5 * (scene.state.rest[0] + scene.state.rest[1]))
-            loads.append(float(record.growth[-1][source].mean()))
-    wall_shell = time.perf_counter() - t0
+    loads, shapes, wall_shell = _grow_held_source(
+        p, t, source, overshoot * onset, thickness=thickness, E=E, nu=nu, steps=steps,
+        corrections=corrections, imperfection=1e-4 * thickness, every=max(1, steps // samples),
+        name=f"free sheet, {layout}")
     # the oracle's path through the onset in steps of 0.1 of it (larger steps cross the
     # bifurcation and are halved by fvk_growth_path until they land on the buckled branch)
     grid = np.union1d(loads, onset * np.arange(0.1, loads[-1] / onset, 0.1))
@@ -403,5 +404,5 @@ def free_sheet_buckling(layout: str = "disk", n: int = 20, *, thickness: float =
     path = replace(path, loads=path.loads[keep], surfaces=path.surfaces[keep], heights=path.heights[keep],
                    iterations=path.iterations[keep], unstable_directions=path.unstable_directions[keep],
                    curvatures=path.curvatures[keep])
-    return FreeSheetBuckling(points=p, triangles=t, onset=onset, loads=np.array(loads) / onset,
-                             shell=np.array(shapes), fvk=path, wall_shell=wall_shell, wall_fvk=wall_fvk)
+    return FreeSheetBuckling(points=p, triangles=t, onset=onset, loads=loads / onset,
+                             shell=shapes, fvk=path, wall_shell=wall_shell, wall_fvk=wall_fvk)
