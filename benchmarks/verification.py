@@ -28,7 +28,7 @@ MESHES = (4, 8, 16, 32, 64)
 
 
 def plate_table(support, formulation="ans"):
-    lines = [f"| L/t | " + " | ".join(f"{n}x{n}" for n in MESHES) + " | rate 8→64 |",
+    lines = ["| L/t | " + " | ".join(f"{n}x{n}" for n in MESHES) + " | rate 8→64 |",
              "|---" * (len(MESHES) + 2) + "|"]
     for slender in (100, 1000, 10000):
         r = [square_plate(n, slender, support, formulation=formulation).ratio for n in MESHES]
@@ -151,7 +151,7 @@ def main():
             *rows, ""]
     w, w_eb = cantilever_frequency()
     out += ["## 5. Dynamics", "",
-            f"First bending frequency of a cantilever strip (40×2 squares, L/t = 100, ν = 0, lumped mass):",
+            "First bending frequency of a cantilever strip (40×2 squares, L/t = 100, ν = 0, lumped mass):",
             f"ω_FE / ω_Euler-Bernoulli = {w / w_eb:.4f} (test: within 0.5 %).",
             "Backward Euler with a step of 1000 periods: energy decays monotonically (test).", "",
             "## 6. Growth and plastic embedding", "",

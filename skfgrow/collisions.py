@@ -78,7 +78,7 @@ class ContactError(RuntimeError):
 def _ipctk():
     try:
         import ipctk
-    except ImportError as exc:     # pragma: no cover - exercised only without the package
+    except ImportError as exc:
         raise ImportError("collision handling needs the IPC Toolkit: pip install ipctk "
                           "(or pip install 'skfgrow[contact]')") from exc
     # one thread: ipctk's parallel reductions add the pairs' gradients in a

@@ -14,10 +14,11 @@ Oracles, independent of the IPC Toolkit the method uses:
 """
 from __future__ import annotations
 
+import importlib.util
+import sys
+
 import numpy as np
 import pytest
-
-ipctk = pytest.importorskip("ipctk")
 
 from skfgrow import LinearElastic, Shell, mesh                      # noqa: E402
 from skfgrow.collisions import CollisionConfig, Contact              # noqa: E402
@@ -27,12 +28,17 @@ from skfgrow.remesh import RemeshConfig                              # noqa: E40
 from skfgrow.runner import run                                       # noqa: E402
 from skfgrow.scene import GrowthError, Incision, MorphogenSource, Scene, SceneConfig  # noqa: E402
 
+# the configuration checks below run without the IPC Toolkit; the rest needs it
+needs_ipctk = pytest.mark.skipif(importlib.util.find_spec("ipctk") is None,
+                                 reason="ipctk (the IPC Toolkit) is not installed")
+
 
 def _triangle_and_point(z):
     p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.25, 0.25, z]], float)
     return p
 
 
+@needs_ipctk
 def test_ccd_catches_a_vertex_tunnelling_through_a_triangle_in_one_step():
     # a moving triangle and a fixed speck (an obstacle triangle 1 mm across at z = 0.05):
     # the triangle travels from z = 0 straight through it
@@ -54,6 +60,7 @@ def test_ccd_catches_a_vertex_tunnelling_through_a_triangle_in_one_step():
     assert contact.safe_fraction(mid0, mid0) == 1.0
 
 
+@needs_ipctk
 def test_a_step_ending_inside_min_distance_is_halved_until_clear():
     # the triangle moves 0.045 towards a speck 0.05 above it: the end state is
     # 0.005 from it, inside min_distance 0.01 (as a CCD tolerance could leave
@@ -68,6 +75,7 @@ def test_a_step_ending_inside_min_distance_is_halved_until_clear():
     assert contact.clear_fraction(mid0, mid0 + [0, 0, 0.03], 1.0) == (1.0, pytest.approx(0.02))
 
 
+@needs_ipctk
 def test_a_step_is_out_of_reach_only_where_no_pair_can_close_to_min_distance():
     # a triangle below a speck (gap g above it) moves up by `travel`; a pair closes
     # by at most twice the largest vertex motion, so the step is out of reach
@@ -97,6 +105,7 @@ def test_a_step_is_out_of_reach_only_where_no_pair_can_close_to_min_distance():
     assert contact.safe_fraction(mid0, mid0 + [0, 0, 0.045]) < 1.0
 
 
+@needs_ipctk
 def test_barrier_force_pushes_apart_and_vanishes_outside_its_zone():
     tri = np.array([[0, 1, 2]])
     speck = np.array([[0.25, 0.25, 0.0], [0.251, 0.25, 0.0], [0.25, 0.251, 0.0]])
@@ -151,6 +160,7 @@ def _inset(points, sphere):
     return np.min(offset[None, :] - points @ n.T, axis=1)
 
 
+@needs_ipctk
 def test_growth_inside_a_sphere_stays_inside():
     scene, sphere = _confined()
     dmin = scene._contact.dmin
@@ -169,6 +179,7 @@ def test_growth_inside_a_sphere_stays_inside():
     assert worst >= dmin * (1 - 1e-3), worst
 
 
+@needs_ipctk
 def test_growth_inside_a_sphere_without_contact_leaves_it():
     # negative control: no contact pass, the disk grows flat through the wall
     scene, sphere = _confined(collisions=False)
@@ -178,6 +189,7 @@ def test_growth_inside_a_sphere_without_contact_leaves_it():
     assert _inset(mid, sphere).min() < -0.05
 
 
+@needs_ipctk
 def test_equilibrium_corrections_keep_the_growing_disk_inside_the_sphere():
     # the same disk with two equilibrium corrections per step: each correction is cut by
     # the CCD and its line search counts the barrier, so the plane-geometry oracle holds
@@ -203,6 +215,7 @@ def test_equilibrium_corrections_keep_the_growing_disk_inside_the_sphere():
     assert worst >= dmin * (1 - 1e-3), worst
 
 
+@needs_ipctk
 @pytest.mark.parametrize("surface", ["auto", "mid"])
 def test_a_thick_sheet_stays_inside_as_a_solid(surface):
     # thickness 0.06, three times what a mid-surface barrier may use on this mesh
@@ -232,6 +245,7 @@ def test_a_thick_sheet_stays_inside_as_a_solid(surface):
         assert worst < -0.01, worst
 
 
+@needs_ipctk
 @pytest.mark.parametrize("collisions", [True, False])
 def test_curling_sheet_rolling_past_a_full_turn(collisions):
     # gain 0.3 rolls the free half about 2 turns in 15 s (10 x 10 squares, dt 0.02)
@@ -284,6 +298,7 @@ def _thick_roll(surface, stop_when_crossed=False):
     return scene, closest, solids_cross, mid_probe
 
 
+@needs_ipctk
 @pytest.mark.parametrize("surface", ["auto", "mid"])
 def test_thick_layers_of_a_rolling_sheet_do_not_overlap_as_solids(surface):
     scene, closest, solids_cross, mid_probe = _thick_roll(surface, stop_when_crossed=surface == "mid")
@@ -301,6 +316,7 @@ def test_thick_layers_of_a_rolling_sheet_do_not_overlap_as_solids(surface):
         assert closest < scene.thickness
 
 
+@needs_ipctk
 @pytest.mark.parametrize("floor", [True, False])
 def test_the_pressing_force_floor_keeps_contact_steps_whole(floor, monkeypatch):
     # 20 x 20 curling sheet, contact on its faces.  Without the floor (IPC's
@@ -322,6 +338,7 @@ def test_the_pressing_force_floor_keeps_contact_steps_whole(floor, monkeypatch):
         assert shortened >= 30, shortened                    # negative control
 
 
+@needs_ipctk
 def test_contact_run_resumes_bit_identically(tmp_path):
     full, _ = _confined(end_time=3.0)
     whole = run(full, tmp_path / "full", progress=False)
@@ -346,6 +363,7 @@ def test_collision_config_is_checked():
         SceneConfig(collisions=CollisionConfig(), gravity=(0, 0, -9.81))
 
 
+@needs_ipctk
 def test_a_state_already_too_close_is_reported():
     # a disk 0.01 below a fixed plate, with min_distance 0.02: the barrier is undefined there
     p, t = mesh.rectangle(2, 2)
@@ -366,6 +384,7 @@ def test_incisions_and_collisions_are_refused_together():
               config=SceneConfig(collisions=CollisionConfig()), incisions=[Incision(1.0)])
 
 
+@needs_ipctk
 def test_a_remesh_that_would_bring_layers_too_close_is_undone():
     from skfgrow.remesh import MeshFields
     scene = curling_sheet(n=4, contact=True)
@@ -395,6 +414,7 @@ def _sheet_under_a_plate():
                  [Species("g", 0.0)], config=cfg)
 
 
+@needs_ipctk
 def test_a_remesh_too_close_to_contact_is_redone_with_the_contact_zone_held(monkeypatch):
     from skfgrow.scene import Scene as SceneClass
     # Stand-in for a remesh that brings layers too close: one that puts a new
@@ -427,6 +447,7 @@ def test_a_remesh_too_close_to_contact_is_redone_with_the_contact_zone_held(monk
     assert scene.state.n_elements == before.n_elements
 
 
+@needs_ipctk
 def test_default_distance_keeps_material_neighbours_out_of_the_barrier():
     # a smooth closed sphere has no contact; a barrier zone reaching past the
     # element altitude would make neighbouring (non-adjacent) elements repel
@@ -449,3 +470,14 @@ def test_default_distance_keeps_material_neighbours_out_of_the_barrier():
     assert Contact(t, len(p), CollisionConfig(min_distance=0.04), 0.04).linearise(mid)[2] > 100
     with pytest.raises(Exception, match="not farther than min_distance"):
         Contact(t, len(p), CollisionConfig(min_distance=0.06), 0.06).linearise(mid)
+
+
+def test_a_contact_scene_without_the_ipc_toolkit_says_what_to_install(monkeypatch):
+    # None in sys.modules makes "import ipctk" raise ImportError, as on a machine without it
+    monkeypatch.setitem(sys.modules, "ipctk", None)
+    p, t = mesh.rectangle(2, 2)
+    plate = (p + [0, 0, 0.5], t)
+    with pytest.raises(ImportError, match=r"collision handling needs the IPC Toolkit: pip install ipctk"):
+        scene = Scene(Shell.from_surface(p, t, 0.02), LinearElastic(1e4, 0.3), [Species("g", 0.0)],
+                      config=SceneConfig(collisions=CollisionConfig(obstacles=(plate,))))
+        scene.step()
