@@ -178,6 +178,47 @@ def bulge_section():
             "agreement.", ""]
 
 
+def bracket_section():
+    """The oracle's own mesh check: Morley (from below) against Mindlin (from above)."""
+    from skfgrow.buckling import growth_membrane_force, onset_bracket
+    E, nu, t_ = 1e6, 0.3, 0.01
+    exact = 4 * np.pi**2 * E * t_**3 / (12 * (1 - nu**2))
+    rows = []
+    for n in (4, 8, 16, 32):
+        p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
+        t0 = time.perf_counter()
+        b = onset_bracket(p, t, [[-1.0, 0.0], [0.0, 0.0]], thickness=t_, E=E, nu=nu,
+                          supported=meshes.boundary_vertices(t, len(p)))
+        rows.append(f"| simply supported square, uniaxial, L/t = 100 | {n} x {n} | "
+                    f"{b.lower / exact:.4f} | {b.upper / exact:.4f} | {b.gap:.1%} | first mode | "
+                    f"{time.perf_counter() - t0:.1f} |")
+    for n in (10, 20, 40):
+        p, t = meshes.rectangle(n, 4 * n, 1.0, 4.0, pattern="alternate")
+        g = (np.abs(p[:, 1]) < 0.1 + 1e-9).astype(float)
+        t0 = time.perf_counter()
+        N = growth_membrane_force(p, t, g, thickness=0.01, E=1e5, nu=0.33)
+        b = onset_bracket(p, t, N, thickness=0.01, E=1e5, nu=0.33)
+        wall = time.perf_counter() - t0
+        w = growth_buckling(p, t, g, thickness=0.01, E=1e5, nu=0.33, n_modes=1).modes[0]
+        corner = np.argmin(np.linalg.norm(p[:, :2] - [-0.5, 2.0], axis=1))
+        kind = "twist of the band (a corner rises)" if abs(w[corner]) > 0.5 else "ridge"
+        rows.append(f"| arc ridge's band, 1 x 4, L/t = 100 | {n} x {4 * n} | {b.lower:.5f} | "
+                    f"{b.upper:.5f} | {b.gap:.1%} | {kind} | {wall:.1f} |")
+    return ["### The oracle's mesh check", "",
+            "Morley's element is nonconforming and its plate eigenvalues converge from below "
+            "(Rannacher 1979); the Mindlin plate's P2 space is conforming and bounds the same "
+            "load from above for a thin plate. `skfgrow.buckling.onset_bracket` computes both; "
+            "their gap bounds the mesh error, and `skfgrow.fvk.fvk_growth_path` warns where "
+            "Morley is more than 5 % below (tests/test_buckling.py). Square: ratio to "
+            "4 pi^2 D / a^2 (Timoshenko & Gere 9.2). Band: load factors of the held band "
+            "growth (1 on |y| <= 0.1).", "",
+            "| plate | mesh | Morley (lower) | Mindlin (upper) | gap | Morley's first mode | "
+            "seconds |", "|---|---|---|---|---|---|---|", *rows, "",
+            "On a coarse free band Morley's first mode is a spurious soft twist of the band; "
+            "the Mindlin plate never shows it below its ridge. From 40 squares per unit the "
+            "two agree, which is why the arc ridge's oracle runs on 40 and 80.", ""]
+
+
 def main(n=20):
     runs = {"thesis's damped step": simulate(n),
             "4 equilibrium corrections per step (quasi-static)":
@@ -259,6 +300,7 @@ def main(n=20):
               "section across the band is narrower than the mode's and their arch along it a "
               "little fuller; both sharpen together.", ""]
     lines += bulge_section()
+    lines += bracket_section()
     DOC.write_text("\n".join(lines))
     print("\n".join(lines))
 

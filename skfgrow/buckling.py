@@ -27,6 +27,12 @@ a finite post-buckling growth.  ``theory="mindlin"`` adds transverse shear
 ``shear_factor * G * t``), which lowers the load of thick sheets: for the
 arc ridge's band at ``L/t = 10`` by 11-13 %.
 
+3. **Mesh check.**  Morley's element is nonconforming and approaches the
+   load from below; the Mindlin plate's P2 space is conforming and, for a
+   thin plate, approaches it from above.  :func:`onset_bracket` computes
+   both: their gap bounds the mesh error, and a large gap flags a spurious
+   soft Morley mode (a coarse free band twists before it buckles).
+
 Checked in tests/test_buckling.py against the classical loads of a simply
 supported square (Timoshenko & Gere, Theory of Elastic Stability, 2nd ed.,
 section 9.2: ``4 pi^2 D / a^2`` uniaxial, ``2 pi^2 D / a^2`` biaxial) and,
@@ -48,8 +54,8 @@ from . import mesh as _mesh
 from .shell.material import LinearElastic
 from .solvers import LinearSolver
 
-__all__ = ["THEORIES", "PlateBuckling", "growth_membrane_force", "plate_buckling", "growth_buckling",
-           "mode_surface", "AbsorbedGrowth"]
+__all__ = ["THEORIES", "PlateBuckling", "OnsetBracket", "growth_membrane_force", "plate_buckling",
+           "growth_buckling", "onset_bracket", "mode_surface", "AbsorbedGrowth"]
 
 
 @dataclass
@@ -341,6 +347,50 @@ def growth_buckling(points, triangles, growth, *, thickness, E, nu, n_modes=4,
     N = growth_membrane_force(points, triangles, growth, thickness=thickness, E=E, nu=nu)
     return plate_buckling(points, triangles, N, thickness=thickness, E=E, nu=nu, n_modes=n_modes,
                           theory=theory, shear_factor=shear_factor)
+
+
+@dataclass(frozen=True)
+class OnsetBracket:
+    """The first load factor of a plate from below and from above.
+
+    lower : Kirchhoff (Morley), which approaches from below [-].
+    upper : Reissner-Mindlin (P2, conforming), which approaches from above
+        for a thin plate [-].
+    """
+
+    lower: float
+    upper: float
+
+    @property
+    def gap(self) -> float:
+        """``upper / lower - 1`` [-]: for a thin plate a bound on the mesh error of either."""
+        return self.upper / self.lower - 1.0
+
+
+def onset_bracket(points, triangles, membrane_force, *, thickness, E, nu, supported=None,
+                  shear_factor=5.0 / 6.0) -> OnsetBracket:
+    """First buckling load factor by two discretisations that err on opposite sides.
+
+    Morley's element is nonconforming, and its plate eigenvalues converge from
+    below (Rannacher, Numer. Math. 33, 1979); the Mindlin plate's P2 space is
+    conforming, so its Rayleigh quotient bounds the same plate's from above.
+    For a thin plate (where transverse shear is negligible) the two bracket
+    the exact load factor and their ``gap`` bounds the mesh error.  Measured
+    (tests/test_buckling.py): a simply supported square under uniaxial
+    compression at L/t = 1000 gives 0.965 / 1.052 of ``4 pi^2 D / a^2`` on
+    8 x 8 and 0.9978 / 1.0031 on 32 x 32.  A large gap means that the
+    Morley mode is a spurious soft one: the arc ridge's band (1 x 4, grown
+    on |y| < 0.1, L/t = 100) on 10 squares per unit buckles, for Morley,
+    first into a twist of the band at 0.43 of the Mindlin plate's first
+    load; on 40 per unit the two agree to 1 %.  Arguments as
+    :func:`plate_buckling`.  For a thick sheet transverse shear lowers the
+    upper value below the Kirchhoff load, so ``gap`` can be negative.
+    """
+    common = dict(thickness=thickness, E=E, nu=nu, supported=supported, n_modes=1)
+    lower = plate_buckling(points, triangles, membrane_force, theory="kirchhoff", **common)
+    upper = plate_buckling(points, triangles, membrane_force, theory="mindlin",
+                           shear_factor=shear_factor, **common)
+    return OnsetBracket(float(lower.factors[0]), float(upper.factors[0]))
 
 
 def mode_surface(points, mode, amplitude=1e-4):

@@ -17,8 +17,10 @@ and the equilibrium is the stationary point of
 ``int (N : eps / 2 + M : k / 2) dA``.  ``w0`` is a small stress-free
 imperfection (by default the first buckling mode of the same plate, from
 :func:`skfgrow.buckling.plate_buckling`, scaled to ``imperfection``), which
-puts the path on the buckled branch instead of the unstable flat one.  The
-load factor is raised along ``loads`` and each equilibrium is found by
+puts the path on the buckled branch instead of the unstable flat one; the
+mode is checked against a Mindlin plate's first load on the same mesh, and a
+Morley mode far below it (a spurious soft mode of a coarse mesh) is reported
+with a warning.  The load factor is raised along ``loads`` and each equilibrium is found by
 Newton's method (exact tangent) from the previous one.
 
 Von Karman kinematics keep only the quadratic term of the slopes: the
@@ -32,6 +34,7 @@ the axial stretch of the immovable ends).
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +50,9 @@ from .buckling import _free_pins, _growth_problem, _membrane_pins, plate_bucklin
 __all__ = ["FvkPath", "fvk_growth_path"]
 
 INTORDER = 4        # exact for the P2 x P2 membrane terms on straight triangles
+# Morley below Mindlin by more than this: the first mode is not resolved (measured
+# on the arc ridge's band: 0.43 on 10 squares per unit, 0.76 on 20, 0.99 on 40)
+MESH_GAP = 0.05
 
 
 @dataclass
@@ -62,6 +68,9 @@ class FvkPath:
     onset : load factor of the first buckling mode about the flat state
         (the linear oracle's; the imperfect path bends smoothly through it;
         NaN where the flat state compresses nothing).
+    onset_upper : the same load factor for a Mindlin plate on the same mesh,
+        which approaches from above where Morley's approaches from below
+        (:func:`skfgrow.buckling.onset_bracket`); NaN where not checked.
     curvatures : (k, m, 2, 2) element mean of ``hess w`` [1/length].
     areas : (m,) triangle areas [length^2].
     """
@@ -74,6 +83,7 @@ class FvkPath:
     onset: float
     curvatures: np.ndarray
     areas: np.ndarray
+    onset_upper: float = float("nan")
 
 
 def _outer(a, b):
@@ -107,6 +117,19 @@ def _solve(A, b):
     return spla.spsolve(A, b, permc_spec="COLAMD"), -1
 
 
+def _check_first_mode(p, t, N_el, onset, thickness, E, nu, supported, name):
+    """The Mindlin plate's first load factor; warns where Morley's is far below it."""
+    upper = float(plate_buckling(p, t, N_el, thickness=thickness, E=E, nu=nu, supported=supported,
+                                 n_modes=1, theory="mindlin").factors[0])
+    if upper > (1.0 + MESH_GAP) * onset:
+        warnings.warn(f"{name}: on this mesh the first buckling mode of the Morley plate (load "
+                      f"factor {onset:.4g}) is {1 - onset / upper:.0%} below a Mindlin plate's "
+                      f"({upper:.4g}); it is probably a spurious soft mode of a mesh too coarse, "
+                      f"and the path starts on it: refine the mesh "
+                      f"(skfgrow.buckling.onset_bracket)", RuntimeWarning, stacklevel=3)
+    return upper
+
+
 def _held_dofs(ub, mesh, held, name):
     """In-plane dofs fixed at 0: component c at the vertices with ``held[:, c]`` and at the
     midpoints of the edges whose two vertices are held."""
@@ -123,7 +146,7 @@ def _held_dofs(ub, mesh, held, name):
 
 def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imperfection,
                     imperfection_shape=None, supported=None, held=None, tol=1e-10,
-                    max_iterations=40, max_bisections=5) -> FvkPath:
+                    max_iterations=40, max_bisections=5, check_mesh=True) -> FvkPath:
     """Follow a growing Foppl-von Karman plate through ``loads``.
 
     points : (n, 2) or flat (n, 3) vertices [length]; triangles : (m, 3),
@@ -147,6 +170,11 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         equilibrium (a negative eigenvalue of the tangent: typically the flat
         state past the onset), is halved up to this many times.  What is still
         unstable is reported in ``FvkPath.unstable_directions``.
+    check_mesh : with the default imperfection, also find the first load
+        factor of a Mindlin plate (``FvkPath.onset_upper``) and warn
+        (RuntimeWarning) where Morley's is more than ``MESH_GAP`` below it: on
+        a coarse mesh Morley's first mode can be a spurious soft one, and the
+        path would follow it.
 
     Raises ValueError on bad input and RuntimeError where Newton does not
     converge at a load even in the smallest steps (the message names the load).
@@ -254,8 +282,11 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
             raise ValueError(f"{name}: no buckling mode to serve as the imperfection ({exc}); "
                              f"pass imperfection_shape") from None
         mode, onset = None, float("nan")
+    onset_upper = float("nan")
     if imperfection_shape is None:
         shape = mode.dofs[0]
+        if check_mesh:
+            onset_upper = _check_first_mode(p, t, N_el, onset, thickness, E, nu, supported, name)
     else:
         shape = wb.project(imperfection_shape)
         shape = shape / np.abs(shape[wb.nodal_dofs[0]]).max()
@@ -321,4 +352,4 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
                    iterations=np.array(out["iterations"]),
                    unstable_directions=np.array(out["negative"]), onset=onset,
                    curvatures=np.array(out["curvatures"]),
-                   areas=_mesh.triangle_areas(np.c_[p, np.zeros(len(p))], t))
+                   areas=_mesh.triangle_areas(np.c_[p, np.zeros(len(p))], t), onset_upper=onset_upper)

@@ -12,7 +12,7 @@ import pytest
 
 from skfgrow import mesh as meshes
 from skfgrow.buckling import (AbsorbedGrowth, growth_buckling, growth_membrane_force,
-                              mode_surface, plate_buckling)
+                              mode_surface, onset_bracket, plate_buckling)
 from skfgrow.cli import load_case
 from skfgrow.measures import shape_summary
 from skfgrow.runner import run
@@ -219,3 +219,48 @@ def test_arc_ridge_buckles_between_the_plate_loads_when_quasi_static_and_late_wi
     scene = case.build(n=10)
     g, _ = _onset(scene, 3.7)
     assert g.max() > 1.2 * _oracle_load(scene, g)
+
+
+def test_morley_and_mindlin_bracket_the_classical_load_from_both_sides():
+    # Morley (nonconforming) converges from below, the conforming P2 Mindlin plate from
+    # above; at L/t = 100 shear lowers the exact load by 3e-4 only, so the bracket holds
+    # the Kirchhoff load 4 pi^2 D / a^2 (Timoshenko & Gere 9.2).  Measured: 0.9650 / 1.0428
+    # on 8 x 8, 0.9910 / 1.0069 on 16 x 16, a gap of 8.1 % then 1.6 %: O(h^2)
+    exact = 4 * np.pi**2 * D
+    gaps = []
+    for n in (8, 16):
+        p, t, edge = _square(n)
+        b = onset_bracket(p, t, [[-1.0, 0.0], [0.0, 0.0]], thickness=T, E=E, nu=NU, supported=edge)
+        assert b.lower < exact < b.upper
+        gaps.append(b.gap)
+    assert gaps[0] == pytest.approx(0.0806, rel=0.02)
+    assert gaps[1] == pytest.approx(0.0160, rel=0.02)
+
+
+def test_a_coarse_free_band_gives_a_spurious_soft_morley_mode_and_the_oracle_says_so():
+    # Negative control.  The arc ridge's band (1 x 4, growth on |y| < 0.1, L/t = 100): on
+    # 10 squares per unit Morley's first mode is a twist of the band (the unpinned corner
+    # rises to the full amplitude) at 0.43 of the Mindlin plate's first load, whose mode is
+    # the ridge (largest in the middle).  On 20 per unit the gap closes to 31 %; on 40 per
+    # unit both find the ridge, 0.00248 / 0.00250 (docs/verification.md, section 9).
+    from skfgrow.fvk import fvk_growth_path
+    gaps = []
+    for n in (10, 20):
+        p, t = meshes.rectangle(n, 4 * n, 1.0, 4.0, pattern="alternate")
+        g = (np.abs(p[:, 1]) < 0.1 + 1e-9).astype(float)
+        N = growth_membrane_force(p, t, g, thickness=0.01, E=1e5, nu=0.33)
+        gaps.append(onset_bracket(p, t, N, thickness=0.01, E=1e5, nu=0.33).gap)
+        if n == 10:
+            corner = np.argmin(np.linalg.norm(p[:, :2] - [-0.5, 2.0], axis=1))
+            morley = growth_buckling(p, t, g, thickness=0.01, E=1e5, nu=0.33, n_modes=1)
+            mindlin = growth_buckling(p, t, g, thickness=0.01, E=1e5, nu=0.33, n_modes=1,
+                                      theory="mindlin")
+            assert abs(morley.modes[0][corner]) == pytest.approx(1.0, abs=1e-6)
+            assert abs(mindlin.modes[0][corner]) < 0.01
+            assert np.abs(mindlin.modes[0]).argmax() == np.argmin(np.linalg.norm(p[:, :2], axis=1))
+            # the nonlinear oracle, which starts from Morley's first mode, warns
+            with pytest.warns(RuntimeWarning, match=r"53% below a Mindlin plate's .* spurious soft mode"):
+                fvk_growth_path(p, t, g, [0.5 * morley.factors[0]], thickness=0.01, E=1e5, nu=0.33,
+                                imperfection=1e-4)
+    assert gaps[0] == pytest.approx(1.323, rel=0.01)
+    assert gaps[1] == pytest.approx(0.311, rel=0.01)
