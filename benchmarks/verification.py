@@ -177,6 +177,12 @@ def main():
             "median bend 13.8° / 5.6° per edge |",
             "| buckling oracle (FvK plate, Morley): simply supported square | 4π²D/a², 6.25π²D/a², "
             "2π²D/a² | within 1 % (measured 0.9977, 0.9977, 0.9995 on 32 × 32) |",
+            "| buckling oracle's mesh check: Morley (below) and Mindlin (above), simply supported "
+            "square, L/t = 100 | 4π²D/a² between them | gap 8.1 % on 8 × 8, 1.6 % on 16 × 16 (to 2 % "
+            "of itself) |",
+            "| same, free band of the arc ridge, 10 and 20 squares per unit (negative control) | "
+            "Mindlin's first load | Morley's first mode a twist at 0.43 of it, warned (gap 132 % / "
+            "31 %; 0.9 % on 40) |",
             "| buckling oracle: membrane state of a grown band in a long strip | Saint-Venant: "
             "N_xx = E t ḡ outside the band | within 1 % (measured 0.2 %) |",
             "| arc ridge, ratio across / along in the centre (10 × 40) | first buckling mode "
