@@ -166,10 +166,13 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
     tol : Newton stops where the energy norm of the step ``|dx . R|`` falls
         below ``tol`` times that of the first step of the path.
     max_iterations : Newton iterations per load at most.
-    max_bisections : a load step whose Newton fails, or ends on an unstable
-        equilibrium (a negative eigenvalue of the tangent: typically the flat
-        state past the onset), is halved up to this many times.  What is still
-        unstable is reported in ``FvkPath.unstable_directions``.
+    max_bisections : a load step whose Newton fails, or ends on an equilibrium
+        less stable than the one it started from (more negative eigenvalues of
+        the tangent: typically the flat state past the onset), is halved up to
+        this many times.  What is still unstable is reported in
+        ``FvkPath.unstable_directions``; an instability the path already had at
+        the start of a step is not a reason to halve it (halving cannot remove
+        it, and it would cost 2^max_bisections solves per step).
     check_mesh : with the default imperfection, also find the first load
         factor of a Mindlin plate (``FvkPath.onset_upper``) and warn
         (RuntimeWarning) where Morley's is more than ``MESH_GAP`` below it: on
@@ -319,15 +322,17 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         scale["failed"] = size
         return None
 
-    def advance(s0, x0, s1, rate, depth=0):
-        """Equilibrium at s1 from the one at s0; ``rate`` = dx/ds there (secant predictor).
-        A step that does not converge, or lands on an unstable equilibrium (the flat
-        state past the onset), is split in two, down to 1/2^max_bisections of it."""
+    def advance(s0, x0, negative0, s1, rate, depth=0):
+        """Equilibrium at s1 from the one at s0 (``negative0`` negative eigenvalues there);
+        ``rate`` = dx/ds at s0 (secant predictor).  A step that does not converge, or
+        lands on a less stable equilibrium (the flat state past the onset), is split in
+        two, down to 1/2^max_bisections of it."""
         found = newton(x0 + (s1 - s0) * rate, s1)
-        if (found is None or found[2] > 0) and depth < max_bisections:
+        if (found is None or found[2] > negative0) and depth < max_bisections:
             sm = 0.5 * (s0 + s1)
-            xm, its_m, _ = advance(s0, x0, sm, rate, depth + 1)
-            x1, its, negative = advance(sm, xm, s1, (xm - x0) / (sm - s0), depth + 1)
+            xm, its_m, negative_m = advance(s0, x0, negative0, sm, rate, depth + 1)
+            x1, its, negative = advance(sm, xm, max(negative_m, 0), s1, (xm - x0) / (sm - s0),
+                                        depth + 1)
             return x1, its_m + its, negative
         if found is None:
             raise RuntimeError(f"{name}: Newton did not converge at load factor {s1:g} in "
@@ -337,8 +342,9 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
 
     out = {"surfaces": [], "iterations": [], "curvatures": [], "negative": []}
     s_prev, x, rate = 0.0, np.r_[np.zeros(nu_), w0], np.zeros(nu_ + nw)   # w0 rests at load 0
+    negative = 0                              # the unloaded plate is stable
     for s in loads:
-        x_new, its, negative = advance(s_prev, x, s, rate)
+        x_new, its, negative = advance(s_prev, x, max(negative, 0), s, rate)
         rate = (x_new - x) / (s - s_prev)
         s_prev, x = s, x_new
         u_v = x[ub.nodal_dofs].T                   # (n, 2)

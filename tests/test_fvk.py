@@ -99,3 +99,32 @@ def test_a_step_past_the_onset_lands_on_the_buckled_branch_and_the_flat_one_is_r
     buckled = fvk_growth_path(p, t, g, loads, **args)
     np.testing.assert_array_equal(buckled.unstable_directions, [0, 0])
     assert buckled.heights[-1] == pytest.approx(1.99 * T, rel=0.02)
+
+
+def test_second_mode_branch_is_exact_reported_unstable_and_not_halved_at_every_step(monkeypatch):
+    # The strip with an antisymmetric imperfection A0 sin(2 pi x / L) stays on the second
+    # mode's branch: the same cubic as exact_amplitude with k = 2 pi / L (the mode is
+    # uncoupled from the first for nu = 0 and immovable pinned ends; Timoshenko & Gere 2.7);
+    # the peak-to-peak height is 2 A.  Measured on 20 elements: 1.0016-1.0112 of it
+    # (40: 1.0004-1.0028).  Past g_c the branch is unstable in the first mode's direction,
+    # which the oracle reports.  An instability the path already has is no reason to halve
+    # a step: measured 49 linear solves for the whole path; halving every unstable step
+    # (the rule before) took 693.
+    import skfgrow.fvk as fvk
+    k2 = 2 * np.pi / L
+    g2 = T**2 * k2**2 / 12
+
+    def exact2(s):
+        r = np.roots([k2**2 / 4, 0.0, g2 - s - k2**2 * A0**2 / 4, -g2 * A0])
+        r = r[np.abs(r.imag) < 1e-12].real
+        return float(r[r > 0].max())
+
+    solves = []
+    real_solve = fvk._solve
+    monkeypatch.setattr(fvk, "_solve", lambda A, b: solves.append(1) or real_solve(A, b))
+    loads = G_C * np.array([0.5, 2.0, 3.0, 5.0, 6.0, 8.0])
+    path = strip(20, loads, imperfection_shape=lambda x: np.sin(2 * np.pi * (x[0] + 0.5) / L))
+    np.testing.assert_array_equal(path.unstable_directions, [0, 1, 1, 1, 1, 1])
+    for h, s in zip(path.heights, loads):
+        assert h / (2 * exact2(s)) == pytest.approx(1.0, abs=0.015)
+    assert len(solves) < 100
