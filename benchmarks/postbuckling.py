@@ -19,6 +19,9 @@ growth:
 4. The arc ridge's ratio (curvature across the band over along it, issue 3's
    target >= 3) along the FvK path of the case's own growth profile: does it
    rise past the onset?
+5. The same ratio from both models on one mesh: the arc ridge's band (1 x 4,
+   growth held on |y| < 0.1, L/t = 100, 40 x 160 squares) grown by the
+   solid-shell and followed by the FvK plate (about 10 minutes each).
 """
 from __future__ import annotations
 
@@ -114,7 +117,24 @@ def arc_ridge_path(n=40):
             "peak_growth_end": float(rec.growth[-1].max())}
 
 
-def picture(strip, strip_lag, disk, arc):
+def band_shell_against_fvk(n=40):
+    """Ratios, crest ratios and heights of the solid-shell and the FvK plate on the band."""
+    d = free_sheet_buckling("band", n, thickness=THIN, E=E, nu=NU)
+    rest = np.c_[d.points[:, :2], np.zeros(len(d.points))]
+    rows = []
+    for s, shell, surf, u in zip(d.loads, d.shell, d.fvk.surfaces, d.fvk.unstable_directions):
+        r = {"load": s, "unstable": int(u)}
+        for name, x in (("shell", shell), ("fvk", surf)):
+            m = shape_summary(x, d.triangles, rest_points=rest, **STRIP_OPTIONS)
+            r[name] = m["curvature_across_centre"] / m["curvature_along_centre"]
+            r[name + "_crest"] = crest_ratio(x, d.triangles, rest, 0.05)
+            r[name + "_height"] = np.ptp(x[:, 2]) / THIN
+        rows.append(r)
+    return {"n": n, "elements": len(d.triangles), "g_c": d.onset, "rows": rows,
+            "onset_upper": d.fvk.onset_upper, "wall_shell": d.wall_shell, "wall_fvk": d.wall_fvk}
+
+
+def picture(strip, strip_lag, disk, arc, band):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -133,6 +153,11 @@ def picture(strip, strip_lag, disk, arc):
     ax[1].legend(fontsize=8)
     ax[2].plot([x["over"] for x in arc["rows"]], [x["centre"] for x in arc["rows"]], "-", label="centre disk")
     ax[2].plot([x["over"] for x in arc["rows"]], [x["crest"] for x in arc["rows"]], "--", label="crest")
+    past = [r for r in band["rows"] if r["load"] >= 1.5]
+    ax[2].plot([r["load"] for r in past], [r["fvk"] for r in past], "kx",
+               label="band, held growth: FvK, centre")
+    ax[2].plot([r["load"] for r in past], [r["shell"] for r in past], "ko", mfc="none",
+               label="band, held growth: solid-shell, centre")
     ax[2].axhline(3.0, color="r", lw=0.8, label="issue 3's target")
     ax[2].set(xlabel="growth / onset growth", ylabel="curvature across / along",
               title="arc ridge profile, FvK path", ylim=(0, 3.5))
@@ -158,10 +183,12 @@ def main(quick=False):
     print(disk, flush=True)
     arc = arc_ridge_path(20 if quick else 40)
     print(arc, flush=True)
+    band = band_shell_against_fvk(20 if quick else 40)
+    print(band, flush=True)
     global DOC, IMG
     if quick:
         DOC, IMG = Path("/tmp/verification_postbuckling.md"), Path("/tmp/postbuckling.png")
-    picture(chart_strip, chart_lag, disk, arc)
+    picture(chart_strip, chart_lag, disk, arc, band)
 
     o = ["Produced by `python benchmarks/postbuckling.py` "
          f"({(time.perf_counter() - t_start) / 60:.0f} minutes on {describe()}).  Chart: "
@@ -229,6 +256,34 @@ def main(quick=False):
           f"onset is the first mode's) and the crest's at most {kmax:.3f}: past the onset the ridge does "
           "not sharpen towards issue 3's target of 3; the centre ratio falls as the band arches along "
           "its length.", ""]
+    past = [r for r in band["rows"] if r["load"] >= 1.5]
+    o += ["### The arc ridge's band: solid-shell against the FvK plate", "",
+          f"Both models on one mesh ({band['n']} × {4 * band['n']} squares, {band['elements']} "
+          f"triangles): the band |y| < 0.1 of the 1 × 4 strip holds its growth (no diffusion, "
+          f"so the profile keeps its shape), L/t = 100, ν = {NU}; onset growth {band['g_c']:.4g} "
+          f"(Morley; Mindlin: {band['onset_upper']:.4g}); 2 corrections per step for the "
+          "solid-shell, imperfection 0.01 t in the first mode for the oracle.  Wall: solid-shell "
+          f"{band['wall_shell']:.0f} s, oracle {band['wall_fvk']:.0f} s.  Column \"stable\": yes where the "
+          "oracle's tangent has no negative eigenvalue.", "",
+          "| growth / onset | ratio, centre: shell | FvK | crest: shell | FvK | height / t: shell | "
+          "FvK | stable |", "|---|---|---|---|---|---|---|---|"]
+    for r in past:
+        o.append(f"| {r['load']:.2f} | {r['shell']:.3f} | {r['fvk']:.3f} | {r['shell_crest']:.3f} | "
+                 f"{r['fvk_crest']:.3f} | {r['shell_height']:.2f} | {r['fvk_height']:.2f} | "
+                 f"{'yes' if r['unstable'] == 0 else 'no'} |")
+    worst = max(abs(r["shell"] / r["fvk"] - 1) for r in past)
+    h = [r["shell_height"] / r["fvk_height"] for r in past if r["load"] >= 2.0]
+    o += ["", f"From 1.5 times the onset on, the centre ratio goes from {past[0]['shell']:.3f} to "
+          f"{past[-1]['shell']:.3f} for the solid-shell and from {past[0]['fvk']:.3f} to "
+          f"{past[-1]['fvk']:.3f} for the oracle (at most {worst:.1%} apart), the crest's stays "
+          f"below {max(max(r['shell_crest'], r['fvk_crest']) for r in past):.2f}, and from twice "
+          f"the onset the heights agree to {min(h):.3f}–{max(h):.3f} (shell / FvK).  The held "
+          "profile is sharper than the case's diffused one, so the values differ a little from "
+          "the previous table.  Closer to the onset the solid-shell, with its 1e-4 t "
+          "imperfection, has not yet buckled (as for the disk).  Where the oracle reports an "
+          "unstable direction its ridge has passed a secondary bifurcation (one negative "
+          "eigenvalue of its tangent; the direction is not identified here), and the "
+          "solid-shell, with its random imperfection, stays on the same ridge.", ""]
     DOC.write_text("\n".join(o) + "\n")
     print("wrote", DOC)
 

@@ -23,7 +23,10 @@ Foppl-von Karman plate (skfgrow/fvk.py) says the same past the onset: under
 this run's growth profile on a thin sheet (L/t = 100, 40 x 160 squares) its
 centre ratio falls from 0.94 at the onset to about 0.7 from twice the onset
 growth to six times it, and its crest ratio stays between 1.4 and 1.8
-(docs/verification.md section 10).
+(docs/verification.md section 10).  Both models on one mesh (the band holding
+its growth, L/t = 100, 40 x 160 squares): solid-shell 0.80, FvK 0.74 at 1.6
+times the onset, 0.71 and 0.65 at 4 times it, heights within 6 % from twice
+the onset on (benchmarks/postbuckling.py).
 Variants measured with the solid-shell (centre, then crest): thickness 0.05:
 0.55, crest 1.13; thickness 0.2: no buckling in 5 s; the crest ratio stays
 <= 1.71 at every frame after buckling (t = 3.5 s on); a band along the long
