@@ -21,7 +21,11 @@ puts the path on the buckled branch instead of the unstable flat one; the
 mode is checked against a Mindlin plate's first load on the same mesh, and a
 Morley mode far below it (a spurious soft mode of a coarse mesh) is reported
 with a warning.  The load factor is raised along ``loads`` and each equilibrium is found by
-Newton's method (exact tangent) from the previous one.
+Newton's method (exact tangent) from the previous one.  Each equilibrium's
+stability is reported (the tangent's negative eigenvalues, counted by the
+inertia of its LDL^T factors) and, on request, the direction in which an
+unstable one would leave its branch (the tangent's most negative
+eigenvector, with the L2 mass as the inner product).
 
 Von Karman kinematics keep only the quadratic term of the slopes: the
 theory holds for small strains and moderate rotations (slopes well below
@@ -30,7 +34,8 @@ strip with immovable simply supported ends (``nu = 0``):
 ``w = A sin(pi x / L)``, ``A = (2 L / pi) sqrt(g - g_c)``,
 ``g_c = pi^2 t^2 / (12 L^2)`` (Timoshenko & Gere, Theory of Elastic
 Stability, 2nd ed., section 2.7, the elastica's small-deflection limit with
-the axial stretch of the immovable ends).
+the axial stretch of the immovable ends), and on the same strip's second
+mode's branch, whose unstable direction is the first mode.
 """
 from __future__ import annotations
 
@@ -73,6 +78,10 @@ class FvkPath:
         (:func:`skfgrow.buckling.onset_bracket`); NaN where not checked.
     curvatures : (k, m, 2, 2) element mean of ``hess w`` [1/length].
     areas : (m,) triangle areas [length^2].
+    unstable_modes : (k, n) the deflection ``w`` at the vertices of the most
+        negative direction of the tangent, scaled to max |w| = 1 [-]; NaN rows
+        where the equilibrium is stable or where not asked for
+        (``fvk_growth_path(unstable_modes=True)``).
     """
 
     loads: np.ndarray
@@ -84,6 +93,7 @@ class FvkPath:
     curvatures: np.ndarray
     areas: np.ndarray
     onset_upper: float = float("nan")
+    unstable_modes: np.ndarray | None = None
 
 
 def _outer(a, b):
@@ -146,7 +156,8 @@ def _held_dofs(ub, mesh, held, name):
 
 def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imperfection,
                     imperfection_shape=None, supported=None, held=None, tol=1e-10,
-                    max_iterations=40, max_bisections=5, check_mesh=True) -> FvkPath:
+                    max_iterations=40, max_bisections=5, check_mesh=True,
+                    unstable_modes=False) -> FvkPath:
     """Follow a growing Foppl-von Karman plate through ``loads``.
 
     points : (n, 2) or flat (n, 3) vertices [length]; triangles : (m, 3),
@@ -178,6 +189,12 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         (RuntimeWarning) where Morley's is more than ``MESH_GAP`` below it: on
         a coarse mesh Morley's first mode can be a spurious soft one, and the
         path would follow it.
+    unstable_modes : at each unstable equilibrium, also find the direction
+        of the tangent's most negative eigenvalue (shift-invert Lanczos about
+        0, among the ``negative + 4`` eigenvalues nearest it, with the L2
+        mass of ``(u, w)`` as the inner product) and report its
+        deflection in ``FvkPath.unstable_modes``: where the path could leave
+        its branch, and which way.
 
     Raises ValueError on bad input and RuntimeError where Newton does not
     converge at a load even in the smallest steps (the message names the load).
@@ -216,6 +233,14 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
     def r_w(z, w):
         N = thickness * S(membrane_strain(w))
         return dot(_matvec(N, grad(w["W"])), grad(z)) + ddot(bending(dd(w["W"]) - dd(w["W0"])), dd(z))
+
+    @BilinearForm
+    def vector_mass(a, b, w):
+        return dot(a, b)
+
+    @BilinearForm
+    def scalar_mass(a, b, w):
+        return a * b
 
     @BilinearForm
     def k_uu(du, v, w):
@@ -340,7 +365,24 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
                                f"even in steps of 1/{2**max_bisections} of the load step")
         return found
 
-    out = {"surfaces": [], "iterations": [], "curvatures": [], "negative": []}
+    cache = {}
+
+    def most_negative_direction(x, s, negative):
+        """w at the vertices of the tangent's most negative eigenvector, max |w| = 1."""
+        K = tangent(x, W0, s)[free][:, free]
+        if "mass" not in cache:         # L2 mass of (u, w): a direction independent of the dofs
+            M = sp.block_diag([asm(vector_mass, ub), asm(scalar_mass, wb)]).tocsr()
+            cache["mass"] = M[free][:, free].tocsc()
+        k = min(max(negative, 1) + 4, len(free) - 2)
+        vals, vecs = spla.eigsh(K.tocsc(), k=k, M=cache["mass"], sigma=0.0, which="LM")
+        if vals.min() >= 0.0:               # an unknown count (-1) that was no instability
+            return np.full(len(p), np.nan)
+        full = np.zeros(nu_ + nw)
+        full[free] = vecs[:, int(np.argmin(vals))]
+        w_v = full[nu_ + wb.nodal_dofs[0]]
+        return w_v / np.abs(w_v).max()
+
+    out = {"surfaces": [], "iterations": [], "curvatures": [], "negative": [], "modes": []}
     s_prev, x, rate = 0.0, np.r_[np.zeros(nu_), w0], np.zeros(nu_ + nw)   # w0 rests at load 0
     negative = 0                              # the unloaded plate is stable
     for s in loads:
@@ -353,9 +395,12 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         out["iterations"].append(its)
         out["negative"].append(negative)
         out["curvatures"].append(wb.interpolate(x[nu_:]).hess.mean(axis=3).transpose(2, 0, 1))
+        out["modes"].append(most_negative_direction(x, s, negative)
+                            if unstable_modes and negative != 0 else np.full(len(p), np.nan))
     surfaces = np.array(out["surfaces"])
     return FvkPath(loads=loads, surfaces=surfaces, heights=np.ptp(surfaces[:, :, 2], axis=1),
                    iterations=np.array(out["iterations"]),
                    unstable_directions=np.array(out["negative"]), onset=onset,
                    curvatures=np.array(out["curvatures"]),
-                   areas=_mesh.triangle_areas(np.c_[p, np.zeros(len(p))], t), onset_upper=onset_upper)
+                   areas=_mesh.triangle_areas(np.c_[p, np.zeros(len(p))], t), onset_upper=onset_upper,
+                   unstable_modes=np.array(out["modes"]))

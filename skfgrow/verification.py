@@ -362,7 +362,8 @@ class FreeSheetBuckling:
 
 def free_sheet_buckling(layout: str = "disk", n: int = 20, *, thickness: float = 0.01,
                         E: float = 1e5, nu: float = 0.33, steps: int = 400, overshoot: float = 4.0,
-                        corrections: int = 2, samples: int = 10) -> FreeSheetBuckling:
+                        corrections: int = 2, samples: int = 10,
+                        unstable_modes: bool = False) -> FreeSheetBuckling:
     """Grow a free flat sheet on the bulge's disk or the arc ridge's band past its onset.
 
     ``layout``: ``"disk"`` (1 x 1, source r < 0.2) or ``"band"`` (1 x 4, source
@@ -373,7 +374,9 @@ def free_sheet_buckling(layout: str = "disk", n: int = 20, *, thickness: float =
     steps of 0.01 s.  The solid-shell scene takes ``corrections`` quasi-static
     corrections per step (random imperfection 1e-4 t); the FvK plate
     (:func:`skfgrow.fvk.fvk_growth_path`, imperfection 0.01 t in its first
-    mode) is followed through the growths the scene reached.
+    mode) is followed through the growths the scene reached; with
+    ``unstable_modes`` it also reports the direction in which each unstable
+    equilibrium of the plate could leave its branch (``FvkPath.unstable_modes``).
     """
     import time
 
@@ -398,11 +401,11 @@ def free_sheet_buckling(layout: str = "disk", n: int = 20, *, thickness: float =
     grid = np.union1d(loads, onset * np.arange(0.1, loads[-1] / onset, 0.1))
     t0 = time.perf_counter()
     path = fvk_growth_path(p, t, growth, grid, thickness=thickness, E=E, nu=nu,
-                           imperfection=0.01 * thickness)
+                           imperfection=0.01 * thickness, unstable_modes=unstable_modes)
     wall_fvk = time.perf_counter() - t0
     keep = np.searchsorted(grid, loads)
     path = replace(path, loads=path.loads[keep], surfaces=path.surfaces[keep], heights=path.heights[keep],
                    iterations=path.iterations[keep], unstable_directions=path.unstable_directions[keep],
-                   curvatures=path.curvatures[keep])
+                   curvatures=path.curvatures[keep], unstable_modes=path.unstable_modes[keep])
     return FreeSheetBuckling(points=p, triangles=t, onset=onset, loads=loads / onset,
                              shell=shapes, fvk=path, wall_shell=wall_shell, wall_fvk=wall_fvk)

@@ -128,3 +128,27 @@ def test_second_mode_branch_is_exact_reported_unstable_and_not_halved_at_every_s
     for h, s in zip(path.heights, loads):
         assert h / (2 * exact2(s)) == pytest.approx(1.0, abs=0.015)
     assert len(solves) < 100
+
+
+def test_the_second_mode_branch_reports_the_first_mode_as_its_unstable_direction():
+    # On the second mode's path (imperfection sin(2 pi x / L), immovable pinned ends,
+    # nu = 0) the first mode sin(pi x / L) is an eigenfunction of the tangent: orthogonal
+    # to the second mode, it leaves the axial force unchanged, and its stiffness
+    # k^2 (D k^2 - |N|) is negative once |N| > D k^2: the nearly flat strip at 3 g_c
+    # (|N| = 3 D k^2) and the second mode's branch at 6 g_c (|N| = 4 D k^2, Timoshenko &
+    # Gere 2.7).  The reported direction must be that mode: correlation >= 1 - 1e-6 on 20
+    # elements (measured 1 - 8e-9).  Negative control: the stable first-mode branch
+    # reports none (NaN rows).
+    loads = G_C * np.array([0.5, 3.0, 6.0])
+    path = strip(20, loads, imperfection_shape=lambda x: np.sin(2 * np.pi * (x[0] + 0.5) / L),
+                 unstable_modes=True)
+    np.testing.assert_array_equal(path.unstable_directions, [0, 1, 1])
+    assert np.isnan(path.unstable_modes[0]).all()
+    x = path.surfaces[0][:, 0]
+    first = np.sin(np.pi * (x + 0.5) / L)
+    for w in path.unstable_modes[1:]:
+        assert np.abs(w).max() == pytest.approx(1.0)
+        assert abs(w @ first) / (np.linalg.norm(w) * np.linalg.norm(first)) >= 1 - 1e-6
+    stable = strip(20, loads, unstable_modes=True)
+    np.testing.assert_array_equal(stable.unstable_directions, [0, 0, 0])
+    assert np.isnan(stable.unstable_modes).all()
