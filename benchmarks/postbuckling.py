@@ -21,7 +21,8 @@ growth:
    rise past the onset?
 5. The same ratio from both models on one mesh: the arc ridge's band (1 x 4,
    growth held on |y| < 0.1, L/t = 100, 40 x 160 squares) grown by the
-   solid-shell and followed by the FvK plate (about 10 minutes each).
+   solid-shell and followed by the FvK plate (about 10 minutes each); where
+   the plate's ridge turns unstable, which way, and the branch it leaves for.
 """
 from __future__ import annotations
 
@@ -118,20 +119,135 @@ def arc_ridge_path(n=40):
 
 
 def band_shell_against_fvk(n=40):
-    """Ratios, crest ratios and heights of the solid-shell and the FvK plate on the band."""
-    d = free_sheet_buckling("band", n, thickness=THIN, E=E, nu=NU)
-    rest = np.c_[d.points[:, :2], np.zeros(len(d.points))]
+    """Ratios, crest ratios and heights of the solid-shell and the FvK plate on the band.
+
+    Where the plate's symmetric ridge turns unstable, the plate is followed once more
+    from an imperfection that adds the unstable direction to the first mode (as large
+    as it): the branch it leaves for, and whether the ridge's ratios change there.
+    """
+    d = free_sheet_buckling("band", n, thickness=THIN, E=E, nu=NU, unstable_modes=True)
+    p, t = d.points, d.triangles
+    rest = np.c_[p[:, :2], np.zeros(len(p))]
+    unstable = np.flatnonzero(d.fvk.unstable_directions > 0)
+    switched = None
+    if len(unstable):
+        first = d.fvk.surfaces[0][:, 2]                    # w0 and its small response
+        shape = first / np.abs(first).max() + d.fvk.unstable_modes[unstable[0]]
+        f = LinearNDInterpolator(p[:, :2], shape, fill_value=0.0)
+        grid = np.union1d(d.loads, np.arange(0.1, d.loads[-1], 0.1)) * d.onset
+        t0 = time.perf_counter()
+        path = fvk_growth_path(p, t, (np.abs(p[:, 1]) < 0.1 + 1e-9).astype(float), grid,
+                               thickness=THIN, E=E, nu=NU, imperfection=0.01 * THIN,
+                               imperfection_shape=lambda x: f(x[0], x[1]))
+        keep = np.searchsorted(grid, d.loads * d.onset)
+        switched = {"surfaces": path.surfaces[keep], "unstable": path.unstable_directions[keep],
+                    "wall": time.perf_counter() - t0}
     rows = []
-    for s, shell, surf, u in zip(d.loads, d.shell, d.fvk.surfaces, d.fvk.unstable_directions):
+    for i, (s, shell, surf, u) in enumerate(zip(d.loads, d.shell, d.fvk.surfaces,
+                                                d.fvk.unstable_directions)):
         r = {"load": s, "unstable": int(u)}
-        for name, x in (("shell", shell), ("fvk", surf)):
-            m = shape_summary(x, d.triangles, rest_points=rest, **STRIP_OPTIONS)
+        shapes = [("shell", shell), ("fvk", surf)]
+        if switched is not None:
+            shapes.append(("switched", switched["surfaces"][i]))
+            r["switched_unstable"] = int(switched["unstable"][i])
+        for name, x in shapes:
+            m = shape_summary(x, t, rest_points=rest, **STRIP_OPTIONS)
             r[name] = m["curvature_across_centre"] / m["curvature_along_centre"]
-            r[name + "_crest"] = crest_ratio(x, d.triangles, rest, 0.05)
+            r[name + "_crest"] = crest_ratio(x, t, rest, 0.05)
             r[name + "_height"] = np.ptp(x[:, 2]) / THIN
+        r["mode_rigid"], r["mode_rigid_twist"] = (rigid_share(p, d.fvk.unstable_modes[i]) if u > 0
+                                                  else (float("nan"), float("nan")))
         rows.append(r)
-    return {"n": n, "elements": len(d.triangles), "g_c": d.onset, "rows": rows,
-            "onset_upper": d.fvk.onset_upper, "wall_shell": d.wall_shell, "wall_fvk": d.wall_fvk}
+    return {"n": n, "elements": len(t), "g_c": d.onset, "rows": rows,
+            "onset_upper": d.fvk.onset_upper, "wall_shell": d.wall_shell, "wall_fvk": d.wall_fvk,
+            "wall_switched": switched["wall"] if switched else float("nan")}
+
+
+def rigid_share(p, w):
+    """Shares of w's variance over the vertices fitted by a rigid motion a + b x + c y,
+    and by that plus a twist x y (least squares)."""
+    x, y = p[:, 0], p[:, 1]
+    spread = float(((w - w.mean()) ** 2).sum())
+    shares = []
+    for cols in ((np.ones_like(x), x, y), (np.ones_like(x), x, y, x * y)):
+        A = np.column_stack(cols)
+        r = w - A @ np.linalg.lstsq(A, w, rcond=None)[0]
+        shares.append(1.0 - float(r @ r) / spread)
+    return tuple(shares)
+
+
+def span(values):
+    """'a' or 'a–b' as percentages."""
+    lo, hi = f"{min(values):.0%}", f"{max(values):.0%}"
+    return lo if lo == hi else f"{lo}–{hi}"
+
+
+def band_section(band):
+    """Markdown lines of section 5."""
+    past = [r for r in band["rows"] if r["load"] >= 1.5]
+    o = ["### The arc ridge's band: solid-shell against the FvK plate", "",
+          f"Both models on one mesh ({band['n']} × {4 * band['n']} squares, {band['elements']} "
+          f"triangles): the band |y| < 0.1 of the 1 × 4 strip holds its growth (no diffusion, "
+          f"so the profile keeps its shape), L/t = 100, ν = {NU}; onset growth {band['g_c']:.4g} "
+          f"(Morley; Mindlin: {band['onset_upper']:.4g}); 2 corrections per step for the "
+          "solid-shell, imperfection 0.01 t in the first mode for the oracle.  Wall: solid-shell "
+          f"{band['wall_shell']:.0f} s, oracle {band['wall_fvk']:.0f} s.  Column \"stable\": yes where the "
+          "oracle's tangent has no negative eigenvalue; \"rigid\": the share of the unstable "
+          "direction's deflection (its variance over the vertices) that a rigid motion "
+          "a + b x + c y fits (least squares), and in brackets with a twist x y added; "
+          "\"FvK, switched\": the oracle "
+          "followed again from the first mode plus, as large, the unstable direction at its first "
+          "unstable growth " + (f"({band['wall_switched']:.0f} s)." if np.isfinite(band["wall_switched"])
+                                else "(not run: the oracle's path stays stable)."), "",
+          "| growth / onset | ratio, centre: shell | FvK | FvK, switched | crest: shell | FvK | "
+          "FvK, switched | height / t: shell | FvK | FvK, switched | stable: FvK | switched | "
+          "rigid |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    def stable(n):
+        return {None: "–", -1: "not known", 0: "yes"}.get(n, "no")
+
+    for r in past:
+        sw = ((f"{r['switched']:.3f}", f"{r['switched_crest']:.3f}", f"{r['switched_height']:.2f}")
+              if "switched" in r else ("–", "–", "–"))
+        rigid = ("–" if np.isnan(r["mode_rigid"])
+                 else f"{r['mode_rigid']:.0%} ({r['mode_rigid_twist']:.0%})")
+        o.append(f"| {r['load']:.2f} | {r['shell']:.3f} | {r['fvk']:.3f} | {sw[0]} | "
+                 f"{r['shell_crest']:.3f} | {r['fvk_crest']:.3f} | {sw[1]} | "
+                 f"{r['shell_height']:.2f} | {r['fvk_height']:.2f} | {sw[2]} | "
+                 f"{stable(r['unstable'])} | {stable(r.get('switched_unstable'))} | {rigid} |")
+    worst = max(abs(r["shell"] / r["fvk"] - 1) for r in past)
+    h = [r["shell_height"] / r["fvk_height"] for r in past if r["load"] >= 2.0]
+    o += ["", f"From 1.5 times the onset on, the centre ratio goes from {past[0]['shell']:.3f} to "
+          f"{past[-1]['shell']:.3f} for the solid-shell and from {past[0]['fvk']:.3f} to "
+          f"{past[-1]['fvk']:.3f} for the oracle (at most {worst:.1%} apart), the crest's stays "
+          f"below {max(max(r['shell_crest'], r['fvk_crest']) for r in past):.2f}, and from twice "
+          f"the onset the heights agree to {min(h):.3f}–{max(h):.3f} (shell / FvK).  The held "
+          "profile is sharper than the case's diffused one, so the values differ a little from "
+          "the previous table.  Closer to the onset the solid-shell, with its 1e-4 t "
+          "imperfection, has not yet buckled (as for the disk)."]
+    modes = [r for r in past if r["unstable"] > 0]
+    sw = [r for r in past if "switched" in r]
+    if modes and sw:
+        o += ["", f"Where the oracle's symmetric ridge turns unstable (from {modes[0]['load']:.2f} "
+              "times the onset), its unstable direction is "
+              f"{span([r['mode_rigid'] for r in modes])} "
+              f"a rigid rotation of the sheet (with a twist, {span([r['mode_rigid_twist'] for r in modes])}), "
+              "the twist being what the three "
+              "vertices pinned against rigid motion leave of it.  Von Kármán's strain is invariant "
+              "under a rotation only to first order in the slopes (a rotation by θ about its "
+              "long axis adds θ w_x + θ²/2 to ε_xx), so on a buckled free sheet a rotation is no "
+              "longer a null direction of its energy and can come out slightly negative: most likely an "
+              "artefact of the oracle's kinematics, not a secondary buckling of the ridge.  "
+              "Followed from an imperfection that contains that direction, the oracle stays stable "
+              f"({'at every growth' if all(r['switched_unstable'] == 0 for r in sw) else 'not everywhere'}), "
+              "the sheet rotates (its height, over the whole sheet, grows to "
+              f"{max(r['switched_height'] for r in sw):.1f} t), and the ridge keeps its ratios: centre "
+              f"{min(r['switched'] for r in sw):.3f}–{max(r['switched'] for r in sw):.3f}, crest "
+              f"{min(r['switched_crest'] for r in sw):.3f}–{max(r['switched_crest'] for r in sw):.3f}.  "
+              "The solid-shell, with its 1e-4 t random imperfection, stays on the symmetric branch "
+              "within the run (its heights follow the symmetric oracle's); either way issue 3's "
+              "ratio of 3 is far off."]
+    o += [""]
+    return o
 
 
 def picture(strip, strip_lag, disk, arc, band):
@@ -256,34 +372,7 @@ def main(quick=False):
           f"onset is the first mode's) and the crest's at most {kmax:.3f}: past the onset the ridge does "
           "not sharpen towards issue 3's target of 3; the centre ratio falls as the band arches along "
           "its length.", ""]
-    past = [r for r in band["rows"] if r["load"] >= 1.5]
-    o += ["### The arc ridge's band: solid-shell against the FvK plate", "",
-          f"Both models on one mesh ({band['n']} × {4 * band['n']} squares, {band['elements']} "
-          f"triangles): the band |y| < 0.1 of the 1 × 4 strip holds its growth (no diffusion, "
-          f"so the profile keeps its shape), L/t = 100, ν = {NU}; onset growth {band['g_c']:.4g} "
-          f"(Morley; Mindlin: {band['onset_upper']:.4g}); 2 corrections per step for the "
-          "solid-shell, imperfection 0.01 t in the first mode for the oracle.  Wall: solid-shell "
-          f"{band['wall_shell']:.0f} s, oracle {band['wall_fvk']:.0f} s.  Column \"stable\": yes where the "
-          "oracle's tangent has no negative eigenvalue.", "",
-          "| growth / onset | ratio, centre: shell | FvK | crest: shell | FvK | height / t: shell | "
-          "FvK | stable |", "|---|---|---|---|---|---|---|---|"]
-    for r in past:
-        o.append(f"| {r['load']:.2f} | {r['shell']:.3f} | {r['fvk']:.3f} | {r['shell_crest']:.3f} | "
-                 f"{r['fvk_crest']:.3f} | {r['shell_height']:.2f} | {r['fvk_height']:.2f} | "
-                 f"{'yes' if r['unstable'] == 0 else 'no'} |")
-    worst = max(abs(r["shell"] / r["fvk"] - 1) for r in past)
-    h = [r["shell_height"] / r["fvk_height"] for r in past if r["load"] >= 2.0]
-    o += ["", f"From 1.5 times the onset on, the centre ratio goes from {past[0]['shell']:.3f} to "
-          f"{past[-1]['shell']:.3f} for the solid-shell and from {past[0]['fvk']:.3f} to "
-          f"{past[-1]['fvk']:.3f} for the oracle (at most {worst:.1%} apart), the crest's stays "
-          f"below {max(max(r['shell_crest'], r['fvk_crest']) for r in past):.2f}, and from twice "
-          f"the onset the heights agree to {min(h):.3f}–{max(h):.3f} (shell / FvK).  The held "
-          "profile is sharper than the case's diffused one, so the values differ a little from "
-          "the previous table.  Closer to the onset the solid-shell, with its 1e-4 t "
-          "imperfection, has not yet buckled (as for the disk).  Where the oracle reports an "
-          "unstable direction its ridge has passed a secondary bifurcation (one negative "
-          "eigenvalue of its tangent; the direction is not identified here), and the "
-          "solid-shell, with its random imperfection, stays on the same ridge.", ""]
+    o += band_section(band)
     DOC.write_text("\n".join(o) + "\n")
     print("wrote", DOC)
 
