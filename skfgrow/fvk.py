@@ -365,16 +365,14 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
                                f"even in steps of 1/{2**max_bisections} of the load step")
         return found
 
-    cache = {}
+    if unstable_modes:                  # L2 mass of (u, w): a direction independent of the dofs
+        mass = sp.block_diag([asm(vector_mass, ub), asm(scalar_mass, wb)]).tocsr()[free][:, free].tocsc()
 
     def most_negative_direction(x, s, negative):
         """w at the vertices of the tangent's most negative eigenvector, max |w| = 1."""
         K = tangent(x, W0, s)[free][:, free]
-        if "mass" not in cache:         # L2 mass of (u, w): a direction independent of the dofs
-            M = sp.block_diag([asm(vector_mass, ub), asm(scalar_mass, wb)]).tocsr()
-            cache["mass"] = M[free][:, free].tocsc()
         k = min(max(negative, 1) + 4, len(free) - 2)
-        vals, vecs = spla.eigsh(K.tocsc(), k=k, M=cache["mass"], sigma=0.0, which="LM")
+        vals, vecs = spla.eigsh(K.tocsc(), k=k, M=mass, sigma=0.0, which="LM")
         if vals.min() >= 0.0:               # an unknown count (-1) that was no instability
             return np.full(len(p), np.nan)
         full = np.zeros(nu_ + nw)
