@@ -136,7 +136,7 @@ def band_shell_against_fvk(n=40):
         f = LinearNDInterpolator(p[:, :2], shape, fill_value=0.0)
         grid = np.union1d(d.loads, np.arange(0.1, d.loads[-1], 0.1)) * d.onset
         t0 = time.perf_counter()
-        path = fvk_growth_path(p, t, (np.abs(p[:, 1]) < 0.1 + 1e-9).astype(float), grid,
+        path = fvk_growth_path(p, t, d.growth, grid,
                                thickness=THIN, E=E, nu=NU, imperfection=0.01 * THIN,
                                imperfection_shape=lambda x: f(x[0], x[1]))
         keep = np.searchsorted(grid, d.loads * d.onset)

@@ -81,7 +81,7 @@ class FvkPath:
     unstable_modes : (k, n) the deflection ``w`` at the vertices of the most
         negative direction of the tangent, scaled to max |w| = 1 [-]; NaN rows
         where the equilibrium is stable or where not asked for
-        (``fvk_growth_path(unstable_modes=True)``).
+        (``fvk_growth_path(unstable_modes=True)`` or the loads to look at).
     """
 
     loads: np.ndarray
@@ -189,12 +189,14 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         (RuntimeWarning) where Morley's is more than ``MESH_GAP`` below it: on
         a coarse mesh Morley's first mode can be a spurious soft one, and the
         path would follow it.
-    unstable_modes : at each unstable equilibrium, also find the direction
-        of the tangent's most negative eigenvalue (shift-invert Lanczos about
+    unstable_modes : True, or the loads (a subset of ``loads``) at which to
+        look: at each unstable equilibrium there, also find the direction of
+        the tangent's most negative eigenvalue (shift-invert Lanczos about
         0, among the ``negative + 4`` eigenvalues nearest it, with the L2
         mass of ``(u, w)`` as the inner product) and report its
         deflection in ``FvkPath.unstable_modes``: where the path could leave
-        its branch, and which way.
+        its branch, and which way.  Each is one eigensolve, so a fine load
+        grid is cheaper with only the loads a caller keeps.
 
     Raises ValueError on bad input and RuntimeError where Newton does not
     converge at a load even in the smallest steps (the message names the load).
@@ -206,6 +208,14 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         raise ValueError(f"{name}: loads must be finite, positive and increasing, got {loads[:5]}...")
     if not np.isfinite(imperfection) or imperfection <= 0:
         raise ValueError(f"{name}: imperfection must be a positive length, got {imperfection!r}")
+    if unstable_modes is True or unstable_modes is False:
+        look = np.full(len(loads), bool(unstable_modes))
+    else:
+        wanted = np.asarray(unstable_modes, float).reshape(-1)
+        look = np.isin(loads, wanted)
+        if not np.isin(wanted, loads).all():
+            raise ValueError(f"{name}: unstable_modes must be True, False or loads out of "
+                             f"`loads`; {wanted[~np.isin(wanted, loads)][:5]} are not among them")
 
     ub = Basis(mesh, ElementVector(ElementTriP2()), intorder=INTORDER)
     wb = Basis(mesh, ElementTriMorley(), intorder=INTORDER)
@@ -365,7 +375,7 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
                                f"even in steps of 1/{2**max_bisections} of the load step")
         return found
 
-    if unstable_modes:                  # L2 mass of (u, w): a direction independent of the dofs
+    if look.any():                      # L2 mass of (u, w): a direction independent of the dofs
         mass = sp.block_diag([asm(vector_mass, ub), asm(scalar_mass, wb)]).tocsr()[free][:, free].tocsc()
 
     def most_negative_direction(x, s, negative):
@@ -383,7 +393,7 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
     out = {"surfaces": [], "iterations": [], "curvatures": [], "negative": [], "modes": []}
     s_prev, x, rate = 0.0, np.r_[np.zeros(nu_), w0], np.zeros(nu_ + nw)   # w0 rests at load 0
     negative = 0                              # the unloaded plate is stable
-    for s in loads:
+    for s, look_here in zip(loads, look):
         x_new, its, negative = advance(s_prev, x, max(negative, 0), s, rate)
         rate = (x_new - x) / (s - s_prev)
         s_prev, x = s, x_new
@@ -394,7 +404,7 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         out["negative"].append(negative)
         out["curvatures"].append(wb.interpolate(x[nu_:]).hess.mean(axis=3).transpose(2, 0, 1))
         out["modes"].append(most_negative_direction(x, s, negative)
-                            if unstable_modes and negative != 0 else np.full(len(p), np.nan))
+                            if look_here and negative != 0 else np.full(len(p), np.nan))
     surfaces = np.array(out["surfaces"])
     return FvkPath(loads=loads, surfaces=surfaces, heights=np.ptp(surfaces[:, :, 2], axis=1),
                    iterations=np.array(out["iterations"]),

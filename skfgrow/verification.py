@@ -343,6 +343,8 @@ class FreeSheetBuckling:
     """A free thin sheet grown past its onset, by the solid-shell and by the FvK plate.
 
     points, triangles : the flat template, (n, 3) and (m, 3).
+    growth : (n,) the growth profile of the source (1 on its nodes, 0
+        elsewhere) [-]: the growth is ``loads[i] * onset * growth``.
     onset : growth at the onset (the linear FvK oracle's) [-].
     loads : (k,) sampled growth of the source nodes over ``onset`` [-].
     shell : (k, n, 3) solid-shell mid-surfaces at those samples [length].
@@ -352,6 +354,7 @@ class FreeSheetBuckling:
 
     points: np.ndarray
     triangles: np.ndarray
+    growth: np.ndarray
     onset: float
     loads: np.ndarray
     shell: np.ndarray
@@ -401,11 +404,12 @@ def free_sheet_buckling(layout: str = "disk", n: int = 20, *, thickness: float =
     grid = np.union1d(loads, onset * np.arange(0.1, loads[-1] / onset, 0.1))
     t0 = time.perf_counter()
     path = fvk_growth_path(p, t, growth, grid, thickness=thickness, E=E, nu=nu,
-                           imperfection=0.01 * thickness, unstable_modes=unstable_modes)
+                           imperfection=0.01 * thickness,
+                           unstable_modes=loads if unstable_modes else False)
     wall_fvk = time.perf_counter() - t0
     keep = np.searchsorted(grid, loads)
     path = replace(path, loads=path.loads[keep], surfaces=path.surfaces[keep], heights=path.heights[keep],
                    iterations=path.iterations[keep], unstable_directions=path.unstable_directions[keep],
                    curvatures=path.curvatures[keep], unstable_modes=path.unstable_modes[keep])
-    return FreeSheetBuckling(points=p, triangles=t, onset=onset, loads=loads / onset,
+    return FreeSheetBuckling(points=p, triangles=t, growth=growth, onset=onset, loads=loads / onset,
                              shell=shapes, fvk=path, wall_shell=wall_shell, wall_fvk=wall_fvk)
