@@ -55,8 +55,43 @@ def run_case(case: str) -> dict:
     except GrowthError:
         summary = json.loads((out / "summary.json").read_text())
     picture(case, module, scene, scene.state)
-    write_page(case, module, summary)
+    write_page(case, module, summary, run_variants(case, module))
     return summary
+
+
+def run_variants(case, module) -> dict:
+    """The case's ``VARIANT_RUNS`` (name -> (overrides, description)): each run into
+    runs/<case>_<name>/ with its picture docs/img/cases/<case>_<name>.png; their summaries."""
+    summaries = {}
+    for name, (overrides, _) in getattr(module, "VARIANT_RUNS", {}).items():
+        scene = module.build(**overrides)
+        summaries[name] = run(scene, ROOT / "runs" / f"{case}_{name}", progress=False)
+        render_picture(f"{case}_{name}", scene, scene.state)
+    return summaries
+
+
+def variants_section(case, module, summary, variants) -> str:
+    """Markdown: each variant's command line and picture, and all measures next to the default's."""
+    if not variants:
+        return ""
+    described = getattr(module, "VARIANT_RUNS")
+    o = ["", "## Variants (not the thesis's scene)", ""]
+    for name in variants:
+        overrides, description = described[name]
+        sets = " ".join(f"--set {k}={v!r}" for k, v in overrides.items())
+        o += [f"**{name}**: {description}", "",
+              f"`skfgrow run cases/{case}.py {sets} --out runs/{case}_{name}`", "",
+              f"![{case} {name}](../img/cases/{case}_{name}.png)", ""]
+    keys = sorted(set(summary["measures"]).union(*(v["measures"] for v in variants.values())))
+
+    def cell(m, k):
+        v = m.get(k)
+        return "" if v is None else f"{v:.4g}" if isinstance(v, float) else str(v)
+    o += ["| measure | default | " + " | ".join(variants) + " |",
+          "|---|---|" + "---|" * len(variants)]
+    o += [f"| {k} | {cell(summary['measures'], k)} | "
+          + " | ".join(cell(v["measures"], k) for v in variants.values()) + " |" for k in keys]
+    return "\n".join(o) + "\n"
 
 
 def picture(case, module, scene, state):
@@ -156,7 +191,7 @@ def resolution_section(case, summary) -> str:
             f"| measure | value |\n|---|---|\n{rows}\n\nWarnings:{said}\n")
 
 
-def write_page(case, module, summary):
+def write_page(case, module, summary, variants=None):
     doc = (module.__doc__ or "").strip().split("\n\nRun it:")[0]
     m = summary["measures"]
     rows = "\n".join(f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |"
@@ -206,7 +241,7 @@ machine shared while measured).
 | {' | '.join(STAGES)} |
 |{'---|' * len(STAGES)}
 | {trow} |
-{series}
+{series}{variants_section(case, module, summary, variants)}
 Thesis (Java, i7-7700K): {THESIS_TIMINGS.get(case, 'not reported for this demo')}.
 """
     page = ROOT / "docs" / "cases" / f"{case}.md"
@@ -226,7 +261,14 @@ if __name__ == "__main__":
             # the picture from the run's last checkpoint (runs/<case>/ of any earlier run)
             state = load_run_checkpoint(ROOT / "runs" / case / "checkpoint.npz")[0]
             picture(case, module, module.build(), state)
-            write_page(case, module, json.loads((ROOT / "runs" / case / "summary.json").read_text()))
+            variants = {}
+            for name, (overrides, _) in getattr(module, "VARIANT_RUNS", {}).items():
+                run_dir = ROOT / "runs" / f"{case}_{name}"
+                render_picture(f"{case}_{name}", module.build(**overrides),
+                               load_run_checkpoint(run_dir / "checkpoint.npz")[0])
+                variants[name] = json.loads((run_dir / "summary.json").read_text())
+            write_page(case, module, json.loads((ROOT / "runs" / case / "summary.json").read_text()),
+                       variants)
         sys.exit(0)
     for case in sys.argv[1:] or CASES:
         s = run_case(case)

@@ -47,11 +47,23 @@ lagging behind the growth: with up to four equilibrium corrections per step
 (0.88).  A later version of this demo in the thesis code (a 1 x 1 sheet,
 E = 1e7, source value 2) gives 1.05 at 5 s.
 
+What does make the 3x ridge is a fold, not a finer solver: a second
+morphogen on the same band that grows through the thickness (bend subtype)
+across the band (``--set bend_gain=0.6``; not a thesis set-up, see
+:func:`skfgrow.demos.basic_shape`) curls the band about its length and
+flattens its arch.  Centre ratio at 20 x 80 squares: gain 0.3: 1.64,
+0.45: 2.54, 0.6: 4.81 (3.91 across, 0.81 along), 1.0: 21.8; on 10 x 40
+squares 1.59 / 4.88 / 18.5 for 0.3 / 0.6 / 1.0 (tests/test_cases.py).
+
 Run it:  skfgrow run cases/arc_ridge.py --out runs/arc_ridge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
 override any of them with ``--set key=value``.
 """
 from skfgrow.demos import basic_shape
+
+#: runs shown next to the default on the docs page (benchmarks/cases.py)
+VARIANT_RUNS = {"fold": ({"bend_gain": 0.6}, "a second morphogen on the band bends it through the "
+                         "thickness across the band (gain 0.6): a sharp ridge, ratio >= 3 in the centre")}
 
 
 def build(**overrides):

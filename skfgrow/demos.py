@@ -59,9 +59,16 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
         equilibrium corrections per step (``equilibrium_iterations``).
     overrides : ``n`` (squares along the short side, default 20, thin 10),
         ``thickness``, ``E``, ``diffusion``, ``source_value``, ``source_until``,
-        ``imperfection``, for thin sheets ``size_min``, ``size_max``,
+        ``imperfection``, ``bend_gain``, for thin sheets ``size_min``, ``size_max``,
         ``refine_plastic`` (:class:`skfgrow.remesh.RemeshConfig`), and any
         :class:`SceneConfig` field (``remesh=None`` switches remeshing off).
+
+    ``bend_gain`` (default 0: the thesis's demos, one stretch species) adds a
+    second species ``"bend"``, held on the same source nodes and with the same
+    diffusion and absorption, of the bend subtype along the polarity (PAR = y:
+    across the strip's band) with that gain [-/concentration]: it curls the
+    grown region about the x axis.  Not a thesis set-up; it is how the arc
+    ridge's band becomes a sharp ridge (docs/cases/arc_ridge.md).
     """
     if placement not in ("centre", "boundary", "strip"):
         raise ValueError(f"placement must be 'centre', 'boundary' or 'strip', got {placement!r}")
@@ -103,6 +110,9 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     value = overrides.pop("source_value", 1.0)
     until = overrides.pop("source_until", 1.0)
     imperfection = overrides.pop("imperfection", 1e-3 * thickness)
+    bend_gain = overrides.pop("bend_gain", 0.0)
+    if isinstance(bend_gain, bool) or not isinstance(bend_gain, (int, float)) or not np.isfinite(bend_gain):
+        raise ValueError(f"basic_shape: bend_gain must be a finite number, got {bend_gain!r}")
     if placement == "centre":
         nodes = np.linalg.norm(p[:, :2], axis=1) < (0.2 if thin else 0.1)
     elif placement == "boundary":
@@ -114,6 +124,11 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     # the thesis code adds the absorbed amount to PAR and PER: isotropic in-plane growth
     species = [Species("growth", D, growth="ISO", subtype="stretch",
                        absorption=THESIS_DEFAULTS["absorption"])]
+    held = {"growth": value}
+    if bend_gain != 0.0:
+        species.append(Species("bend", D, growth="PAR", subtype="bend",
+                               absorption=THESIS_DEFAULTS["absorption"], gain=bend_gain))
+        held["bend"] = value
     names = {("centre", False): "bulge", ("centre", True): "crater",
              ("boundary", False): "saddle", ("boundary", True): "ripples",
              ("strip", False): "arc_ridge", ("strip", True): "grooves"}
@@ -121,7 +136,7 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
                     damping_beta=THESIS_DEFAULTS["damping_beta"])
     defaults.update(remeshing)
     config = _config(overrides, **defaults)
-    scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, {"growth": value}, 0.0, until)],
+    scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, held, 0.0, until)],
                   config=config, imperfection=imperfection, name=names[placement, thin])
     if placement == "strip":
         scene.measure_options = {"kind": "strip", "strip_axis": 0}

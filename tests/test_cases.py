@@ -53,6 +53,30 @@ def test_arc_ridge_is_curved_across_the_strip(tmp_path):
     assert abs(m["curvature_across_centre"]) >= 3 * abs(m["curvature_along_centre"])
 
 
+@pytest.mark.parametrize("bend_gain,sharp", [(0.3, False), (0.6, True)])
+def test_a_bend_species_across_the_band_sharpens_the_arc_ridge(tmp_path, bend_gain, sharp):
+    # Not the thesis's scene: a second morphogen on the band's source, bend subtype across
+    # it (PAR = y; skfgrow.demos.basic_shape's bend_gain).  It curls the band about the x axis
+    # and flattens its arch along it.  Measured on 10 x 40 squares, across / along in the
+    # centre: gain 0.3 -> 2.15 / 1.35 = 1.59, 0.6 -> 3.51 / 0.72 = 4.88, 1.0 -> 18.5 (20 x 80: 1.64,
+    # 4.81, 21.8; 0.45 -> 2.54).  Gain 0.3 is the control: a weaker fold stays below 3x.
+    s = _run("arc_ridge", tmp_path, n=10, bend_gain=bend_gain)
+    m = s["measures"]
+    assert s["status"] == "finished"
+    ratio = abs(m["curvature_across_centre"]) / abs(m["curvature_along_centre"])
+    assert (ratio >= 3.0) == sharp
+
+
+def test_the_bend_species_is_added_only_when_asked_and_checked():
+    from skfgrow.demos import basic_shape
+    assert [sp.name for sp in basic_shape("strip", n=4).species] == ["growth"]  # the thesis's scene
+    bend = basic_shape("strip", n=4, bend_gain=0.6).species[1]
+    assert (bend.name, bend.growth, bend.subtype, bend.gain) == ("bend", "PAR", "bend", 0.6)
+    for bad in (float("nan"), "0.6x", True):
+        with pytest.raises(ValueError, match="bend_gain"):
+            basic_shape("strip", n=4, bend_gain=bad)
+
+
 def test_an_under_resolved_run_says_so(tmp_path):
     # Negative control for the resolution check (skfgrow.measures.mesh_resolution): the thin
     # ripples (L/t = 1e4) on a fixed 8 x 8 mesh buckle at the scale of one element -- their
