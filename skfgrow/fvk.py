@@ -79,7 +79,8 @@ class FvkPath:
     curvatures : (k, m, 2, 2) element mean of ``hess w`` [1/length].
     areas : (m,) triangle areas [length^2].
     unstable_modes : (k, n) the deflection ``w`` at the vertices of the most
-        negative direction of the tangent, scaled to max |w| = 1 [-]; NaN rows
+        negative direction of the tangent, scaled so that its largest |w| is
+        +1 (an eigenvector's sign is arbitrary; this fixes it) [-]; NaN rows
         where the equilibrium is stable or where not asked for
         (``fvk_growth_path(unstable_modes=True)`` or the loads to look at).
     """
@@ -379,7 +380,7 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         mass = sp.block_diag([asm(vector_mass, ub), asm(scalar_mass, wb)]).tocsr()[free][:, free].tocsc()
 
     def most_negative_direction(x, s, negative):
-        """w at the vertices of the tangent's most negative eigenvector, max |w| = 1."""
+        """w at the vertices of the tangent's most negative eigenvector, largest |w| = +1."""
         K = tangent(x, W0, s)[free][:, free]
         k = min(max(negative, 1) + 4, len(free) - 2)
         vals, vecs = spla.eigsh(K.tocsc(), k=k, M=mass, sigma=0.0, which="LM")
@@ -388,7 +389,10 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         full = np.zeros(nu_ + nw)
         full[free] = vecs[:, int(np.argmin(vals))]
         w_v = full[nu_ + wb.nodal_dofs[0]]
-        return w_v / np.abs(w_v).max()
+        # the sign would otherwise follow ARPACK's random start vector, which depends on
+        # how many eigensolves the process ran before: an imperfection built from it
+        # (benchmarks/postbuckling.py) would change from run to run
+        return w_v / w_v[np.argmax(np.abs(w_v))]
 
     out = {"surfaces": [], "iterations": [], "curvatures": [], "negative": [], "modes": []}
     s_prev, x, rate = 0.0, np.r_[np.zeros(nu_), w0], np.zeros(nu_ + nw)   # w0 rests at load 0

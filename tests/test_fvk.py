@@ -147,17 +147,17 @@ def test_the_second_mode_branch_reports_the_first_mode_as_its_unstable_direction
     x = path.surfaces[0][:, 0]
     first = np.sin(np.pi * (x + 0.5) / L)
     for w in path.unstable_modes[1:]:
-        assert np.abs(w).max() == pytest.approx(1.0)
+        assert w[np.argmax(np.abs(w))] == pytest.approx(1.0)     # its sign fixed
         assert abs(w @ first) / (np.linalg.norm(w) * np.linalg.norm(first)) >= 1 - 1e-6
     stable = strip(20, loads, unstable_modes=True)
     np.testing.assert_array_equal(stable.unstable_directions, [0, 0, 0])
     assert np.isnan(stable.unstable_modes).all()
-    # asked at one load only: that row is the same direction (up to its sign), the
+    # asked at one load only: that row is the same direction, with the same sign, the
     # other unstable row is not computed; a load off the path is refused by name
     only = strip(20, loads, imperfection_shape=lambda x: np.sin(2 * np.pi * (x[0] + 0.5) / L),
                  unstable_modes=loads[2:])
     assert np.isnan(only.unstable_modes[:2]).all()
     w, w_all = only.unstable_modes[2], path.unstable_modes[2]
-    assert abs(w @ w_all) / (np.linalg.norm(w) * np.linalg.norm(w_all)) >= 1 - 1e-9
+    assert w @ w_all / (np.linalg.norm(w) * np.linalg.norm(w_all)) >= 1 - 1e-9
     with pytest.raises(ValueError, match="unstable_modes"):
         strip(20, loads, unstable_modes=[G_C * 4.0])
