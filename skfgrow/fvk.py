@@ -209,7 +209,7 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
         raise ValueError(f"{name}: loads must be finite, positive and increasing, got {loads[:5]}...")
     if not np.isfinite(imperfection) or imperfection <= 0:
         raise ValueError(f"{name}: imperfection must be a positive length, got {imperfection!r}")
-    if unstable_modes is True or unstable_modes is False:
+    if isinstance(unstable_modes, (bool, np.bool_)):
         look = np.full(len(loads), bool(unstable_modes))
     else:
         wanted = np.asarray(unstable_modes, float).reshape(-1)
