@@ -44,7 +44,8 @@ from skfgrow.cli import load_case                                  # noqa: E402
 from skfgrow.fvk import fvk_growth_path                            # noqa: E402
 from skfgrow.measures import shape_summary                         # noqa: E402
 from skfgrow.runner import run                                     # noqa: E402
-from skfgrow.verification import clamped_strip_buckling, free_sheet_buckling   # noqa: E402
+from skfgrow.verification import (clamped_strip_buckling, free_sheet_buckling,   # noqa: E402
+                                  fvk_path_through_onset)
 
 DOC = ROOT / "docs" / "verification_postbuckling.md"
 IMG = ROOT / "docs" / "img" / "postbuckling.png"
@@ -134,14 +135,10 @@ def band_shell_against_fvk(n=40):
         first = d.fvk.surfaces[0][:, 2]                    # w0 and its small response
         shape = first / np.abs(first).max() + d.fvk.unstable_modes[unstable[0]]
         f = LinearNDInterpolator(p[:, :2], shape, fill_value=0.0)
-        grid = np.union1d(d.loads, np.arange(0.1, d.loads[-1], 0.1)) * d.onset
-        t0 = time.perf_counter()
-        path = fvk_growth_path(p, t, d.growth, grid,
-                               thickness=THIN, E=E, nu=NU, imperfection=0.01 * THIN,
-                               imperfection_shape=lambda x: f(x[0], x[1]))
-        keep = np.searchsorted(grid, d.loads * d.onset)
-        switched = {"surfaces": path.surfaces[keep], "unstable": path.unstable_directions[keep],
-                    "wall": time.perf_counter() - t0}
+        path, wall = fvk_path_through_onset(p, t, d.growth, d.loads * d.onset, d.onset,
+                                            thickness=THIN, E=E, nu=NU, imperfection=0.01 * THIN,
+                                            imperfection_shape=lambda x: f(x[0], x[1]))
+        switched = {"surfaces": path.surfaces, "unstable": path.unstable_directions, "wall": wall}
     rows = []
     for i, (s, shell, surf, u) in enumerate(zip(d.loads, d.shell, d.fvk.surfaces,
                                                 d.fvk.unstable_directions)):

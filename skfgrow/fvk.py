@@ -40,13 +40,14 @@ mode's branch, whose unstable direction is the first mode.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from skfem import Basis, BilinearForm, ElementTriMorley, ElementTriP1, ElementTriP2, ElementVector
 from skfem import Functional, LinearForm, asm
+from skfem.models import mass as scalar_mass
 from skfem.helpers import dd, ddot, dot, eye, grad, sym_grad, trace
 
 from . import mesh as _mesh
@@ -95,6 +96,14 @@ class FvkPath:
     areas: np.ndarray
     onset_upper: float = float("nan")
     unstable_modes: np.ndarray | None = None
+
+    def select(self, keep) -> "FvkPath":
+        """The same path at ``loads[keep]`` only (``keep``: indices or a (k,) mask)."""
+        return replace(self, loads=self.loads[keep], surfaces=self.surfaces[keep],
+                       heights=self.heights[keep], iterations=self.iterations[keep],
+                       unstable_directions=self.unstable_directions[keep],
+                       curvatures=self.curvatures[keep],
+                       unstable_modes=None if self.unstable_modes is None else self.unstable_modes[keep])
 
 
 def _outer(a, b):
@@ -248,10 +257,6 @@ def fvk_growth_path(points, triangles, growth, loads, *, thickness, E, nu, imper
     @BilinearForm
     def vector_mass(a, b, w):
         return dot(a, b)
-
-    @BilinearForm
-    def scalar_mass(a, b, w):
-        return a * b
 
     @BilinearForm
     def k_uu(du, v, w):

@@ -26,7 +26,7 @@ share one definition.  References:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -338,6 +338,26 @@ def clamped_strip_buckling(n_length: int = 40, *, thickness: float = 0.01, corre
     return StripBuckling(growth=growth, amplitude=amplitude, exact=exact, wall=wall)
 
 
+def fvk_path_through_onset(points, triangles, growth, loads, onset, *, unstable_modes=False, **kw):
+    """The FvK plate (:func:`skfgrow.fvk.fvk_growth_path`, keywords ``kw``) at ``loads``.
+
+    loads : (k,) increasing load factors [-]; onset : the linear onset's load factor [-].
+    The plate is followed through the union of ``loads`` and steps of 0.1 ``onset``
+    (larger steps cross the bifurcation and are halved by fvk_growth_path until they
+    land on the buckled branch) and returned at ``loads`` only, with the unstable
+    directions, if asked for, computed there only.  Returns ``(FvkPath, seconds)``.
+    """
+    import time
+
+    from .fvk import fvk_growth_path
+    loads = np.asarray(loads, float)
+    grid = np.union1d(loads, onset * np.arange(0.1, loads[-1] / onset, 0.1))
+    t0 = time.perf_counter()
+    path = fvk_growth_path(points, triangles, growth, grid,
+                           unstable_modes=loads if unstable_modes else False, **kw)
+    return path.select(np.searchsorted(grid, loads)), time.perf_counter() - t0
+
+
 @dataclass
 class FreeSheetBuckling:
     """A free thin sheet grown past its onset, by the solid-shell and by the FvK plate.
@@ -381,10 +401,7 @@ def free_sheet_buckling(layout: str = "disk", n: int = 20, *, thickness: float =
     ``unstable_modes`` it also reports the direction in which each unstable
     equilibrium of the plate could leave its branch (``FvkPath.unstable_modes``).
     """
-    import time
-
     from .buckling import growth_buckling
-    from .fvk import fvk_growth_path
     if layout == "disk":
         p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
         source = np.linalg.norm(p[:, :2], axis=1) < 0.2 + 1e-9
@@ -399,17 +416,8 @@ def free_sheet_buckling(layout: str = "disk", n: int = 20, *, thickness: float =
         p, t, source, overshoot * onset, thickness=thickness, E=E, nu=nu, steps=steps,
         corrections=corrections, imperfection=1e-4 * thickness, every=max(1, steps // samples),
         name=f"free sheet, {layout}")
-    # the oracle's path through the onset in steps of 0.1 of it (larger steps cross the
-    # bifurcation and are halved by fvk_growth_path until they land on the buckled branch)
-    grid = np.union1d(loads, onset * np.arange(0.1, loads[-1] / onset, 0.1))
-    t0 = time.perf_counter()
-    path = fvk_growth_path(p, t, growth, grid, thickness=thickness, E=E, nu=nu,
-                           imperfection=0.01 * thickness,
-                           unstable_modes=loads if unstable_modes else False)
-    wall_fvk = time.perf_counter() - t0
-    keep = np.searchsorted(grid, loads)
-    path = replace(path, loads=path.loads[keep], surfaces=path.surfaces[keep], heights=path.heights[keep],
-                   iterations=path.iterations[keep], unstable_directions=path.unstable_directions[keep],
-                   curvatures=path.curvatures[keep], unstable_modes=path.unstable_modes[keep])
+    path, wall_fvk = fvk_path_through_onset(p, t, growth, loads, onset, thickness=thickness, E=E,
+                                            nu=nu, imperfection=0.01 * thickness,
+                                            unstable_modes=unstable_modes)
     return FreeSheetBuckling(points=p, triangles=t, growth=growth, onset=onset, loads=loads / onset,
                              shell=shapes, fvk=path, wall_shell=wall_shell, wall_fvk=wall_fvk)

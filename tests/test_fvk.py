@@ -161,3 +161,8 @@ def test_the_second_mode_branch_reports_the_first_mode_as_its_unstable_direction
     assert w @ w_all / (np.linalg.norm(w) * np.linalg.norm(w_all)) >= 1 - 1e-9
     with pytest.raises(ValueError, match="unstable_modes"):
         strip(20, loads, unstable_modes=[G_C * 4.0])
+    # a path cut down to some loads keeps each field's rows together
+    cut = path.select([0, 2])
+    np.testing.assert_array_equal(cut.loads, loads[[0, 2]])
+    np.testing.assert_array_equal(cut.surfaces, path.surfaces[[0, 2]])
+    np.testing.assert_array_equal(cut.unstable_modes[1], path.unstable_modes[2])
