@@ -59,13 +59,20 @@ def run_case(case: str) -> dict:
     return summary
 
 
-def run_variants(case, module) -> dict:
-    """The case's ``VARIANT_RUNS`` (name -> (overrides, description)): each run into
-    runs/<case>_<name>/ with its picture docs/img/cases/<case>_<name>.png; their summaries."""
-    summaries = {}
+def variant_runs(case, module):
+    """(name, overrides, run directory runs/<case>_<name>/) of the case's ``VARIANT_RUNS``
+    (name -> (overrides, description))."""
     for name, (overrides, _) in getattr(module, "VARIANT_RUNS", {}).items():
+        yield name, overrides, ROOT / "runs" / f"{case}_{name}"
+
+
+def run_variants(case, module) -> dict:
+    """Each variant run into its directory, with its picture docs/img/cases/<case>_<name>.png;
+    their summaries."""
+    summaries = {}
+    for name, overrides, run_dir in variant_runs(case, module):
         scene = module.build(**overrides)
-        summaries[name] = run(scene, ROOT / "runs" / f"{case}_{name}", progress=False)
+        summaries[name] = run(scene, run_dir, progress=False)
         render_picture(f"{case}_{name}", scene, scene.state)
     return summaries
 
@@ -261,14 +268,13 @@ if __name__ == "__main__":
             # the picture from the run's last checkpoint (runs/<case>/ of any earlier run)
             state = load_run_checkpoint(ROOT / "runs" / case / "checkpoint.npz")[0]
             picture(case, module, module.build(), state)
-            variants = {}
-            for name, (overrides, _) in getattr(module, "VARIANT_RUNS", {}).items():
-                run_dir = ROOT / "runs" / f"{case}_{name}"
+            shown = {}
+            for name, overrides, run_dir in variant_runs(case, module):
                 render_picture(f"{case}_{name}", module.build(**overrides),
                                load_run_checkpoint(run_dir / "checkpoint.npz")[0])
-                variants[name] = json.loads((run_dir / "summary.json").read_text())
+                shown[name] = json.loads((run_dir / "summary.json").read_text())
             write_page(case, module, json.loads((ROOT / "runs" / case / "summary.json").read_text()),
-                       variants)
+                       shown)
         sys.exit(0)
     for case in sys.argv[1:] or CASES:
         s = run_case(case)
