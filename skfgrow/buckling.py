@@ -411,10 +411,10 @@ class AbsorbedGrowth:
     """Callback for :func:`skfgrow.runner.run`: the growth a scene absorbed, per template vertex.
 
     For a scene with one isotropic stretch species on a fixed mesh (no
-    remeshing).  Every step absorbs the fraction ``a`` of the morphogen left
-    after diffusion, so what it absorbed is ``a / (1 - a)`` times what is left
-    after the step; times the species' gain it stretches the target metric by
-    ``1 + gain * absorbed`` (compounded over the steps).
+    remeshing).  Reads the state's record of absorbed morphogen
+    (:attr:`skfgrow.state.State.absorbed`): what a step absorbed, times the
+    species' gain, stretches the target metric by ``1 + gain * absorbed``
+    (compounded over the steps).
 
     Attributes after the run: ``times (k,)`` [s], ``heights (k,)`` (peak to
     peak z of the mid-surface [length]) and ``growth (k, n)`` (the in-plane
@@ -422,7 +422,6 @@ class AbsorbedGrowth:
     """
 
     def __init__(self, scene):
-        from .scene import ABSORPTION_REFERENCE_DT
         if len(scene.species) != 1 or scene.species[0].growth != "ISO" \
                 or scene.species[0].subtype != "stretch":
             raise ValueError("AbsorbedGrowth: the scene must have one species of growth 'ISO', "
@@ -430,15 +429,16 @@ class AbsorbedGrowth:
         if scene.config.remesh is not None:
             raise ValueError("AbsorbedGrowth: the scene must not remesh (the record is per vertex "
                              "of the template)")
-        sp = scene.species[0]
-        self.a = 1.0 - (1.0 - sp.absorption) ** (scene.config.dt / ABSORPTION_REFERENCE_DT)
-        self.gain = sp.gain
+        self.gain = scene.species[0].gain
+        self._absorbed = scene.state.absorbed[:, 0].copy()
         self._log_stretch = np.zeros(scene.state.n_nodes)
         self.times, self.heights, self.growth = [], [], []
 
     def __call__(self, scene):
         s = scene.state
-        self._log_stretch += np.log1p(self.gain * self.a / (1.0 - self.a) * s.morphogen[:, 0])
+        step = s.absorbed[:, 0] - self._absorbed
+        self._absorbed = s.absorbed[:, 0].copy()
+        self._log_stretch += np.log1p(self.gain * step)
         mid = 0.5 * (s.rest[0] + s.rest[1])
         self.times.append(float(s.time))
         self.heights.append(float(np.ptp(mid[:, 2])))

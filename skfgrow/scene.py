@@ -301,7 +301,8 @@ class Scene:
         #: cut short by the line search, dropped, and steps that met the tolerance
         self.equilibrium_counts = dict.fromkeys(EQUILIBRIUM_COUNTS, 0)
         self.state = State(rest=rest, world=rest.copy(), velocity=np.zeros_like(rest),
-                           world_velocity=np.zeros_like(rest), morphogen=morph, pinned=pinned,
+                           world_velocity=np.zeros_like(rest), morphogen=morph,
+                           absorbed=np.zeros_like(morph), pinned=pinned,
                            sources=np.array(masks, bool).reshape(len(masks), n),
                            triangles=shell.triangles.copy(), target=initial_target(rg),
                            plastic=np.zeros_like(rg.metric))
@@ -432,7 +433,8 @@ class Scene:
         triangles, parent = incise(s.triangles, s.n_nodes, edges)
         self.state = State(rest=s.rest[:, parent], world=s.world[:, parent],
                            velocity=s.velocity[:, parent], world_velocity=s.world_velocity[:, parent],
-                           morphogen=s.morphogen[parent], pinned=s.pinned[parent],
+                           morphogen=s.morphogen[parent], absorbed=s.absorbed[parent],
+                           pinned=s.pinned[parent],
                            sources=s.sources[:, parent], triangles=triangles, target=s.target,
                            plastic=s.plastic, time=s.time, step=s.step)
         self.origin = self.origin[parent]
@@ -460,7 +462,7 @@ class Scene:
                   "world_front": s.world[0], "world_back": s.world[1],
                   "velocity_front": s.velocity[0], "velocity_back": s.velocity[1],
                   "world_velocity_front": s.world_velocity[0], "world_velocity_back": s.world_velocity[1],
-                  "morphogen": s.morphogen, "origin": self.origin}
+                  "morphogen": s.morphogen, "absorbed": s.absorbed, "origin": self.origin}
         flags = {"pinned": s.pinned}
         flags.update({f"source{k}": mask for k, mask in enumerate(s.sources)})
         new, report = remesh(MeshFields(s.triangles, vertex, flags, face_points), cfg)
@@ -506,6 +508,7 @@ class Scene:
                                velocity=np.stack([v["velocity_front"], v["velocity_back"]]),
                                world_velocity=np.stack([v["world_velocity_front"], v["world_velocity_back"]]),
                                morphogen=v["morphogen"].reshape(len(rest[0]), -1),
+                               absorbed=v["absorbed"].reshape(len(rest[0]), -1),
                                pinned=new.flags["pinned"],
                                sources=sources.reshape(len(s.sources), len(rest[0])),
                                triangles=new.triangles, target=target, plastic=plastic,
@@ -563,6 +566,7 @@ class Scene:
         t0 = _time.perf_counter()
         s = self.state
         s.morphogen, absorbed = _growth.absorb(s.morphogen, self._step_species)
+        s.absorbed = s.absorbed + absorbed
         if np.any(absorbed):
             rg = self._rest_geometry()
             frames = _growth.growth_frames(rg.M, self.polarity)
@@ -660,6 +664,7 @@ class Scene:
         s = self.state
         from .mesh import vertex_normals
         data = {sp.name: s.morphogen[:, k] for k, sp in enumerate(self.species)}
+        data.update({f"{sp.name}_absorbed": s.absorbed[:, k] for k, sp in enumerate(self.species)})
         data["displacement"] = s.world[0] - self.origin if self.origin.shape == s.world[0].shape \
             else np.zeros_like(s.world[0])
         data["normal"] = vertex_normals(s.world[0], s.triangles)

@@ -10,6 +10,10 @@ per vertex (n = number of surface vertices; index 0/1 of a leading 2 = front/bac
     velocity    (2, n, 3)  rest-configuration velocity of the embedding solve [m/s]
     world_velocity (2, n, 3) world velocity [m/s] (zero when mirrored)
     morphogen   (n, k)     concentration of each species [1]
+    absorbed    (n, k)     morphogen of each species converted into growth so far
+                           [1]; times the species' gain it is the growth strain
+                           amplitude the node has received [-] (a record: the
+                           mechanics reads the target metric, never this)
     pinned      (n,)       bool, vertices whose nodes never move
     sources     (s, n)     bool, membership of each morphogen source
 per element (m = number of triangles)
@@ -35,8 +39,8 @@ import numpy as np
 
 __all__ = ["State"]
 
-_ARRAYS = ("rest", "world", "velocity", "world_velocity", "morphogen", "pinned", "sources",
-           "triangles", "target", "plastic")
+_ARRAYS = ("rest", "world", "velocity", "world_velocity", "morphogen", "absorbed", "pinned",
+           "sources", "triangles", "target", "plastic")
 
 
 @dataclass
@@ -46,6 +50,7 @@ class State:
     velocity: np.ndarray
     world_velocity: np.ndarray
     morphogen: np.ndarray
+    absorbed: np.ndarray
     pinned: np.ndarray
     sources: np.ndarray
     triangles: np.ndarray
@@ -75,6 +80,11 @@ class State:
 
     @classmethod
     def from_arrays(cls, arrays: dict, meta: dict) -> "State":
+        arrays = dict(arrays)
+        if "absorbed" not in arrays and "morphogen" in arrays:
+            # checkpoints written before the record existed: it restarts from
+            # zero (it does not enter the mechanics, so the run is unchanged)
+            arrays["absorbed"] = np.zeros_like(np.asarray(arrays["morphogen"]))
         missing = [name for name in _ARRAYS if name not in arrays]
         if missing:
             raise ValueError(f"checkpoint lacks state arrays {missing}")
@@ -83,7 +93,8 @@ class State:
 
     def check_finite(self) -> None:
         """Raise FloatingPointError naming the first non-finite field and index."""
-        for name in ("rest", "world", "velocity", "world_velocity", "morphogen", "target", "plastic"):
+        for name in ("rest", "world", "velocity", "world_velocity", "morphogen", "absorbed", "target",
+                     "plastic"):
             a = getattr(self, name)
             if np.isfinite(a).all():          # the common case; argwhere only to name the culprit
                 continue

@@ -121,6 +121,10 @@ def test_cut_ring_opens_to_its_grown_curvature():
     for _ in range(280):
         scene.step()
     assert scene.state.n_nodes == n_closed + 3   # the generator's 3 vertices split
+    # the split vertices get their parents' record of absorbed morphogen (none here:
+    # this ring's growth is set directly in its target metric)
+    s = scene.state
+    assert s.absorbed.shape == s.morphogen.shape and not s.absorbed.any()
     # open: the analytic curvature 1/R + kappa_g = 0.7, and (nearly) stress free -- what is
     # left is transverse shear of the faceted ring, first order in the element size
     # (measured 1.9e-4 / 9.6e-5 / 4.8e-5 at 24 / 48 / 96 segments); the curvature:

@@ -341,3 +341,31 @@ def test_probe_history_at_frames_and_across_resume(tmp_path):
     assert [r["step"] for r in resumed["history"]] == [0, 5, 10, 12, 15, 20]
     same = [r["height"] for r in resumed["history"] if r["step"] != 12]
     assert same == [r["height"] for r in rows]
+
+
+def test_the_state_records_the_morphogen_absorbed_into_growth(tmp_path):
+    # Oracle: without diffusion and sources each step converts the fraction a of what
+    # is left, so after k steps a node holds u0 (1 - a)^k and has absorbed
+    # u0 (1 - (1 - a)^k); the two add up to u0 (absorb is conservative to round-off).
+    p, t = mesh.rectangle(3, 3)
+    u0 = np.linspace(0.5, 1.5, len(p))
+    a, k = 0.05, 12
+    scene = Scene(Shell.from_surface(p, t, 0.05), LinearElastic(1e4, 0.3, density=100),
+                  [Species("g", diffusion=0.0, growth="ISO", absorption=a)], initial={"g": u0},
+                  config=SceneConfig(dt=0.01, end_time=k * 0.01), name="record")
+    assert np.array_equal(scene.state.absorbed, np.zeros((len(p), 1)))
+    run(scene, tmp_path, progress=False)
+    s = scene.state
+    np.testing.assert_allclose(s.absorbed[:, 0], u0 * (1 - (1 - a) ** k), rtol=1e-13)
+    np.testing.assert_allclose(s.absorbed[:, 0] + s.morphogen[:, 0], u0, rtol=1e-14)
+    # written with the frames (ParaView: "g_absorbed") and saved in the checkpoint
+    last = read_pvd(tmp_path / "frame.pvd")[-1][1]
+    assert np.array_equal(meshio.read(last).point_data["g_absorbed"], s.absorbed[:, 0])
+    saved = load_run_checkpoint(tmp_path / "checkpoint.npz")[0]
+    assert np.array_equal(saved.absorbed, s.absorbed)
+    # a checkpoint written before the record existed loads with it restarted from zero
+    arrays, meta = s.to_arrays()
+    arrays.pop("absorbed")
+    old = type(s).from_arrays(arrays, meta)
+    assert np.array_equal(old.absorbed, np.zeros_like(s.morphogen))
+    assert np.array_equal(old.morphogen, s.morphogen)

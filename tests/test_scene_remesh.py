@@ -43,6 +43,8 @@ def test_remesh_in_the_loop_carries_every_field():
     scene = _grown_scene()
     s = scene.state
     before_total = (lumped_mass(s.rest[0], s.triangles)[:, None] * s.morphogen).sum(axis=0)
+    before_absorbed = (lumped_mass(s.rest[0], s.triangles)[:, None] * s.absorbed).sum(axis=0)
+    assert before_absorbed.min() > 0
     rg = scene._rest_geometry()
     eps = residual_strain(rg, s.target)
     vol = rg.geom.dV
@@ -55,10 +57,14 @@ def test_remesh_in_the_loop_carries_every_field():
     n, m = s.n_nodes, s.n_elements
     assert s.rest.shape == s.world.shape == s.velocity.shape == (2, n, 3)
     assert s.morphogen.shape[0] == n and s.pinned.shape == (n,) and s.sources.shape[1] == n
+    assert s.absorbed.shape == s.morphogen.shape
     assert s.target.shape == s.plastic.shape == (m, 9, 3, 3)
     assert scene.origin.shape == (n, 3)
     after_total = (lumped_mass(s.rest[0], s.triangles)[:, None] * s.morphogen).sum(axis=0)
     assert np.allclose(after_total, before_total, rtol=0.01)
+    # the record of absorbed morphogen is carried like the morphogen
+    after_absorbed = (lumped_mass(s.rest[0], s.triangles)[:, None] * s.absorbed).sum(axis=0)
+    assert np.allclose(after_absorbed, before_absorbed, rtol=0.01)
     rg = scene._rest_geometry()
     eps = residual_strain(rg, s.target)
     after_plastic = np.einsum("eq,eqij->ij", rg.geom.dV,
