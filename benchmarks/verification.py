@@ -22,7 +22,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from skfgrow.shell.kernels import FORMULATIONS                      # noqa: E402
-from skfgrow.verification import bend_roll, cantilever_frequency, quarter_ring, square_plate  # noqa: E402
+from skfgrow.verification import (bend_roll, cantilever_frequency, folded_band, quarter_ring,  # noqa: E402
+                                  square_plate)
 
 MESHES = (4, 8, 16, 32, 64)
 
@@ -150,6 +151,7 @@ def main():
             "| elements along the arc | ans | ans without assumed e33 | plain |", "|---|---|---|---|",
             *rows, ""]
     w, w_eb = cantilever_frequency()
+    fold, lag = folded_band(4), folded_band(0)
     out += ["## 5. Dynamics", "",
             "First bending frequency of a cantilever strip (40×2 squares, L/t = 100, ν = 0, lumped mass):",
             f"ω_FE / ω_Euler-Bernoulli = {w / w_eb:.4f} (test: within 0.5 %).",
@@ -163,6 +165,12 @@ def main():
             "tested to 1e-6 (measured 1 + 3e-10, 1 + 4e-11) |",
             "| bend growth rolled one full turn | same | embedding within 1 %; multiplicative "
             "decomposition off by > 10 % (measured 0.84) |",
+            "| bend growth diffused out of a held band, free 1 × 4 strip (the arc ridge's layout, "
+            "10 × 40), 4 corrections/step | fold angle = ∫ κ(gain · absorbed) dy along the "
+            f"centreline | within 1 % (measured {fold.measured:.2f}° vs {fold.predicted:.2f}°, "
+            f"{fold.ratio - 1:+.2%}) |",
+            "| same, the thesis's single damped step (negative control) | same | lags: < 0.9 of it "
+            f"at 5 s (measured {lag.measured:.1f}° vs {lag.predicted:.1f}°, {lag.ratio:.3f}) |",
             "| rigid rotation by 90° of a part-grown sheet | same increment, rotated | to 1e-8 |",
             "| world solve, cantilever under gravity | linear static solution | within 0.1 % |",
             "| diffusion: Laplacian | cotangent formula | 1e-10 relative |",

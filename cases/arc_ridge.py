@@ -54,6 +54,13 @@ across the band (``--set bend_gain=0.6``; not a thesis set-up, see
 flattens its arch.  Centre ratio at 20 x 80 squares: gain 0.3: 1.64,
 0.45: 2.54, 0.6: 4.81 (3.91 across, 0.81 along), 1.0: 21.8; on 10 x 40
 squares 1.59 / 4.88 / 18.5 for 0.3 / 0.6 / 1.0 (tests/test_cases.py).
+The fold is a crest between flanks that bend back, not a hinge: on its own,
+the bend growth the fold variant absorbs would fold a free band by 87 deg
+(the oracle of skfgrow.verification.folded_band); with the band's stretch
+growth the halves turn by 16 deg in all (20 x 80).  The fold variant lags
+behind its growth under the thesis's dynamics: with up to four equilibrium
+corrections per step (``--set equilibrium_iterations=4``) its centre ratio
+on 10 x 40 squares is 6.10 (4.31 across, 0.71 along) instead of 4.88.
 
 Run it:  skfgrow run cases/arc_ridge.py --out runs/arc_ridge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);

@@ -23,6 +23,12 @@ share one definition.  References:
   exact amplitude A = (2 L / pi) sqrt(g - g_c) (the membrane force stays at
   the Euler load and the growth in excess of g_c is taken up by the arc
   length: Timoshenko & Gere, Theory of Elastic Stability, 2nd ed., 2.7).
+* A free band folded by bend growth that varies only across it (along y):
+  the antisymmetric profile has no mid-plane strain, so the band is a
+  stress-free generalised cylinder whose mid-surface keeps its rest length
+  and whose curvature at each y is bend_curvature(gain * absorbed(y), t);
+  the normal turns in all by the integral of that curvature along the rest
+  centreline.
 """
 from __future__ import annotations
 
@@ -37,7 +43,8 @@ from .shell.material import LinearElastic
 
 __all__ = ["PLATE_COEFFICIENTS", "PlateResult", "square_plate", "quarter_ring",
            "cantilever_frequency", "bend_roll", "circle_curvature", "StripBuckling",
-           "clamped_strip_buckling", "FreeSheetBuckling", "free_sheet_buckling"]
+           "clamped_strip_buckling", "FreeSheetBuckling", "free_sheet_buckling",
+           "FoldedBand", "folded_band"]
 
 #: Kirchhoff centre-deflection coefficients w = c q a^4 / D.
 PLATE_COEFFICIENTS = {"simply_supported": 0.00406235, "clamped": 0.00126532}
@@ -257,6 +264,63 @@ def bend_roll(turns: float, *, method: str = "embed", thickness: float = 0.01, n
     if every:
         return np.array(samples[0]), np.array(samples[1])
     return ratio(shape)
+
+
+@dataclass
+class FoldedBand:
+    """A free band folded by diffused bend growth: the fold angle against its growth's.
+
+    measured : total turning of the front surface's normal along the rest
+        centreline x = 0 (:func:`skfgrow.measures.rolled_angle`) [deg].
+    predicted : integral of bend_curvature(gain * absorbed, t) along the same
+        centreline, from the run's record of absorbed morphogen [deg].
+    wall : seconds for the run.
+    scene : the scene after the run.
+    """
+
+    measured: float
+    predicted: float
+    wall: float
+    scene: object
+
+    @property
+    def ratio(self) -> float:
+        return self.measured / self.predicted
+
+
+def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain: float = 0.6,
+                thickness: float = 0.1, end_time: float = 5.0) -> FoldedBand:
+    """Fold a free 1 x ``length`` strip [m] by a bend morphogen held on the band |y| < 0.1.
+
+    The arc ridge's layout and rates (thesis 4.1; ``n`` squares across, a
+    morphogen held at 1 for 1 s, diffusion 1e-3 m^2/s, absorption 0.001 per
+    0.01 s, E = 1e5 Pa, nu = 0.33, density 100, dt = 0.01 s), but with one
+    species only: bend growth along y (PAR = y) with ``gain``
+    [-/concentration], which diffuses out of the band and folds it about the
+    x axis.  ``corrections``: equilibrium corrections per step
+    (``SceneConfig.equilibrium_iterations``; 0 = the thesis's single damped
+    step).  Oracle in the module docstring.
+    """
+    import time
+
+    from .growth import Species, bend_curvature
+    from .measures import centreline, rolled_angle
+    from .runner import run
+    from .scene import MorphogenSource, Scene, SceneConfig
+    p, t = meshes.rectangle(n, int(round(length * n)), 1.0, length, pattern="alternate")
+    species = Species("bend", 1e-3, growth="PAR", subtype="bend", absorption=1e-3, gain=gain)
+    scene = Scene(Shell.from_surface(p, t, thickness), LinearElastic(1e5, 0.33, density=100.0),
+                  [species], sources=[MorphogenSource(np.abs(p[:, 1]) < 0.1, {"bend": 1.0}, 0.0, 1.0)],
+                  config=SceneConfig(dt=0.01, end_time=end_time, equilibrium_iterations=corrections),
+                  imperfection=1e-4, name="folded_band")
+    t0 = time.perf_counter()
+    run(scene, None, progress=False, measures=False)
+    wall = time.perf_counter() - t0
+    s = scene.state
+    path = centreline(scene.origin, triangles=s.triangles)
+    _, kappa = bend_curvature(gain * s.absorbed[path, 0], thickness)
+    predicted = float(np.degrees(abs(np.trapezoid(kappa, scene.origin[path, 1]))))
+    return FoldedBand(rolled_angle(s.world[0], s.triangles, scene.origin), predicted, wall, scene)
 
 
 def _grow_held_source(p, t, source, total_growth, *, thickness, E, nu, steps, corrections,

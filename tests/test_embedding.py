@@ -17,6 +17,7 @@ from skfgrow.growth import Species, bend_curvature, plastic_increment
 from skfgrow.scene import GrowthError, Scene, SceneConfig
 from skfgrow.shell.geometry import Shell
 from skfgrow.shell.material import LinearElastic
+from skfgrow.verification import folded_band
 
 
 def _relax(rest, triangles, target, mat, steps, h=0.01, pinned=None):
@@ -120,6 +121,27 @@ def test_bend_growth_rolls_a_free_strip_into_the_predicted_cylinder(nu):
     eps = residual_in_element_frame(rest_geometry(new, t), target)
     E_strain = np.abs(inc).max()
     assert np.abs(eps).max() < 0.02 * E_strain     # (nearly) stress free
+
+
+@pytest.mark.slow
+def test_a_diffused_bend_band_folds_by_the_integral_of_its_bend_curvature():
+    # Oracle: the antisymmetric bend profile has no mid-plane strain, so a band whose
+    # bend growth varies only along y is a stress-free generalised cylinder: at each y
+    # its curvature is bend_curvature(gain * absorbed(y)) (the element's own quadrature)
+    # and its mid-surface keeps the rest length, so the normal turns in all by
+    # integral kappa dy along the rest centreline.  Unlike the cylinder above, the growth
+    # profile is made by the run (diffusion, absorption; read back from State.absorbed),
+    # the fold is large (82 deg, 1.43 rad) and tight (|kappa| h up to 0.6).
+    # Measured, up to 4 equilibrium corrections per step: 81.85 vs 81.75 deg (+0.13 %);
+    # a 1 x 2 strip +0.05 % (10 squares across) and -0.46 % (20 squares across).
+    fold = folded_band(4)
+    assert 75.0 < fold.predicted < 90.0
+    assert fold.measured == pytest.approx(fold.predicted, rel=0.01)
+    # Negative control, the thesis's dynamics (one damped implicit step per time step,
+    # no corrections): the halves of the strip lag behind their growth, so at 5 s the
+    # band has folded by 66.6 deg, 19 % short of its growth's 81.7 (docs/method.md).
+    lagging = folded_band(0)
+    assert lagging.ratio < 0.9, (lagging.measured, lagging.predicted)
 
 
 def test_residual_strain_follows_a_rigid_rotation():
