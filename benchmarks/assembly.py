@@ -161,7 +161,7 @@ def bench(n_target, repeat, skfem_max, rng):
         r["B"], geom = median_time(lambda: kernels.strain_displacement(M, D, f), repeat, (m, name, "B"))
         r["K"], K = median_time(lambda: kernels.element_stiffness(geom, MATERIAL, f), repeat)
         r["Ku"], _ = median_time(lambda: internal_force(K, u, pattern), repeat)
-        r["asm"], A = median_time(lambda: pattern.assemble(K), repeat)
+        r["asm"], _ = median_time(lambda: pattern.assemble(K), repeat)
 
         def pipeline():
             g = kernels.strain_displacement(M, D, f)
@@ -177,13 +177,13 @@ def bench(n_target, repeat, skfem_max, rng):
         r["ref_K"], Kref = median_time(lambda: reference_stiffness(gref, MATERIAL, f), repeat)
         r["ref_total"] = r["ref_B"] + r["ref_K"] + r["Ku"] + r["asm"]
         r["err_ref"] = float(np.abs(K - Kref).max() / np.abs(Kref).max())
-        del gref, Kref
+        gref = Kref = None   # free the arrays (the lambdas above close over them)
         if HAVE_NUMBA:
             nbk.element_stiffness(M[:4], D[:4], MATERIAL, f)          # compile outside the timing
             r["nb_K"], Knb = median_time(lambda: nbk.element_stiffness(M, D, MATERIAL, f), repeat, (m, name, "nb"))
             r["nb_total"] = r["nb_K"] + r["Ku"] + r["asm"]
             r["err_nb"] = float(np.abs(Knb - K).max() / np.abs(K).max())
-            del Knb
+            Knb = None   # free the arrays (the lambdas above close over them)
         if name == "plain" and m <= skfem_max:
             # scikit-fem asm of the plain BilinearForm on the same wedges (front/back dofs)
             r["skfem"], (K_sk, _) = median_time(
@@ -195,11 +195,11 @@ def bench(n_target, repeat, skfem_max, rng):
             K_fb = sp.coo_matrix((fb.ravel(), (np.repeat(dofs, 18, axis=1).ravel(), np.tile(dofs, (1, 18)).ravel())),
                                  shape=K_sk.shape).tocsr()
             r["err_skfem"] = float(abs(K_fb - K_sk).max() / abs(K_sk).max())
-            del K_sk, K_fb
+            K_sk = K_fb = None   # free the arrays (the lambdas above close over them)
         print({k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in r.items() if k != "profile"},
               flush=True)
         rows.append(r)
-        del geom, K, A
+        geom = K = None   # free the arrays (the lambdas above close over them)
     return rows
 
 

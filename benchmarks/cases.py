@@ -188,8 +188,18 @@ def resolution_section(case, summary) -> str:
         state = load_run_checkpoint(ROOT / "runs" / case / "checkpoint.npz")[0]
         res = mesh_resolution(state.rest[0], state.rest[1], state.triangles)
         warnings = resolution_warnings(res)
+    # median, p99, max of each measure, whether the summary was just computed or read
+    # back from summary.json (whose keys are sorted)
+    suffixes = ("_median_deg", "_p99_deg", "_max_deg")
+
+    def rank(key):
+        for i, suffix in enumerate(suffixes):
+            if key.endswith(suffix):
+                return key[:-len(suffix)], i
+        return key, 0
+
     rows = "\n".join(f"| {k} | {v:.3g} |" if isinstance(v, float) else f"| {k} | {v} |"
-                     for k, v in res.items())
+                     for k, v in sorted(res.items(), key=lambda kv: rank(kv[0])))
     said = "".join(f"\n- {w}" for w in warnings) if warnings else "\n- none"
     return (f"\n## Resolution of the final rest mesh (summary.json)\n\n"
             f"Bend angle: how far the mid-surface turns across an edge; director tilt: how far a "

@@ -89,7 +89,7 @@ def bench_size(n_target: int, repeat: int, methods, rng):
     row["assemble_coo"] = (
         median_time(lambda: sp.coo_matrix((Ke.reshape(-1), (r, c)), shape=(n_dofs, n_dofs)).tocsr(), repeat) / m
     )
-    del r, c, scat64
+    r = c = scat64 = None   # free the arrays (the lambdas above close over them)
     A = pattern.assemble(Ke)
     A2 = pattern.assemble(Ke * (1.0 + rng.random(m))[:, None, None])  # same pattern, new values
     b = rng.standard_normal(n_dofs)
