@@ -1,6 +1,7 @@
 """Write docs/verification.md: every analytic check of the element and the growth loop.
 
     python benchmarks/verification.py
+    python benchmarks/verification.py --merge-only   # sections 1-6 kept, fragments re-read
 
 The same problems are asserted in tests/ (test_shell.py, test_embedding.py,
 test_variants.py); this script tabulates them over more meshes and
@@ -210,20 +211,36 @@ def main():
             "same growth and mesh | within 3 % from 2 to 4 × the onset (measured 0.973–0.985; "
             "40 × 40: 0.991–0.996) |",
             "", *thin_strip_section()]
-    frag = ROOT / "docs" / "verification_plate.md"
-    if frag.exists():
-        out += ["## 7. Plate speed against accuracy", "", frag.read_text()]
-    frag = ROOT / "docs" / "verification_cuts_contact.md"
-    if frag.exists():
-        out += ["## 8. Incisions and contact", "", frag.read_text()]
-    frag = ROOT / "docs" / "verification_buckling.md"
-    if frag.exists():
-        out += ["## 9. Grown shapes against their buckling modes", "", frag.read_text()]
-    frag = ROOT / "docs" / "verification_postbuckling.md"
-    if frag.exists():
-        out += ["## 10. Past the onset: post-buckling", "", frag.read_text()]
-    (ROOT / "docs" / "verification.md").write_text("\n".join(out) + "\n")
+    (ROOT / "docs" / "verification.md").write_text("\n".join(out + fragments()) + "\n")
+
+
+#: sections 7-10: (heading, fragment written by another benchmark script)
+FRAGMENTS = (("## 7. Plate speed against accuracy", "verification_plate.md"),
+             ("## 8. Incisions and contact", "verification_cuts_contact.md"),
+             ("## 9. Grown shapes against their buckling modes", "verification_buckling.md"),
+             ("## 10. Past the onset: post-buckling", "verification_postbuckling.md"))
+
+
+def fragments() -> list[str]:
+    out = []
+    for heading, name in FRAGMENTS:
+        frag = ROOT / "docs" / name
+        if frag.exists():
+            out += [heading, "", frag.read_text()]
+    return out
+
+
+def merge_only():
+    """Keep sections 1-6 of docs/verification.md and re-read the fragments after a
+    benchmark that writes one has run (minutes instead of the whole script)."""
+    doc = ROOT / "docs" / "verification.md"
+    text = doc.read_text()
+    cut = min((text.find("\n" + h + "\n") for h, _ in FRAGMENTS if "\n" + h + "\n" in text),
+              default=-1)
+    if cut < 0:
+        raise SystemExit("docs/verification.md has no fragment section: run without --merge-only")
+    doc.write_text("\n".join(text[:cut + 1].rstrip("\n").split("\n") + [""] + fragments()) + "\n")
 
 
 if __name__ == "__main__":
-    main()
+    merge_only() if sys.argv[1:] == ["--merge-only"] else main()
