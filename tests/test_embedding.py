@@ -133,7 +133,9 @@ def test_a_diffused_bend_band_folds_by_the_integral_of_its_bend_curvature():
     # profile is made by the run (diffusion, absorption; read back from State.absorbed),
     # the fold is large (82 deg, 1.43 rad) and tight (|kappa| h up to 0.6).
     # Measured, up to 4 equilibrium corrections per step: 81.85 vs 81.75 deg (+0.13 %);
-    # a 1 x 2 strip +0.05 % (10 squares across) and -0.46 % (20 squares across).
+    # a 1 x 2 strip +0.05 / -0.46 / +0.31 % on 10 / 20 / 40 squares across (8 corrections:
+    # the same), or measured between the mean normals of the strip's flat ends instead of
+    # along the centreline's vertex normals, +0.07 / -0.23 / -0.25 %.
     fold = folded_band(4)
     assert 75.0 < fold.predicted < 90.0
     assert fold.measured == pytest.approx(fold.predicted, rel=0.01)
