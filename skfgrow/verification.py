@@ -303,16 +303,20 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
     """
     import time
 
+    from .demos import BASIC_DIFFUSION, THESIS_DEFAULTS as thesis
     from .growth import Species, bend_curvature
     from .measures import centreline, rolled_angle
     from .runner import run
     from .scene import MorphogenSource, Scene, SceneConfig
     p, t = meshes.rectangle(n, int(round(length * n)), 1.0, length, pattern="alternate")
-    species = Species("bend", 1e-3, growth="PAR", subtype="bend", absorption=1e-3, gain=gain)
-    scene = Scene(Shell.from_surface(p, t, thickness), LinearElastic(1e5, 0.33, density=100.0),
-                  [species], sources=[MorphogenSource(np.abs(p[:, 1]) < 0.1, {"bend": 1.0}, 0.0, 1.0)],
-                  config=SceneConfig(dt=0.01, end_time=end_time, equilibrium_iterations=corrections),
-                  imperfection=1e-4, name="folded_band")
+    species = Species("bend", BASIC_DIFFUSION, growth="PAR", subtype="bend",
+                      absorption=thesis["absorption"], gain=gain)
+    config = SceneConfig(dt=thesis["dt"], end_time=end_time, damping_alpha=thesis["damping_alpha"],
+                         damping_beta=thesis["damping_beta"], equilibrium_iterations=corrections)
+    scene = Scene(Shell.from_surface(p, t, thickness),
+                  LinearElastic(1e5, thesis["nu"], density=thesis["density"]), [species],
+                  sources=[MorphogenSource(np.abs(p[:, 1]) < 0.1, {"bend": 1.0}, 0.0, 1.0)],
+                  config=config, imperfection=1e-3 * thickness, name="folded_band")
     t0 = time.perf_counter()
     run(scene, None, progress=False, measures=False)
     wall = time.perf_counter() - t0
