@@ -23,12 +23,19 @@ share one definition.  References:
   exact amplitude A = (2 L / pi) sqrt(g - g_c) (the membrane force stays at
   the Euler load and the growth in excess of g_c is taken up by the arc
   length: Timoshenko & Gere, Theory of Elastic Stability, 2nd ed., 2.7).
-* A free band folded by bend growth that varies only across it (along y):
-  the antisymmetric profile has no mid-plane strain, so the band is a
-  stress-free generalised cylinder whose mid-surface keeps its rest length
-  and whose curvature at each y is bend_curvature(gain * absorbed(y), t);
-  the normal turns in all by the integral of that curvature along the rest
-  centreline.
+* A free band folded by bend growth that varies only across it (along y): the
+  antisymmetric profile has no mid-plane strain, so to first order in the
+  growth the band is a stress-free generalised cylinder whose mid-surface
+  keeps its rest length and whose curvature at each y is bend_curvature(gain *
+  absorbed(y), t); the normal turns in all by the integral of that curvature
+  along the rest centreline. At second order the finite stretches the three
+  levels accumulate do not lie on a line through the thickness, and a wedge
+  (linear through it) leaves the difference as a residual strain symmetric
+  through the thickness, which does not turn the band. Measured in the crease
+  (|y| < 0.1, 1 x 2 strip, peak growth 0.23), the residual strain along y:
+  (front + back) / 2 - mid 1.35 % on 20 squares across, 1.14 % on 10, and 15
+  times less at a quarter of the gain; its antisymmetric part (front - back) /
+  2, a bending residual, is the mesh's: -0.50 % on 10 across, -0.16 % on 20.
 """
 from __future__ import annotations
 
