@@ -33,9 +33,10 @@ share one definition.  References:
   (linear through it) leaves the difference as a residual strain symmetric
   through the thickness, which does not turn the band. Measured in the crease
   (|y| < 0.1, 1 x 2 strip, peak growth 0.23), the residual strain along y:
-  (front + back) / 2 - mid 1.35 % on 20 squares across, 1.14 % on 10, and 15
-  times less at a quarter of the gain; its antisymmetric part (front - back) /
-  2, a bending residual, is the mesh's: -0.50 % on 10 across, -0.16 % on 20.
+  (front + back) / 2 - mid 1.35 % on 20 squares across, 1.14 % on 10 (over |y|
+  < 0.05 on 20 across: 1.58 %, and 15 times less at a quarter of the gain);
+  its antisymmetric part (front - back) / 2, a bending residual, is the
+  mesh's: -0.50 % on 10 across, -0.16 % on 20.
 """
 from __future__ import annotations
 

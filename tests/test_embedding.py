@@ -139,8 +139,8 @@ def test_a_diffused_bend_band_folds_by_the_integral_of_its_bend_curvature():
     # 20 across (normals of the last row at each end), 0.08 % is lag that the corrections
     # leave (8 or 16 without a tolerance give the same; 40 steps without growth recover
     # it: they creep along the soft fold); the static -0.15 % does not move with gain / 4,
-    # dt / 2, nu = 0 or D x 4 and sits at the free edges (docs/method.md, "Thin sheets lag
-    # behind their growth").
+    # dt / 2, nu = 0 or D x 4 and is larger at the free edges (docs/method.md, "Thin
+    # sheets lag behind their growth").
     fold = folded_band(4)
     assert 75.0 < fold.predicted < 90.0
     assert fold.measured == pytest.approx(fold.predicted, rel=0.01)
