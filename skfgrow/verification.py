@@ -33,10 +33,10 @@ share one definition.  References:
   (linear through it) leaves the difference as a residual strain symmetric
   through the thickness, which does not turn the band. Measured in the crease
   (|y| < 0.1, 1 x 2 strip, peak growth 0.23), the residual strain along y:
-  (front + back) / 2 - mid 1.35 % on 20 squares across, 1.14 % on 10 (over |y|
-  < 0.05 on 20 across: 1.58 %, and 15 times less at a quarter of the gain);
-  its antisymmetric part (front - back) / 2, a bending residual, is the
-  mesh's: -0.50 % on 10 across, -0.16 % on 20.
+  (front + back) / 2 - mid 1.35 % on 20 squares across, 1.14 % on 10, 0.089 %
+  at a quarter of the gain (quadratic); its antisymmetric part (front - back)
+  / 2, a bending residual, is the mesh's: -0.50 / -0.16 / -0.04 % on 10 / 20 /
+  40 across. Table: docs/verification_fold.md (benchmarks/fold_study.py).
 """
 from __future__ import annotations
 
@@ -297,7 +297,9 @@ class FoldedBand:
 
 
 def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain: float = 0.6,
-                thickness: float = 0.1, end_time: float = 5.0) -> FoldedBand:
+                thickness: float = 0.1, end_time: float = 5.0, diffusion: float | None = None,
+                dt: float | None = None, nu: float | None = None,
+                tolerance: float = 1e-3) -> FoldedBand:
     """Fold a free 1 x ``length`` strip [m] by a bend morphogen held on the band |y| < 0.1.
 
     The arc ridge's layout and rates (thesis 4.1; ``n`` squares across, a
@@ -307,7 +309,10 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
     [-/concentration], which diffuses out of the band and folds it about the
     x axis.  ``corrections``: equilibrium corrections per step
     (``SceneConfig.equilibrium_iterations``; 0 = the thesis's single damped
-    step).  Oracle in the module docstring.
+    step), stopped early by ``tolerance`` (``SceneConfig.equilibrium_tolerance``).
+    ``diffusion`` [m^2/s], ``dt`` [s] and ``nu`` replace the arc ridge's values
+    when given (benchmarks/fold_study.py varies them).  Oracle in the module
+    docstring.
     """
     import time
 
@@ -317,12 +322,14 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
     from .runner import run
     from .scene import MorphogenSource, Scene, SceneConfig
     p, t = meshes.rectangle(n, int(round(length * n)), 1.0, length, pattern="alternate")
-    species = Species("bend", BASIC_DIFFUSION, growth="PAR", subtype="bend",
-                      absorption=thesis["absorption"], gain=gain)
-    config = SceneConfig(dt=thesis["dt"], end_time=end_time, damping_alpha=thesis["damping_alpha"],
-                         damping_beta=thesis["damping_beta"], equilibrium_iterations=corrections)
+    species = Species("bend", BASIC_DIFFUSION if diffusion is None else diffusion, growth="PAR",
+                      subtype="bend", absorption=thesis["absorption"], gain=gain)
+    config = SceneConfig(dt=thesis["dt"] if dt is None else dt, end_time=end_time,
+                         damping_alpha=thesis["damping_alpha"], damping_beta=thesis["damping_beta"],
+                         equilibrium_iterations=corrections, equilibrium_tolerance=tolerance)
     scene = Scene(Shell.from_surface(p, t, thickness),
-                  LinearElastic(1e5, thesis["nu"], density=thesis["density"]), [species],
+                  LinearElastic(1e5, thesis["nu"] if nu is None else nu, density=thesis["density"]),
+                  [species],
                   sources=[MorphogenSource(np.abs(p[:, 1]) < 0.1, {"bend": 1.0}, 0.0, 1.0)],
                   config=config, imperfection=1e-3 * thickness, name="folded_band")
     t0 = time.perf_counter()

@@ -133,14 +133,14 @@ def test_a_diffused_bend_band_folds_by_the_integral_of_its_bend_curvature():
     # profile is made by the run (diffusion, absorption; read back from State.absorbed),
     # the fold is large (82 deg, 1.43 rad) and tight (|kappa| h up to 0.6).
     # Measured, up to 4 equilibrium corrections per step: 81.85 vs 81.75 deg (+0.13 %); a
-    # 1 x 2 strip +0.05 / -0.46 / +0.31 % on 10 / 20 / 40 squares across (8 corrections:
-    # the same), or measured between the mean normals of the strip's flat ends instead of
-    # along the centreline's vertex normals, +0.07 / -0.23 / -0.25 %.  Of the -0.24 % on
-    # 20 across (normals of the last row at each end), 0.08 % is lag that the corrections
-    # leave (8 or 16 without a tolerance give the same; 40 steps without growth recover
-    # it: they creep along the soft fold); the static -0.15 % does not move with gain / 4,
-    # dt / 2, nu = 0 or D x 4 and is larger at the free edges (docs/method.md, "Thin
-    # sheets lag behind their growth").
+    # 1 x 2 strip +0.05 / -0.46 / +0.31 % on 10 / 20 / 40 squares across, or measured
+    # between the mean normals of the last row of elements at each end instead of along
+    # the centreline's vertex normals, +0.10 / -0.24 / -0.22 %.  Of the -0.24 % on 20
+    # across, 0.08 % is lag that the corrections leave (8 without a tolerance give the
+    # same; 40 steps without growth recover it: they creep along the soft fold); the
+    # settled -0.16 % does not move with gain / 4, dt / 2, nu = 0 or D x 4 and is larger
+    # at the free edges (docs/verification_fold.md, benchmarks/fold_study.py;
+    # docs/method.md, "Thin sheets lag behind their growth").
     fold = folded_band(4)
     assert 75.0 < fold.predicted < 90.0
     assert fold.measured == pytest.approx(fold.predicted, rel=0.01)

@@ -1,0 +1,150 @@
+"""Where the folded band's last quarter per cent goes (docs/verification_fold.md).
+
+    python benchmarks/fold_study.py            (about 15 minutes on 2 cores)
+
+The folded band (:func:`skfgrow.verification.folded_band`, tests/test_embedding.py)
+meets its oracle, the integral of the bend curvature its absorbed growth
+implies, to 0.13 % on the test's mesh; on finer meshes it falls about 0.25 %
+short.  This varies one thing at a time on a 1 x 2 strip and measures:
+
+* the fold between the mean normals of the last row of elements at each end
+  (no vertex normals, no extrapolation), over the oracle, at 5 s and again
+  after the growth has stopped and the band has had 0.4 s (1 s for the thinner
+  bands) of steps without growth to settle: what that adds was lag;
+* the same after settling over the inner |x| < 0.2 and over the edges
+  |x| > 0.4 of the strip's width;
+* the residual strain along y in the crease |y| < 0.1 at 5 s, split into its
+  part symmetric through the thickness, (front + back) / 2 - mid, and its
+  antisymmetric (bending) part, (front - back) / 2.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from machine import describe  # noqa: E402
+
+OUT = ROOT / "docs" / "verification_fold.md"
+
+#: (label, keyword arguments of folded_band, settling time [s]); 1 x 2 strip, gain 0.6,
+#: t = 0.1, up to 4 corrections per step stopped at 1e-3 of the energy, unless named
+RUNS = [
+    ("40 squares across", dict(n=40), 0.4),
+    ("10 squares across", dict(n=10), 0.4),
+    ("20 squares across (the reference row)", dict(n=20), 0.4),
+    ("20 across, gain / 4 (0.15)", dict(n=20, gain=0.15), 0.4),
+    ("20 across, dt / 2 (0.005 s)", dict(n=20, dt=0.005), 0.4),
+    ("20 across, nu = 0", dict(n=20, nu=0.0), 0.4),
+    ("20 across, diffusion x 4 (4e-3 m^2/s)", dict(n=20, diffusion=4e-3), 0.4),
+    ("20 across, t / 2 (0.05), gain / 2: the same fold", dict(n=20, thickness=0.05, gain=0.3), 1.0),
+    ("20 across, t / 4 (0.025), gain / 4: the same fold", dict(n=20, thickness=0.025, gain=0.15), 1.0),
+    ("20 across, 8 corrections, no tolerance", dict(n=20, corrections=8, tolerance=0.0), 0.4),
+    ("10 across, 8 corrections, no tolerance", dict(n=10, corrections=8, tolerance=0.0), 0.4),
+    ("10 across, 16 corrections, no tolerance", dict(n=10, corrections=16, tolerance=0.0), 0.4),
+]
+
+
+def end_angle(scene, x_mask=None) -> float:
+    """Angle [deg] between the mean front normals of the last row of elements at each end."""
+    s = scene.state
+    X, w, t = scene.origin, s.world[0], s.triangles
+    centre = X[t].mean(axis=1)
+    normal = np.cross(w[t[:, 1]] - w[t[:, 0]], w[t[:, 2]] - w[t[:, 0]])
+    half = X[:, 1].max()
+    row = 1.0 / round(1.0 / np.diff(np.unique(np.round(X[:, 1], 12)))[0])  # element size along y
+    keep = np.ones(len(t), bool) if x_mask is None else x_mask(centre[:, 0])
+    a = normal[keep & (centre[:, 1] > half - row)].sum(axis=0)
+    b = normal[keep & (centre[:, 1] < -half + row)].sum(axis=0)
+    cosine = a @ b / np.linalg.norm(a) / np.linalg.norm(b)
+    return float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))))
+
+
+def crease_residual(scene) -> tuple[float, float]:
+    """(symmetric, antisymmetric) parts of the residual strain along y in |y| < 0.1 [-]."""
+    from skfgrow.embedding import residual_in_element_frame, rest_geometry
+    s = scene.state
+    eps = residual_in_element_frame(rest_geometry(s.rest, s.triangles), s.target)[..., 1, 1]
+    crease = np.abs(scene.origin[s.triangles].mean(axis=1)[:, 1]) < 0.1
+    back, mid, front = eps[crease].reshape(-1, 3, 3).mean(axis=(0, 2))   # q = 3 level + point
+    return float((front + back) / 2 - mid), float((front - back) / 2)
+
+
+def study(label, kwargs, settle):
+    from skfgrow.verification import folded_band
+    kwargs = dict(kwargs)
+    corrections = kwargs.pop("corrections", 4)
+    t0 = time.perf_counter()
+    fold = folded_band(corrections, length=2.0, **kwargs)
+    scene = fold.scene
+    at_end = end_angle(scene) / fold.predicted
+    symmetric, antisymmetric = crease_residual(scene)
+    # settle: no morphogen is left to absorb (the source stopped at 1 s), so the
+    # target is fixed and what the fold still does is lag
+    scene.state.morphogen[:] = 0.0
+    for _ in range(int(round(settle / scene.config.dt))):
+        scene.step()
+    row = dict(label=label, oracle=fold.predicted, at_end=at_end, settled=end_angle(scene) / fold.predicted,
+               inner=end_angle(scene, lambda x: np.abs(x) < 0.2) / fold.predicted,
+               edges=end_angle(scene, lambda x: np.abs(x) > 0.4) / fold.predicted,
+               symmetric=symmetric, antisymmetric=antisymmetric, settle=settle,
+               wall=time.perf_counter() - t0)
+    print(f"{label}: {row}", flush=True)
+    return row
+
+
+def pct(ratio):
+    return f"{100 * (ratio - 1):+.2f} %"
+
+
+def main():
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(2) as pool:
+        rows = list(pool.map(study, *zip(*RUNS)))
+    lines = [
+        "# The folded band's last quarter per cent",
+        "",
+        "Generated by `python benchmarks/fold_study.py` "
+        f"({describe()}; {time.perf_counter() - t0:.0f} s, two runs at a time).",
+        "",
+        "The folded band (verification.md section 6, `skfgrow.verification.folded_band`) "
+        "against its oracle, the integral of the bend curvature its absorbed growth implies, "
+        "on a free 1 x 2 strip (gain 0.6, t = 0.1, up to 4 equilibrium corrections per step "
+        "stopped at 1e-3 of the residual energy, unless the row says otherwise).  Fold "
+        "angle between the mean front normals of the last row of elements at each end, "
+        "over the oracle, minus 1: at 5 s; after the growth has stopped and the band has "
+        "settled for the time given (steps without growth: what this adds was lag); and, "
+        "settled, over the inner |x| < 0.2 and the edges |x| > 0.4 of the width only.  "
+        "Residual strain along y in the crease (|y| < 0.1) at 5 s: its part symmetric "
+        "through the thickness, (front + back) / 2 - mid, and its bending part, "
+        "(front - back) / 2.",
+        "",
+        "| run | oracle [deg] | at 5 s | settled (s) | inner | edges | residual: symmetric | "
+        "bending | wall s |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(f"| {r['label']} | {r['oracle']:.2f} | {pct(r['at_end'])} | "
+                     f"{pct(r['settled'])} ({r['settle']:g}) | {pct(r['inner'])} | {pct(r['edges'])} | "
+                     f"{100 * r['symmetric']:.3f} % | {100 * r['antisymmetric']:+.3f} % | {r['wall']:.0f} |")
+    lines += [
+        "",
+        "What the rows mean is discussed in [method.md](method.md), \"Thin sheets lag "
+        "behind their growth\"; the oracle is in `skfgrow/verification.py`'s docstring.",
+        "",
+    ]
+    OUT.write_text("\n".join(lines))
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()
