@@ -1,6 +1,6 @@
 """Where the folded band's last quarter per cent goes (docs/verification_fold.md).
 
-    python benchmarks/fold_study.py            (about 15 minutes on 2 cores)
+    python benchmarks/fold_study.py            (about 18 minutes on 2 cores)
 
 The folded band (:func:`skfgrow.verification.folded_band`, tests/test_embedding.py)
 meets its oracle, the integral of the bend curvature its absorbed growth
@@ -61,7 +61,7 @@ def end_angle(scene, x_mask=None) -> float:
     centre = X[t].mean(axis=1)
     normal = np.cross(w[t[:, 1]] - w[t[:, 0]], w[t[:, 2]] - w[t[:, 0]])
     half = X[:, 1].max()
-    row = 1.0 / round(1.0 / np.diff(np.unique(np.round(X[:, 1], 12)))[0])  # element size along y
+    row = np.diff(np.unique(X[:, 1])).max()             # element size along y (uniform grid)
     keep = np.ones(len(t), bool) if x_mask is None else x_mask(centre[:, 0])
     a = normal[keep & (centre[:, 1] > half - row)].sum(axis=0)
     b = normal[keep & (centre[:, 1] < -half + row)].sum(axis=0)
@@ -88,8 +88,8 @@ def study(label, kwargs, settle):
     scene = fold.scene
     at_end = end_angle(scene) / fold.predicted
     symmetric, antisymmetric = crease_residual(scene)
-    # settle: no morphogen is left to absorb (the source stopped at 1 s), so the
-    # target is fixed and what the fold still does is lag
+    # settle: without morphogen (its source stopped at 1 s) nothing more is absorbed,
+    # so the target is fixed and what the fold still does was lag
     scene.state.morphogen[:] = 0.0
     for _ in range(int(round(settle / scene.config.dt))):
         scene.step()
