@@ -90,8 +90,11 @@ class SceneConfig:
         (:meth:`skfgrow.embedding.EmbeddingSolver.step`); they let a thin sheet
         (L/t >= 1000) keep up with its growth, which it otherwise follows
         hundreds of steps late (docs/method.md, "Thin sheets lag behind their
-        growth").  Each costs about one more step.  With collisions each is cut
-        by the CCD and its line search includes the barrier energy.  Not with
+        growth").  Along very soft directions they creep rather than converge:
+        a thick folded band turns 0.04-0.24 % further once its growth stops,
+        however many corrections it had (docs/verification_fold.md).  Each
+        costs about one more step.  With collisions each is cut by the CCD and
+        its line search includes the barrier energy.  Not with
         the multiplicative variant (no embedding solve).
     equilibrium_tolerance : the corrections of a step stop once one lowers
         the residual elastic energy (with collisions: plus the barrier energy)
