@@ -7,7 +7,7 @@ benchmarks_solvers.md (solvers.py), step_cost.md (step_cost.py),
 growth_speed_accuracy.md (growth_speed_accuracy.py), benchmarks_diffusion.md
 (diffusion.py), benchmarks_remesh.md
 (remesh.py), benchmarks_contact.md (contact.py), benchmarks_equilibrium.md
-(equilibrium.py).  A missing fragment is listed as not yet measured.
+(equilibrium.py), benchmarks_suite.md (test_suite.py).  A missing fragment is listed as not yet measured.
 """
 from pathlib import Path
 
@@ -19,7 +19,8 @@ FRAGMENTS = [("benchmarks_element.md", "benchmarks/assembly.py"),
              ("benchmarks_diffusion.md", "benchmarks/diffusion.py"),
              ("benchmarks_remesh.md", "benchmarks/remesh.py"),
              ("benchmarks_contact.md", "benchmarks/contact.py"),
-             ("benchmarks_equilibrium.md", "benchmarks/equilibrium.py")]
+             ("benchmarks_equilibrium.md", "benchmarks/equilibrium.py"),
+             ("benchmarks_suite.md", "benchmarks/test_suite.py")]
 
 parts = ["# Benchmarks", "",
          "Speed is measured here, never in tests.  Every table is written by the script named",
