@@ -27,10 +27,10 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from machine import describe, loadavg  # noqa: E402
 
 OUT = ROOT / "docs" / "benchmarks_suite.md"
-#: Earlier measurements by hand on this machine (2026-12-23, the same suite of 408 tests):
-#: one process 1020 s; -n 2 725 s; -n 2 --dist worksteal with one BLAS thread 667 s.
-BY_HAND = ("by hand the same day: one process 1020 s, `-n 2` 725 s (1.41x), `-n 2 --dist "
-           "worksteal` with OPENBLAS_NUM_THREADS=1 667 s (1.53x)")
+#: Measured by hand on this machine on 2026-12-23 (the same suite of 408 tests).
+BY_HAND = ("By hand the same day: one process 1020 s (user time 16.8 min), `-n 2` 725 s "
+           "(1.41x; user 17.6 min), `-n 2 --dist worksteal` with OPENBLAS_NUM_THREADS=1 "
+           "667 s (1.53x; user 19.9 min).")
 
 
 def run_suite(workers: str) -> tuple[float, str, str]:
@@ -71,14 +71,16 @@ def main():
         f"Machine: {describe('pytest', 'pytest-xdist')}; load average (1 min) {start_load} at "
         f"the start and {loadavg()} at the end.  {len(pairs)} pair(s) of runs, one process "
         "then `-n auto`; medians.  Last run: " + summary.strip("= ") + ".", "",
-        "| runs | one process (s) | `-n auto` (s) | speed-up (per pair) |",
+        "| pair | one process (s) | `-n auto` (s) | speed-up |",
         "|---|---|---|---|",
-        f"| {len(pairs)} | {one:.0f} | {many:.0f} | {ratio:.2f}x |", "",
+        *(f"| {i + 1} | {a:.0f} | {b:.0f} | {a / b:.2f}x |" for i, (a, b) in enumerate(pairs)),
+        f"| median | {one:.0f} | {many:.0f} | {ratio:.2f}x |", "",
         "Why pytest-xdist: CI has 2 cores and 30 minutes for the suite; in one process the "
         "suite used one core (user time about equal to wall time), and about a dozen case "
         "runs of 30-90 s each make most of it.  The tests share nothing on disk (each its "
         "own `tmp_path`), so the README's test command spreads them over the cores.  It "
-        f"stays below 2x because the longest tests end alone; {BY_HAND}.", "",
+        "stays below 2x: the two workers share the caches and the memory bandwidth (the "
+        "user time rises), and the longest tests can end alone.  " + BY_HAND, "",
         "Slowest tests in one process (the critical path with workers):", "",
         "```", *slowest(serial_out), "```", ""]
     OUT.write_text("\n".join(lines))
