@@ -21,10 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
+from machine import describe, loadavg
 
-from machine import describe, loadavg  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 OUT = ROOT / "docs" / "benchmarks_suite.md"
 #: Measured by hand on this machine on 2026-12-23 (the same suite of 408 tests).
@@ -59,8 +58,8 @@ def main():
     start_load = loadavg()
     pairs, serial_out, summary = [], "", ""
     for _ in range(args.repeats):
-        one, summary, serial_out = run_suite("0")
-        many, summary, _ = run_suite("auto")
+        one, _, serial_out = run_suite("0")
+        many, summary, _ = run_suite("auto")          # the README's command: its summary line
         pairs.append((one, many))
         print(f"one process {one:.0f} s, -n auto {many:.0f} s ({one / many:.2f}x)", flush=True)
     one = float(np.median([p[0] for p in pairs]))
