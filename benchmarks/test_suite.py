@@ -76,7 +76,7 @@ def main():
         f"| median | {one:.0f} | {many:.0f} | {ratio:.2f}x |", "",
         "Why pytest-xdist: CI has 2 cores and 30 minutes for the suite; in one process the "
         "suite used one core (user time about equal to wall time), and about a dozen case "
-        "runs of 30-90 s each make most of it.  The tests share nothing on disk (each its "
+        "runs of 30-100 s each make most of it.  The tests share nothing on disk (each its "
         "own `tmp_path`), so the README's test command spreads them over the cores.  It "
         "stays below 2x: the two workers share the caches and the memory bandwidth (the "
         "user time rises), and the longest tests can end alone.  " + BY_HAND, "",
