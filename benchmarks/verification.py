@@ -24,6 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 from skfgrow.shell.kernels import FORMULATIONS                      # noqa: E402
 from skfgrow.verification import (bend_roll, cantilever_frequency, folded_band, quarter_ring,  # noqa: E402
+                                  self_equilibrated_bump,
                                   square_plate)
 
 MESHES = (4, 8, 16, 32, 64)
@@ -153,6 +154,8 @@ def main():
             *rows, ""]
     w, w_eb = cantilever_frequency()
     fold, lag = folded_band(4), folded_band(0)
+    at_rest = fold.at_force_equilibrium()
+    bump, curved = self_equilibrated_bump(0.03), self_equilibrated_bump(0.03, curvature=0.3)
     out += ["## 5. Dynamics", "",
             "First bending frequency of a cantilever strip (40×2 squares, L/t = 100, ν = 0, lumped mass):",
             f"ω_FE / ω_Euler-Bernoulli = {w / w_eb:.4f} (test: within 0.5 %).",
@@ -172,6 +175,17 @@ def main():
             f"{fold.ratio - 1:+.2%}) |",
             "| same, the thesis's single damped step (negative control) | same | lags: < 0.9 of it "
             f"at 5 s (measured {lag.measured:.1f}° vs {lag.predicted:.1f}°, {lag.ratio:.3f}) |",
+            "| the folded band (4 corrections/step) at its force equilibrium (Newton on the plastic "
+            "forces from the state at 5 s: "
+            "where the dynamics come to rest) | same | within 1 % (measured "
+            f"{at_rest:.2f}°, {at_rest / fold.predicted - 1:+.2%}) |",
+            "| free irregular flat sheet grown by a 3 % bump (incompatible), at its force "
+            "equilibrium | self-equilibrated stress: ∫σ dV = 0 | largest component of Σσ dV over "
+            "Σ‖σ‖ dV ≤ 1e-11 "
+            f"(measured {bump.balanced:.1e}; {bump.before:.3f} before it moves; the corrections' "
+            f"line search on the residual energy stops at {bump.corrected:.1e}, below the force "
+            f"equilibrium's energy; {curved.balanced:.1e} on a curved sheet, where the tied "
+            "transverse shear is not exact for a homogeneous strain) |",
             "| rigid rotation by 90° of a part-grown sheet | same increment, rotated | to 1e-8 |",
             "| world solve, cantilever under gravity | linear static solution | within 0.1 % |",
             "| diffusion: Laplacian | cotangent formula | 1e-10 relative |",

@@ -40,7 +40,8 @@ from .shell.quadrature import shell_quadrature
 from .solvers import SolverError
 
 __all__ = ["RestGeometry", "rest_geometry", "initial_target", "residual_strain", "residual_voigt",
-           "add_growth", "plastic_forces", "residual_energy", "EmbeddingSolver", "lumped_masses"]
+           "add_growth", "plastic_forces", "residual_energy", "residual_stress", "EmbeddingSolver",
+           "lumped_masses"]
 
 
 @dataclass
@@ -227,6 +228,23 @@ def _strain_energy(rg: RestGeometry, eps, material: LinearElastic, formulation) 
     Ce = _material_matrices(rg.geom, material, formulation)
     stress = np.matmul(Ce[:, None], eps[..., None])[..., 0]
     return 0.5 * float(np.einsum("eqr,eqr,eq->", eps, stress, rg.geom.dV))
+
+
+def residual_stress(rg: RestGeometry, target, material: LinearElastic, formulation="ans") -> np.ndarray:
+    """Stress (m, 9, 3, 3) [Pa] of the residual plastic strain, global Cartesian components.
+
+    The stress the plastic forces integrate: sigma = -C e of the residual
+    strain e (the elastic strain is -e), with the element's constitutive
+    law and its transverse-shear scaling, so f_p = -sum_q B_q^T sigma_q dV_q
+    (Voigt).  Where f_p = 0 on a free sheet (no pins, loads or contact) the
+    stress is self-equilibrated and its volume integral sum_q sigma_q dV_q
+    vanishes (:meth:`EmbeddingSolver.force_equilibrium`; tests/test_embedding.py).
+    """
+    Ce = _material_matrices(rg.geom, material, formulation)
+    sig = -np.einsum("ers,eqs->eqr", Ce, residual_voigt(rg, target))
+    lamina = voigt_to_tensor(sig * [1.0, 1.0, 1.0, 2.0, 2.0, 2.0])   # tensor, not engineering, shears
+    frame = rg.geom.frame                                             # rows t1, t2, n per point
+    return np.swapaxes(frame, -1, -2) @ lamina @ frame
 
 
 #: Relative eigenvalue gap below which :func:`_tension_part` hands a tensor to LAPACK.
@@ -557,6 +575,55 @@ class EmbeddingSolver(TopologySolver):
                                               closest, report.iterations + solves)
         self.last_geometry = rg_k
         return new, v1, rg
+
+    def force_equilibrium(self, rest, target, *, pinned=None, tolerance: float = 1e-8,
+                          max_iterations: int = 100):
+        """The rest configuration (2, n, 3) [m] where the plastic forces vanish, from ``rest``.
+
+        Newton-like iterations on the plastic forces alone, with the matrix of
+        the corrections of :meth:`step` and no line search, until the largest
+        free plastic-force component has fallen to ``tolerance`` times the
+        force scale: over the node components, the largest sum of the
+        magnitudes of the element forces that meet there, in ``rest`` (they
+        cancel at equilibrium; round-off sits near 1e-16 of them, even where
+        ``rest`` is nearly balanced already).  Pinned vertices keep their
+        positions; no contact.  Returns
+        (rest, residuals): residuals (k,) that largest component [N] before
+        each iteration and at the end.
+
+        This is the fixed point of the dynamics (one damped step per time step
+        comes to rest only where f_p = 0).  It is not the minimum of
+        :func:`residual_energy`, the merit of the corrections' line search:
+        the forces freeze the lamina frames and volume weights, so they are
+        its gradient only to first order in the residual strain, and where
+        that strain is large and a direction soft the two states differ (a
+        thick folded band: docs/method.md, "Thin sheets lag behind their
+        growth").  For studies and checks, not for a run's steps: without a
+        line search nothing keeps it from a buckled shape's unstable flat
+        twin.  Raises RuntimeError if it has not converged in
+        ``max_iterations``, :class:`~skfgrow.solvers.SolverError` if a matrix
+        cannot be factored and :class:`~skfgrow.shell.inversion.InvertedWedgeError`
+        if a wedge turns inside out.
+        """
+        n = self.n_nodes
+        free = np.ones(n, bool) if pinned is None else ~np.asarray(pinned, bool)
+        rest = np.asarray(rest, float)
+        residuals, scale = [], None
+        for _ in range(int(max_iterations) + 1):
+            rg = rest_geometry(rest, self.triangles, self.formulation)
+            eps = residual_voigt(rg, target)
+            fe = element_forces(rg.geom, self.material, eps, self.formulation)
+            if scale is None:
+                scale = float(self.pattern.assemble_vector(np.abs(fe)).max())
+            f = self.pattern.assemble_vector(fe)
+            residuals.append(float(np.abs(f.reshape(2, n, 3)[:, free]).max()))
+            if residuals[-1] <= tolerance * scale:
+                return rest, np.array(residuals)
+            rest, _, _ = self._step(rest, np.zeros_like(rest), target, QUASI_STATIC_STEP, pinned, rg,
+                                    None, None, eps)
+        raise RuntimeError(f"force_equilibrium: the plastic forces fell only to {residuals[-1]:.3e} N "
+                           f"from {residuals[0]:.3e} N in {max_iterations} iterations (tolerance "
+                           f"{tolerance:g} of the force scale {scale:.3e} N)")
 
     def _line_search(self, rest, direction, target, energy, barrier=None, stiffness=0.0,
                      barrier_at_rest=None):

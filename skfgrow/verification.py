@@ -17,6 +17,13 @@ share one definition.  References:
 * Bend growth of a free strip (+g on the back, -g on the front, nu = 0): a
   stress-free cylinder of curvature kappa = bend_curvature(g, t) (the
   element's own quadrature; :func:`skfgrow.growth.bend_curvature`).
+* Self-equilibrated stress: a body without loads in equilibrium (div sigma
+  = 0 inside, sigma n = 0 on its whole boundary) has int sigma dV = 0, since
+  sigma_ij = d(x_j sigma_ik)/dx_k there and the divergence theorem leaves
+  only the boundary's zero traction (the mean of any self-equilibrated stress
+  vanishes; e.g. Mura, Micromechanics of Defects in Solids, 1987).  For the
+  element: a linear virtual field u = L x is exact on a flat sheet, so where
+  the plastic forces vanish sum_q sigma_q dV_q = 0 to round-off.
 * Post-buckling of a strip clamped at both ends (immovable) under uniform
   isotropic growth g, nu = 0: von Karman's strip buckles at the Euler strain
   g_c = pi^2 t^2 / (3 L^2) into w = (A / 2) (1 - cos(2 pi x / L)) with the
@@ -52,7 +59,8 @@ from .shell.material import LinearElastic
 __all__ = ["PLATE_COEFFICIENTS", "PlateResult", "square_plate", "quarter_ring",
            "cantilever_frequency", "bend_roll", "circle_curvature", "StripBuckling",
            "clamped_strip_buckling", "FreeSheetBuckling", "free_sheet_buckling",
-           "FoldedBand", "folded_band"]
+           "FoldedBand", "folded_band", "SelfEquilibrium", "mean_stress_ratio",
+           "self_equilibrated_bump"]
 
 #: Kirchhoff centre-deflection coefficients w = c q a^4 / D.
 PLATE_COEFFICIENTS = {"simply_supported": 0.00406235, "clamped": 0.00126532}
@@ -295,11 +303,25 @@ class FoldedBand:
     def ratio(self) -> float:
         return self.measured / self.predicted
 
+    def at_force_equilibrium(self) -> float:
+        """The fold [deg] where the dynamics come to rest from the final state.
+
+        Measured as :attr:`measured`, at the rest configuration where the
+        plastic forces vanish (:meth:`skfgrow.embedding.EmbeddingSolver.force_equilibrium`
+        from the scene's final state, which it leaves unchanged).
+        """
+        from .embedding import EmbeddingSolver
+        from .measures import rolled_angle
+        s = self.scene.state
+        balanced, _ = EmbeddingSolver(s.triangles, s.n_nodes, self.scene.material,
+                                      self.scene.config.formulation).force_equilibrium(s.rest, s.target)
+        return rolled_angle(balanced[0], s.triangles, self.scene.origin)
+
 
 def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain: float = 0.6,
                 thickness: float = 0.1, end_time: float = 5.0, diffusion: float | None = None,
                 dt: float | None = None, nu: float | None = None,
-                tolerance: float = 1e-3) -> FoldedBand:
+                tolerance: float = 1e-3, imperfection: float = 1e-3, seed: int = 0) -> FoldedBand:
     """Fold a free 1 x ``length`` strip [m] by a bend morphogen held on the band |y| < 0.1.
 
     The arc ridge's layout and rates (thesis 4.1; ``n`` squares across, a
@@ -311,8 +333,11 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
     (``SceneConfig.equilibrium_iterations``; 0 = the thesis's single damped
     step), stopped early by ``tolerance`` (``SceneConfig.equilibrium_tolerance``).
     ``diffusion`` [m^2/s], ``dt`` [s] and ``nu`` replace the arc ridge's values
-    when given (benchmarks/fold_study.py varies them).  Oracle in the module
-    docstring.
+    when given (benchmarks/fold_study.py varies them).  ``imperfection``
+    [-]: amplitude of the scene's seeded random offset along the normals
+    (``Scene(imperfection=..., seed=seed)``) over the thickness; it is
+    stress-free, so the band keeps it and it tilts the end rows by up to
+    0.1 deg (0 for the fold study's rows).  Oracle in the module docstring.
     """
     import time
 
@@ -331,7 +356,7 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
                   LinearElastic(1e5, thesis["nu"] if nu is None else nu, density=thesis["density"]),
                   [species],
                   sources=[MorphogenSource(np.abs(p[:, 1]) < 0.1, {"bend": 1.0}, 0.0, 1.0)],
-                  config=config, imperfection=1e-3 * thickness, name="folded_band")
+                  config=config, imperfection=imperfection * thickness, seed=seed, name="folded_band")
     t0 = time.perf_counter()
     run(scene, None, progress=False, measures=False)
     wall = time.perf_counter() - t0
@@ -340,6 +365,79 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
     _, kappa = bend_curvature(gain * s.absorbed[path, 0], thickness)
     predicted = float(np.degrees(abs(np.trapezoid(kappa, scene.origin[path, 1]))))
     return FoldedBand(rolled_angle(s.world[0], s.triangles, scene.origin), predicted, wall, scene)
+
+
+@dataclass
+class SelfEquilibrium:
+    """Mean residual stress of a free sheet: |sum_q sigma_q dV_q| / sum_q |sigma_q| dV_q.
+
+    Largest component of the volume integral of the residual stress
+    (:func:`skfgrow.embedding.residual_stress`, global components) over the
+    integral of its Frobenius norm, each [-]:
+
+    before : the grown sheet not yet moved.
+    balanced : at its force equilibrium (f_p = 0 to 1e-11 of the force scale).
+    corrected : after one step with up to 20 equilibrium corrections and no
+        tolerance (the line search on the residual energy).
+    iterations : force-equilibrium iterations; corrections: those the step made.
+    energy_balanced, energy_corrected : residual energies of the two states [J].
+    """
+
+    before: float
+    balanced: float
+    corrected: float
+    iterations: int
+    corrections: int
+    energy_balanced: float
+    energy_corrected: float
+
+
+def mean_stress_ratio(rest, triangles, target, material: LinearElastic, formulation="ans") -> float:
+    """|sum_q sigma_q dV_q| / sum_q |sigma_q| dV_q of the residual stress of ``rest`` [-].
+
+    0 for a self-equilibrated stress (a free sheet at its force equilibrium);
+    see :class:`SelfEquilibrium`.
+    """
+    from .embedding import residual_stress, rest_geometry
+    rg = rest_geometry(rest, triangles, formulation)
+    S = residual_stress(rg, target, material, formulation)
+    dV = rg.geom.dV
+    return float(np.abs(np.einsum("eqij,eq->ij", S, dV)).max()
+                 / np.einsum("eq,eq->", np.linalg.norm(S, axis=(-1, -2)), dV))
+
+
+def self_equilibrated_bump(amplitude: float = 0.03, *, n: int = 8, thickness: float = 0.05,
+                           curvature: float = 0.0) -> SelfEquilibrium:
+    """A free irregular 1 x 1 sheet [m] grown by a Gaussian bump of isotropic in-plane growth.
+
+    The growth amplitude * exp(-r^2 / 0.1) is incompatible, so the sheet keeps
+    a residual stress; free of loads, that stress is self-equilibrated and its
+    volume integral vanishes (module docstring).  ``n`` squares a side
+    (perturbed by 0.03 of the side), E = 1e5 Pa, nu = 0.3; ``curvature``
+    [1/m] bends the sheet into z = curvature (x^2 - y^2 / 2) first.
+    """
+    from .embedding import (EmbeddingSolver, add_growth, initial_target, residual_energy,
+                            rest_geometry)
+    p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
+    p = meshes.perturb(p, t, 0.03, seed=4)
+    p = np.c_[p[:, :2], curvature * (p[:, 0] ** 2 - 0.5 * p[:, 1] ** 2)]
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    c = p[t].mean(axis=1)
+    g = amplitude * np.exp(-(c[:, 0] ** 2 + c[:, 1] ** 2) / 0.1)
+    increment = np.zeros(rg.G.shape)
+    increment[..., 0, 0] = increment[..., 1, 1] = g[:, None]
+    target = add_growth(rg, initial_target(rg), increment)
+    balanced, residuals = EmbeddingSolver(t, len(p), mat).force_equilibrium(rest, target, tolerance=1e-11)
+    es = EmbeddingSolver(t, len(p), mat)
+    corrected, _, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=20, tolerance=0.0)
+    return SelfEquilibrium(
+        mean_stress_ratio(rest, t, target, mat), mean_stress_ratio(balanced, t, target, mat),
+        mean_stress_ratio(corrected, t, target, mat), len(residuals) - 1, es.corrections,
+        residual_energy(rest_geometry(balanced, t), target, mat),
+        residual_energy(rest_geometry(corrected, t), target, mat))
 
 
 def _grow_held_source(p, t, source, total_growth, *, thickness, E, nu, steps, corrections,

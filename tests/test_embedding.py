@@ -135,20 +135,63 @@ def test_a_diffused_bend_band_folds_by_the_integral_of_its_bend_curvature():
     # Measured, up to 4 equilibrium corrections per step: 81.85 vs 81.75 deg (+0.13 %); a
     # 1 x 2 strip +0.05 / -0.46 / +0.31 % on 10 / 20 / 40 squares across, or measured
     # between the mean normals of the last row of elements at each end instead of along
-    # the centreline's vertex normals, +0.10 / -0.24 / -0.22 %.  Of the -0.24 % on 20
-    # across, 0.08 % is lag that the corrections leave (8 without a tolerance give the
-    # same; 40 steps without growth recover it: they creep along the soft fold); the
-    # settled -0.16 % does not move with gain / 4, dt / 2, nu = 0 or D x 4 and is larger
-    # at the free edges (docs/verification_fold.md, benchmarks/fold_study.py;
-    # docs/method.md, "Thin sheets lag behind their growth").
+    # the centreline's vertex normals, +0.10 / -0.24 / -0.22 %.  That is not lag: without
+    # the scene's seeded imperfection (which the stress-free band keeps, tilting the end
+    # rows by up to 0.1 deg) the force equilibrium reached from the state at 5 s is
+    # +0.12 / -0.21 / -0.24 % from the oracle, the same at the free edges as inside, in
+    # proportion to the fold (gain / 4: the same per cent), smaller for thinner bands
+    # (docs/verification_fold.md, benchmarks/fold_study.py; docs/method.md, "Thin sheets
+    # lag behind their growth").
     fold = folded_band(4)
     assert 75.0 < fold.predicted < 90.0
     assert fold.measured == pytest.approx(fold.predicted, rel=0.01)
+    # and where the dynamics come to rest, the force equilibrium reached from the state at
+    # 5 s (13 Newton iterations on the plastic forces): 81.88 deg (+0.16 %)
+    assert fold.at_force_equilibrium() == pytest.approx(fold.predicted, rel=0.01)
     # Negative control, the thesis's dynamics (one damped implicit step per time step,
     # no corrections): the halves of the strip lag behind their growth, so at 5 s the
     # band has folded by 66.6 deg, 19 % short of its growth's 81.7 (docs/method.md).
     lagging = folded_band(0)
     assert lagging.ratio < 0.9, (lagging.measured, lagging.predicted)
+
+
+def test_a_free_sheet_at_its_force_equilibrium_carries_a_stress_that_averages_to_zero():
+    # oracle: a body without loads in equilibrium has int sigma dV = 0 (the mean of a
+    # self-equilibrated stress vanishes: divergence theorem; skfgrow.verification's
+    # docstring).  A linear virtual field is exact on a flat sheet, so at f_p = 0 the
+    # discrete sum_q sigma_q dV_q vanishes to round-off.  A bump of 3 % growth on a free
+    # irregular sheet is incompatible: measured 0.707 before the sheet moves, 1.6e-13 at the
+    # force equilibrium (6 iterations).  The line-searched corrections of a step stop short
+    # of it, at 1.0e-4 (2.4e-7 for a bump of 0.3 %): their merit, the residual energy, has
+    # the plastic forces as its gradient only to first order in the residual strain, and its
+    # minimum lies below the force equilibrium (docs/method.md, "Thin sheets lag behind
+    # their growth").  On a curved sheet a homogeneous strain is not exact in the tied
+    # transverse shear (off by 1.1e-2 of it on 8 squares, z = 0.3 (x^2 - y^2 / 2)): 1.2e-4
+    # at the force equilibrium (1.3e-4 on 4 squares).
+    from skfgrow.verification import self_equilibrated_bump
+    bump = self_equilibrated_bump(0.03)
+    assert bump.before > 0.5
+    assert bump.balanced <= 1e-11 and bump.iterations <= 12
+    assert bump.corrections < 20                       # stopped: no fraction lowers the energy
+    assert 1e-6 < bump.corrected < 1e-3
+    assert bump.energy_corrected < bump.energy_balanced
+    small = self_equilibrated_bump(0.003)
+    assert small.balanced <= 1e-11 and small.corrected <= 1e-2 * bump.corrected   # 2nd order
+    curved = self_equilibrated_bump(0.03, curvature=0.3)
+    assert 1e-6 < curved.balanced < 1e-3
+
+
+def test_force_equilibrium_that_does_not_converge_is_reported():
+    p, t = meshes.rectangle(4, 4, 1.0, 1.0, pattern="alternate")
+    shell = Shell.from_surface(p, t, 0.05)
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    increment = np.zeros(rg.G.shape)
+    increment[..., 0, 0] = 0.05 * (p[t].mean(axis=1)[:, 0] > 0)[:, None]     # incompatible
+    target = add_growth(rg, initial_target(rg), increment)
+    with pytest.raises(RuntimeError, match="force_equilibrium: the plastic forces fell only to"):
+        EmbeddingSolver(t, len(p), mat).force_equilibrium(rest, target, max_iterations=1)
 
 
 def test_residual_strain_follows_a_rigid_rotation():
