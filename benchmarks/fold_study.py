@@ -1,6 +1,6 @@
 """Where the folded band's last quarter per cent goes (docs/verification_fold.md).
 
-    python benchmarks/fold_study.py            (about 18 minutes on 2 cores)
+    python benchmarks/fold_study.py            (about 15 minutes on 2 cores)
 
 The folded band (:func:`skfgrow.verification.folded_band`, tests/test_embedding.py)
 meets its oracle, the integral of the bend curvature its absorbed growth
@@ -8,11 +8,17 @@ implies, to 0.13 % on the test's mesh; on finer meshes it falls about 0.25 %
 short.  This varies one thing at a time on a 1 x 2 strip and measures:
 
 * the fold between the mean normals of the last row of elements at each end
-  (no vertex normals, no extrapolation), over the oracle, at 5 s and again
-  after the growth has stopped and the band has had 0.4 s (1 s for the thinner
-  bands) of steps without growth to settle: what that adds was lag;
-* the same after settling over the inner |x| < 0.2 and over the edges
-  |x| > 0.4 of the strip's width;
+  (no vertex normals, no extrapolation), over the oracle, at 5 s and at the
+  force equilibrium reached from there (Newton on the plastic forces,
+  :meth:`skfgrow.embedding.EmbeddingSolver.force_equilibrium`: where the
+  dynamics come to rest; the difference was lag);
+* the same at the force equilibrium over the inner |x| < 0.2 and over the
+  edges |x| > 0.4 of the strip's width;
+* with and without the test's seeded random imperfection (up to 1e-3 t along
+  the normals), which the sheet keeps: it tilts the end rows by up to 0.1 deg;
+* the swing once the growth stops: the largest fold over 1 s of steps
+  without growth (the band carries its growth's momentum past the force
+  equilibrium and comes back);
 * the residual strain along y in the crease |y| < 0.1 at 5 s, split into its
   part symmetric through the thickness, (front + back) / 2 - mid, and its
   antisymmetric (bending) part, (front - back) / 2.
@@ -36,21 +42,26 @@ from machine import describe  # noqa: E402
 
 OUT = ROOT / "docs" / "verification_fold.md"
 
-#: (label, keyword arguments of folded_band, settling time [s]); 1 x 2 strip, gain 0.6,
-#: t = 0.1, up to 4 corrections per step stopped at 1e-3 of the energy, unless named
+#: (label, keyword arguments of folded_band, swing window [s]); 1 x 2 strip, gain 0.6,
+#: t = 0.1, up to 4 corrections per step stopped at 1e-3 of the energy, no imperfection,
+#: unless named
 RUNS = [
-    ("40 squares across", dict(n=40), 0.4),
-    ("10 squares across", dict(n=10), 0.4),
-    ("20 squares across (the reference row)", dict(n=20), 0.4),
-    ("20 across, gain / 4 (0.15)", dict(n=20, gain=0.15), 0.4),
-    ("20 across, dt / 2 (0.005 s)", dict(n=20, dt=0.005), 0.4),
-    ("20 across, nu = 0", dict(n=20, nu=0.0), 0.4),
-    ("20 across, diffusion x 4 (4e-3 m^2/s)", dict(n=20, diffusion=4e-3), 0.4),
+    ("40 squares across", dict(n=40), 1.0),
+    ("10 squares across", dict(n=10), 1.0),
+    ("20 squares across (the reference row)", dict(n=20), 1.0),
+    ("20 across, gain / 4 (0.15)", dict(n=20, gain=0.15), 1.0),
+    ("20 across, dt / 2 (0.005 s)", dict(n=20, dt=0.005), 1.0),
+    ("20 across, nu = 0", dict(n=20, nu=0.0), 1.0),
+    ("20 across, diffusion x 4 (4e-3 m^2/s)", dict(n=20, diffusion=4e-3), 1.0),
     ("20 across, t / 2 (0.05), gain / 2: the same fold", dict(n=20, thickness=0.05, gain=0.3), 1.0),
     ("20 across, t / 4 (0.025), gain / 4: the same fold", dict(n=20, thickness=0.025, gain=0.15), 1.0),
-    ("20 across, 8 corrections, no tolerance", dict(n=20, corrections=8, tolerance=0.0), 0.4),
-    ("10 across, 8 corrections, no tolerance", dict(n=10, corrections=8, tolerance=0.0), 0.4),
-    ("10 across, 16 corrections, no tolerance", dict(n=10, corrections=16, tolerance=0.0), 0.4),
+    ("20 across, 8 corrections, no tolerance", dict(n=20, corrections=8, tolerance=0.0), 1.0),
+    ("10 across, 8 corrections, no tolerance", dict(n=10, corrections=8, tolerance=0.0), 1.0),
+    ("10 across, 16 corrections, no tolerance", dict(n=10, corrections=16, tolerance=0.0), 1.0),
+    ("20 across, the test's imperfection (1e-3 t, seed 0)", dict(n=20, imperfection=1e-3), 1.0),
+    ("20 across, gain / 4, the test's imperfection (seed 0)",
+     dict(n=20, gain=0.15, imperfection=1e-3), 1.0),
+    ("20 across, imperfection 1e-3 t, seed 2", dict(n=20, imperfection=1e-3, seed=2), 1.0),
 ]
 
 
@@ -79,24 +90,37 @@ def crease_residual(scene) -> tuple[float, float]:
     return float((front + back) / 2 - mid), float((front - back) / 2)
 
 
-def study(label, kwargs, settle):
+def study(label, kwargs, window):
+    from skfgrow.embedding import EmbeddingSolver
     from skfgrow.verification import folded_band
     kwargs = dict(kwargs)
     corrections = kwargs.pop("corrections", 4)
+    kwargs.setdefault("imperfection", 0.0)
     t0 = time.perf_counter()
     fold = folded_band(corrections, length=2.0, **kwargs)
     scene = fold.scene
+    s = scene.state
     at_end = end_angle(scene) / fold.predicted
     symmetric, antisymmetric = crease_residual(scene)
-    # settle: without morphogen (its source stopped at 1 s) nothing more is absorbed,
-    # so the target is fixed and what the fold still does was lag
-    scene.state.morphogen[:] = 0.0
-    for _ in range(int(round(settle / scene.config.dt))):
-        scene.step()
-    row = dict(label=label, oracle=fold.predicted, at_end=at_end, settled=end_angle(scene) / fold.predicted,
+    balanced, residuals = EmbeddingSolver(s.triangles, s.n_nodes, scene.material).force_equilibrium(
+        s.rest, s.target)
+    dynamic = s.world.copy()
+    s.world[:] = balanced                      # world mirrors rest: measure the balanced state
+    row = dict(label=label, oracle=fold.predicted, at_end=at_end,
+               balanced=end_angle(scene) / fold.predicted, iterations=len(residuals) - 1,
                inner=end_angle(scene, lambda x: np.abs(x) < 0.2) / fold.predicted,
                edges=end_angle(scene, lambda x: np.abs(x) > 0.4) / fold.predicted,
-               symmetric=symmetric, antisymmetric=antisymmetric, settle=settle,
+               symmetric=symmetric, antisymmetric=antisymmetric, window=window)
+    s.world[:] = dynamic
+    # swing: without morphogen (its source stopped at 1 s) nothing more is absorbed, so
+    # the target is fixed and the band only moves towards its force equilibrium
+    s.morphogen[:] = 0.0
+    peak, when = at_end, 0.0
+    for k in range(1, int(round(window / scene.config.dt)) + 1):
+        scene.step()
+        if k % 5 == 0 and end_angle(scene) / fold.predicted > peak:
+            peak, when = end_angle(scene) / fold.predicted, k * scene.config.dt
+    row.update(peak=peak, when=when, after=end_angle(scene) / fold.predicted,
                wall=time.perf_counter() - t0)
     print(f"{label}: {row}", flush=True)
     return row
@@ -119,22 +143,28 @@ def main():
         "The folded band (verification.md section 6, `skfgrow.verification.folded_band`) "
         "against its oracle, the integral of the bend curvature its absorbed growth implies, "
         "on a free 1 x 2 strip (gain 0.6, t = 0.1, up to 4 equilibrium corrections per step "
-        "stopped at 1e-3 of the residual energy, unless the row says otherwise).  Fold "
+        "stopped at 1e-3 of the residual energy, no imperfection, unless the row says "
+        "otherwise; the test's band starts with a seeded random offset of up to 1e-3 t along "
+        "the normals, which stays in the shape: the last three rows).  Fold "
         "angle between the mean front normals of the last row of elements at each end, "
-        "over the oracle, minus 1: at 5 s; after the growth has stopped and the band has "
-        "settled for the time given (steps without growth: what this adds was lag); and, "
-        "settled, over the inner |x| < 0.2 and the edges |x| > 0.4 of the width only.  "
+        "over the oracle, minus 1: at 5 s; at the force equilibrium reached from there "
+        "(Newton on the plastic forces, `EmbeddingSolver.force_equilibrium`, iterations in "
+        "brackets: where the dynamics come to rest, so the difference was lag); there, over "
+        "the inner |x| < 0.2 and the edges |x| > 0.4 of the width only; and the swing once "
+        "the growth stops: the largest fold over 1 s of steps without growth (sampled every "
+        "5 steps; when, in s) and the fold after that second.  "
         "Residual strain along y in the crease (|y| < 0.1) at 5 s: its part symmetric "
         "through the thickness, (front + back) / 2 - mid, and its bending part, "
         "(front - back) / 2.",
         "",
-        "| run | oracle [deg] | at 5 s | settled (s) | inner | edges | residual: symmetric | "
-        "bending | wall s |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| run | oracle [deg] | at 5 s | force equilibrium | inner | edges | swing: peak (s) | "
+        "after 1 s | residual: symmetric | bending | wall s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(f"| {r['label']} | {r['oracle']:.2f} | {pct(r['at_end'])} | "
-                     f"{pct(r['settled'])} ({r['settle']:g}) | {pct(r['inner'])} | {pct(r['edges'])} | "
+                     f"{pct(r['balanced'])} ({r['iterations']}) | {pct(r['inner'])} | {pct(r['edges'])} | "
+                     f"{pct(r['peak'])} ({r['when']:.2f}) | {pct(r['after'])} | "
                      f"{100 * r['symmetric']:.3f} % | {100 * r['antisymmetric']:+.3f} % | {r['wall']:.0f} |")
     lines += [
         "",

@@ -90,9 +90,15 @@ class SceneConfig:
         (:meth:`skfgrow.embedding.EmbeddingSolver.step`); they let a thin sheet
         (L/t >= 1000) keep up with its growth, which it otherwise follows
         hundreds of steps late (docs/method.md, "Thin sheets lag behind their
-        growth").  Along very soft directions they creep rather than converge:
-        a thick folded band turns 0.04-0.24 % further once its growth stops,
-        however many corrections it had (docs/verification_fold.md).  Each
+        growth").  That energy is the potential of the plastic forces only
+        to first order in the residual strain, and its minimum is not quite
+        where the forces vanish and the dynamics come to rest
+        (:meth:`~skfgrow.embedding.EmbeddingSolver.force_equilibrium`): a
+        state past the force equilibrium, on the side of lower energy, is
+        not corrected back.  A thick folded band (1.4 % residual strain)
+        swings up to 0.2 % of its fold past it once its growth stops, and
+        the damped dynamics, not the corrections, bring it back (within
+        1 s on 10 squares across; docs/verification_fold.md).  Each
         costs about one more step.  With collisions each is cut by the CCD and
         its line search includes the barrier energy.  Not with
         the multiplicative variant (no embedding solve).
