@@ -65,10 +65,13 @@ RUNS = [
 ]
 
 
-def end_angle(scene, x_mask=None) -> float:
-    """Angle [deg] between the mean front normals of the last row of elements at each end."""
+def end_angle(scene, x_mask=None, front=None) -> float:
+    """Angle [deg] between the mean front normals of the last row of elements at each end.
+
+    ``front`` (n, 3): the front positions to measure (default the scene's world front).
+    """
     s = scene.state
-    X, w, t = scene.origin, s.world[0], s.triangles
+    X, w, t = scene.origin, s.world[0] if front is None else front, s.triangles
     centre = X[t].mean(axis=1)
     normal = np.cross(w[t[:, 1]] - w[t[:, 0]], w[t[:, 2]] - w[t[:, 0]])
     half = X[:, 1].max()
@@ -104,22 +107,21 @@ def study(label, kwargs, window):
     symmetric, antisymmetric = crease_residual(scene)
     balanced, residuals = EmbeddingSolver(s.triangles, s.n_nodes, scene.material).force_equilibrium(
         s.rest, s.target)
-    dynamic = s.world.copy()
-    s.world[:] = balanced                      # world mirrors rest: measure the balanced state
+    front = balanced[0]                        # the world mirrors the rest configuration
     row = dict(label=label, oracle=fold.predicted, at_end=at_end,
-               balanced=end_angle(scene) / fold.predicted, iterations=len(residuals) - 1,
-               inner=end_angle(scene, lambda x: np.abs(x) < 0.2) / fold.predicted,
-               edges=end_angle(scene, lambda x: np.abs(x) > 0.4) / fold.predicted,
+               balanced=end_angle(scene, front=front) / fold.predicted, iterations=len(residuals) - 1,
+               inner=end_angle(scene, lambda x: np.abs(x) < 0.2, front) / fold.predicted,
+               edges=end_angle(scene, lambda x: np.abs(x) > 0.4, front) / fold.predicted,
                symmetric=symmetric, antisymmetric=antisymmetric, window=window)
-    s.world[:] = dynamic
     # swing: without morphogen (its source stopped at 1 s) nothing more is absorbed, so
     # the target is fixed and the band only moves towards its force equilibrium
     s.morphogen[:] = 0.0
     peak, when = at_end, 0.0
     for k in range(1, int(round(window / scene.config.dt)) + 1):
         scene.step()
-        if k % 5 == 0 and end_angle(scene) / fold.predicted > peak:
-            peak, when = end_angle(scene) / fold.predicted, k * scene.config.dt
+        fold_now = end_angle(scene) / fold.predicted if k % 5 == 0 else -np.inf
+        if fold_now > peak:
+            peak, when = fold_now, k * scene.config.dt
     row.update(peak=peak, when=when, after=end_angle(scene) / fold.predicted,
                wall=time.perf_counter() - t0)
     print(f"{label}: {row}", flush=True)
