@@ -14,6 +14,7 @@ short.  This varies one thing at a time on a 1 x 2 strip and measures:
   dynamics come to rest; the difference was lag);
 * the same at the force equilibrium over the inner |x| < 0.2 and over the
   edges |x| > 0.4 of the strip's width;
+* on the arc ridge's alternate diagonals and on diagonals all one way;
 * with and without the test's seeded random imperfection (up to 1e-3 t along
   the normals), which the sheet keeps: it tilts the end rows by up to 0.1 deg;
 * the swing once the growth stops: the largest fold over 1 s of steps
@@ -44,7 +45,7 @@ OUT = ROOT / "docs" / "verification_fold.md"
 
 #: (label, keyword arguments of folded_band, swing window [s]); 1 x 2 strip, gain 0.6,
 #: t = 0.1, up to 4 corrections per step stopped at 1e-3 of the energy, no imperfection,
-#: unless named
+#: alternate diagonals, unless named
 RUNS = [
     ("40 squares across", dict(n=40), 1.0),
     ("10 squares across", dict(n=10), 1.0),
@@ -58,6 +59,8 @@ RUNS = [
     ("20 across, 8 corrections, no tolerance", dict(n=20, corrections=8, tolerance=0.0), 1.0),
     ("10 across, 8 corrections, no tolerance", dict(n=10, corrections=8, tolerance=0.0), 1.0),
     ("10 across, 16 corrections, no tolerance", dict(n=10, corrections=16, tolerance=0.0), 1.0),
+    ("20 across, diagonals all one way (pattern \"right\")", dict(n=20, pattern="right"), 1.0),
+    ("20 across, pattern \"right\", gain / 4", dict(n=20, pattern="right", gain=0.15), 1.0),
     ("20 across, the test's imperfection (1e-3 t, seed 0)", dict(n=20, imperfection=1e-3), 1.0),
     ("20 across, gain / 4, the test's imperfection (seed 0)",
      dict(n=20, gain=0.15, imperfection=1e-3), 1.0),
@@ -145,7 +148,7 @@ def main():
         "The folded band (verification.md section 6, `skfgrow.verification.folded_band`) "
         "against its oracle, the integral of the bend curvature its absorbed growth implies, "
         "on a free 1 x 2 strip (gain 0.6, t = 0.1, up to 4 equilibrium corrections per step "
-        "stopped at 1e-3 of the residual energy, no imperfection, unless the row says "
+        "stopped at 1e-3 of the residual energy, no imperfection, alternate diagonals, unless the row says "
         "otherwise; the test's band starts with a seeded random offset of up to 1e-3 t along "
         "the normals, which stays in the shape: the last three rows).  Fold "
         "angle between the mean front normals of the last row of elements at each end, "

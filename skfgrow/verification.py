@@ -321,7 +321,8 @@ class FoldedBand:
 def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain: float = 0.6,
                 thickness: float = 0.1, end_time: float = 5.0, diffusion: float | None = None,
                 dt: float | None = None, nu: float | None = None,
-                tolerance: float = 1e-3, imperfection: float = 1e-3, seed: int = 0) -> FoldedBand:
+                tolerance: float = 1e-3, imperfection: float = 1e-3, seed: int = 0,
+                pattern: str = "alternate") -> FoldedBand:
     """Fold a free 1 x ``length`` strip [m] by a bend morphogen held on the band |y| < 0.1.
 
     The arc ridge's layout and rates (thesis 4.1; ``n`` squares across, a
@@ -337,7 +338,9 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
     [-]: amplitude of the scene's seeded random offset along the normals
     (``Scene(imperfection=..., seed=seed)``) over the thickness; it is
     stress-free, so the band keeps it and it tilts the end rows by up to
-    0.1 deg (0 for the fold study's rows).  Oracle in the module docstring.
+    0.1 deg (0 for the fold study's rows).  ``pattern``: the diagonals of
+    the squares (:func:`skfgrow.mesh.rectangle`).  Oracle in the module
+    docstring.
     """
     import time
 
@@ -346,7 +349,7 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
     from .measures import centreline, rolled_angle
     from .runner import run
     from .scene import MorphogenSource, Scene, SceneConfig
-    p, t = meshes.rectangle(n, int(round(length * n)), 1.0, length, pattern="alternate")
+    p, t = meshes.rectangle(n, int(round(length * n)), 1.0, length, pattern=pattern)
     species = Species("bend", BASIC_DIFFUSION if diffusion is None else diffusion, growth="PAR",
                       subtype="bend", absorption=thesis["absorption"], gain=gain)
     config = SceneConfig(dt=thesis["dt"] if dt is None else dt, end_time=end_time,
