@@ -138,10 +138,11 @@ def test_a_diffused_bend_band_folds_by_the_integral_of_its_bend_curvature():
     # the centreline's vertex normals, +0.10 / -0.24 / -0.22 %.  That is not lag: without
     # the scene's seeded imperfection (which the stress-free band keeps, tilting the end
     # rows by up to 0.1 deg) the force equilibrium reached from the state at 5 s is
-    # +0.12 / -0.21 / -0.24 % from the oracle, the same at the free edges as inside, in
-    # proportion to the fold (gain / 4: the same per cent), smaller for thinner bands
-    # (docs/verification_fold.md, benchmarks/fold_study.py; docs/method.md, "Thin sheets
-    # lag behind their growth").
+    # +0.12 / -0.21 / -0.24 % from the oracle, the same at the free edges as inside,
+    # smaller for thinner bands; about -0.1 % of it is in proportion to the fold and comes
+    # from the alternate diagonals (all one way: -0.01 % at gain / 4, -0.07 % at the full
+    # gain, 20 across; docs/verification_fold.md, benchmarks/fold_study.py; docs/method.md,
+    # "Thin sheets lag behind their growth").
     fold = folded_band(4)
     assert 75.0 < fold.predicted < 90.0
     assert fold.measured == pytest.approx(fold.predicted, rel=0.01)
