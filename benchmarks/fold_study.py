@@ -108,8 +108,8 @@ def study(label, kwargs, window):
     s = scene.state
     at_end = end_angle(scene) / fold.predicted
     symmetric, antisymmetric = crease_residual(scene)
-    balanced, residuals = EmbeddingSolver(s.triangles, s.n_nodes, scene.material).force_equilibrium(
-        s.rest, s.target)
+    balanced, residuals = EmbeddingSolver(s.triangles, s.n_nodes, scene.material,
+                                          scene.config.formulation).force_equilibrium(s.rest, s.target)
     front = balanced[0]                        # the world mirrors the rest configuration
     row = dict(label=label, oracle=fold.predicted, at_end=at_end,
                balanced=end_angle(scene, front=front) / fold.predicted, iterations=len(residuals) - 1,

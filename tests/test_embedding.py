@@ -147,7 +147,7 @@ def test_a_diffused_bend_band_folds_by_the_integral_of_its_bend_curvature():
     assert 75.0 < fold.predicted < 90.0
     assert fold.measured == pytest.approx(fold.predicted, rel=0.01)
     # and where the dynamics come to rest, the force equilibrium reached from the state at
-    # 5 s (13 Newton iterations on the plastic forces): 81.88 deg (+0.16 %)
+    # 5 s (Newton iterations on the plastic forces): 81.88 deg (+0.16 %)
     assert fold.at_force_equilibrium() == pytest.approx(fold.predicted, rel=0.01)
     # Negative control, the thesis's dynamics (one damped implicit step per time step,
     # no corrections): the halves of the strip lag behind their growth, so at 5 s the
