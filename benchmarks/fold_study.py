@@ -43,28 +43,31 @@ from machine import describe  # noqa: E402
 
 OUT = ROOT / "docs" / "verification_fold.md"
 
-#: (label, keyword arguments of folded_band, swing window [s]); 1 x 2 strip, gain 0.6,
+#: Steps without growth over which the swing is followed [s]
+SWING = 1.0
+
+#: (label, keyword arguments of folded_band); 1 x 2 strip, gain 0.6,
 #: t = 0.1, up to 4 corrections per step stopped at 1e-3 of the energy, no imperfection,
 #: alternate diagonals, unless named
 RUNS = [
-    ("40 squares across", dict(n=40), 1.0),
-    ("10 squares across", dict(n=10), 1.0),
-    ("20 squares across (the reference row)", dict(n=20), 1.0),
-    ("20 across, gain / 4 (0.15)", dict(n=20, gain=0.15), 1.0),
-    ("20 across, dt / 2 (0.005 s)", dict(n=20, dt=0.005), 1.0),
-    ("20 across, nu = 0", dict(n=20, nu=0.0), 1.0),
-    ("20 across, diffusion x 4 (4e-3 m^2/s)", dict(n=20, diffusion=4e-3), 1.0),
-    ("20 across, t / 2 (0.05), gain / 2: the same fold", dict(n=20, thickness=0.05, gain=0.3), 1.0),
-    ("20 across, t / 4 (0.025), gain / 4: the same fold", dict(n=20, thickness=0.025, gain=0.15), 1.0),
-    ("20 across, 8 corrections, no tolerance", dict(n=20, corrections=8, tolerance=0.0), 1.0),
-    ("10 across, 8 corrections, no tolerance", dict(n=10, corrections=8, tolerance=0.0), 1.0),
-    ("10 across, 16 corrections, no tolerance", dict(n=10, corrections=16, tolerance=0.0), 1.0),
-    ("20 across, diagonals all one way (pattern \"right\")", dict(n=20, pattern="right"), 1.0),
-    ("20 across, pattern \"right\", gain / 4", dict(n=20, pattern="right", gain=0.15), 1.0),
-    ("20 across, the test's imperfection (1e-3 t, seed 0)", dict(n=20, imperfection=1e-3), 1.0),
+    ("40 squares across", dict(n=40)),
+    ("10 squares across", dict(n=10)),
+    ("20 squares across (the reference row)", dict(n=20)),
+    ("20 across, gain / 4 (0.15)", dict(n=20, gain=0.15)),
+    ("20 across, dt / 2 (0.005 s)", dict(n=20, dt=0.005)),
+    ("20 across, nu = 0", dict(n=20, nu=0.0)),
+    ("20 across, diffusion x 4 (4e-3 m^2/s)", dict(n=20, diffusion=4e-3)),
+    ("20 across, t / 2 (0.05), gain / 2: the same fold", dict(n=20, thickness=0.05, gain=0.3)),
+    ("20 across, t / 4 (0.025), gain / 4: the same fold", dict(n=20, thickness=0.025, gain=0.15)),
+    ("20 across, 8 corrections, no tolerance", dict(n=20, corrections=8, tolerance=0.0)),
+    ("10 across, 8 corrections, no tolerance", dict(n=10, corrections=8, tolerance=0.0)),
+    ("10 across, 16 corrections, no tolerance", dict(n=10, corrections=16, tolerance=0.0)),
+    ("20 across, diagonals all one way (pattern \"right\")", dict(n=20, pattern="right")),
+    ("20 across, pattern \"right\", gain / 4", dict(n=20, pattern="right", gain=0.15)),
+    ("20 across, the test's imperfection (1e-3 t, seed 0)", dict(n=20, imperfection=1e-3)),
     ("20 across, gain / 4, the test's imperfection (seed 0)",
-     dict(n=20, gain=0.15, imperfection=1e-3), 1.0),
-    ("20 across, imperfection 1e-3 t, seed 2", dict(n=20, imperfection=1e-3, seed=2), 1.0),
+     dict(n=20, gain=0.15, imperfection=1e-3)),
+    ("20 across, imperfection 1e-3 t, seed 2", dict(n=20, imperfection=1e-3, seed=2)),
 ]
 
 
@@ -96,8 +99,7 @@ def crease_residual(scene) -> tuple[float, float]:
     return float((front + back) / 2 - mid), float((front - back) / 2)
 
 
-def study(label, kwargs, window):
-    from skfgrow.embedding import EmbeddingSolver
+def study(label, kwargs):
     from skfgrow.verification import folded_band
     kwargs = dict(kwargs)
     corrections = kwargs.pop("corrections", 4)
@@ -108,19 +110,18 @@ def study(label, kwargs, window):
     s = scene.state
     at_end = end_angle(scene) / fold.predicted
     symmetric, antisymmetric = crease_residual(scene)
-    balanced, residuals = EmbeddingSolver(s.triangles, s.n_nodes, scene.material,
-                                          scene.config.formulation).force_equilibrium(s.rest, s.target)
+    balanced, residuals = fold.force_equilibrium()
     front = balanced[0]                        # the world mirrors the rest configuration
     row = dict(label=label, oracle=fold.predicted, at_end=at_end,
                balanced=end_angle(scene, front=front) / fold.predicted, iterations=len(residuals) - 1,
                inner=end_angle(scene, lambda x: np.abs(x) < 0.2, front) / fold.predicted,
                edges=end_angle(scene, lambda x: np.abs(x) > 0.4, front) / fold.predicted,
-               symmetric=symmetric, antisymmetric=antisymmetric, window=window)
+               symmetric=symmetric, antisymmetric=antisymmetric)
     # swing: without morphogen (its source stopped at 1 s) nothing more is absorbed, so
     # the target is fixed and the band only moves towards its force equilibrium
     s.morphogen[:] = 0.0
     peak, when = at_end, 0.0
-    for k in range(1, int(round(window / scene.config.dt)) + 1):
+    for k in range(1, int(round(SWING / scene.config.dt)) + 1):
         scene.step()
         fold_now = end_angle(scene) / fold.predicted if k % 5 == 0 else -np.inf
         if fold_now > peak:
@@ -156,14 +157,14 @@ def main():
         "(Newton on the plastic forces, `EmbeddingSolver.force_equilibrium`, iterations in "
         "brackets: where the dynamics come to rest, so the difference was lag); there, over "
         "the inner |x| < 0.2 and the edges |x| > 0.4 of the width only; and the swing once "
-        "the growth stops: the largest fold over 1 s of steps without growth (sampled every "
+        f"the growth stops: the largest fold over {SWING:g} s of steps without growth (sampled every "
         "5 steps; when, in s) and the fold after that second.  "
         "Residual strain along y in the crease (|y| < 0.1) at 5 s: its part symmetric "
         "through the thickness, (front + back) / 2 - mid, and its bending part, "
         "(front - back) / 2.",
         "",
         "| run | oracle [deg] | at 5 s | force equilibrium | inner | edges | swing: peak (s) | "
-        "after 1 s | residual: symmetric | bending | wall s |",
+        f"after {SWING:g} s | residual: symmetric | bending | wall s |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:

@@ -303,19 +303,23 @@ class FoldedBand:
     def ratio(self) -> float:
         return self.measured / self.predicted
 
-    def at_force_equilibrium(self) -> float:
-        """The fold [deg] where the dynamics come to rest from the final state.
+    def force_equilibrium(self):
+        """(rest (2, n, 3) [m], residuals [N]) where the plastic forces vanish.
 
-        Measured as :attr:`measured`, at the rest configuration where the
-        plastic forces vanish (:meth:`skfgrow.embedding.EmbeddingSolver.force_equilibrium`
-        from the scene's final state, which it leaves unchanged).
+        :meth:`skfgrow.embedding.EmbeddingSolver.force_equilibrium` from the
+        scene's final state, which it leaves unchanged: where the dynamics
+        come to rest.
         """
         from .embedding import EmbeddingSolver
-        from .measures import rolled_angle
         s = self.scene.state
-        balanced, _ = EmbeddingSolver(s.triangles, s.n_nodes, self.scene.material,
-                                      self.scene.config.formulation).force_equilibrium(s.rest, s.target)
-        return rolled_angle(balanced[0], s.triangles, self.scene.origin)
+        return EmbeddingSolver(s.triangles, s.n_nodes, self.scene.material,
+                               self.scene.config.formulation).force_equilibrium(s.rest, s.target)
+
+    def at_force_equilibrium(self) -> float:
+        """The fold [deg] at :meth:`force_equilibrium`, measured as :attr:`measured`."""
+        from .measures import rolled_angle
+        balanced, _ = self.force_equilibrium()
+        return rolled_angle(balanced[0], self.scene.state.triangles, self.scene.origin)
 
 
 def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain: float = 0.6,
@@ -433,8 +437,8 @@ def self_equilibrated_bump(amplitude: float = 0.03, *, n: int = 8, thickness: fl
     increment = np.zeros(rg.G.shape)
     increment[..., 0, 0] = increment[..., 1, 1] = g[:, None]
     target = add_growth(rg, initial_target(rg), increment)
-    balanced, residuals = EmbeddingSolver(t, len(p), mat).force_equilibrium(rest, target, tolerance=1e-11)
-    es = EmbeddingSolver(t, len(p), mat)
+    es = EmbeddingSolver(t, len(p), mat)   # one topology cache; only step() counts corrections
+    balanced, residuals = es.force_equilibrium(rest, target, tolerance=1e-11)
     corrected, _, _ = es.step(rest, np.zeros_like(rest), target, 0.01, iterations=20, tolerance=0.0)
     return SelfEquilibrium(
         mean_stress_ratio(rest, t, target, mat), mean_stress_ratio(balanced, t, target, mat),
