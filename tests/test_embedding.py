@@ -156,6 +156,28 @@ def test_a_diffused_bend_band_folds_by_the_integral_of_its_bend_curvature():
     assert lagging.ratio < 0.9, (lagging.measured, lagging.predicted)
 
 
+def test_a_growth_run_does_not_depend_on_the_vertex_numbering(monkeypatch):
+    # oracle: isotropy of the whole step (diffusion, growth frames, embedding, the
+    # line-searched corrections): the folded band with every triangle's vertex list turned
+    # round, (a, b, c) -> (b, c, a), must grow into the same positions.  Measured 7.5e-12
+    # of the displacement after 30 steps with 4 corrections each (4.9e-14 without them).
+    # The element alone: tests/test_shell.py::test_the_element_does_not_depend_on_the_vertex_numbering.
+    rectangle = meshes.rectangle
+
+    def turned(*args, **kwargs):
+        p, t = rectangle(*args, **kwargs)
+        return p, np.roll(t, 1, axis=1)
+
+    bands = [folded_band(4, n=10, length=2.0, end_time=0.3, imperfection=0.0)]
+    monkeypatch.setattr(meshes, "rectangle", turned)
+    bands.append(folded_band(4, n=10, length=2.0, end_time=0.3, imperfection=0.0))
+    a, b = (band.scene.state.world for band in bands)
+    moved = np.abs(a[0] - bands[0].scene.origin).max()
+    assert moved > 1e-2                         # it did fold: 0.025 m, 5.4 deg
+    assert np.abs(b - a).max() <= 1e-9 * moved
+    assert not np.array_equal(bands[0].scene.state.triangles, bands[1].scene.state.triangles)
+
+
 def test_a_free_sheet_at_its_force_equilibrium_carries_a_stress_that_averages_to_zero():
     # oracle: a body without loads in equilibrium has int sigma dV = 0 (the mean of a
     # self-equilibrated stress vanishes: divergence theorem; skfgrow.verification's
@@ -545,6 +567,61 @@ def test_geometric_stiffness_equals_direct_formula():
     K = geometric_stiffness(rg, target, mat)
     assert np.abs(ref).max() > 0
     assert np.abs(K - ref).max() <= 1e-11 * np.abs(ref).max()
+
+
+def test_the_corrections_matrix_is_the_out_of_plane_derivative_of_the_plastic_forces():
+    # oracle: central finite differences of the assembled plastic forces f_p(X).  On a flat
+    # sheet in plane stress, an out-of-plane move of the mid-surface changes the volume
+    # weights only to second order, so -df_p/dX along it is the material stiffness plus
+    # the geometric stiffness of the whole residual stress, up to what the matrix leaves
+    # out: the residual stress's terms through the transverse shear (the mid-surface tilts,
+    # the director does not).  Measured by hand, they are 1.4e-1, 1.1e-2, 9.4e-4 of the
+    # geometric term at t = 0.05, 0.005, 5e-4 (the same at residual strains of 1e-2 to
+    # 1e-4), and fall with the shear stiffness: 10x less with 10x the shear stabilisation,
+    # 2.8, 20, 171x the geometric term without it ("ans-unstabilised"; the plain wedge 3.6,
+    # 23, 215x).  So for thin "ans" sheets, where the tension decides the stiffness against
+    # bending, the matrix is the Jacobian to about 1 %.  (Along the directors those terms
+    # are 3x the geometric term, but there the shear stiffness dominates: 7e-4 of J.)
+    from skfgrow.embedding import geometric_stiffness, plastic_forces
+    from skfgrow.shell.geometry import element_dofs, front_back_to_mid_dir, mid_dir_to_front_back
+    from skfgrow.shell.kernels import element_stiffness
+    from skfgrow.solvers import SparsePattern
+    rng = np.random.default_rng(0)
+    p, t = meshes.rectangle(3, 3, 1.0, 1.0)
+    p[:, :2] += 0.03 * rng.uniform(-1, 1, (len(p), 2))
+    n, thickness = len(p), 0.005
+    shell = Shell.from_surface(p, t, thickness)
+    mat = LinearElastic(1e5, 0.3, density=100.0)
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    pattern = SparsePattern(element_dofs(t, n), 6 * n)
+    md = front_back_to_mid_dir(rest).reshape(-1)
+    move = np.zeros(6 * n)
+    move.reshape(2, n, 3)[0, :, 2] = rng.standard_normal(n)       # mid-surface z only
+    g = np.abs(rng.standard_normal(rg.G.shape))
+    g[..., 2, :] = g[..., :, 2] = 0.0                              # in-plane growth
+    Km = pattern.assemble(element_stiffness(rg.geom, mat)).toarray()
+    errors = {}
+    for sign, name in ((-1.0, "tension"), (1.0, "compression")):  # shrinking / growing sheet
+        target = add_growth(rg, initial_target(rg), sign * 1e-2 * (g + np.swapaxes(g, -1, -2)))
+
+        def forces(x):
+            moved = rest_geometry(mid_dir_to_front_back(x.reshape(2, n, 3)), t)
+            return pattern.assemble_vector(plastic_forces(moved, target, mat))
+
+        step = 1e-7 * thickness
+        J = -(forces(md + step * move) - forces(md - step * move)) / (2 * step)
+        for tension_only in (False, True):
+            Kg = pattern.assemble(geometric_stiffness(rg, target, mat, tension_only=tension_only))
+            errors[name, tension_only] = np.linalg.norm(J - (Km + Kg) @ move) / np.linalg.norm(J)
+        errors[name, None] = np.linalg.norm(J - Km @ move) / np.linalg.norm(J)
+    # with the whole stress: measured 6.4e-3 of J, shrinking and growing alike
+    assert errors["tension", False] <= 2e-2 and errors["compression", False] <= 2e-2, errors
+    # negative controls: the material stiffness alone misses the stress (0.96 / 0.99 of J),
+    # and the steps' tension-only part misses the compression (1.04 of J; 0.08 where the
+    # sheet shrinks: the random shrinkage leaves some points compressed one way)
+    assert errors["tension", None] >= 0.5 and errors["compression", None] >= 0.5, errors
+    assert errors["compression", True] >= 0.5 and errors["tension", True] <= 0.2, errors
 
 
 def test_solver_step_equals_general_implicit_velocity():

@@ -105,6 +105,24 @@ def test_free_curved_shell_has_six_rigid_modes(formulation):
     assert lam[6] > 1e6 * np.abs(lam[:6]).max(), lam[:8]
 
 
+@pytest.mark.parametrize("formulation", sorted(kernels.FORMULATIONS))
+def test_the_element_does_not_depend_on_the_vertex_numbering(formulation):
+    # oracle: isotropy (MITC3 is built to be independent of the node numbering: its tied
+    # shear strains sit on all three edges alike).  Turning every triangle's vertex list
+    # round, (a, b, c) -> (b, c, a), permutes the element's quadrature points and tying
+    # points among themselves, so the assembled stiffness and mass must not change.
+    # Measured <= 6e-16 of max |K| on the curved cap, every formulation; with the in-plane
+    # points of the rule scaled by 0.9 about a vertex (no longer symmetric) it fails.
+    p, t = meshes.spherical_cap(1.0, 0.6, 3)
+    mat = LinearElastic(1e5, 0.3, density=10.0)
+    ops = [ShellOperators(Shell.from_surface(p, np.roll(t, shift, axis=1), 0.02), mat, formulation)
+           for shift in (0, 1, 2)]
+    K, M = ops[0].K.toarray(), ops[0].M.toarray()
+    for other in ops[1:]:
+        assert np.abs(other.K.toarray() - K).max() <= 1e-13 * np.abs(K).max()
+        assert np.abs(other.M.toarray() - M).max() <= 1e-13 * np.abs(M).max()
+
+
 @pytest.mark.parametrize("formulation", ["plain", "ans"])
 def test_membrane_patch_test_on_distorted_mesh(formulation):
     # a constant membrane strain field must be reproduced to round-off
