@@ -49,11 +49,11 @@ Run it:  skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle
 import numpy as np
 
 from skfgrow import mesh as meshes
-from skfgrow.demos import BASIC_DIFFUSION, THESIS_DEFAULTS
+from skfgrow.demos import BASIC_DIFFUSION, CaseOptions, THESIS_DEFAULTS
 from skfgrow.growth import Species
 from skfgrow.measures import boundary_region, centre_region, element_density, element_density_ratio
 from skfgrow.remesh import RemeshConfig
-from skfgrow.scene import MorphogenSource, Scene, SceneConfig
+from skfgrow.scene import MorphogenSource, Scene
 from skfgrow.shell.geometry import Shell
 from skfgrow.shell.material import LinearElastic
 
@@ -64,6 +64,7 @@ def build(**overrides):
     """The scene; overrides: ``n``, ``thickness``, ``E``, ``diffusion``,
     ``source_value``, ``source_until``, ``size_min``, ``size_max``, ``refine_plastic``,
     ``imperfection`` and any :class:`SceneConfig` field."""
+    overrides = CaseOptions(overrides, "delicate_wrinkle")
     n = int(overrides.pop("n", 10))
     thickness = float(overrides.pop("thickness", 1e-4))
     E = float(overrides.pop("E", 100.0))
@@ -83,12 +84,8 @@ def build(**overrides):
     remesh = RemeshConfig(size_min=size_min, size_max=size_max, refine_plastic=refine_plastic)
     cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=3.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                damping_beta=THESIS_DEFAULTS["damping_beta"], remesh=remesh, remesh_interval=0.25)
-    unknown = set(overrides) - set(SceneConfig.__dataclass_fields__)
-    if unknown:
-        raise ValueError(f"delicate_wrinkle: unknown option(s) {sorted(unknown)}")
-    cfg.update(overrides)
     scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, {"growth": value}, 0.0, until)],
-                  config=SceneConfig(**cfg), imperfection=imperfection, name="delicate_wrinkle")
+                  config=overrides.config(**cfg), imperfection=imperfection, name="delicate_wrinkle")
     scene.measure_options = {"kind": "sheet"}
     # mesh density in the centre (r < 0.25) over that in the boundary band
     # (within 0.1 of the edge), regions on the template layout as in

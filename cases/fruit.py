@@ -90,11 +90,11 @@ from pathlib import Path
 import numpy as np
 
 from skfgrow import mesh as meshes
-from skfgrow.demos import THESIS_DEFAULTS
+from skfgrow.demos import CaseOptions, THESIS_DEFAULTS
 from skfgrow.growth import Species
 from skfgrow.measures import navel_depth, principal_axes_ratio
 from skfgrow.remesh import RemeshConfig
-from skfgrow.scene import MorphogenSource, Scene, SceneConfig
+from skfgrow.scene import MorphogenSource, Scene
 from skfgrow.shell.geometry import Shell
 from skfgrow.shell.material import LinearElastic
 
@@ -108,6 +108,7 @@ def build(**overrides):
     angle about y, held on ``bands`` bands), ``diffusion``, ``source_value``,
     ``size_min``, ``size_max``, ``remesh`` (False = no remeshing), ``contact``
     (default True: contact on, skfgrow/collisions.py) and any :class:`SceneConfig` field."""
+    overrides = CaseOptions(overrides, "fruit")
     sub = int(overrides.pop("subdivisions", 3))
     radius = float(overrides.pop("radius", 0.5))
     thickness = float(overrides.pop("thickness", 0.1))
@@ -133,10 +134,6 @@ def build(**overrides):
     cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=19.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                damping_beta=THESIS_DEFAULTS["damping_beta"], remesh_interval=0.25,
                remesh=RemeshConfig(size_min=size_min, size_max=size_max) if remesh else None)
-    unknown = set(overrides) - set(SceneConfig.__dataclass_fields__)
-    if unknown:
-        raise ValueError(f"fruit: unknown option(s) {sorted(unknown)}")
-    cfg.update(overrides)
     if profile == "uniform":
         sources = [MorphogenSource(np.ones(len(p), bool), {"growth": value})]
     else:
@@ -145,7 +142,7 @@ def build(**overrides):
         w = np.round(bands * (1.0 - (p[:, 1] / np.linalg.norm(p, axis=1)) ** 2)) / bands
         sources = [MorphogenSource(w == v, {"growth": value * v}) for v in np.unique(w)]
     scene = Scene(shell, mat, species, sources=sources,
-                  polarity=(0.0, 1.0, 0.0), config=SceneConfig(**cfg), name="fruit")
+                  polarity=(0.0, 1.0, 0.0), config=overrides.config(**cfg), name="fruit")
     scene.measure_options = {"kind": "closed"}
     # shape history in summary.json["history"]: flattening and navel depth about y
     scene.probes.update({

@@ -16,7 +16,7 @@ from .scene import Incision, MorphogenSource, Scene, SceneConfig
 from .shell.geometry import Shell
 from .shell.material import LinearElastic
 
-__all__ = ["basic_shape", "curling_sheet", "ripple_cascade", "incision", "confined_growth",
+__all__ = ["CaseOptions", "basic_shape", "curling_sheet", "ripple_cascade", "incision", "confined_growth",
            "ripple_bouquet", "residual_stress_mean", "THESIS_DEFAULTS"]
 
 #: Numbers the thesis's code used in every demo.
@@ -29,21 +29,40 @@ THESIS_DEFAULTS = dict(dt=0.01, damping_alpha=1.0, damping_beta=0.05, density=10
 BASIC_DIFFUSION = 1e-3
 
 
-def _config(overrides, **defaults):
-    """SceneConfig from a builder's defaults and the user's remaining overrides.
+class CaseOptions(dict):
+    """The keyword overrides of a case's ``build(**overrides)``.
 
-    The builders pop the overrides they understand first; anything left that
-    is not a SceneConfig field is a typo or an option of another case, and
-    silently ignoring it would run a different scene than asked for.
+    The builder pops the options it understands (:meth:`pop` remembers their
+    names), then :meth:`config` makes the :class:`SceneConfig` from its
+    defaults and the rest.  Anything neither took is a typo or an option of
+    another case; running on without it would run a different scene than
+    asked for, so it is a ValueError naming the option, the nearest known
+    name, and what the case takes.
     """
-    keys = SceneConfig.__dataclass_fields__
-    unknown = sorted(k for k in overrides if k not in keys)
-    if unknown:
-        raise ValueError(f"unknown option(s) {unknown}: neither a parameter of this case nor a "
-                         f"SceneConfig field ({', '.join(sorted(keys))})")
-    cfg = {k: v for k, v in defaults.items() if k in keys}
-    cfg.update(overrides)
-    return SceneConfig(**cfg)
+
+    def __init__(self, overrides, case: str):
+        super().__init__(overrides)
+        self.case = case
+        self.taken: set[str] = set()
+
+    def pop(self, key, *default):
+        self.taken.add(key)
+        return super().pop(key, *default)
+
+    def config(self, **defaults) -> SceneConfig:
+        """SceneConfig of the builder's ``defaults`` updated by the remaining options."""
+        import difflib
+        fields = set(SceneConfig.__dataclass_fields__)
+        unknown = sorted(k for k in self if k not in fields)
+        if unknown:
+            known = sorted(self.taken | fields)
+            hints = [f"{k!r}" + (f" (did you mean {close[0]!r}?)"
+                                 if (close := difflib.get_close_matches(str(k), known, n=1)) else "")
+                     for k in unknown]
+            own = ", ".join(sorted(self.taken, key=str.lower)) or "no options of its own"
+            raise ValueError(f"{self.case}: unknown option{'s' * (len(unknown) > 1)} {', '.join(hints)}; "
+                             f"this case takes {own}, and any SceneConfig field ({', '.join(sorted(fields))})")
+        return SceneConfig(**{**defaults, **self})
 
 
 def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
@@ -72,6 +91,10 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     """
     if placement not in ("centre", "boundary", "strip"):
         raise ValueError(f"placement must be 'centre', 'boundary' or 'strip', got {placement!r}")
+    name = {("centre", False): "bulge", ("centre", True): "crater",
+            ("boundary", False): "saddle", ("boundary", True): "ripples",
+            ("strip", False): "arc_ridge", ("strip", True): "grooves"}[placement, bool(thin)]
+    overrides = CaseOptions(overrides, name)
     n = int(overrides.pop("n", 10 if thin else 20))
     remeshing = {}
     if thin:
@@ -129,15 +152,12 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
         species.append(Species("bend", D, growth="PAR", subtype="bend",
                                absorption=THESIS_DEFAULTS["absorption"], gain=bend_gain))
         held["bend"] = value
-    names = {("centre", False): "bulge", ("centre", True): "crater",
-             ("boundary", False): "saddle", ("boundary", True): "ripples",
-             ("strip", False): "arc_ridge", ("strip", True): "grooves"}
     defaults = dict(dt=THESIS_DEFAULTS["dt"], end_time=5.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                     damping_beta=THESIS_DEFAULTS["damping_beta"])
     defaults.update(remeshing)
-    config = _config(overrides, **defaults)
+    config = overrides.config(**defaults)
     scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, held, 0.0, until)],
-                  config=config, imperfection=imperfection, name=names[placement, thin])
+                  config=config, imperfection=imperfection, name=name)
     if placement == "strip":
         scene.measure_options = {"kind": "strip", "strip_axis": 0}
     return scene
@@ -161,6 +181,7 @@ def curling_sheet(**overrides) -> Scene:
     (1 cm) is smaller than one element (5 cm) -- the run inverts elements near
     t = 14 s.  Gain 0.1 gives about 270 degrees with < 0.5 rad per element.
     """
+    overrides = CaseOptions(overrides, "curling_sheet")
     n = int(overrides.pop("n", 20))
     p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
     thickness = overrides.pop("thickness", 0.01)
@@ -179,7 +200,7 @@ def curling_sheet(**overrides) -> Scene:
                Species("shrink", D, growth="PER", subtype="stretch", absorption=a, gain=-gain)]
     nodes = p[:, 1] > 0.0
     pinned = np.isclose(p[:, 1], -0.5)
-    config = _config(overrides, dt=THESIS_DEFAULTS["dt"], end_time=15.0,
+    config = overrides.config(dt=THESIS_DEFAULTS["dt"], end_time=15.0,
                      damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                      damping_beta=THESIS_DEFAULTS["damping_beta"])
     scene = Scene(shell, mat, species,
@@ -207,6 +228,7 @@ def ripple_cascade(**overrides) -> Scene:
         (a :class:`skfgrow.remesh.RemeshConfig`, None = fixed mesh) and any
         :class:`SceneConfig` field.
     """
+    overrides = CaseOptions(overrides, "ripple_cascade")
     from .remesh import RemeshConfig
     nx, ny = int(overrides.pop("nx", 16)), int(overrides.pop("ny", 8))
     p, t = meshes.rectangle(nx, ny, 2.0, 1.0, pattern="alternate")
@@ -224,7 +246,7 @@ def ripple_cascade(**overrides) -> Scene:
     # Measured at t = 5 s, dt 0.01 vs 0.04: edge height 0.220 vs 0.239 (9 %), 19 vs
     # 13 turning points -- the first ripples' number depends on the step (the
     # wavelength is picked during the fast buckling), the cascade itself does not.
-    config = _config(overrides, dt=0.04, end_time=20.0, remesh_interval=0.25, output_interval=0.48,
+    config = overrides.config(dt=0.04, end_time=20.0, remesh_interval=0.25, output_interval=0.48,
                      checkpoint_interval=50,
                      damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                      damping_beta=THESIS_DEFAULTS["damping_beta"])
@@ -296,6 +318,7 @@ def incision(**overrides) -> Scene:
         ``grow_time``, ``relax_time`` [s], ``imperfection`` and any
         :class:`SceneConfig` field.
     """
+    overrides = CaseOptions(overrides, "incision")
     n_around = int(overrides.pop("n_around", 32))
     n_along = int(overrides.pop("n_along", 32))
     if n_around % 4 or n_along % 2:
@@ -330,7 +353,7 @@ def incision(**overrides) -> Scene:
     cuts = [Incision(grow, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)),
             Incision(grow + relax, (0.0, 0.0, height / 2), (0.0, 0.0, 1.0),
                      box=((-inf, -inf, -inf), (0.0, inf, inf)))]
-    config = _config(overrides, dt=THESIS_DEFAULTS["dt"], end_time=grow + 2 * relax,
+    config = overrides.config(dt=THESIS_DEFAULTS["dt"], end_time=grow + 2 * relax,
                      output_interval=0.5, checkpoint_interval=200,
                      damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                      damping_beta=THESIS_DEFAULTS["damping_beta"])
@@ -392,6 +415,7 @@ def confined_growth(**overrides) -> Scene:
         ``adaptive`` (True: remesh every 0.25 s with edges in [``size_min``,
         ``size_max``] = [0.1, 0.35]) and any :class:`SceneConfig` field.
     """
+    overrides = CaseOptions(overrides, "confined_growth")
     from .collisions import CollisionConfig
     n = int(overrides.pop("n", 8))
     thickness = float(overrides.pop("thickness", 1e-3))
@@ -418,7 +442,7 @@ def confined_growth(**overrides) -> Scene:
                     damping_beta=THESIS_DEFAULTS["damping_beta"])
     if contact:
         defaults["collisions"] = CollisionConfig(obstacles=(sphere,))
-    config = _config(overrides, **defaults)
+    config = overrides.config(**defaults)
     scene = Scene(shell, mat, species, sources=[MorphogenSource(bases, {"growth": value})],
                   pinned=tips & (layer == 0), config=config, imperfection=imperfection,
                   name="confined_growth")
@@ -471,6 +495,7 @@ def ripple_bouquet(**overrides) -> Scene:
         ``source_value``, ``contact``, ``imperfection`` and any
         :class:`SceneConfig` field.
     """
+    overrides = CaseOptions(overrides, "ripple_bouquet")
     from .collisions import CollisionConfig
     p, t, layer = perforated_caps(n_rings=int(overrides.pop("n_rings", 8)))
     thickness = float(overrides.pop("thickness", 1e-3))
@@ -490,7 +515,7 @@ def ripple_bouquet(**overrides) -> Scene:
                     damping_beta=THESIS_DEFAULTS["damping_beta"])
     if contact:
         defaults["collisions"] = CollisionConfig()
-    config = _config(overrides, **defaults)
+    config = overrides.config(**defaults)
     scene = Scene(shell, mat, species, sources=[MorphogenSource(rims, {"growth": value})],
                   config=config, imperfection=imperfection, name="ripple_bouquet")
     scene.measure_options = {"kind": "closed"}

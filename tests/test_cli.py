@@ -176,8 +176,14 @@ def test_killed_process_resumes_bit_identically(case, tmp_path):
     (["run", "{case}", "--out", "{tmp}/empty", "--resume"], "no checkpoint"),
     (["run", "{tmp}/nobuild.py"], "build"),
     # the real cases reject options they do not know instead of running another scene
-    (["run", "cases/bulge.py", "--set", "nn=3"], "unknown option(s) ['nn']"),
-    (["run", "cases/ripple_cascade.py", "--set", "dtt=0.1"], "unknown option(s) ['dtt']"),
+    # and name the nearest option, the case's own and SceneConfig's
+    (["run", "cases/bulge.py", "--set", "nn=3"], "bulge: unknown option 'nn' (did you mean 'n'?)"),
+    (["run", "cases/arc_ridge.py", "--set", "bend_gian=0.6"],
+     "arc_ridge: unknown option 'bend_gian' (did you mean 'bend_gain'?); "
+     "this case takes bend_gain, diffusion, E, imperfection, n,"),
+    (["run", "cases/ripple_cascade.py", "--set", "dtt=0.1"], "unknown option 'dtt' (did you mean 'dt'?)"),
+    (["run", "cases/fruit.py", "--set", "radiuss=1", "--set", "zz=1"],
+     "fruit: unknown options 'radiuss' (did you mean 'radius'?), 'zz'; this case takes"),
     (["render", "{tmp}/nowhere"], "does not exist"),
     (["render", "{tmp}"], ".pvd"),
     (["render", "{tmp}", "--every", "0"], "--every"),
