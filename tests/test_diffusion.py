@@ -171,6 +171,31 @@ def test_point_release_variance_grows_as_2Dt(pattern, amount):
     assert w.sum() == pytest.approx(1.0, rel=1e-12)
 
 
+def test_lumped_diffusion_on_alternate_diagonals_leaves_a_checkerboard_that_falls_as_h2():
+    # oracle: a band released across a square, u0 = 1 on |y| < 0.1, depends on y only, and
+    # so does the exact solution.  With right-isoceles triangles the cotangent weights are
+    # the 5-point stencil whatever the diagonals, but the lumped masses are not: on
+    # diagonals all one way every interior vertex has h^2, on alternate diagonals the
+    # vertices where 4 and where 8 triangles meet have 2 h^2 / 3 and 4 h^2 / 3, so the two
+    # kinds diffuse at different rates and the field alternates along x.  The Galerkin
+    # scheme is still second-order accurate: the checkerboard falls as h^2.  Measured on
+    # the flank y = 0.2 after 0.5 s (D = 1e-2): (max - min) / mean 17.7 %, 2.7 %, 0.69 % on
+    # 10, 20, 40 squares (6.5x, 4.0x); diagonals all one way <= 2.5e-6 (the free edges).
+    # The growth the elements take integrates it with the same lumped weights (the folded
+    # band's oracle, tests/test_embedding.py).
+    def flank_spread(n, pattern):
+        p, t = M.rectangle(n, n, 1.0, 1.0, pattern=pattern)
+        d = Diffusion(p, t, [1e-2], dt=0.01)
+        u, _ = d.run((np.abs(p[:, 1]) < 0.1 + 1e-9).astype(float)[:, None], 0.0, 50)
+        flank = u[np.abs(p[:, 1] - 0.2) < 1e-9, 0]
+        return np.ptp(flank) / flank.mean()
+
+    coarse, fine = flank_spread(20, "alternate"), flank_spread(40, "alternate")
+    assert coarse > 0.01                                # a real checkerboard
+    assert coarse / fine >= 3.0                         # O(h^2): 4.0 measured
+    assert flank_spread(20, "right") <= 1e-6
+
+
 def test_source_holds_nodes_only_inside_window():
     p, t = M.rectangle(12, 12, pattern="crossed")
     nodes = np.linalg.norm(p[:, :2], axis=1) < 0.1
