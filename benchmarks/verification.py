@@ -170,15 +170,26 @@ def main():
             "| bend growth rolled one full turn | same | embedding within 1 %; multiplicative "
             "decomposition off by > 10 % (measured 0.84) |",
             "| bend growth diffused out of a held band, free 1 × 4 strip (the arc ridge's layout, "
-            "10 × 40), 4 corrections/step | fold angle = ∫ κ(gain · absorbed) dy along the "
-            f"centreline | within 1 % (measured {fold.measured:.2f}° vs {fold.predicted:.2f}°, "
-            f"{fold.ratio - 1:+.2%}) |",
+            "10 × 40), 4 corrections/step | fold angle = ∫ κ(gain · absorbed) dy, κ averaged "
+            "over the width as the elements integrate it (lumped vertex areas) | within 1 % "
+            f"(measured {fold.measured:.2f}° vs {fold.predicted:.2f}°, {fold.ratio - 1:+.2%}; "
+            f"the centreline's vertices alone would say {fold.centreline:.2f}°) |",
             "| same, the thesis's single damped step (negative control) | same | lags: < 0.9 of it "
             f"at 5 s (measured {lag.measured:.1f}° vs {lag.predicted:.1f}°, {lag.ratio:.3f}) |",
             "| the folded band (4 corrections/step) at its force equilibrium (Newton on the plastic "
             "forces from the state at 5 s: "
             "where the dynamics come to rest) | same | within 1 % (measured "
             f"{at_rest:.2f}°, {at_rest / fold.predicted - 1:+.2%}) |",
+            "| a band like it in the linear regime (fold 6.5e-4 rad: its force equilibrium at a tiny growth), growth "
+            "diffused on the mesh, 1 × 2 strip, 20 × 40 | same | to 1e-5 (measured 4.8e-7 on "
+            "alternate diagonals, 1.4e-6 all one way); the centreline alone overstates it by "
+            "0.83 % on alternate diagonals (negative control: the diffusion's vertex "
+            "checkerboard, next row) |",
+            "| diffusion of a band across a square, alternate diagonals (lumped masses 2h²/3 "
+            "and 4h²/3 where 4 and 8 triangles meet) | the field depends on y only | "
+            "checkerboard along x falls as h² (≥ 3× from 20 to 40 squares; measured 17.7, "
+            "2.7, 0.69 % of the flank's value on 10, 20, 40); none on diagonals all one way "
+            "(≤ 1e-6) |",
             "| free irregular flat sheet grown by a 3 % bump (incompatible), at its force "
             "equilibrium | self-equilibrated stress: ∫σ dV = 0 | largest component of Σσ dV over "
             "Σ‖σ‖ dV ≤ 1e-11 "

@@ -35,15 +35,26 @@ share one definition.  References:
   growth the band is a stress-free generalised cylinder whose mid-surface
   keeps its rest length and whose curvature at each y is bend_curvature(gain *
   absorbed(y), t); the normal turns in all by the integral of that curvature
-  along the rest centreline. At second order the finite stretches the three
-  levels accumulate do not lie on a line through the thickness, and a wedge
-  (linear through it) leaves the difference as a residual strain symmetric
-  through the thickness, which does not turn the band. Measured in the crease
+  along y.  The elements integrate the growth with their shape functions, so
+  the curvature at each y is the mean over the width weighted by the vertices'
+  lumped areas: the fold is (1 / width) sum_i A_i kappa_i.  On diagonals all
+  one way the field depends on y only and that is the integral along the
+  centreline; on alternate diagonals the lumped-mass diffusion leaves a
+  checkerboard between the vertices where 4 and 8 triangles meet (their
+  lumped areas are 2 h^2 / 3 and 4 h^2 / 3), up to 6.2 % on the flanks at
+  h = 0.05, falling as h^2, and a centreline sample overstates the fold by
+  0.12 % (a linear solve of the element on the run's field meets the area
+  mean to 1e-6).  At second order the finite stretches the three levels
+  accumulate (exp(+-g), not 1 +- g) do not lie on a line through the
+  thickness, and a wedge (linear through it) leaves the difference as a
+  residual strain symmetric through the thickness. Measured in the crease
   (|y| < 0.1, 1 x 2 strip, peak growth 0.23), the residual strain along y:
   (front + back) / 2 - mid 1.35 % on 20 squares across, 1.14 % on 10, 0.089 %
-  at a quarter of the gain (quadratic); its antisymmetric part (front - back)
-  / 2, a bending residual, is the mesh's: -0.50 / -0.16 / -0.04 % on 10 / 20 /
-  40 across. Table: docs/verification_fold.md (benchmarks/fold_study.py).
+  at a quarter of the gain (quadratic); it lowers the fold by a part that is
+  quadratic in the gain too (-0.07 % at peak growth 0.23, diagonals all one
+  way).  The antisymmetric part (front - back) / 2, a bending residual, is
+  the mesh's: -0.50 / -0.16 / -0.04 % on 10 / 20 / 40 across. Table:
+  docs/verification_fold.md (benchmarks/fold_study.py).
 """
 from __future__ import annotations
 
@@ -288,14 +299,21 @@ class FoldedBand:
 
     measured : total turning of the front surface's normal along the rest
         centreline x = 0 (:func:`skfgrow.measures.rolled_angle`) [deg].
-    predicted : integral of bend_curvature(gain * absorbed, t) along the same
-        centreline, from the run's record of absorbed morphogen [deg].
+    predicted : the oracle, the integral along y of bend_curvature(gain *
+        absorbed, t) averaged over the width as the elements integrate it:
+        (1 / width) sum_i A_i kappa_i with the lumped vertex areas A_i of the
+        rest layout, from the run's record of absorbed morphogen [deg].
+    centreline : the same integral of the vertices on the centreline alone
+        (trapezoidal rule) [deg]: 0.12 % more than ``predicted`` on
+        alternate diagonals, whose diffusion leaves a vertex checkerboard
+        (module docstring), equal on diagonals all one way.
     wall : seconds for the run.
     scene : the scene after the run.
     """
 
     measured: float
     predicted: float
+    centreline: float
     wall: float
     scene: object
 
@@ -349,6 +367,7 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
     import time
 
     from .demos import BASIC_DIFFUSION, THESIS_DEFAULTS as thesis
+    from .diffusion import lumped_mass
     from .growth import Species, bend_curvature
     from .measures import centreline, rolled_angle
     from .runner import run
@@ -368,10 +387,12 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
     run(scene, None, progress=False, measures=False)
     wall = time.perf_counter() - t0
     s = scene.state
+    _, kappa = bend_curvature(gain * s.absorbed[:, 0], thickness)
+    width = float(np.ptp(scene.origin[:, 0]))
+    predicted = float(np.degrees(abs(lumped_mass(scene.origin, s.triangles) @ kappa) / width))
     path = centreline(scene.origin, triangles=s.triangles)
-    _, kappa = bend_curvature(gain * s.absorbed[path, 0], thickness)
-    predicted = float(np.degrees(abs(np.trapezoid(kappa, scene.origin[path, 1]))))
-    return FoldedBand(rolled_angle(s.world[0], s.triangles, scene.origin), predicted, wall, scene)
+    along = float(np.degrees(abs(np.trapezoid(kappa[path], scene.origin[path, 1]))))
+    return FoldedBand(rolled_angle(s.world[0], s.triangles, scene.origin), predicted, along, wall, scene)
 
 
 @dataclass

@@ -129,29 +129,28 @@ def test_a_diffused_bend_band_folds_by_the_integral_of_its_bend_curvature():
     # growth varies only along y is (to first order) a stress-free generalised cylinder:
     # at each y its curvature is bend_curvature(gain * absorbed(y)) (the element's own
     # quadrature) and its mid-surface keeps the rest length, so the normal turns in all by
-    # integral kappa dy along the rest centreline.  Unlike the cylinder above, the growth
-    # profile is made by the run (diffusion, absorption; read back from State.absorbed),
-    # the fold is large (82 deg, 1.43 rad) and tight (|kappa| h up to 0.6).
-    # Measured, up to 4 equilibrium corrections per step: 81.85 vs 81.75 deg (+0.13 %); a
-    # 1 x 2 strip +0.05 / -0.46 / +0.31 % on 10 / 20 / 40 squares across, or measured
-    # between the mean normals of the last row of elements at each end instead of along
-    # the centreline's vertex normals, +0.10 / -0.24 / -0.22 %.  That is not lag: without
-    # the scene's seeded imperfection (which the stress-free band keeps, tilting the end
-    # rows by up to 0.1 deg) the force equilibrium reached from the state at 5 s is
-    # +0.12 / -0.21 / -0.24 % from the oracle, the same at the free edges as inside,
-    # smaller for thinner bands; about -0.1 % of it is in proportion to the fold and comes
-    # from the alternate diagonals (all one way: -0.01 % at gain / 4, -0.07 % at the full
-    # gain, 20 across; docs/verification_fold.md, benchmarks/fold_study.py; docs/method.md,
-    # "Thin sheets lag behind their growth").
+    # integral kappa dy, kappa averaged over the width as the elements integrate it (lumped
+    # vertex areas: on these alternate diagonals the diffusion leaves a vertex checkerboard,
+    # and the centreline's vertices alone would say 81.75 deg; tests/test_diffusion.py).
+    # Unlike the cylinder above, the growth profile is made by the run (diffusion,
+    # absorption; read back from State.absorbed), the fold is large (82 deg, 1.43 rad) and
+    # tight (|kappa| h up to 0.6).  Measured, up to 4 equilibrium corrections per step:
+    # 81.85 vs 81.61 deg (+0.30 %).  That is not lag: the force equilibrium reached from the
+    # state at 5 s is 81.88 deg (+0.33 %).  On a 1 x 2 strip without the seeded
+    # imperfection it is +0.29 / -0.11 / -0.20 % on 10 / 20 / 40 squares across: a part
+    # that falls as h^2 (+0.54 % on 10) and one of -0.25 % that goes with the square of the
+    # growth (the target stretches are exp(+-g), the oracle's 1 +- g; -0.014 % at a quarter
+    # of the gain); at a hundredth of the gain 0.000 % (docs/verification_fold.md,
+    # benchmarks/fold_study.py; docs/method.md, "Thin sheets lag behind their growth").
     fold = folded_band(4)
     assert 75.0 < fold.predicted < 90.0
     assert fold.measured == pytest.approx(fold.predicted, rel=0.01)
     # and where the dynamics come to rest, the force equilibrium reached from the state at
-    # 5 s (Newton iterations on the plastic forces): 81.88 deg (+0.16 %)
+    # 5 s (Newton iterations on the plastic forces): 81.88 deg (+0.33 %)
     assert fold.at_force_equilibrium() == pytest.approx(fold.predicted, rel=0.01)
     # Negative control, the thesis's dynamics (one damped implicit step per time step,
     # no corrections): the halves of the strip lag behind their growth, so at 5 s the
-    # band has folded by 66.6 deg, 19 % short of its growth's 81.7 (docs/method.md).
+    # band has folded by 66.6 deg, 18 % short of its growth's 81.6 (docs/method.md).
     lagging = folded_band(0)
     assert lagging.ratio < 0.9, (lagging.measured, lagging.predicted)
 
@@ -176,6 +175,48 @@ def test_a_growth_run_does_not_depend_on_the_vertex_numbering(monkeypatch):
     assert moved > 1e-2                         # it did fold: 0.025 m, 5.4 deg
     assert np.abs(b - a).max() <= 1e-9 * moved
     assert not np.array_equal(bands[0].scene.state.triangles, bands[1].scene.state.triangles)
+
+
+def test_a_band_folds_by_its_growth_as_the_elements_integrate_it():
+    # oracle: in the linear regime a free band with bend growth g(x, y) folds by the
+    # integral of its curvature over the area, over the width: (1 / W) sum_i A_i kappa_i
+    # with the lumped vertex areas, which is how the shape functions integrate the growth
+    # (the folded band's oracle, skfgrow.verification's docstring).  The growth is a band
+    # diffused on the mesh, so on alternate diagonals it carries the diffusion's vertex
+    # checkerboard (tests/test_diffusion.py).  Measured at a fold of 6.5e-4 rad: the
+    # element's fold meets the area oracle to 4.8e-7 (alternate) and 1.4e-6 (all one way);
+    # negative control, the integral along the centreline alone overstates it by 0.83 % on
+    # alternate diagonals (the 0.12 % the folded band's old oracle carried) and is exact on
+    # diagonals all one way.
+    from skfgrow.diffusion import Diffusion, lumped_mass
+    from skfgrow.growth import growth_frames
+    from skfgrow.measures import centreline
+    mat = LinearElastic(1e5, 0.33, density=100.0)
+    bend = [Species("bend", 0.0, growth="PAR", subtype="bend", gain=1.0)]
+    for pattern in ("alternate", "right"):
+        p, t = meshes.rectangle(20, 40, 1.0, 2.0, pattern=pattern)
+        d = Diffusion(p, t, [1e-3], dt=0.01)
+        u, _ = d.run((np.abs(p[:, 1]) < 0.1 + 1e-9).astype(float)[:, None], 0.0, 200)
+        growth, thickness = 1e-4 * u, 0.1
+        shell = Shell.from_surface(p, t, thickness)
+        rest = np.stack([shell.front, shell.back])
+        rg = rest_geometry(rest, t)
+        target = add_growth(rg, initial_target(rg), plastic_increment(growth, t, bend, growth_frames(rg.M)))
+        balanced, _ = EmbeddingSolver(t, len(p), mat).force_equilibrium(rest, target)
+        w, centre = balanced[0], p[t].mean(axis=1)
+        normal = np.cross(w[t[:, 1]] - w[t[:, 0]], w[t[:, 2]] - w[t[:, 0]])
+        a, b = normal[centre[:, 1] > 0.95].sum(axis=0), normal[centre[:, 1] < -0.95].sum(axis=0)
+        fold = np.arctan2(np.linalg.norm(np.cross(a, b)), a @ b)          # end rows' normals
+        _, kappa = bend_curvature(growth[:, 0], thickness)
+        area = abs(lumped_mass(p, t) @ kappa) / 1.0                       # width 1
+        path = centreline(p, triangles=t)
+        along = abs(np.trapezoid(kappa[path], p[path, 1]))
+        assert 1e-4 < fold < 1e-3
+        assert fold == pytest.approx(area, rel=1e-5), pattern
+        if pattern == "alternate":
+            assert along / area - 1 > 3e-3
+        else:
+            assert along == pytest.approx(area, rel=1e-10)
 
 
 def test_a_free_sheet_at_its_force_equilibrium_carries_a_stress_that_averages_to_zero():
