@@ -76,21 +76,10 @@ RUNS = [
 
 
 def end_angle(scene, x_mask=None, front=None) -> float:
-    """Angle [deg] between the mean front normals of the last row of elements at each end.
-
-    ``front`` (n, 3): the front positions to measure (default the scene's world front).
-    """
+    """:func:`skfgrow.verification.end_rows_fold` of the scene's world front, or of ``front``."""
+    from skfgrow.verification import end_rows_fold
     s = scene.state
-    X, w, t = scene.origin, s.world[0] if front is None else front, s.triangles
-    centre = X[t].mean(axis=1)
-    normal = np.cross(w[t[:, 1]] - w[t[:, 0]], w[t[:, 2]] - w[t[:, 0]])
-    half = X[:, 1].max()
-    row = np.diff(np.unique(X[:, 1])).max()             # element size along y (uniform grid)
-    keep = np.ones(len(t), bool) if x_mask is None else x_mask(centre[:, 0])
-    a = normal[keep & (centre[:, 1] > half - row)].sum(axis=0)
-    b = normal[keep & (centre[:, 1] < -half + row)].sum(axis=0)
-    cosine = a @ b / np.linalg.norm(a) / np.linalg.norm(b)
-    return float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))))
+    return end_rows_fold(s.world[0] if front is None else front, s.triangles, scene.origin, x_mask)
 
 
 def crease_residual(scene) -> tuple[float, float]:

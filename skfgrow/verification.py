@@ -293,6 +293,26 @@ def bend_roll(turns: float, *, method: str = "embed", thickness: float = 0.01, n
     return ratio(shape)
 
 
+def end_rows_fold(front, triangles, origin, x_mask=None) -> float:
+    """Angle [deg] between the mean normals of the last row of elements at each end of a strip.
+
+    front : (n, 3) positions to measure [m]; triangles : (m, 3); origin : (n, 3)
+    rest layout, a structured grid whose ends are its lowest and highest y.
+    x_mask : optional callable on the elements' rest x that keeps only some of
+    each row.  Face normals only (no vertex normals, no extrapolation), so it
+    measures the turn between the two ends whatever the fold's shape.
+    """
+    w, t, X = np.asarray(front, float), np.asarray(triangles), np.asarray(origin, float)
+    centre = X[t].mean(axis=1)
+    normal = np.cross(w[t[:, 1]] - w[t[:, 0]], w[t[:, 2]] - w[t[:, 0]])
+    low, high = X[:, 1].min(), X[:, 1].max()
+    row = np.diff(np.unique(X[:, 1])).max()             # element size along y
+    keep = np.ones(len(t), bool) if x_mask is None else x_mask(centre[:, 0])
+    a = normal[keep & (centre[:, 1] > high - row)].sum(axis=0)
+    b = normal[keep & (centre[:, 1] < low + row)].sum(axis=0)
+    return float(np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b)), a @ b)))
+
+
 @dataclass
 class FoldedBand:
     """A free band folded by diffused bend growth: the fold angle against its growth's.

@@ -17,7 +17,7 @@ from skfgrow.growth import Species, bend_curvature, plastic_increment
 from skfgrow.scene import GrowthError, Scene, SceneConfig
 from skfgrow.shell.geometry import Shell
 from skfgrow.shell.material import LinearElastic
-from skfgrow.verification import folded_band
+from skfgrow.verification import end_rows_fold, folded_band
 
 
 def _relax(rest, triangles, target, mat, steps, h=0.01, pinned=None):
@@ -203,10 +203,7 @@ def test_a_band_folds_by_its_growth_as_the_elements_integrate_it():
         rg = rest_geometry(rest, t)
         target = add_growth(rg, initial_target(rg), plastic_increment(growth, t, bend, growth_frames(rg.M)))
         balanced, _ = EmbeddingSolver(t, len(p), mat).force_equilibrium(rest, target)
-        w, centre = balanced[0], p[t].mean(axis=1)
-        normal = np.cross(w[t[:, 1]] - w[t[:, 0]], w[t[:, 2]] - w[t[:, 0]])
-        a, b = normal[centre[:, 1] > 0.95].sum(axis=0), normal[centre[:, 1] < -0.95].sum(axis=0)
-        fold = np.arctan2(np.linalg.norm(np.cross(a, b)), a @ b)          # end rows' normals
+        fold = np.radians(end_rows_fold(balanced[0], t, p))
         _, kappa = bend_curvature(growth[:, 0], thickness)
         area = abs(lumped_mass(p, t) @ kappa) / 1.0                       # width 1
         path = centreline(p, triangles=t)
