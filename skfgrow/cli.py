@@ -117,6 +117,18 @@ def _format_plate_table(support: str, table: dict) -> str:
 # commands
 # ---------------------------------------------------------------------------
 
+def _recordable(overrides: dict) -> dict:
+    """The --set options for summary.json: JSON values as they are, any other literal as its repr."""
+    from .io import _to_json
+    out = {}
+    for key, value in overrides.items():
+        try:
+            out[key] = _to_json(value, key)
+        except ValueError:
+            out[key] = repr(value)
+    return out
+
+
 def _cmd_run(args) -> int:
     from .runner import CHECKPOINT_NAME, SUMMARY_NAME, RunSetupError, run
     from .scene import GrowthError
@@ -136,7 +148,8 @@ def _cmd_run(args) -> int:
     try:
         summary = run(scene, out, end_time=args.end_time, output_interval=args.output_interval,
                       checkpoint_interval=args.checkpoint_every, resume=args.resume,
-                      progress=False if args.no_progress else None, measures=measures)
+                      progress=False if args.no_progress else None, measures=measures,
+                      record={"case_file": str(args.case), "options": _recordable(overrides)})
     except RunSetupError as exc:
         # raised before the first step: bad schedule or no checkpoint to resume
         raise _UsageError(str(exc)) from None

@@ -33,6 +33,7 @@ import dataclasses
 import json
 import math
 import time as _time
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -51,7 +52,7 @@ FRAME_NAME = "frame"
 #: Keys every summary.json has.
 SUMMARY_KEYS = ("case", "status", "message", "steps", "time", "elements", "nodes", "wall_time_s",
                 "seconds_per_step", "timings_s", "timings_per_step_s", "measures", "resolution",
-                "warnings")
+                "warnings", "config")
 
 class RunSetupError(ValueError):
     """A run could not start: bad schedule, or nothing valid to resume from."""
@@ -259,6 +260,7 @@ def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
         "timings_s": timings,
         "timings_per_step_s": {k: v * per for k, v in timings.items()},
         "measures": _measures(scene, measures),
+        "config": _config_dict(scene),                 # what ran, every field
     }
     out["resolution"], out["warnings"] = _resolution(scene)
     if scene.config.equilibrium_iterations:
@@ -340,8 +342,29 @@ def _bar(progress, total, initial, name):
                 disable=True if progress is False else None)
 
 
+#: keys a summary has besides SUMMARY_KEYS and the optional totals
+_RUN_KEYS = ("dt", "end_time", "frames", "resumed_from_step", "out_dir", "history", "equilibrium",
+             "remesh", "contact")
+
+
+def _check_record(record) -> dict:
+    """``record`` as a dict of JSON values under keys the summary does not use (RunSetupError)."""
+    from .io import _to_json
+    if record is None:
+        return {}
+    if not isinstance(record, Mapping):
+        raise RunSetupError(f"record must be a mapping, got {type(record).__name__}")
+    taken = sorted(set(record) & set(SUMMARY_KEYS + _RUN_KEYS))
+    if taken:
+        raise RunSetupError(f"record: keys {taken} are the summary's own")
+    try:
+        return {str(k): _to_json(v, f"record[{k!r}]") for k, v in record.items()}
+    except ValueError as exc:
+        raise RunSetupError(str(exc)) from None
+
+
 def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_interval=None,
-        resume=False, progress=None, measures=None, callback=None) -> dict:
+        resume=False, progress=None, measures=None, callback=None, record=None) -> dict:
     """Step ``scene`` until ``end_time``, writing frames, checkpoints and a summary.
 
     Parameters
@@ -367,12 +390,17 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
     callback : optional ``callback(scene)`` called after every completed step
         (for monitoring; an exception it raises ends the run like a failure,
         a KeyboardInterrupt like Ctrl-C).
+    record : optional mapping of further top-level entries for the summary,
+        JSON values under new keys (``skfgrow run`` records ``case_file`` and
+        the ``options`` given with ``--set``, so that a summary says how to
+        run it again).
 
     Returns
     -------
     dict : the summary (also written to ``out_dir/summary.json``), with keys
-        :data:`SUMMARY_KEYS` plus ``dt``, ``end_time``, ``frames``,
-        ``resumed_from_step`` and ``out_dir``.
+        :data:`SUMMARY_KEYS` (``config``: every SceneConfig field as run) plus
+        ``dt``, ``end_time``, ``frames``, ``resumed_from_step``, ``out_dir``
+        and those of ``record``.
 
     Raises
     ------
@@ -391,6 +419,7 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
     ck_every = _check_interval(cfg.checkpoint_interval if checkpoint_interval is None
                                else checkpoint_interval, "checkpoint_interval")
     out = None if out_dir is None else Path(out_dir)
+    entries = _check_record(record)
     if resume and out is None:
         raise RunSetupError("resume=True needs out_dir (the directory holding checkpoint.npz)")
 
@@ -454,7 +483,7 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
     def finish(status, message):
         extra = {"dt": dt, "end_time": n_end * dt, "frames": 0 if writer is None else len(writer),
                  "resumed_from_step": resumed_from, "out_dir": None if out is None else str(out),
-                 "history": history}
+                 "history": history, **entries}
         summary = _summary(scene, status, message, wall(), prior_step_wall + step_wall, measures, extra)
         if out is not None:
             write_summary(out / SUMMARY_NAME, summary)

@@ -95,6 +95,9 @@ def test_run_resume_and_default_out(case, tmp_path, capsys, monkeypatch):
     s = _summary(out)
     assert (s["case"], s["status"], s["steps"], s["frames"]) == ("custom", "finished", 10, 3)
     assert s["measures"]["centre_fraction"] == 0.4            # the case's MEASURES were used
+    # and it says what ran: the case file, its --set options and every SceneConfig field
+    assert s["case_file"] == str(case) and s["options"] == {"label": "custom", "absorption": 0.04}
+    assert (s["config"]["dt"], s["config"]["output_interval"], s["config"]["remesh"]) == (0.01, 0.05, None)
     assert str(out / "summary.json") in printed and "finished 10 steps" in printed
     assert len(printed.strip().splitlines()) == 1              # one paragraph
 

@@ -297,6 +297,11 @@ def test_bad_arguments(tmp_path):
         run(_scene(), None, output_interval=0.001)       # shorter than dt = 0.01
     with pytest.raises(ValueError, match="checkpoint_interval"):
         run(_scene(), None, checkpoint_interval=2.5)
+    # a record for the summary may add keys, not replace the summary's, and must be JSON
+    with pytest.raises(runner.RunSetupError, match=r"record: keys \['config', 'steps'\] are the summary's own"):
+        run(_scene(), None, record={"steps": 3, "config": {}, "note": "x"})
+    with pytest.raises(runner.RunSetupError, match="record\\['options'\\]\\['z'\\]"):
+        run(_scene(), None, record={"options": {"z": 1j}})
     run(_scene(), tmp_path, end_time=0.02, progress=False)
     with pytest.raises(ValueError, match="belongs to case 'tiny'"):
         run(_scene(name="other"), tmp_path, resume=True, progress=False)
