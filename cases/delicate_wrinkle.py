@@ -85,7 +85,8 @@ def build(**overrides):
     cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=3.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                damping_beta=THESIS_DEFAULTS["damping_beta"], remesh=remesh, remesh_interval=0.25)
     scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, {"growth": value}, 0.0, until)],
-                  config=overrides.config(**cfg), imperfection=imperfection, name="delicate_wrinkle")
+                  config=overrides.config(**cfg), imperfection=imperfection, name="delicate_wrinkle",
+                  options=overrides.used)
     scene.measure_options = {"kind": "sheet"}
     # mesh density in the centre (r < 0.25) over that in the boundary band
     # (within 0.1 of the edge), regions on the template layout as in

@@ -142,7 +142,8 @@ def build(**overrides):
         w = np.round(bands * (1.0 - (p[:, 1] / np.linalg.norm(p, axis=1)) ** 2)) / bands
         sources = [MorphogenSource(w == v, {"growth": value * v}) for v in np.unique(w)]
     scene = Scene(shell, mat, species, sources=sources,
-                  polarity=(0.0, 1.0, 0.0), config=overrides.config(**cfg), name="fruit")
+                  polarity=(0.0, 1.0, 0.0), config=overrides.config(**cfg), name="fruit",
+                  options=overrides.used)
     scene.measure_options = {"kind": "closed"}
     # shape history in summary.json["history"]: flattening and navel depth about y
     scene.probes.update({

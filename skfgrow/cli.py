@@ -117,23 +117,8 @@ def _format_plate_table(support: str, table: dict) -> str:
 # commands
 # ---------------------------------------------------------------------------
 
-def _recordable(overrides: dict) -> dict:
-    """The --set options for summary.json: JSON values as they are, any other literal as its repr."""
-    from .io import _to_json
-    out = {}
-    for key, value in overrides.items():
-        try:
-            out[key] = _to_json(value, key)
-        except ValueError:
-            out[key] = repr(value)
-    return out
-
-
-def _cmd_run(args) -> int:
-    from .runner import CHECKPOINT_NAME, SUMMARY_NAME, RunSetupError, run
-    from .scene import GrowthError
-    from .solvers import SolverError
-
+def _build(args):
+    """(module, overrides, scene) of ``args.case`` built with ``args.set`` (usage errors named)."""
     try:
         overrides = parse_overrides(args.set)
         module = load_case(args.case)
@@ -143,13 +128,33 @@ def _cmd_run(args) -> int:
         scene = module.build(**overrides)
     except (TypeError, ValueError) as exc:
         raise _UsageError(f"{args.case}: build({', '.join(overrides)}) failed: {exc}") from None
+    return module, overrides, scene
+
+
+def _cmd_options(args) -> int:
+    import dataclasses
+    _, _, scene = _build(args)
+    lines = [f"{scene.name} ({args.case}); change any of these with --set KEY=VALUE", "case options:"]
+    lines += [f"  {k} = {v!r}" for k, v in scene.options.items()] or ["  (none recorded)"]
+    lines.append("SceneConfig:")
+    lines += [f"  {f.name} = {getattr(scene.config, f.name)!r}" for f in dataclasses.fields(scene.config)]
+    print("\n".join(lines))
+    return EXIT_OK
+
+
+def _cmd_run(args) -> int:
+    from .runner import CHECKPOINT_NAME, SUMMARY_NAME, RunSetupError, recordable, run
+    from .scene import GrowthError
+    from .solvers import SolverError
+
+    module, overrides, scene = _build(args)
     out = Path(args.out) if args.out else Path("runs") / Path(args.case).stem
     measures = getattr(module, "MEASURES", None)
     try:
         summary = run(scene, out, end_time=args.end_time, output_interval=args.output_interval,
                       checkpoint_interval=args.checkpoint_every, resume=args.resume,
                       progress=False if args.no_progress else None, measures=measures,
-                      record={"case_file": str(args.case), "options": _recordable(overrides)})
+                      record={"case_file": str(args.case), "set": recordable(overrides)})
     except RunSetupError as exc:
         # raised before the first step: bad schedule or no checkpoint to resume
         raise _UsageError(str(exc)) from None
@@ -251,6 +256,14 @@ def _parser() -> argparse.ArgumentParser:
                    help="keyword argument for the case's build(), value as a Python literal "
                         "(repeatable)")
     r.set_defaults(func=_cmd_run)
+
+    o = sub.add_parser("options", help="list a case's options and their values",
+                       description="Build a case script and print the options it takes, with "
+                       "the values it would run with, and its SceneConfig.")
+    o.add_argument("case", help="case script, e.g. cases/bulge.py")
+    o.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="as for run: see the values a change would give")
+    o.set_defaults(func=_cmd_options)
 
     g = sub.add_parser("render", help="render a run's frames to PNGs and a GIF")
     g.add_argument("run_dir", help="run directory holding frame.pvd")

@@ -32,9 +32,9 @@ BASIC_DIFFUSION = 1e-3
 class CaseOptions(dict):
     """The keyword overrides of a case's ``build(**overrides)``.
 
-    The builder pops the options it understands (:meth:`pop` remembers their
-    names), then :meth:`config` makes the :class:`SceneConfig` from its
-    defaults and the rest.  Anything neither took is a typo or an option of
+    The builder pops the options it understands (:meth:`pop` remembers them
+    and the values used in :attr:`used`), then :meth:`config` makes the
+    :class:`SceneConfig` from its defaults and the rest.  Anything neither took is a typo or an option of
     another case; running on without it would run a different scene than
     asked for, so it is a ValueError naming the option, the nearest known
     name, and what the case takes.
@@ -43,11 +43,18 @@ class CaseOptions(dict):
     def __init__(self, overrides, case: str):
         super().__init__(overrides)
         self.case = case
-        self.taken: set[str] = set()
+        #: the case's own options it read, name -> value (given or default), in
+        #: reading order: pass it on as ``Scene(options=...)`` for the record
+        self.used: dict = {}
+
+    @property
+    def taken(self) -> set[str]:
+        return set(self.used)
 
     def pop(self, key, *default):
-        self.taken.add(key)
-        return super().pop(key, *default)
+        value = super().pop(key, *default)
+        self.used[key] = value
+        return value
 
     def config(self, **defaults) -> SceneConfig:
         """SceneConfig of the builder's ``defaults`` updated by the remaining options."""
@@ -157,7 +164,7 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     defaults.update(remeshing)
     config = overrides.config(**defaults)
     scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, held, 0.0, until)],
-                  config=config, imperfection=imperfection, name=name)
+                  config=config, imperfection=imperfection, name=name, options=overrides.used)
     if placement == "strip":
         scene.measure_options = {"kind": "strip", "strip_axis": 0}
     return scene
@@ -206,7 +213,7 @@ def curling_sheet(**overrides) -> Scene:
     scene = Scene(shell, mat, species,
                   sources=[MorphogenSource(nodes, {"bend": value, "shrink": value}, 0.0, 1.0)],
                   pinned=pinned, polarity=(1.0, 0.0, 0.0), config=config, imperfection=imperfection,
-                  name="curling_sheet")
+                  name="curling_sheet", options=overrides.used)
     scene.measure_options = {"kind": "curl", "curl_line_axis": 0, "curl_line_value": 0.0,
                              "curl_path_axis": 1}
     return scene
@@ -251,7 +258,7 @@ def ripple_cascade(**overrides) -> Scene:
                      damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                      damping_beta=THESIS_DEFAULTS["damping_beta"])
     scene = Scene(shell, mat, species, sources=[MorphogenSource(edge, {"growth": value})],
-                  config=config, imperfection=imperfection, name="ripple_cascade")
+                  config=config, imperfection=imperfection, name="ripple_cascade", options=overrides.used)
     # a ripple counts once it is 10 sheet thicknesses tall (well above the
     # imperfection and mesh noise, small against the first ripples)
     grown_edge = {"line_axis": 1, "line_value": -0.5, "path_axis": 0, "threshold": 10 * thickness}
@@ -358,7 +365,7 @@ def incision(**overrides) -> Scene:
                      damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                      damping_beta=THESIS_DEFAULTS["damping_beta"])
     scene = Scene(shell, mat, species, sources=sources, config=config, incisions=cuts,
-                  imperfection=imperfection, name="incision")
+                  imperfection=imperfection, name="incision", options=overrides.used)
     # the generic measures (area, total curvature, principal axes): the sheet
     # measures (centre and boundary regions of a flat layout) mean nothing here
     scene.measure_options = {"kind": "closed"}
@@ -445,7 +452,7 @@ def confined_growth(**overrides) -> Scene:
     config = overrides.config(**defaults)
     scene = Scene(shell, mat, species, sources=[MorphogenSource(bases, {"growth": value})],
                   pinned=tips & (layer == 0), config=config, imperfection=imperfection,
-                  name="confined_growth")
+                  name="confined_growth", options=overrides.used)
     scene.measure_options = {"kind": "closed"}
     scene.obstacle = sphere
 
@@ -517,6 +524,6 @@ def ripple_bouquet(**overrides) -> Scene:
         defaults["collisions"] = CollisionConfig()
     config = overrides.config(**defaults)
     scene = Scene(shell, mat, species, sources=[MorphogenSource(rims, {"growth": value})],
-                  config=config, imperfection=imperfection, name="ripple_bouquet")
+                  config=config, imperfection=imperfection, name="ripple_bouquet", options=overrides.used)
     scene.measure_options = {"kind": "closed"}
     return scene

@@ -52,7 +52,7 @@ FRAME_NAME = "frame"
 #: Keys every summary.json has.
 SUMMARY_KEYS = ("case", "status", "message", "steps", "time", "elements", "nodes", "wall_time_s",
                 "seconds_per_step", "timings_s", "timings_per_step_s", "measures", "resolution",
-                "warnings", "config")
+                "warnings", "config", "case_options")
 
 class RunSetupError(ValueError):
     """A run could not start: bad schedule, or nothing valid to resume from."""
@@ -261,6 +261,7 @@ def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
         "timings_per_step_s": {k: v * per for k, v in timings.items()},
         "measures": _measures(scene, measures),
         "config": _config_dict(scene),                 # what ran, every field
+        "case_options": recordable(scene.options),    # and the case's own options
     }
     out["resolution"], out["warnings"] = _resolution(scene)
     if scene.config.equilibrium_iterations:
@@ -342,6 +343,18 @@ def _bar(progress, total, initial, name):
                 disable=True if progress is False else None)
 
 
+def recordable(options) -> dict:
+    """``options`` (a mapping) for summary.json: JSON values as they are, anything else as its repr."""
+    from .io import _to_json
+    out = {}
+    for key, value in dict(options).items():
+        try:
+            out[str(key)] = _to_json(value, str(key))
+        except ValueError:
+            out[str(key)] = repr(value)
+    return out
+
+
 #: keys a summary has besides SUMMARY_KEYS and the optional totals
 _RUN_KEYS = ("dt", "end_time", "frames", "resumed_from_step", "out_dir", "history", "equilibrium",
              "remesh", "contact")
@@ -392,13 +405,14 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         a KeyboardInterrupt like Ctrl-C).
     record : optional mapping of further top-level entries for the summary,
         JSON values under new keys (``skfgrow run`` records ``case_file`` and
-        the ``options`` given with ``--set``, so that a summary says how to
-        run it again).
+        ``set``, the options given with ``--set``, so that a summary says how
+        to run it again).
 
     Returns
     -------
     dict : the summary (also written to ``out_dir/summary.json``), with keys
-        :data:`SUMMARY_KEYS` (``config``: every SceneConfig field as run) plus
+        :data:`SUMMARY_KEYS` (``config``: every SceneConfig field as run;
+        ``case_options``: :attr:`Scene.options`, the case's own) plus
         ``dt``, ``end_time``, ``frames``, ``resumed_from_step``, ``out_dir``
         and those of ``record``.
 

@@ -226,17 +226,22 @@ class Scene:
         reproducible.
     seed : seed of the imperfection.
     name : label used in outputs.
+    options : the options of the case that built it, name -> value (given or
+        default; :attr:`skfgrow.demos.CaseOptions.used`), kept for the record:
+        summary.json's ``case_options``, ``skfgrow options``.
     """
 
     def __init__(self, shell: Shell, material: LinearElastic, species: Sequence, *,
                  sources: Sequence[MorphogenSource] = (), initial=None, pinned=None,
                  polarity=_growth.DEFAULT_POLARITY, config: SceneConfig = SceneConfig(),
-                 incisions: Sequence[Incision] = (), imperfection: float = 0.0, seed: int = 0, name: str = "scene"):
+                 incisions: Sequence[Incision] = (), imperfection: float = 0.0, seed: int = 0,
+                 name: str = "scene", options=None):
         self.material = material
         self.species = tuple(species)
         names = [s.name for s in self.species]
         self.config = config
         self.name = name
+        self.options = dict(options or {})
         self.polarity = polarity
         self.incisions = tuple(incisions)
         if self.incisions and config.collisions is not None:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skfgrow.cli import main, parse_overrides
+from skfgrow.cli import load_case, main, parse_overrides
 from skfgrow.io import read_pvd
 from skfgrow.runner import load_run_checkpoint
 
@@ -96,7 +96,8 @@ def test_run_resume_and_default_out(case, tmp_path, capsys, monkeypatch):
     assert (s["case"], s["status"], s["steps"], s["frames"]) == ("custom", "finished", 10, 3)
     assert s["measures"]["centre_fraction"] == 0.4            # the case's MEASURES were used
     # and it says what ran: the case file, its --set options and every SceneConfig field
-    assert s["case_file"] == str(case) and s["options"] == {"label": "custom", "absorption": 0.04}
+    assert s["case_file"] == str(case) and s["set"] == {"label": "custom", "absorption": 0.04}
+    assert s["case_options"] == {}                             # a build() without CaseOptions
     assert (s["config"]["dt"], s["config"]["output_interval"], s["config"]["remesh"]) == (0.01, 0.05, None)
     assert str(out / "summary.json") in printed and "finished 10 steps" in printed
     assert len(printed.strip().splitlines()) == 1              # one paragraph
@@ -199,6 +200,21 @@ def test_bad_arguments_exit_2(argv, needle, case, tmp_path, capsys):
     err = capsys.readouterr().err
     _one_error_line(err)
     assert needle in err
+
+
+def test_options_lists_what_a_case_takes_and_the_values_it_would_use(capsys):
+    # the values a real case would run with: its own options (defaults or --set) and
+    # SceneConfig; the same record lands in summary.json["case_options"]
+    assert main(["options", "cases/arc_ridge.py", "--set", "n=6", "--set", "dt=0.02"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("arc_ridge (cases/arc_ridge.py)")
+    for line in ("  n = 6", "  thickness = 0.1", "  bend_gain = 0.0", "  imperfection = 0.0001",
+                 "  dt = 0.02", "  end_time = 5.0", "  equilibrium_iterations = 0"):
+        assert line + "\n" in out, line
+    from skfgrow.runner import run
+    scene = load_case("cases/arc_ridge.py").build(n=4)
+    summary = run(scene, None, end_time=0.02, progress=False, measures=False)
+    assert summary["case_options"]["n"] == 4 and summary["case_options"]["E"] == 1e5
 
 
 def test_render(case, tmp_path, capsys):
