@@ -8,6 +8,8 @@ chosen here and documented where they are set.
 """
 from __future__ import annotations
 
+import difflib
+
 import numpy as np
 
 from . import mesh as meshes
@@ -34,10 +36,10 @@ class CaseOptions(dict):
 
     The builder pops the options it understands (:meth:`pop` remembers them
     and the values used in :attr:`used`), then :meth:`config` makes the
-    :class:`SceneConfig` from its defaults and the rest.  Anything neither took is a typo or an option of
-    another case; running on without it would run a different scene than
-    asked for, so it is a ValueError naming the option, the nearest known
-    name, and what the case takes.
+    :class:`SceneConfig` from its defaults and the rest.  Anything neither
+    took is a typo or an option of another case; running on without it would
+    run a different scene than asked for, so it is a ValueError naming the
+    option, the nearest known name, and what the case takes.
     """
 
     def __init__(self, overrides, case: str):
@@ -47,10 +49,6 @@ class CaseOptions(dict):
         #: reading order: pass it on as ``Scene(options=...)`` for the record
         self.used: dict = {}
 
-    @property
-    def taken(self) -> set[str]:
-        return set(self.used)
-
     def pop(self, key, *default):
         value = super().pop(key, *default)
         self.used[key] = value
@@ -58,15 +56,14 @@ class CaseOptions(dict):
 
     def config(self, **defaults) -> SceneConfig:
         """SceneConfig of the builder's ``defaults`` updated by the remaining options."""
-        import difflib
         fields = set(SceneConfig.__dataclass_fields__)
         unknown = sorted(k for k in self if k not in fields)
         if unknown:
-            known = sorted(self.taken | fields)
+            known = sorted(set(self.used) | fields)
             hints = [f"{k!r}" + (f" (did you mean {close[0]!r}?)"
                                  if (close := difflib.get_close_matches(str(k), known, n=1)) else "")
                      for k in unknown]
-            own = ", ".join(sorted(self.taken, key=str.lower)) or "no options of its own"
+            own = ", ".join(sorted(self.used, key=str.lower)) or "no options of its own"
             raise ValueError(f"{self.case}: unknown option{'s' * (len(unknown) > 1)} {', '.join(hints)}; "
                              f"this case takes {own}, and any SceneConfig field ({', '.join(sorted(fields))})")
         return SceneConfig(**{**defaults, **self})
@@ -208,8 +205,8 @@ def curling_sheet(**overrides) -> Scene:
     nodes = p[:, 1] > 0.0
     pinned = np.isclose(p[:, 1], -0.5)
     config = overrides.config(dt=THESIS_DEFAULTS["dt"], end_time=15.0,
-                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
-                     damping_beta=THESIS_DEFAULTS["damping_beta"])
+                              damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+                              damping_beta=THESIS_DEFAULTS["damping_beta"])
     scene = Scene(shell, mat, species,
                   sources=[MorphogenSource(nodes, {"bend": value, "shrink": value}, 0.0, 1.0)],
                   pinned=pinned, polarity=(1.0, 0.0, 0.0), config=config, imperfection=imperfection,
@@ -254,9 +251,9 @@ def ripple_cascade(**overrides) -> Scene:
     # 13 turning points -- the first ripples' number depends on the step (the
     # wavelength is picked during the fast buckling), the cascade itself does not.
     config = overrides.config(dt=0.04, end_time=20.0, remesh_interval=0.25, output_interval=0.48,
-                     checkpoint_interval=50,
-                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
-                     damping_beta=THESIS_DEFAULTS["damping_beta"])
+                              checkpoint_interval=50,
+                              damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+                              damping_beta=THESIS_DEFAULTS["damping_beta"])
     scene = Scene(shell, mat, species, sources=[MorphogenSource(edge, {"growth": value})],
                   config=config, imperfection=imperfection, name="ripple_cascade", options=overrides.used)
     # a ripple counts once it is 10 sheet thicknesses tall (well above the
@@ -361,9 +358,9 @@ def incision(**overrides) -> Scene:
             Incision(grow + relax, (0.0, 0.0, height / 2), (0.0, 0.0, 1.0),
                      box=((-inf, -inf, -inf), (0.0, inf, inf)))]
     config = overrides.config(dt=THESIS_DEFAULTS["dt"], end_time=grow + 2 * relax,
-                     output_interval=0.5, checkpoint_interval=200,
-                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
-                     damping_beta=THESIS_DEFAULTS["damping_beta"])
+                              output_interval=0.5, checkpoint_interval=200,
+                              damping_alpha=THESIS_DEFAULTS["damping_alpha"],
+                              damping_beta=THESIS_DEFAULTS["damping_beta"])
     scene = Scene(shell, mat, species, sources=sources, config=config, incisions=cuts,
                   imperfection=imperfection, name="incision", options=overrides.used)
     # the generic measures (area, total curvature, principal axes): the sheet
