@@ -11,7 +11,9 @@ varies one thing at a time on a 1 x 2 strip and measures:
   (no vertex normals, no extrapolation), over the oracle, at 5 s and at the
   force equilibrium reached from there (Newton on the plastic forces,
   :meth:`skfgrow.embedding.EmbeddingSolver.force_equilibrium`: where the
-  dynamics come to rest; the difference was lag);
+  dynamics come to rest; the difference was lag), and there over the oracle
+  with the growth taken as it accumulates (multiplicatively: the stretch of
+  each level is exp(g), not 1 + g);
 * the same at the force equilibrium over the inner |x| < 0.2 and over the
   edges |x| > 0.4 of the strip's width;
 * on the arc ridge's alternate diagonals and on diagonals all one way, and the
@@ -105,9 +107,10 @@ def study(label, kwargs):
     symmetric, antisymmetric = crease_residual(scene)
     balanced, residuals = fold.force_equilibrium()
     front = balanced[0]                        # the world mirrors the rest configuration
+    balanced_fold = end_angle(scene, front=front)
     row = dict(label=label, oracle=fold.predicted, centreline=fold.centreline / fold.predicted,
-               at_end=at_end,
-               balanced=end_angle(scene, front=front) / fold.predicted, iterations=len(residuals) - 1,
+               at_end=at_end, finite=balanced_fold / fold.finite,
+               balanced=balanced_fold / fold.predicted, iterations=len(residuals) - 1,
                inner=end_angle(scene, lambda x: np.abs(x) < 0.2, front) / fold.predicted,
                edges=end_angle(scene, lambda x: np.abs(x) > 0.4, front) / fold.predicted,
                symmetric=symmetric, antisymmetric=antisymmetric)
@@ -151,7 +154,9 @@ def main():
         "angle between the mean front normals of the last row of elements at each end, "
         "over the oracle, minus 1: at 5 s; at the force equilibrium reached from there "
         "(Newton on the plastic forces, `EmbeddingSolver.force_equilibrium`, iterations in "
-        "brackets: where the dynamics come to rest, so the difference was lag); there, over "
+        "brackets: where the dynamics come to rest, so the difference was lag); the same "
+        "over the oracle with the growth taken as it accumulates, multiplicatively "
+        "(`FoldedBand.finite`, `skfgrow.growth.finite_bend_curvature`); there, over "
         "the inner |x| < 0.2 and the edges |x| > 0.4 of the width only; and the swing once "
         f"the growth stops: the largest fold over {SWING:g} s of steps without growth (sampled every "
         "5 steps; when, in s) and the fold after that second.  "
@@ -159,13 +164,15 @@ def main():
         "through the thickness, (front + back) / 2 - mid, and its bending part, "
         "(front - back) / 2.",
         "",
-        "| run | oracle [deg] | centreline | at 5 s | force equilibrium | inner | edges | swing: peak (s) | "
+        "| run | oracle [deg] | centreline | at 5 s | force equilibrium | against finite growth | "
+        "inner | edges | swing: peak (s) | "
         f"after {SWING:g} s | residual: symmetric | bending | wall s |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(f"| {r['label']} | {r['oracle']:.2f} | {pct(r['centreline'])} | {pct(r['at_end'])} | "
-                     f"{pct(r['balanced'])} ({r['iterations']}) | {pct(r['inner'])} | {pct(r['edges'])} | "
+                     f"{pct(r['balanced'])} ({r['iterations']}) | {pct(r['finite'])} | "
+                     f"{pct(r['inner'])} | {pct(r['edges'])} | "
                      f"{pct(r['peak'])} ({r['when']:.2f}) | {pct(r['after'])} | "
                      f"{100 * r['symmetric']:.3f} % | {100 * r['antisymmetric']:+.3f} % | {r['wall']:.0f} |")
     lines += [

@@ -169,11 +169,16 @@ def main():
             "tested to 1e-6 (measured 1 + 3e-10, 1 + 4e-11) |",
             "| bend growth rolled one full turn | same | embedding within 1 %; multiplicative "
             "decomposition off by > 10 % (measured 0.84) |",
+            "| bend growth g = 0.2 given in 200 steps, free strip, ν = 0, a turn of 1 rad | the "
+            "through-thickness column balancing the stretches exp(±g) the steps accumulate "
+            "(`growth.finite_bend_curvature`) | curvature to 1e-5 (measured 3.2e-7), turn per rest "
+            "length to 1e-4 (5.7e-5); the linear κ is 0.21 % off (negative control) |",
             "| bend growth diffused out of a held band, free 1 × 4 strip (the arc ridge's layout, "
             "10 × 40), 4 corrections/step | fold angle = ∫ κ(gain · absorbed) dy, κ averaged "
             "over the width as the elements integrate it (lumped vertex areas) | within 1 % "
             f"(measured {fold.measured:.2f}° vs {fold.predicted:.2f}°, {fold.ratio - 1:+.2%}; "
-            f"the centreline's vertices alone would say {fold.centreline:.2f}°) |",
+            f"the centreline's vertices alone would say {fold.centreline:.2f}°, the growth as it "
+            f"accumulates, multiplicatively, {fold.finite:.2f}°) |",
             "| same, the thesis's single damped step (negative control) | same | lags: < 0.9 of it "
             f"at 5 s (measured {lag.measured:.1f}° vs {lag.predicted:.1f}°, {lag.ratio:.3f}) |",
             "| the folded band (4 corrections/step) at its force equilibrium (Newton on the plastic "

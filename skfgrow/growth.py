@@ -54,7 +54,7 @@ from .shell.metric import element_frame
 
 __all__ = ["Species", "GROWTH_TYPES", "SUBTYPES", "BEND_PROFILES",
            "absorb", "growth_frames", "thickness_profile", "plastic_increment",
-           "bend_curvature"]
+           "bend_curvature", "finite_bend_curvature"]
 
 #: Growth directions: PAR, PER (in-plane), NOR (thickness), ISO = PAR + PER.
 GROWTH_TYPES = ("PAR", "PER", "NOR", "ISO")
@@ -464,3 +464,65 @@ def bend_curvature(g, thickness, profile: str = "antisymmetric", rule=None):
     eps_mid = g * np.dot(W, per_level)
     kappa = g * (6.0 / h) * np.dot(W, zeta * per_level)
     return eps_mid, kappa
+
+
+def finite_bend_curvature(g, thickness, profile: str = "antisymmetric", rule=None, *,
+                          tolerance: float = 1e-13, max_iterations: int = 50):
+    """Mid-plane stretch and curvature of a bend growth accumulated multiplicatively.
+
+    :func:`bend_curvature` is the small-growth limit.  Growth given step by
+    step stretches the target at level l by ``exp(g * profile_l)``, not
+    ``1 + g * profile_l``, and a wedge (linear through the thickness) cannot
+    meet three such stretches: at level ``zeta_l`` its stretch along the bend
+    is ``s_l = s0 (1 + c zeta_l)``.  This is the through-thickness column the
+    element balances, in one direction (uniaxial, no Poisson coupling): the
+    residual strain of each level in its own metric, ``e_l = (exp(2 g p_l) /
+    s_l^2 - 1) / 2``, against the forces of the element (frozen frames and
+    volume weights), ``sum_l W_l e_l ds_l/dq = 0`` for ``q = s0, c``, solved by
+    Newton's method.  The curvature per unit rest length is ``2 c s0 / h``.
+
+    Parameters
+    ----------
+    g, thickness, profile, rule : as for :func:`bend_curvature`.
+    tolerance, max_iterations : Newton's stopping rule on the largest update.
+
+    Returns
+    -------
+    (s0, kappa): mid-plane stretch [-] and the turn of the normal per unit rest
+    length [1/length], same shape as ``g``, same sign convention as
+    :func:`bend_curvature`, to which kappa tends as g -> 0.  With the
+    antisymmetric profile (s0 = 1 + O(g^2)) kappa differs from it by O(g^2):
+    -0.055 % at g = 0.1, -0.26 % at g = 0.2257; with ``"back"``, whose
+    mid-plane grows, the curvature over the current length, kappa / s0, does.
+    """
+    rule = _get_rule(rule)
+    h = _finite_number(thickness, "thickness", "finite_bend_curvature")
+    if not h > 0:
+        raise ValueError(f"finite_bend_curvature: thickness must be > 0, got {thickness!r}")
+    g = np.asarray(g, dtype=float)
+    if not np.isfinite(g).all():
+        raise ValueError("finite_bend_curvature: g must be finite")
+    prof = thickness_profile("bend", profile, rule)
+    W = np.bincount(rule.level, weights=rule.weight, minlength=3)
+    W = W / W.sum()
+    zeta = np.array([rule.zeta[rule.level == lvl][0] for lvl in range(3)])
+    per_level = np.array([prof[rule.level == lvl][0] for lvl in range(3)])
+    target = np.exp(2.0 * g[..., None] * per_level)           # stretch^2 of the target
+    s0 = np.ones(g.shape)
+    c = 0.5 * h * bend_curvature(g, h, profile, rule)[1]      # the linear answer
+    for _ in range(int(max_iterations)):
+        a = 1.0 + c[..., None] * zeta                           # ds_l / ds0
+        b = s0[..., None] * zeta                                # ds_l / dc
+        s = s0[..., None] * a
+        e = 0.5 * (target / s**2 - 1.0)
+        de = -target / s**3
+        f1, f2 = (W * e * a).sum(-1), (W * e * b).sum(-1)
+        j11, j22 = (W * de * a * a).sum(-1), (W * de * b * b).sum(-1)
+        j12 = (W * (de * a * b + e * zeta)).sum(-1)
+        det = j11 * j22 - j12**2
+        d0, dc = (j22 * f1 - j12 * f2) / det, (j11 * f2 - j12 * f1) / det
+        s0, c = s0 - d0, c - dc
+        if max(np.abs(d0).max(initial=0.0), np.abs(dc).max(initial=0.0)) <= tolerance:
+            return s0, 2.0 * c * s0 / h
+    raise RuntimeError(f"finite_bend_curvature: Newton did not converge in {max_iterations} "
+                       "iterations")

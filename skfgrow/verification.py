@@ -43,17 +43,19 @@ share one definition.  References:
   checkerboard between the vertices where 4 and 8 triangles meet (their
   lumped areas are 2 h^2 / 3 and 4 h^2 / 3), up to 6.2 % on the flanks at
   h = 0.05, falling as h^2, and a centreline sample overstates the fold by
-  0.12 % (a linear solve of the element on the run's field meets the area
-  mean to 1e-6).  At second order the finite stretches the three levels
+  0.10 to 0.13 % on 20 squares across (a linear solve of the element on a
+  diffused band meets the area mean to 1e-6).  At second order the finite stretches the three levels
   accumulate (exp(+-g), not 1 +- g) do not lie on a line through the
   thickness, and a wedge (linear through it) leaves the difference as a
   residual strain symmetric through the thickness. Measured in the crease
   (|y| < 0.1, 1 x 2 strip, peak growth 0.23), the residual strain along y:
   (front + back) / 2 - mid 1.35 % on 20 squares across, 1.14 % on 10, 0.089 %
-  at a quarter of the gain (quadratic); it lowers the fold by a part that is
-  quadratic in the gain too (-0.07 % at peak growth 0.23, diagonals all one
-  way).  The antisymmetric part (front - back) / 2, a bending residual, is
-  the mesh's: -0.50 / -0.16 / -0.04 % on 10 / 20 / 40 across. Table:
+  at a quarter of the gain (quadratic).  The column that balances those
+  stretches (:func:`skfgrow.growth.finite_bend_curvature`) turns 0.2 % less
+  than the linear oracle says at this growth, and the band converges to it:
+  +0.51 / +0.08 / -0.004 % on 10 / 20 / 40 across at its force equilibrium.
+  The antisymmetric part (front - back) / 2, a bending residual, is the
+  mesh's: -0.50 / -0.16 / -0.04 % on 10 / 20 / 40 across. Table:
   docs/verification_fold.md (benchmarks/fold_study.py).
 """
 from __future__ import annotations
@@ -324,9 +326,13 @@ class FoldedBand:
         (1 / width) sum_i A_i kappa_i with the lumped vertex areas A_i of the
         rest layout, from the run's record of absorbed morphogen [deg].
     centreline : the same integral of the vertices on the centreline alone
-        (trapezoidal rule) [deg]: 0.12 % more than ``predicted`` on
+        (trapezoidal rule) [deg]: 0.1 % more than ``predicted`` on
         alternate diagonals, whose diffusion leaves a vertex checkerboard
         (module docstring), equal on diagonals all one way.
+    finite : ``predicted`` with the growth taken as it accumulates,
+        multiplicatively (:func:`skfgrow.growth.finite_bend_curvature`) [deg]:
+        0.2 % less at the reference gain; the band converges to it under mesh
+        refinement (docs/verification_fold.md).
     wall : seconds for the run.
     scene : the scene after the run.
     """
@@ -334,6 +340,7 @@ class FoldedBand:
     measured: float
     predicted: float
     centreline: float
+    finite: float
     wall: float
     scene: object
 
@@ -388,7 +395,7 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
 
     from .demos import BASIC_DIFFUSION, THESIS_DEFAULTS as thesis
     from .diffusion import lumped_mass
-    from .growth import Species, bend_curvature
+    from .growth import Species, bend_curvature, finite_bend_curvature
     from .measures import centreline, rolled_angle
     from .runner import run
     from .scene import MorphogenSource, Scene, SceneConfig
@@ -407,12 +414,15 @@ def folded_band(corrections: int = 4, *, n: int = 10, length: float = 4.0, gain:
     run(scene, None, progress=False, measures=False)
     wall = time.perf_counter() - t0
     s = scene.state
-    _, kappa = bend_curvature(gain * s.absorbed[:, 0], thickness)
-    width = float(np.ptp(scene.origin[:, 0]))
-    predicted = float(np.degrees(abs(lumped_mass(scene.origin, s.triangles) @ kappa) / width))
+    g = gain * s.absorbed[:, 0]
+    _, kappa = bend_curvature(g, thickness)
+    _, turn = finite_bend_curvature(g, thickness)
+    area = lumped_mass(scene.origin, s.triangles) / float(np.ptp(scene.origin[:, 0]))
     path = centreline(scene.origin, triangles=s.triangles)
     along = float(np.degrees(abs(np.trapezoid(kappa[path], scene.origin[path, 1]))))
-    return FoldedBand(rolled_angle(s.world[0], s.triangles, scene.origin), predicted, along, wall, scene)
+    return FoldedBand(rolled_angle(s.world[0], s.triangles, scene.origin),
+                      float(np.degrees(abs(area @ kappa))), along, float(np.degrees(abs(area @ turn))),
+                      wall, scene)
 
 
 @dataclass

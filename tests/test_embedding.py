@@ -123,6 +123,48 @@ def test_bend_growth_rolls_a_free_strip_into_the_predicted_cylinder(nu):
     assert np.abs(eps).max() < 0.02 * E_strain     # (nearly) stress free
 
 
+def test_bend_growth_accumulated_step_by_step_rolls_the_strip_of_its_finite_stretches():
+    # oracle: growth given in many small steps stretches the target at each level by
+    # exp(g p), not 1 + g p; a wedge cannot meet three such stretches, and the free strip
+    # settles where the element's through-thickness column balances them
+    # (skfgrow.growth.finite_bend_curvature, the multiplicative counterpart of
+    # bend_curvature).  nu = 0, so the strip is uniaxial as the column assumes.  Measured,
+    # g = 0.2 in 200 steps, t = 0.1, a turn of 1 rad: the curvature 3.2e-7 from the
+    # column's, on 40 squares as on 80 (with nu = 0.33: -1.0e-3, the Poisson coupling the
+    # uniaxial column leaves out); the faceted mid-surface 5.7e-5 shorter than the column's
+    # stretch (not explained), so the turn per rest length is 5.7e-5 short; negative
+    # control, the linear bend_curvature: the turn 0.21 % off, the curvature 1.3 %.
+    from skfgrow.growth import finite_bend_curvature, growth_frames
+    g, th = 0.2, 0.1
+    linear = abs(bend_curvature(g, th)[1])
+    length = 1.0 / linear
+    p, t = meshes.rectangle(40, 3, length, 0.1 * length, pattern="alternate")
+    shell = Shell.from_surface(p, t, th)
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    frames = growth_frames(rg.M, polarity=(1.0, 0.0, 0.0))
+    step = plastic_increment(np.full((len(p), 1), g / 200), t, [Species("b", 0.0, growth="PAR",
+                                                                      subtype="bend")], frames)
+    target = initial_target(rg)
+    for _ in range(200):
+        target = add_growth(rg, target, step)
+    new, _ = EmbeddingSolver(t, len(p), LinearElastic(1e5, 0.0, density=1.0)).force_equilibrium(rest, target)
+    mid = 0.5 * (new[0] + new[1])
+    x, z = mid[:, 0], mid[:, 2]
+    cx, cz, c = np.linalg.lstsq(np.column_stack([x, z, np.ones_like(x)]), -(x**2 + z**2), rcond=None)[0]
+    radius = np.sqrt(cx**2 / 4 + cz**2 / 4 - c)
+    edge = np.flatnonzero(np.isclose(p[:, 1], p[:, 1].min()))   # a long edge, along x
+    edge = edge[np.argsort(p[edge, 0])]
+    # the faceted mid-surface's length along x (its chords: each element is flat), over
+    # the rest length
+    stretch = np.linalg.norm(np.diff(mid[edge], axis=0), axis=1).sum() / length
+    s0, turn = finite_bend_curvature(g, th)
+    assert 1 / radius == pytest.approx(abs(turn) / s0, rel=1e-5)
+    # the turn of the normal per unit rest length, what the folded band's oracle adds up
+    assert stretch / radius == pytest.approx(abs(turn), rel=1e-4)
+    assert abs(stretch / radius / linear - 1) > 1e-3 and abs(1 / radius / linear - 1) > 1e-2
+
+
 @pytest.mark.slow
 def test_a_diffused_bend_band_folds_by_the_integral_of_its_bend_curvature():
     # Oracle: the antisymmetric bend profile has no mid-plane strain, so a band whose bend
@@ -138,16 +180,21 @@ def test_a_diffused_bend_band_folds_by_the_integral_of_its_bend_curvature():
     # 81.85 vs 81.61 deg (+0.30 %).  That is not lag: the force equilibrium reached from the
     # state at 5 s is 81.88 deg (+0.33 %).  On a 1 x 2 strip without the seeded
     # imperfection it is +0.29 / -0.11 / -0.20 % on 10 / 20 / 40 squares across: a part
-    # that falls as h^2 (+0.54 % on 10) and one of -0.25 % that goes with the square of the
-    # growth (the target stretches are exp(+-g), the oracle's 1 +- g; -0.014 % at a quarter
-    # of the gain); at a hundredth of the gain 0.000 % (docs/verification_fold.md,
+    # that falls with the mesh (+0.5 % on 10) and one of -0.2 % that goes with the square
+    # of the growth (the target stretches are exp(+-g), the oracle's 1 +- g; -0.014 % at a
+    # quarter of the gain); at a hundredth of the gain 0.000 % (docs/verification_fold.md,
     # benchmarks/fold_study.py; docs/method.md, "Thin sheets lag behind their growth").
     fold = folded_band(4)
     assert 75.0 < fold.predicted < 90.0
     assert fold.measured == pytest.approx(fold.predicted, rel=0.01)
     # and where the dynamics come to rest, the force equilibrium reached from the state at
-    # 5 s (Newton iterations on the plastic forces): 81.88 deg (+0.33 %)
-    assert fold.at_force_equilibrium() == pytest.approx(fold.predicted, rel=0.01)
+    # 5 s (Newton iterations on the plastic forces): 81.88 deg (+0.33 %); against the
+    # oracle of the growth as it accumulates (finite_bend_curvature, 0.2 % less) +0.5 %,
+    # the faceting of this coarse mesh (+0.08 / -0.004 % on 20 / 40 across)
+    balanced = fold.at_force_equilibrium()
+    assert balanced == pytest.approx(fold.predicted, rel=0.01)
+    assert balanced == pytest.approx(fold.finite, rel=0.01)
+    assert 0.001 < 1 - fold.finite / fold.predicted < 0.004
     # Negative control, the thesis's dynamics (one damped implicit step per time step,
     # no corrections): the halves of the strip lag behind their growth, so at 5 s the
     # band has folded by 66.6 deg, 18 % short of its growth's 81.6 (docs/method.md).

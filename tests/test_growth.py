@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from skfgrow import mesh
-from skfgrow.growth import (Species, absorb, bend_curvature, growth_frames,
+from skfgrow.growth import (Species, absorb, bend_curvature, finite_bend_curvature, growth_frames,
                             plastic_increment, thickness_profile)
 from skfgrow.shell.quadrature import shell_quadrature
 
@@ -401,3 +401,27 @@ def test_bend_curvature_invalid():
         bend_curvature(0.1, 1.0, "middle")
     with pytest.raises(ValueError, match="g must be finite"):
         bend_curvature(np.inf, 1.0)
+
+
+def test_finite_bend_curvature_is_bend_curvature_for_small_growth_and_departs_as_g2():
+    # oracle: bend_curvature is its small-growth limit (exp(g) = 1 + g + O(g^2)); the
+    # departure of the turn is even in g and quadratic (antisymmetric profile: -5.5e-4 at
+    # g = 0.1, -2.1e-3 at 0.2;
+    # against the element itself: tests/test_embedding.py, the strip rolled step by step)
+    # The "back" profile also grows the mid-plane (by 5/18 g), so there the curvature (the
+    # turn over the current length, turn / s0) is what departs as g^2: -8.3e-4 at 0.1.
+    g = np.array([1e-5, 0.05, 0.1, 0.2])
+    for profile in ("antisymmetric", "back"):
+        s0, turn = finite_bend_curvature(g, 0.1, profile)
+        mid, linear = bend_curvature(g, 0.1, profile)
+        rel = turn / s0 / linear - 1
+        assert abs(rel[0]) <= 1e-8 and s0[0] == pytest.approx(1 + mid[0], abs=1e-9)
+        assert rel[3] / rel[2] == pytest.approx(4.0, rel=0.1)            # O(g^2)
+        assert abs(rel[2]) > 1e-4
+    s0, turn = finite_bend_curvature(-g, 0.1)
+    assert np.allclose(turn, -finite_bend_curvature(g, 0.1)[1], rtol=1e-12)
+    assert np.allclose(s0, finite_bend_curvature(g, 0.1)[0], rtol=1e-12)
+    with pytest.raises(ValueError, match="thickness"):
+        finite_bend_curvature(0.1, -1.0)
+    with pytest.raises(ValueError, match="g must be finite"):
+        finite_bend_curvature(np.nan, 1.0)
