@@ -419,6 +419,23 @@ def plastic_increment(absorbed, triangles, species: Sequence[Species], frames, *
     return (g_points @ T).reshape(t.shape[0], rule.zeta.size, 3, 3)   # matmul: ~6x einsum
 
 
+def _bend_levels(g, thickness, profile, rule, caller):
+    """(g, h, W, zeta, profile) per level of a bend growth, checked: the rule's three levels,
+    their weights normalised to 1, their zeta and the profile's multiplier there."""
+    rule = _get_rule(rule)
+    h = _finite_number(thickness, "thickness", caller)
+    if not h > 0:
+        raise ValueError(f"{caller}: thickness must be > 0, got {thickness!r}")
+    g = np.asarray(g, dtype=float)
+    if not np.isfinite(g).all():
+        raise ValueError(f"{caller}: g must be finite")
+    prof = thickness_profile("bend", profile, rule)
+    W = np.bincount(rule.level, weights=rule.weight, minlength=3)
+    zeta = np.array([rule.zeta[rule.level == lvl][0] for lvl in range(3)])
+    per_level = np.array([prof[rule.level == lvl][0] for lvl in range(3)])
+    return g, h, W / W.sum(), zeta, per_level
+
+
 def bend_curvature(g, thickness, profile: str = "antisymmetric", rule=None):
     """Mid-plane strain and curvature implied by a bend growth amplitude, element quadrature.
 
@@ -449,18 +466,7 @@ def bend_curvature(g, thickness, profile: str = "antisymmetric", rule=None):
     -------
     (eps_mid, kappa): same shape as ``g``; kappa in [1/length].
     """
-    rule = _get_rule(rule)
-    h = _finite_number(thickness, "thickness", "bend_curvature")
-    if not h > 0:
-        raise ValueError(f"bend_curvature: thickness must be > 0, got {thickness!r}")
-    g = np.asarray(g, dtype=float)
-    if not np.isfinite(g).all():
-        raise ValueError("bend_curvature: g must be finite")
-    prof = thickness_profile("bend", profile, rule)
-    W = np.bincount(rule.level, weights=rule.weight, minlength=3)
-    W = W / W.sum()
-    zeta = np.array([rule.zeta[rule.level == lvl][0] for lvl in range(3)])
-    per_level = np.array([prof[rule.level == lvl][0] for lvl in range(3)])
+    g, h, W, zeta, per_level = _bend_levels(g, thickness, profile, rule, "bend_curvature")
     eps_mid = g * np.dot(W, per_level)
     kappa = g * (6.0 / h) * np.dot(W, zeta * per_level)
     return eps_mid, kappa
@@ -495,18 +501,7 @@ def finite_bend_curvature(g, thickness, profile: str = "antisymmetric", rule=Non
     -0.055 % at g = 0.1, -0.26 % at g = 0.2257; with ``"back"``, whose
     mid-plane grows, the curvature over the current length, kappa / s0, does.
     """
-    rule = _get_rule(rule)
-    h = _finite_number(thickness, "thickness", "finite_bend_curvature")
-    if not h > 0:
-        raise ValueError(f"finite_bend_curvature: thickness must be > 0, got {thickness!r}")
-    g = np.asarray(g, dtype=float)
-    if not np.isfinite(g).all():
-        raise ValueError("finite_bend_curvature: g must be finite")
-    prof = thickness_profile("bend", profile, rule)
-    W = np.bincount(rule.level, weights=rule.weight, minlength=3)
-    W = W / W.sum()
-    zeta = np.array([rule.zeta[rule.level == lvl][0] for lvl in range(3)])
-    per_level = np.array([prof[rule.level == lvl][0] for lvl in range(3)])
+    g, h, W, zeta, per_level = _bend_levels(g, thickness, profile, rule, "finite_bend_curvature")
     target = np.exp(2.0 * g[..., None] * per_level)           # stretch^2 of the target
     s0 = np.ones(g.shape)
     c = 0.5 * h * bend_curvature(g, h, profile, rule)[1]      # the linear answer
