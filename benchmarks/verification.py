@@ -170,9 +170,11 @@ def main():
             "| bend growth rolled one full turn | same | embedding within 1 %; multiplicative "
             "decomposition off by > 10 % (measured 0.84) |",
             "| bend growth g = 0.2 given in 200 steps, free strip, ν = 0, a turn of 1 rad | the "
-            "through-thickness column balancing the stretches exp(±g) the steps accumulate "
-            "(`growth.finite_bend_curvature`) | curvature to 1e-5 (measured 3.2e-7), turn per rest "
-            "length to 1e-4 (5.7e-5); the linear κ is 0.21 % off (negative control) |",
+            "through-thickness column balancing the stretches (1 ± g/200)^200 the steps "
+            "accumulate (`growth.finite_bend_curvature(..., steps=200)`) | curvature to 1e-7 "
+            "(measured 2e-9), mid-surface length to 1e-8 (5e-11), on 20, 40 and 80 squares alike; "
+            "the limit of many steps, exp(±g), is 5.65e-5 longer, the linear κ 0.21 % off "
+            "(negative control) |",
             "| bend growth diffused out of a held band, free 1 × 4 strip (the arc ridge's layout, "
             "10 × 40), 4 corrections/step | fold angle = ∫ κ(gain · absorbed) dy, κ averaged "
             "over the width as the elements integrate it (lumped vertex areas) | within 1 % "

@@ -473,7 +473,8 @@ def bend_curvature(g, thickness, profile: str = "antisymmetric", rule=None):
 
 
 def finite_bend_curvature(g, thickness, profile: str = "antisymmetric", rule=None, *,
-                          tolerance: float = 1e-13, max_iterations: int = 50):
+                          steps: int | None = None, tolerance: float = 1e-13,
+                          max_iterations: int = 50):
     """Mid-plane stretch and curvature of a bend growth accumulated multiplicatively.
 
     :func:`bend_curvature` is the small-growth limit.  Growth given step by
@@ -490,6 +491,14 @@ def finite_bend_curvature(g, thickness, profile: str = "antisymmetric", rule=Non
     Parameters
     ----------
     g, thickness, profile, rule : as for :func:`bend_curvature`.
+    steps : None (default) for the limit of many small steps, the stretches
+        ``exp(g p_l)``; or the number n >= 1 of equal increments the growth
+        came in, each stretching the target by ``1 + g p_l / n``
+        (:func:`skfgrow.embedding.add_growth` on a fixed rest geometry), so
+        ``(1 + g p_l / n)^n``: the stretch squared is ``exp(2 g p_l)`` times
+        ``exp(-(g p_l)^2 / n + ...)``: a mid-plane stretch about (g^2 / 2n)
+        sum_l W_l p_l^2 shorter (5.65e-5 at g = 0.2, n = 200, antisymmetric
+        profile) and, the levels shifting alike, a curvature only 3e-7 larger.
     tolerance, max_iterations : Newton's stopping rule on the largest update.
 
     Returns
@@ -502,7 +511,13 @@ def finite_bend_curvature(g, thickness, profile: str = "antisymmetric", rule=Non
     mid-plane grows, the curvature over the current length, kappa / s0, does.
     """
     g, h, W, zeta, per_level = _bend_levels(g, thickness, profile, rule, "finite_bend_curvature")
-    target = np.exp(2.0 * g[..., None] * per_level)           # stretch^2 of the target
+    if steps is None:
+        target = np.exp(2.0 * g[..., None] * per_level)       # stretch^2 of the target
+    else:
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+            raise ValueError(f"finite_bend_curvature: steps must be None or an integer >= 1, "
+                             f"got {steps!r}")
+        target = (1.0 + g[..., None] * per_level / steps) ** (2 * int(steps))
     s0 = np.ones(g.shape)
     c = 0.5 * h * bend_curvature(g, h, profile, rule)[1]      # the linear answer
     for _ in range(int(max_iterations)):

@@ -124,18 +124,20 @@ def test_bend_growth_rolls_a_free_strip_into_the_predicted_cylinder(nu):
 
 
 def test_bend_growth_accumulated_step_by_step_rolls_the_strip_of_its_finite_stretches():
-    # oracle: growth given in many small steps stretches the target at each level by
-    # exp(g p), not 1 + g p; a wedge cannot meet three such stretches, and the free strip
-    # settles where the element's through-thickness column balances them
-    # (skfgrow.growth.finite_bend_curvature, the multiplicative counterpart of
+    # oracle: growth given in n equal steps on this fixed rest geometry stretches the
+    # target at each level by (1 + g p / n)^n (add_growth), about exp(g p), not 1 + g p;
+    # a wedge cannot meet three such stretches, and the free strip settles where the
+    # element's through-thickness column balances them (skfgrow.growth.
+    # finite_bend_curvature with steps=n, the multiplicative counterpart of
     # bend_curvature).  nu = 0, so the strip is uniaxial as the column assumes.  Measured,
-    # g = 0.2 in 200 steps, t = 0.1, a turn of 1 rad: the curvature 3.2e-7 from the
-    # column's, on 40 squares as on 80 (with nu = 0.33: -1.0e-3, the Poisson coupling the
-    # uniaxial column leaves out); the faceted mid-surface 5.7e-5 shorter than the column's
-    # stretch (not explained), so the turn per rest length is 5.7e-5 short; negative
+    # g = 0.2 in 200 steps, t = 0.1, a turn of 1 rad, on 20, 40 and 80 squares alike: the
+    # curvature 2e-9 from the column's, the faceted mid-surface's length 5e-11 from its
+    # stretch (with nu = 0.33: -1.0e-3, the Poisson coupling the uniaxial column leaves
+    # out).  Against the limit of many steps (steps=None, exp) the stretch is 5.65e-5
+    # short and the curvature 3.2e-7 larger, the compounding of 200 steps; negative
     # control, the linear bend_curvature: the turn 0.21 % off, the curvature 1.3 %.
     from skfgrow.growth import finite_bend_curvature, growth_frames
-    g, th = 0.2, 0.1
+    g, th, n = 0.2, 0.1, 200
     linear = abs(bend_curvature(g, th)[1])
     length = 1.0 / linear
     p, t = meshes.rectangle(40, 3, length, 0.1 * length, pattern="alternate")
@@ -143,10 +145,10 @@ def test_bend_growth_accumulated_step_by_step_rolls_the_strip_of_its_finite_stre
     rest = np.stack([shell.front, shell.back])
     rg = rest_geometry(rest, t)
     frames = growth_frames(rg.M, polarity=(1.0, 0.0, 0.0))
-    step = plastic_increment(np.full((len(p), 1), g / 200), t, [Species("b", 0.0, growth="PAR",
-                                                                      subtype="bend")], frames)
+    step = plastic_increment(np.full((len(p), 1), g / n), t, [Species("b", 0.0, growth="PAR",
+                                                                    subtype="bend")], frames)
     target = initial_target(rg)
-    for _ in range(200):
+    for _ in range(n):
         target = add_growth(rg, target, step)
     new, _ = EmbeddingSolver(t, len(p), LinearElastic(1e5, 0.0, density=1.0)).force_equilibrium(rest, target)
     mid = 0.5 * (new[0] + new[1])
@@ -158,10 +160,15 @@ def test_bend_growth_accumulated_step_by_step_rolls_the_strip_of_its_finite_stre
     # the faceted mid-surface's length along x (its chords: each element is flat), over
     # the rest length
     stretch = np.linalg.norm(np.diff(mid[edge], axis=0), axis=1).sum() / length
-    s0, turn = finite_bend_curvature(g, th)
-    assert 1 / radius == pytest.approx(abs(turn) / s0, rel=1e-5)
+    s0, turn = finite_bend_curvature(g, th, steps=n)
+    assert 1 / radius == pytest.approx(abs(turn) / s0, rel=1e-7)
+    assert stretch == pytest.approx(s0, rel=1e-8)
     # the turn of the normal per unit rest length, what the folded band's oracle adds up
-    assert stretch / radius == pytest.approx(abs(turn), rel=1e-4)
+    assert stretch / radius == pytest.approx(abs(turn), rel=1e-7)
+    # the limit of many steps is 5.65e-5 away: the compounding, not a tolerance
+    s_limit, turn_limit = finite_bend_curvature(g, th)
+    assert 5e-5 < 1 - stretch / s_limit < 6e-5
+    assert 1 / radius == pytest.approx(abs(turn_limit) / s_limit, rel=1e-6)
     assert abs(stretch / radius / linear - 1) > 1e-3 and abs(1 / radius / linear - 1) > 1e-2
 
 

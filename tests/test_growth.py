@@ -425,3 +425,26 @@ def test_finite_bend_curvature_is_bend_curvature_for_small_growth_and_departs_as
         finite_bend_curvature(0.1, -1.0)
     with pytest.raises(ValueError, match="g must be finite"):
         finite_bend_curvature(np.nan, 1.0)
+
+
+def test_finite_bend_curvature_of_n_steps_tends_to_the_limit_as_one_over_n():
+    # oracle: n equal steps stretch level l by (1 + g p_l / n)^n.  One step is the linear
+    # target 1 +- g at the outer Gauss levels and 1 at the middle, which a wedge (linear
+    # through the thickness) meets exactly: bend_curvature to rounding.  Many steps tend
+    # to exp(g p_l), the limit (steps=None), as 1/n: ln (1 + x/n)^n = x - x^2 / 2n + ...,
+    # so the mid-plane stretch falls short by about (g^2 / 2n) sum_l W_l p_l^2 =
+    # (g^2 / 2n) (10 / 18) (measured 5.652e-5 against 5.556e-5 at g = 0.2, n = 200: the
+    # column's own O(g^2) couplings make the rest).
+    g, th = 0.2, 0.1
+    s1, turn1 = finite_bend_curvature(g, th, steps=1)
+    assert s1 == pytest.approx(1.0, abs=1e-14)
+    assert turn1 == pytest.approx(bend_curvature(g, th)[1], rel=1e-13)
+    s_lim, turn_lim = finite_bend_curvature(g, th)
+    short = {n: 1 - finite_bend_curvature(g, th, steps=n)[0] / s_lim for n in (100, 200, 400)}
+    assert short[200] == pytest.approx(g**2 / 400 * 10 / 18, rel=0.03)
+    assert short[100] / short[200] == pytest.approx(2.0, rel=0.01)
+    assert short[200] / short[400] == pytest.approx(2.0, rel=0.01)
+    assert finite_bend_curvature(g, th, steps=10**7)[1] == pytest.approx(turn_lim, rel=1e-8)
+    for bad in (0, -3, 2.5, True, "3"):
+        with pytest.raises(ValueError, match="steps"):
+            finite_bend_curvature(g, th, steps=bad)
