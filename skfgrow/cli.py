@@ -49,17 +49,23 @@ class _Parser(argparse.ArgumentParser):
 # ---------------------------------------------------------------------------
 
 def parse_overrides(items) -> dict:
-    """``["a=1", "name=x"]`` -> ``{"a": 1, "name": "x"}`` (values as Python literals)."""
+    """``["a=1", "name=x"]`` -> ``{"a": 1, "name": "x"}`` (values as Python literals).
+
+    ``nan``, ``inf`` and ``-inf`` are floats (so a bad number is refused as
+    not finite where it is checked, not as a string); anything else that is
+    not a literal stays a string (a solver name, say).
+    """
     out = {}
     for item in items or ():
         key, sep, text = item.partition("=")
         key = key.strip()
         if not sep or not key.isidentifier():
             raise ValueError(f"--set {item!r}: expected key=value with a Python identifier as key")
+        text = text.strip()
         try:
-            out[key] = ast.literal_eval(text.strip())
+            out[key] = ast.literal_eval(text)
         except Exception:        # not a literal: a plain string such as a solver name
-            out[key] = text.strip()
+            out[key] = float(text) if text.lower().lstrip("+-") in ("nan", "inf", "infinity") else text
     return out
 
 

@@ -31,6 +31,10 @@ THESIS_DEFAULTS = dict(dt=0.01, damping_alpha=1.0, damping_beta=0.05, density=10
 BASIC_DIFFUSION = 1e-3
 
 
+def _is_number(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
+
+
 class CaseOptions(dict):
     """The keyword overrides of a case's ``build(**overrides)``.
 
@@ -50,7 +54,20 @@ class CaseOptions(dict):
         self.used: dict = {}
 
     def pop(self, key, *default):
+        """The option ``key`` (or the default), recorded in :attr:`used`.
+
+        Where the default is a number the value given must be one too, and
+        where it is an integer (a count: squares, subdivisions) a whole
+        number: ``--set E=1e8x`` or ``--set n=2.5`` is refused here, naming
+        the option, instead of failing inside the builder or being truncated.
+        """
         value = super().pop(key, *default)
+        if default and _is_number(default[0]):
+            whole = isinstance(default[0], (int, np.integer))
+            if not _is_number(value) or (whole and not float(value).is_integer()):
+                raise ValueError(f"{self.case}: option {key} takes "
+                                 f"{'a whole number' if whole else 'a number'} "
+                                 f"(default {default[0]!r}), got {value!r}")
         self.used[key] = value
         return value
 

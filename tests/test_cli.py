@@ -79,6 +79,10 @@ def _one_error_line(err):
 def test_parse_overrides():
     assert parse_overrides(["a=1", "b=(0, 1, 0)", "c=splu", "d=True", "e=2e-3", "f='x=y'"]) == \
         {"a": 1, "b": (0, 1, 0), "c": "splu", "d": True, "e": 2e-3, "f": "x=y"}
+    # nan and inf are numbers, to be refused as not finite where they are checked
+    got = parse_overrides(["a=nan", "b=inf", "c=-inf", "d=NaN", "e=nanx"])
+    assert np.isnan(got["a"]) and np.isnan(got["d"]) and got["b"] == np.inf and got["c"] == -np.inf
+    assert got["e"] == "nanx"
     with pytest.raises(ValueError, match="'nokey'"):
         parse_overrides(["nokey"])
     with pytest.raises(ValueError, match="identifier"):
@@ -186,6 +190,12 @@ def test_killed_process_resumes_bit_identically(case, tmp_path):
      "arc_ridge: unknown option 'bend_gian' (did you mean 'bend_gain'?); "
      "this case takes bend_gain, diffusion, E, imperfection, n,"),
     (["run", "cases/ripple_cascade.py", "--set", "dtt=0.1"], "unknown option 'dtt' (did you mean 'dt'?)"),
+    # a case's numeric option refuses a string and a count a fraction, naming the option
+    (["run", "cases/bulge.py", "--set", "E=1e8x"],
+     "bulge: option E takes a number (default 100000000.0), got '1e8x'"),
+    (["run", "cases/fruit.py", "--set", "subdivisions=2.5"],
+     "fruit: option subdivisions takes a whole number (default 3), got 2.5"),
+    (["run", "cases/bulge.py", "--set", "E=nan"], "LinearElastic: E = nan is not finite"),
     (["run", "cases/fruit.py", "--set", "radiuss=1", "--set", "zz=1"],
      "fruit: unknown options 'radiuss' (did you mean 'radius'?), 'zz'; this case takes"),
     (["render", "{tmp}/nowhere"], "does not exist"),

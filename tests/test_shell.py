@@ -265,6 +265,9 @@ def test_shell_validation(case, match):
     (dict(E=1.0, nu=-1.0), "nu = -1.0"),
     (dict(E=np.nan, nu=0.3), "E = nan"),
     (dict(E=1.0, nu=0.3, density=-1.0), "density"),
+    (dict(E="1e5", nu=0.3), "E must be a real number, got '1e5'"),
+    (dict(E=1.0, nu=None), "nu must be a real number, got None"),
+    (dict(E=1.0, nu=0.3, density=True), "density must be a real number"),
 ])
 def test_material_validation(kwargs, match):
     with pytest.raises(ValueError, match=match):

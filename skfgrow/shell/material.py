@@ -31,6 +31,8 @@ class LinearElastic:
     def __post_init__(self):
         for name in ("E", "nu", "density"):
             value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise ValueError(f"LinearElastic: {name} must be a real number, got {value!r}")
             if not np.isfinite(value):
                 raise ValueError(f"LinearElastic: {name} = {value!r} is not finite")
         if self.E <= 0:
