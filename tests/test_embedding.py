@@ -123,6 +123,24 @@ def test_bend_growth_rolls_a_free_strip_into_the_predicted_cylinder(nu):
     assert np.abs(eps).max() < 0.02 * E_strain     # (nearly) stress free
 
 
+def _bent_free_strip(p, t, g, polarity, steps, thickness=0.1):
+    """Rest configuration (2, n, 3) at the force equilibrium of a flat free strip (nu = 0)
+    given the nodal bend growth ``g`` (n,) along ``polarity`` in ``steps`` equal
+    increments on its fixed flat rest geometry."""
+    from skfgrow.growth import growth_frames
+    shell = Shell.from_surface(p, t, thickness)
+    rest = np.stack([shell.front, shell.back])
+    rg = rest_geometry(rest, t)
+    step = plastic_increment((np.asarray(g, float) / steps)[:, None], t,
+                             [Species("b", 0.0, growth="PAR", subtype="bend")],
+                             growth_frames(rg.M, polarity=polarity))
+    target = initial_target(rg)
+    for _ in range(steps):
+        target = add_growth(rg, target, step)
+    new, _ = EmbeddingSolver(t, len(p), LinearElastic(1e5, 0.0, density=1.0)).force_equilibrium(rest, target)
+    return new
+
+
 def test_bend_growth_accumulated_step_by_step_rolls_the_strip_of_its_finite_stretches():
     # oracle: growth given in n equal steps on this fixed rest geometry stretches the
     # target at each level by (1 + g p / n)^n (add_growth), about exp(g p), not 1 + g p;
@@ -136,21 +154,12 @@ def test_bend_growth_accumulated_step_by_step_rolls_the_strip_of_its_finite_stre
     # out).  Against the limit of many steps (steps=None, exp) the stretch is 5.65e-5
     # short and the curvature 3.2e-7 larger, the compounding of 200 steps; negative
     # control, the linear bend_curvature: the turn 0.21 % off, the curvature 1.3 %.
-    from skfgrow.growth import finite_bend_curvature, growth_frames
+    from skfgrow.growth import finite_bend_curvature
     g, th, n = 0.2, 0.1, 200
     linear = abs(bend_curvature(g, th)[1])
     length = 1.0 / linear
     p, t = meshes.rectangle(40, 3, length, 0.1 * length, pattern="alternate")
-    shell = Shell.from_surface(p, t, th)
-    rest = np.stack([shell.front, shell.back])
-    rg = rest_geometry(rest, t)
-    frames = growth_frames(rg.M, polarity=(1.0, 0.0, 0.0))
-    step = plastic_increment(np.full((len(p), 1), g / n), t, [Species("b", 0.0, growth="PAR",
-                                                                    subtype="bend")], frames)
-    target = initial_target(rg)
-    for _ in range(n):
-        target = add_growth(rg, target, step)
-    new, _ = EmbeddingSolver(t, len(p), LinearElastic(1e5, 0.0, density=1.0)).force_equilibrium(rest, target)
+    new = _bent_free_strip(p, t, np.full(len(p), g), (1.0, 0.0, 0.0), n, th)
     mid = 0.5 * (new[0] + new[1])
     x, z = mid[:, 0], mid[:, 2]
     cx, cz, c = np.linalg.lstsq(np.column_stack([x, z, np.ones_like(x)]), -(x**2 + z**2), rcond=None)[0]
@@ -170,6 +179,45 @@ def test_bend_growth_accumulated_step_by_step_rolls_the_strip_of_its_finite_stre
     assert 5e-5 < 1 - stretch / s_limit < 6e-5
     assert 1 / radius == pytest.approx(abs(turn_limit) / s_limit, rel=1e-6)
     assert abs(stretch / radius / linear - 1) > 1e-3 and abs(1 / radius / linear - 1) > 1e-2
+
+
+def test_the_facets_of_a_bent_strip_turn_as_the_chords_of_its_curvature():
+    # oracle: the vertices of a uniformly bent strip lie on the column's circle at any
+    # facet angle (the test above; 1e-10 at 0.5 rad per element, by hand), so its flat
+    # elements are the chords of that circle and their normals turn by
+    # 2 arcsin(kappa h / 2) per element of rest length h, not kappa h: (kappa h)^2 / 24
+    # more.  Where kappa varies, the turn over the strip should exceed the area oracle
+    # (1 / W) sum_i A_i kappa_i by the same factor averaged with the weights A_i |kappa_i|
+    # (the chord estimate).  Measured, a Gaussian bend profile on a flat 0.5 x 2 strip
+    # given at once (fixed rest geometry): +1.53e-3 / +4.16e-4 on 20 / 40 squares along
+    # against the estimate's +1.61e-3 / +4.01e-4; at a hundredth of the growth 3e-7.  The
+    # folded band's run adds the growth while the band bends, in the current elements'
+    # frames, and goes about a third of the way (+0.38 % / +0.068 % on 10 / 20 across
+    # against +1.20 % / +0.27 %; the same profile given to its flat strip at once: +1.00
+    # / +0.29 %; by hand, docs/method.md).
+    from skfgrow.diffusion import lumped_mass
+    from skfgrow.growth import finite_bend_curvature
+    th, steps = 0.1, 100
+    # uniform: 8 elements of 0.25 along a 0.5 x 2 strip, 0.13 rad each (measured 4e-9)
+    p, t = meshes.rectangle(2, 8, 0.5, 2.0, pattern="alternate")
+    new = _bent_free_strip(p, t, np.full(len(p), 0.02), (0.0, 1.0, 0.0), steps, th)
+    _, kappa = finite_bend_curvature(0.02, th, steps=steps)
+    facet = 2 * np.arcsin(abs(kappa) * 0.25 / 2)
+    turn = np.radians(end_rows_fold(new[0], t, p))         # between the end rows' centres
+    assert turn == pytest.approx(7 * facet, rel=1e-6)
+    assert turn / (7 * abs(kappa) * 0.25) - 1 > 6e-4       # negative control: kappa h
+    excess = {}
+    for ny in (20, 40):
+        p, t = meshes.rectangle(ny // 4, ny, 0.5, 2.0, pattern="alternate")
+        g = 0.1 * np.exp(-(p[:, 1] / 0.2) ** 2)
+        new = _bent_free_strip(p, t, g, (0.0, 1.0, 0.0), steps, th)
+        _, kappa = np.abs(finite_bend_curvature(g, th, steps=steps))
+        A = lumped_mass(p, t)
+        kh = kappa * 2.0 / ny
+        estimate = (A * kappa * 2 * np.arcsin(kh / 2) / kh).sum() / (A * kappa).sum() - 1
+        excess[ny] = np.radians(end_rows_fold(new[0], t, p)) / ((A @ kappa) / 0.5) - 1
+        assert 0.9 < excess[ny] / estimate < 1.1, ny
+    assert 3.3 < excess[20] / excess[40] < 4.4                  # O(h^2)
 
 
 @pytest.mark.slow
