@@ -123,22 +123,27 @@ def test_bend_growth_rolls_a_free_strip_into_the_predicted_cylinder(nu):
     assert np.abs(eps).max() < 0.02 * E_strain     # (nearly) stress free
 
 
-def _bent_free_strip(p, t, g, polarity, steps, thickness=0.1):
+def _bent_free_strip(p, t, g, polarity, steps, thickness=0.1, stages=1):
     """Rest configuration (2, n, 3) at the force equilibrium of a flat free strip (nu = 0)
     given the nodal bend growth ``g`` (n,) along ``polarity`` in ``steps`` equal
-    increments on its fixed flat rest geometry."""
+    increments: all on its flat rest geometry (``stages=1``), or in ``stages`` equal
+    parts, each added on the geometry the previous part bent to equilibrium, in its
+    elements' frames (as a run adds it)."""
     from skfgrow.growth import growth_frames
     shell = Shell.from_surface(p, t, thickness)
     rest = np.stack([shell.front, shell.back])
+    solver = EmbeddingSolver(t, len(p), LinearElastic(1e5, 0.0, density=1.0))
+    species = [Species("b", 0.0, growth="PAR", subtype="bend")]
     rg = rest_geometry(rest, t)
-    step = plastic_increment((np.asarray(g, float) / steps)[:, None], t,
-                             [Species("b", 0.0, growth="PAR", subtype="bend")],
-                             growth_frames(rg.M, polarity=polarity))
     target = initial_target(rg)
-    for _ in range(steps):
-        target = add_growth(rg, target, step)
-    new, _ = EmbeddingSolver(t, len(p), LinearElastic(1e5, 0.0, density=1.0)).force_equilibrium(rest, target)
-    return new
+    for _ in range(stages):
+        step = plastic_increment((np.asarray(g, float) / steps)[:, None], t, species,
+                                 growth_frames(rg.M, polarity=polarity))
+        for _ in range(steps // stages):
+            target = add_growth(rg, target, step)
+        rest, _ = solver.force_equilibrium(rest, target)
+        rg = rest_geometry(rest, t)
+    return rest
 
 
 def test_bend_growth_accumulated_step_by_step_rolls_the_strip_of_its_finite_stretches():
@@ -194,7 +199,10 @@ def test_the_facets_of_a_bent_strip_turn_as_the_chords_of_its_curvature():
     # folded band's run adds the growth while the band bends, in the current elements'
     # frames, and goes about a third of the way (+0.38 % / +0.068 % on 10 / 20 across
     # against +1.20 % / +0.27 %; the same profile given to its flat strip at once: +1.00
-    # / +0.29 %; by hand, docs/method.md).
+    # / +0.29 %; by hand, docs/method.md).  So does the Gaussian strip given its growth
+    # in 10 stages, each on the shape the last bent to: +5.7e-4 / +9.2e-5 on 20 / 40,
+    # 0.37 / 0.22 of the one-shot excess and falling faster than h^2 (50 stages, by hand:
+    # +4.9e-4 / +6.3e-5 / +1.1e-5 on 20 / 40 / 80).
     from skfgrow.diffusion import lumped_mass
     from skfgrow.growth import finite_bend_curvature
     th, steps = 0.1, 100
@@ -217,7 +225,11 @@ def test_the_facets_of_a_bent_strip_turn_as_the_chords_of_its_curvature():
         estimate = (A * kappa * 2 * np.arcsin(kh / 2) / kh).sum() / (A * kappa).sum() - 1
         excess[ny] = np.radians(end_rows_fold(new[0], t, p)) / ((A @ kappa) / 0.5) - 1
         assert 0.9 < excess[ny] / estimate < 1.1, ny
+        staged = _bent_free_strip(p, t, g, (0.0, 1.0, 0.0), steps, th, stages=10)
+        excess[ny, "staged"] = np.radians(end_rows_fold(staged[0], t, p)) / ((A @ kappa) / 0.5) - 1
+        assert 0 < excess[ny, "staged"] < 0.45 * excess[ny], ny
     assert 3.3 < excess[20] / excess[40] < 4.4                  # O(h^2)
+    assert excess[20, "staged"] / excess[40, "staged"] > 5.0     # faster
 
 
 @pytest.mark.slow
