@@ -3,7 +3,8 @@
 Each morphogen species ``s`` obeys the heat equation ``du/dt = D_s Lap u`` on
 the surface, with no-flux (natural) boundary conditions. Space: P1 finite
 elements, i.e. the lumped mass ``A`` (1/3 of the incident triangle areas per
-vertex) and the cotangent Laplacian ``L``. Time: backward Euler,
+vertex; or, with ``mass="mixed"``, the mixed Voronoi areas, which leave no
+vertex checkerboard on alternate diagonals) and the cotangent Laplacian ``L``. Time: backward Euler,
 
     (A - h D_s L) u_1 = A u_0,
 
@@ -63,12 +64,23 @@ __all__ = [
 ]
 
 
-def lumped_mass(points, triangles):
-    """Lumped mass ``(n,)``: one third of the summed area of the incident triangles (length**2)."""
-    p = np.asarray(points, dtype=float)
-    t = np.asarray(triangles)
-    third = _mesh.triangle_areas(p, t) / 3.0
-    return np.bincount(t.ravel(), weights=np.repeat(third, 3), minlength=len(p))
+#: the lumped masses :class:`Diffusion` can use (``mass=``)
+MASS_KINDS = _mesh.VERTEX_AREA_KINDS
+
+
+def lumped_mass(points, triangles, kind="barycentric"):
+    """Lumped mass ``(n,)`` (length**2).
+
+    ``"barycentric"`` (default, the thesis's): one third of the summed area of
+    the incident triangles, the row sums of the P1 mass matrix.  ``"mixed"``:
+    the mixed Voronoi area (:func:`skfgrow.mesh.vertex_areas`), which gives
+    every vertex of a grid of right-isoceles triangles h^2 whatever its
+    diagonals (the barycentric mass gives 2 h^2 / 3 and 4 h^2 / 3 on
+    alternate diagonals: a vertex checkerboard, module docstring).
+    """
+    if kind not in MASS_KINDS:
+        raise ValueError(f"lumped mass must be one of {MASS_KINDS}, got {kind!r}")
+    return _mesh.vertex_areas(points, triangles, kind)
 
 
 def cotangent_laplacian(points, triangles):
@@ -131,7 +143,7 @@ def layer_laplacian(points, triangles):
     return -_tangential_stiffness.assemble(basis)[:n, :n].tocsr()
 
 
-def surface_operators(points, triangles, *, validate=True):
+def surface_operators(points, triangles, *, validate=True, mass="barycentric"):
     """Lumped mass and Laplace-Beltrami matrix of a surface, assembled in scikit-fem.
 
     Parameters
@@ -142,12 +154,13 @@ def surface_operators(points, triangles, *, validate=True):
         Consistently oriented triangles.
     validate : bool
         Run :func:`skfgrow.mesh.validate_surface` first (O(m log m)).
+    mass : ``"barycentric"`` or ``"mixed"`` (:func:`lumped_mass`).
 
     Returns
     -------
     mass : (n,) float
-        Lumped mass (length**2), 1/3 of the incident triangle areas;
-        zero for unreferenced vertices.
+        Lumped mass (length**2), by default 1/3 of the incident triangle
+        areas; zero for unreferenced vertices.
     laplacian : (n, n) scipy.sparse.csr_matrix
         Symmetric, negative semi-definite, exactly zero row sums
         (dimensionless); equals :func:`cotangent_laplacian` to round-off.
@@ -156,7 +169,7 @@ def surface_operators(points, triangles, *, validate=True):
     t = np.asarray(triangles)
     if validate:
         _mesh.validate_surface(p, t, name="surface_operators")
-    return _SurfaceTopology(p, t).operators(p)
+    return _SurfaceTopology(p, t).operators(p, mass)
 
 
 class _SurfaceTopology:
@@ -218,7 +231,7 @@ class _SurfaceTopology:
         flat[1, :, 2] = y2
         return flat.reshape(2, 3 * self.m)
 
-    def operators(self, points):
+    def operators(self, points, mass="barycentric"):
         """(mass (n,), laplacian (n, n) CSR) on ``points`` (n, 3); see :func:`surface_operators`."""
         p = np.asarray(points, dtype=float)
         flat = MeshTri1(self._flat_points(p), self._flat_t, validate=False)
@@ -243,7 +256,7 @@ class _SurfaceTopology:
         lap[self._diagonal] = -np.bincount(self._rows, weights=lap, minlength=self.n)[self._rows[self._diagonal]]
         laplacian = sp.csr_matrix((lap, self._pattern.indices.copy(), self._pattern.indptr.copy()),
                                   shape=(self.n, self.n))
-        return lumped_mass(p, self.triangles), laplacian
+        return lumped_mass(p, self.triangles, mass), laplacian
 
 
 @dataclass(frozen=True, eq=False)
@@ -307,6 +320,9 @@ class Diffusion:
         ``A - h D L`` is replaced by the identity and its right-hand side by
         the value). Where sources overlap, the later one in the list wins.
         All other boundaries are no-flux.
+    mass : ``"barycentric"`` (default: a third of the incident triangle areas,
+        the thesis's) or ``"mixed"`` (mixed Voronoi areas: no vertex
+        checkerboard on alternate diagonals); see :func:`lumped_mass`.
 
     Concentrations ``u`` are arrays ``(n, n_species)``. Without sources the
     total ``sum(mass * u)`` is conserved to round-off (``L`` has zero row
@@ -330,7 +346,7 @@ class Diffusion:
     """
 
     def __init__(self, points, triangles, coefficients, dt, sources=(), *,
-                 max_factorizations=16, solver="auto", validate=True):
+                 max_factorizations=16, solver="auto", validate=True, mass="barycentric"):
         coefficients = np.atleast_1d(np.asarray(coefficients, dtype=float))
         if coefficients.ndim != 1 or coefficients.size == 0:
             raise ValueError(f"coefficients must be a non-empty 1-D array, got shape "
@@ -339,6 +355,9 @@ class Diffusion:
         if bad.size:
             raise ValueError(f"diffusion coefficient of species {bad[0]} must be finite "
                              f"and >= 0, got {coefficients[bad[0]]}")
+        if mass not in MASS_KINDS:
+            raise ValueError(f"Diffusion: mass must be one of {MASS_KINDS}, got {mass!r}")
+        self.mass_kind = mass
         self.coefficients = coefficients
         self.dt = self._check_dt(dt)
         self.sources = tuple(sources)
@@ -398,7 +417,7 @@ class Diffusion:
                 self._topology.check_geometry(p)
             self._cache.clear()
         self._points = None
-        self.mass, self.laplacian = self._topology.operators(p)
+        self.mass, self.laplacian = self._topology.operators(p, self.mass_kind)
         self.triangles = np.asarray(t, dtype=np.int64)
         n = len(self.mass)
         lonely = np.flatnonzero(self.mass == 0.0)

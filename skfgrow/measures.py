@@ -41,6 +41,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from . import mesh as _mesh
+from .mesh import corner_angles
 from .diffusion import cotangent_laplacian
 
 __all__ = [
@@ -260,21 +261,6 @@ def height_ratio(points, triangles, *, size=None, validate=True):
 # Gaussian curvature: angle defect
 # --------------------------------------------------------------------------
 
-def corner_angles(points, triangles):
-    """Interior angles ``(m, 3)`` (radians); column ``k`` is the angle at local vertex ``k``.
-
-    ``atan2(|u x v|, u . v)`` stays accurate for angles near 0 and pi.
-    """
-    p = np.asarray(points, dtype=float)
-    t = np.asarray(triangles, dtype=np.int64)
-    out = np.empty(t.shape)
-    for k in range(3):
-        u = p[t[:, (k + 1) % 3]] - p[t[:, k]]
-        v = p[t[:, (k + 2) % 3]] - p[t[:, k]]
-        out[:, k] = np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.sum(u * v, axis=1))
-    return out
-
-
 def angle_defect(points, triangles, *, validate=True):
     """Per-vertex angle defect and boundary flag.
 
@@ -393,32 +379,16 @@ def vertex_areas(points, triangles, kind="mixed", *, validate=True):
 
     ``"barycentric"``: one third of the incident triangle areas (the lumped
     mass of :func:`skfgrow.diffusion.lumped_mass`). ``"mixed"``: the mixed
-    Voronoi area of Meyer et al. (2002), Fig. 4 -- the Voronoi part of each
-    non-obtuse triangle, and half / a quarter of an obtuse triangle's area
-    for its obtuse / other corners. The cotangent Laplacian divided by the
-    mixed area is a pointwise-consistent mean-curvature estimate on irregular
-    valences (icosphere level 4: 1e-5 relative error; the barycentric area
-    gives up to 14 % at the valence-5 vertices).
+    Voronoi area of Meyer et al. (2002), Fig. 4 (:func:`skfgrow.mesh.vertex_areas`).
+    The cotangent Laplacian divided by the mixed area is a
+    pointwise-consistent mean-curvature estimate on irregular valences
+    (icosphere level 4: 1e-5 relative error; the barycentric area gives up to
+    14 % at the valence-5 vertices).
     """
-    p, t = _surface(points, triangles, validate, "vertex_areas")
-    area = _mesh.triangle_areas(p, t)
-    if kind == "barycentric":
-        return np.bincount(t.ravel(), weights=np.repeat(area / 3.0, 3), minlength=len(p))
-    if kind != "mixed":
+    if kind not in _mesh.VERTEX_AREA_KINDS:
         raise ValueError(f"vertex_areas: kind must be 'mixed' or 'barycentric', got {kind!r}")
-    ang = corner_angles(p, t)
-    cot = 1.0 / np.tan(ang)
-    obtuse = ang.max(axis=1) > 0.5 * np.pi
-    out = np.zeros(len(p))
-    for k in range(3):
-        j1, j2 = (k + 1) % 3, (k + 2) % 3
-        l1 = np.sum((p[t[:, j1]] - p[t[:, k]]) ** 2, axis=1)   # edge k-j1, opposite j2
-        l2 = np.sum((p[t[:, j2]] - p[t[:, k]]) ** 2, axis=1)   # edge k-j2, opposite j1
-        voronoi = (l1 * cot[:, j2] + l2 * cot[:, j1]) / 8.0
-        a = np.where(obtuse, np.where(ang[:, k] > 0.5 * np.pi, 0.5 * area, 0.25 * area),
-                     voronoi)
-        out += np.bincount(t[:, k], weights=a, minlength=len(p))
-    return out
+    p, t = _surface(points, triangles, validate, "vertex_areas")
+    return _mesh.vertex_areas(p, t, kind)
 
 
 def mean_curvature(points, triangles, *, area="mixed", validate=True):

@@ -582,6 +582,57 @@ def triangle_areas(points, triangles):
     return 0.5 * np.linalg.norm(_cross(points, triangles), axis=1)
 
 
+def corner_angles(points, triangles):
+    """Interior angles ``(m, 3)`` (radians); column ``k`` is the angle at local vertex ``k``.
+
+    ``atan2(|u x v|, u . v)`` stays accurate for angles near 0 and pi.
+    """
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles, dtype=np.int64)
+    out = np.empty(t.shape)
+    for k in range(3):
+        u = p[t[:, (k + 1) % 3]] - p[t[:, k]]
+        v = p[t[:, (k + 2) % 3]] - p[t[:, k]]
+        out[:, k] = np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.sum(u * v, axis=1))
+    return out
+
+
+#: the kinds of :func:`vertex_areas`
+VERTEX_AREA_KINDS = ("barycentric", "mixed")
+
+
+def vertex_areas(points, triangles, kind="barycentric"):
+    """Area per vertex ``(n,)`` (length**2); sums to the surface area, 0 where unused.
+
+    ``"barycentric"``: one third of the incident triangle areas (the row sums
+    of the P1 mass matrix, the thesis's lumped mass). ``"mixed"``: the mixed
+    Voronoi area of Meyer et al. (2002), Fig. 4 -- the Voronoi part of each
+    non-obtuse triangle, and half / a quarter of an obtuse triangle's area
+    for its obtuse / other corners. No validation here (see
+    :func:`skfgrow.measures.vertex_areas`).
+    """
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles, dtype=np.int64)
+    area = triangle_areas(p, t)
+    if kind == "barycentric":
+        return np.bincount(t.ravel(), weights=np.repeat(area / 3.0, 3), minlength=len(p))
+    if kind != "mixed":
+        raise ValueError(f"vertex_areas: kind must be one of {VERTEX_AREA_KINDS}, got {kind!r}")
+    ang = corner_angles(p, t)
+    cot = 1.0 / np.tan(ang)
+    obtuse = ang.max(axis=1) > 0.5 * np.pi
+    out = np.zeros(len(p))
+    for k in range(3):
+        j1, j2 = (k + 1) % 3, (k + 2) % 3
+        l1 = np.sum((p[t[:, j1]] - p[t[:, k]]) ** 2, axis=1)   # edge k-j1, opposite j2
+        l2 = np.sum((p[t[:, j2]] - p[t[:, k]]) ** 2, axis=1)   # edge k-j2, opposite j1
+        voronoi = (l1 * cot[:, j2] + l2 * cot[:, j1]) / 8.0
+        a = np.where(obtuse, np.where(ang[:, k] > 0.5 * np.pi, 0.5 * area, 0.25 * area),
+                     voronoi)
+        out += np.bincount(t[:, k], weights=a, minlength=len(p))
+    return out
+
+
 def triangle_normals(points, triangles):
     """Unit right-hand normals ``(m, 3)`` of ``(p0, p1, p2)``; zero for degenerate triangles."""
     c = _cross(points, triangles)

@@ -22,7 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from . import growth as _growth
-from .diffusion import Diffusion, Source
+from .diffusion import MASS_KINDS, Diffusion, Source
 from .corotation import CorotatedWorld
 from .embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
                         rest_geometry)
@@ -63,6 +63,12 @@ class SceneConfig:
     damping_alpha, damping_beta : Rayleigh damping alpha M + beta K of the
         rest-configuration solve [1/s], [s] (thesis code: 1.0, 0.05).
     diffusion_substeps : diffusion steps per mechanics step.
+    diffusion_mass : lumped mass of the diffusion, ``"barycentric"`` (a third
+        of the incident triangle areas, the thesis's) or ``"mixed"`` (mixed
+        Voronoi areas: on alternate diagonals the barycentric mass leaves a
+        vertex checkerboard in the morphogen, 17.7 / 2.7 % of a band's flank
+        on 10 / 20 squares, which the mixed one does not;
+        :func:`skfgrow.diffusion.lumped_mass`, docs/method.md).
     bend_profile : through-thickness profile of bend morphogen
         (see :func:`skfgrow.growth.thickness_profile`).
     output_interval : simulated time between written frames [s].
@@ -114,6 +120,7 @@ class SceneConfig:
     damping_alpha: float = 1.0
     damping_beta: float = 0.05
     diffusion_substeps: int = 1
+    diffusion_mass: str = "barycentric"
     bend_profile: str = "antisymmetric"
     output_interval: float = 0.1
     checkpoint_interval: int = 100
@@ -163,6 +170,9 @@ class SceneConfig:
             raise ValueError(f"SceneConfig.equilibrium_tolerance must be a number in [0, 1), got {tol!r}")
         if int(self.diffusion_substeps) < 1:
             raise ValueError("SceneConfig.diffusion_substeps must be >= 1")
+        if self.diffusion_mass not in MASS_KINDS:
+            raise ValueError(f"SceneConfig.diffusion_mass must be one of {MASS_KINDS}, "
+                             f"got {self.diffusion_mass!r}")
         if int(self.checkpoint_interval) < 0:
             raise ValueError("SceneConfig.checkpoint_interval must be >= 0")
         get_formulation(self.formulation)
@@ -365,7 +375,8 @@ class Scene:
         sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(s.sources, self.source_specs)]
         h = self.config.dt / self.config.diffusion_substeps
         self._diffusion = Diffusion(s.rest[0], s.triangles, [sp.diffusion for sp in self.species], h,
-                                    sources, solver=self.config.solver, validate=not remeshed)
+                                    sources, solver=self.config.solver, validate=not remeshed,
+                                    mass=self.config.diffusion_mass)
 
     @property
     def solves_world(self) -> bool:

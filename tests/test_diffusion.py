@@ -92,10 +92,11 @@ def test_laplacian_annihilates_linear_functions_on_flat_mesh():
     assert np.abs((L @ f)[interior]).max() < 1e-13
 
 
-def test_sphere_laplace_beltrami_eigenvalues():
+@pytest.mark.parametrize("kind", ["barycentric", "mixed"])
+def test_sphere_laplace_beltrami_eigenvalues(kind):
     # Unit sphere: eigenvalues l(l+1) = 0, 2, 6, 12 with multiplicities 1, 3, 5, 7.
     p, t = M.icosphere(1.0, 5)                # 10242 vertices
-    mass, L = surface_operators(p, t)
+    mass, L = surface_operators(p, t, mass=kind)
     # a fixed start vector and a wide Krylov space: ARPACK's random default start
     # once returned only 6 of the 7 eigenvalues 12 (a 20 in their place)
     v0 = np.random.default_rng(0).standard_normal(len(p))
@@ -118,11 +119,12 @@ def test_laplacian_scale_invariant_mass_scales():
 
 # ------------------------------------------------------------------ time stepping
 
-def test_conservation_without_sources():
+@pytest.mark.parametrize("kind", ["barycentric", "mixed"])
+def test_conservation_without_sources(kind):
     p, t = bumpy_sheet()
     rng = np.random.default_rng(0)
     u0 = rng.random((len(p), 2))
-    d = Diffusion(p, t, [0.5, 2.0], dt=0.01)
+    d = Diffusion(p, t, [0.5, 2.0], dt=0.01, mass=kind)
     total0 = d.total(u0)
     u, t_end = d.run(u0, 0.0, 50)
     assert t_end == pytest.approx(0.5)
@@ -147,8 +149,10 @@ def test_equal_coefficients_share_factorisation_and_d0_is_identity():
     np.testing.assert_allclose(u[:, 0], direct, rtol=1e-10)
 
 
-@pytest.mark.parametrize("pattern,amount", [("right", 0.0), ("alternate", 0.3)])
-def test_point_release_variance_grows_as_2Dt(pattern, amount):
+@pytest.mark.parametrize("pattern,amount,kind", [("right", 0.0, "barycentric"),
+                                                ("alternate", 0.3, "barycentric"),
+                                                ("alternate", 0.3, "mixed")])
+def test_point_release_variance_grows_as_2Dt(pattern, amount, kind):
     # Free-space heat kernel: per-axis variance of a point release is 2 D t.
     # For P1 with lumped mass the second moment grows by exactly 2 D h per
     # step on uniform interior stars; perturbed meshes deviate slightly.
@@ -158,7 +162,7 @@ def test_point_release_variance_grows_as_2Dt(pattern, amount):
         p = M.perturb(p, t, amount * length / nx, seed=2)
     c = int(np.argmin(np.linalg.norm(p, axis=1)))
     D, dt, n_steps = 1.0, 4e-4, 50
-    d = Diffusion(p, t, [D], dt=dt)
+    d = Diffusion(p, t, [D], dt=dt, mass=kind)
     u = np.zeros((len(p), 1))
     u[c] = 1.0 / d.mass[c]                     # unit amount at one node
     u, T = d.run(u, 0.0, n_steps)
@@ -194,6 +198,29 @@ def test_lumped_diffusion_on_alternate_diagonals_leaves_a_checkerboard_that_fall
     assert coarse > 0.01                                # a real checkerboard
     assert coarse / fine >= 3.0                         # O(h^2): 4.0 measured
     assert flank_spread(20, "right") <= 1e-6
+
+
+def test_mixed_voronoi_mass_removes_the_checkerboard_of_alternate_diagonals():
+    # oracle: on right-isoceles triangles the mixed Voronoi areas are h^2 per interior
+    # vertex (h^2 / 2 on an edge, h^2 / 4 at a corner) whatever the diagonals, and the
+    # cotangent weights are the 5-point stencil either way, so the band of the test above
+    # diffuses through the same linear system on both layouts: the fields agree to
+    # round-off and depend on y only.  Measured: 2e-15 between the layouts, flank spread
+    # 5e-15 on 10 squares (the barycentric mass: 17.7 %).
+    fields = {}
+    for pattern in ("alternate", "right"):
+        p, t = M.rectangle(10, 10, 1.0, 1.0, pattern=pattern)
+        d = Diffusion(p, t, [1e-2], dt=0.01, mass="mixed")
+        edges = (np.abs(np.abs(p[:, :2]) - 0.5) < 1e-12).sum(axis=1)  # 0 inside, 1 edge, 2 corner
+        assert d.mass == pytest.approx(0.01 / 2.0**edges, rel=1e-12)
+        fields[pattern], _ = d.run((np.abs(p[:, 1]) < 0.1 + 1e-9).astype(float)[:, None], 0.0, 50)
+        flank = fields[pattern][np.abs(p[:, 1] - 0.2) < 1e-9, 0]
+        assert np.ptp(flank) / flank.mean() < 1e-12, pattern
+    assert np.abs(fields["alternate"] - fields["right"]).max() < 1e-12
+    barycentric = Diffusion(p, t, [1e-2], dt=0.01)                  # the right layout
+    assert np.abs(barycentric.mass - d.mass).max() > 0.05 * d.mass.max()   # corners differ
+    with pytest.raises(ValueError, match="mass must be one of"):
+        Diffusion(p, t, [1e-2], dt=0.01, mass="voronoi")
 
 
 def test_source_holds_nodes_only_inside_window():
