@@ -13,6 +13,7 @@ import difflib
 import numpy as np
 
 from . import mesh as meshes
+from .checks import is_count, is_real
 from .growth import Species
 from .scene import Incision, MorphogenSource, Scene, SceneConfig
 from .shell.geometry import Shell
@@ -29,10 +30,6 @@ THESIS_DEFAULTS = dict(dt=0.01, damping_alpha=1.0, damping_beta=0.05, density=10
 #: state it for the basic shapes.  1e-3 spreads a source by about
 #: sqrt(2 D t) = 0.1 m over 5 s, i.e. a soft edge to the morphogen patch.
 BASIC_DIFFUSION = 1e-3
-
-
-def _is_number(value) -> bool:
-    return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
 
 
 class CaseOptions(dict):
@@ -62,9 +59,9 @@ class CaseOptions(dict):
         the option, instead of failing inside the builder or being truncated.
         """
         value = super().pop(key, *default)
-        if default and _is_number(default[0]):
-            whole = isinstance(default[0], (int, np.integer))
-            if not _is_number(value) or (whole and not float(value).is_integer()):
+        if default and is_real(default[0]):
+            whole = is_count(default[0])
+            if not is_real(value) or (whole and not float(value).is_integer()):
                 raise ValueError(f"{self.case}: option {key} takes "
                                  f"{'a whole number' if whole else 'a number'} "
                                  f"(default {default[0]!r}), got {value!r}")
@@ -155,7 +152,7 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     until = overrides.pop("source_until", 1.0)
     imperfection = overrides.pop("imperfection", 1e-3 * thickness)
     bend_gain = overrides.pop("bend_gain", 0.0)
-    if isinstance(bend_gain, bool) or not isinstance(bend_gain, (int, float)) or not np.isfinite(bend_gain):
+    if not is_real(bend_gain) or not np.isfinite(bend_gain):
         raise ValueError(f"basic_shape: bend_gain must be a finite number, got {bend_gain!r}")
     if placement == "centre":
         nodes = np.linalg.norm(p[:, :2], axis=1) < (0.2 if thin else 0.1)

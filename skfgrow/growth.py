@@ -49,6 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .checks import is_count, is_real
 from .shell.quadrature import ShellQuadrature, shell_quadrature
 from .shell.metric import element_frame
 
@@ -68,7 +69,7 @@ DEFAULT_POLARITY = (0.0, 1.0, 0.0)
 
 
 def _finite_number(value, name, cls):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+    if not is_real(value):
         raise ValueError(f"{cls}: {name} must be a real number, got {value!r}")
     if not np.isfinite(value):
         raise ValueError(f"{cls}: {name} must be finite, got {value!r}")
@@ -514,7 +515,7 @@ def finite_bend_curvature(g, thickness, profile: str = "antisymmetric", rule=Non
     if steps is None:
         target = np.exp(2.0 * g[..., None] * per_level)       # stretch^2 of the target
     else:
-        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        if not is_count(steps) or steps < 1:
             raise ValueError(f"finite_bend_curvature: steps must be None or an integer >= 1, "
                              f"got {steps!r}")
         target = (1.0 + g[..., None] * per_level / steps) ** (2 * int(steps))

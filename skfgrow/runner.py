@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .checks import is_count
 from .io import SeriesWriter, load_checkpoint, save_checkpoint, write_summary
 from .scene import STAGES, GrowthError
 from .state import State
@@ -82,7 +83,7 @@ def _steps_for(value, dt, name, minimum):
 
 
 def _check_interval(value, name):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+    if not is_count(value) or value < 0:
         raise RunSetupError(f"{name} must be an integer number of steps >= 0, got {value!r}")
     return int(value)
 

@@ -22,6 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from . import growth as _growth
+from .checks import is_count, is_real
 from .diffusion import MASS_KINDS, Diffusion, Source
 from .corotation import CorotatedWorld
 from .embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
@@ -159,14 +160,13 @@ class SceneConfig:
             if not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"SceneConfig.{name} = {value!r} must be finite and >= 0")
         k = self.equilibrium_iterations
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
+        if not is_count(k) or k < 0:
             raise ValueError(f"SceneConfig.equilibrium_iterations must be an integer >= 0, got {k!r}")
         if k and self.embedding == "multiplicative":
             raise ValueError("SceneConfig.equilibrium_iterations corrects the embedding solve, which "
                              "the multiplicative variant does not have (its rest configuration is fixed)")
         tol = self.equilibrium_tolerance
-        if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) \
-                or not (np.isfinite(tol) and 0 <= tol < 1):
+        if not is_real(tol) or not (np.isfinite(tol) and 0 <= tol < 1):
             raise ValueError(f"SceneConfig.equilibrium_tolerance must be a number in [0, 1), got {tol!r}")
         if int(self.diffusion_substeps) < 1:
             raise ValueError("SceneConfig.diffusion_substeps must be >= 1")

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import is_real
+
 __all__ = ["LinearElastic"]
 
 
@@ -31,7 +33,7 @@ class LinearElastic:
     def __post_init__(self):
         for name in ("E", "nu", "density"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            if not is_real(value):
                 raise ValueError(f"LinearElastic: {name} must be a real number, got {value!r}")
             if not np.isfinite(value):
                 raise ValueError(f"LinearElastic: {name} = {value!r} is not finite")
