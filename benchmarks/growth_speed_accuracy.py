@@ -2,78 +2,154 @@
 
     python benchmarks/growth_speed_accuracy.py
 
-Runs the bulge at several time steps and mesh sizes, compares its final
-height ratio and centre Gaussian curvature with a fine-step, fine-mesh
-reference run, and writes docs/img/growth_speed_accuracy.png and the table
-docs/growth_speed_accuracy.md (merged into docs/benchmarks.md).
+Runs the bulge (thesis 4.1, its default settings but for ``n`` and ``dt``) at
+several time steps and mesh sizes, with the thesis's lumped mass and with
+the mixed Voronoi one (``SceneConfig.diffusion_mass``), compares its final
+height ratio and centre Gaussian curvature with a reference run on a finer
+mesh and step than any of them, and writes docs/img/growth_speed_accuracy.png
+and the table docs/growth_speed_accuracy.md (merged into docs/benchmarks.md).
+Wall times are medians of ``REPEATS`` runs (the shapes are deterministic:
+every repeat gives the same numbers); the reference runs once.  About 35
+minutes on 2 cores.
 """
 from __future__ import annotations
 
+import statistics
 import sys
 import time
 from pathlib import Path
+
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from skfgrow.demos import basic_shape     # noqa: E402
+from skfgrow.diffusion import lumped_mass  # noqa: E402
 from skfgrow.measures import shape_summary  # noqa: E402
 
-MESHES = (8, 12, 16)
+MESHES = (10, 14, 20, 28, 40, 56)
 STEPS = (0.02, 0.01)
-REFERENCE = (20, 0.005)
+MASSES = ("barycentric", "mixed")
+#: (squares per side, dt [s]): finer than every run of the sweep, in mesh and step
+REFERENCE = (80, 0.005)
+REPEATS = 3
 
 
-def bulge(n, dt):
-    scene = basic_shape("centre", n=n, dt=dt)
-    steps = int(round(scene.config.end_time / dt))
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        scene.step()
-    wall = time.perf_counter() - t0
+def bulge(n, dt, mass="barycentric", repeats=REPEATS):
+    walls = []
+    for _ in range(repeats):
+        scene = basic_shape("centre", n=n, dt=dt, diffusion_mass=mass)
+        steps = int(round(scene.config.end_time / dt))
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            scene.step()
+        walls.append(time.perf_counter() - t0)
     s = scene.state
     m = shape_summary(s.world[0], s.triangles, scene.origin, kind="sheet")
-    return {"n": n, "dt": dt, "elements": s.n_elements, "wall": wall,
-            "height": m["height_ratio"], "K": m["gaussian_curvature_centre"]}
+    # the area the held source nodes stand for (the thesis holds the vertices
+    # inside r < 0.1: a disk of pi / 100 = 0.0314 that a coarse grid samples)
+    held = scene.state.sources[0]
+    areas = lumped_mass(scene.origin, s.triangles)
+    area = float(lumped_mass(scene.origin, s.triangles, mass)[held].sum())
+    # the growth dose: morphogen turned into growth over the run, integrated
+    # over the sheet as the elements integrate it (template areas)
+    dose = float(areas @ s.absorbed[:, 0])
+    return {"n": n, "dt": dt, "mass": mass, "elements": s.n_elements, "wall": statistics.median(walls),
+            "walls": walls, "height": m["height_ratio"], "K": m["gaussian_curvature_centre"],
+            "held": area, "dose": dose}
 
 
 def main():
-    ref = bulge(*REFERENCE)
+    ref = bulge(*REFERENCE, repeats=1)
+    print(ref, flush=True)
     rows = []
-    for n in MESHES:
-        for dt in STEPS:
-            r = bulge(n, dt)
-            r["err"] = abs(r["height"] / ref["height"] - 1)
-            rows.append(r)
-            print(r, flush=True)
+    for mass in MASSES:
+        for n in MESHES:
+            for dt in STEPS if mass == "barycentric" else STEPS[1:]:
+                r = bulge(n, dt, mass)
+                r["err"] = abs(r["height"] / ref["height"] - 1)
+                r["errK"] = abs(r["K"] / ref["K"] - 1)
+                rows.append(r)
+                print(r, flush=True)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for dt in STEPS:
-        sel = [r for r in rows if r["dt"] == dt]
-        ax.loglog([r["wall"] for r in sel], [max(r["err"], 1e-6) for r in sel], "o-", label=f"dt = {dt} s")
-        for r in sel:
-            ax.annotate(f"{r['n']}", (r["wall"], max(r["err"], 1e-6)), fontsize=7)
-    ax.set_xlabel("wall time of the run [s]")
+    fig, ax = plt.subplots(figsize=(7.0, 4.8))
+    for mass in MASSES:
+        for dt in STEPS:
+            sel = [r for r in rows if r["dt"] == dt and r["mass"] == mass]
+            if not sel:
+                continue
+            ax.loglog([r["wall"] for r in sel], [max(r["err"], 1e-5) for r in sel],
+                      "o-" if mass == "barycentric" else "s--",
+                      label=f"dt = {dt} s, {mass} mass")
+            for r in sel:
+                ax.annotate(f"{r['n']}", (r["wall"], max(r["err"], 1e-5)), fontsize=7)
+    ax.set_xlabel("wall time of the run [s] (median of %d)" % REPEATS)
     ax.set_ylabel("|height / height_ref - 1|")
-    ax.set_title(f"bulge: error vs cost (labels: squares per side; ref n={REFERENCE[0]}, dt={REFERENCE[1]})")
-    ax.legend()
+    ax.set_title(f"bulge: error vs cost (labels: squares per side; "
+                 f"reference n = {REFERENCE[0]}, dt = {REFERENCE[1]} s)", fontsize=9)
+    ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     img = ROOT / "docs" / "img" / "growth_speed_accuracy.png"
     img.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     fig.savefig(img, dpi=120)
-    lines = ["| squares/side | elements | dt [s] | wall [s] | height ratio | centre ∫K | rel. height error |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| squares/side | elements | dt [s] | mass | held area | growth dose | wall [s] | "
+             "height ratio | centre ∫K | height error | ∫K error |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['n']} | {r['elements']} | {r['dt']} | {r['wall']:.1f} | {r['height']:.4f} | "
-                     f"{r['K']:.4f} | {r['err']:.3g} |")
-    lines.append(f"| {ref['n']} (reference) | {ref['elements']} | {ref['dt']} | {ref['wall']:.1f} | "
-                 f"{ref['height']:.4f} | {ref['K']:.4f} | 0 |")
-    (ROOT / "docs" / "growth_speed_accuracy.md").write_text(
-        "## Growth loop: bulge shape error against wall time\n\n"
-        "![growth speed vs accuracy](img/growth_speed_accuracy.png)\n\n" + "\n".join(lines) + "\n")
+        lines.append(f"| {r['n']} | {r['elements']} | {r['dt']} | {r['mass']} | {r['held']:.4f} | "
+                     f"{r['dose']:.5f} | {r['wall']:.1f} | {r['height']:.4f} | {r['K']:.4f} | "
+                     f"{r['err']:.3g} | {r['errK']:.3g} |")
+    lines.append(f"| {ref['n']} (reference) | {ref['elements']} | {ref['dt']} | {ref['mass']} | "
+                 f"{ref['held']:.4f} | {ref['dose']:.5f} | {ref['wall']:.1f} | {ref['height']:.4f} | "
+                 f"{ref['K']:.4f} | 0 | 0 |")
+    best = {}
+    for r in rows:
+        if r["dt"] == 0.01:
+            best.setdefault(r["mass"], {})[r["n"]] = r
+    bar, mix = best["barycentric"], best["mixed"]
+    best_dt = {r["dt"]: r for r in rows if r["n"] == 20 and r["mass"] == "barycentric"}
+    coarse_step = max((r for r in rows if r["mass"] == "barycentric" and r["dt"] == max(STEPS)),
+                      key=lambda r: r["n"])
+    rival = min((r for r in rows if r["mass"] == "barycentric" and r["dt"] == min(STEPS)),
+                key=lambda r: abs(r["wall"] / coarse_step["wall"] - 1))
+    close = [n for n in MESHES if bar[n]["err"] < 0.05]
+    within = (f"from {close[0]} squares on (dt 0.01)" if close else
+              f"none of the meshes up to {MESHES[-1]} squares")
+    text = [
+        "## Growth loop: bulge shape error against wall time", "",
+        "![growth speed vs accuracy](img/growth_speed_accuracy.png)", "",
+        f"The bulge at its default settings (thesis 4.1) but for the squares per side and the "
+        f"time step, against a reference on {REFERENCE[0]} squares with dt = {REFERENCE[1]} s "
+        f"({ref['elements']} elements, {ref['wall']:.0f} s); wall times are medians of {REPEATS} "
+        "runs on a shared 2-core machine.  The mesh error is the growth dose's: the thesis "
+        "holds the vertices inside r < 0.1 at 1 for 1 s, and how much morphogen they release "
+        "(column *growth dose*: the absorbed morphogen integrated over the sheet at the end) "
+        "depends on the grid, through the area the held vertices stand for (*held area*; the "
+        "disk's is 0.0314) and the gradient the grid resolves at the edge of the held disk.  "
+        f"The dose rises from {bar[20]['dose']:.4f} on the default 20 squares to "
+        f"{ref['dose']:.4f} on {REFERENCE[0]} (the height from {bar[20]['height']:.3f} to "
+        f"{ref['height']:.3f}: {bar[20]['err']:.0%} short on the default mesh); where the "
+        f"held area dips (14 and 28 squares) so does the dose, and on 10 and 14 squares the "
+        "dose is too small for the sheet to bulge at all.  The time step matters far less "
+        f"(20 squares: height {best_dt[0.02]['height']:.4f} at dt 0.02 against "
+        f"{bar[20]['height']:.4f} at 0.01), so at a given cost the larger step on a finer "
+        f"grid is the better buy: {coarse_step['n']} squares at dt {coarse_step['dt']} take "
+        f"{coarse_step['wall']:.0f} s and are {coarse_step['err']:.1%} off, {rival['n']} at dt "
+        f"{rival['dt']} take {rival['wall']:.0f} s and are {rival['err']:.1%} off.  "
+        "The mixed Voronoi mass (`--set "
+        "diffusion_mass=mixed`; no vertex checkerboard on these alternate diagonals, "
+        "docs/method.md) changes the held area and the dose with it: "
+        f"{mix[20]['err']:.0%} short on 20 squares, {mix[40]['err']:.0%} on 40 (barycentric "
+        f"{bar[40]['err']:.0%}); it is smoother, not more accurate.  Within 5 % of the "
+        f"reference's height: {within}.  A scene that needs the height closer on a coarse "
+        "grid needs a source that does not depend on it (a prescribed dose instead of held "
+        "vertices).",
+        "",
+    ] + lines
+    (ROOT / "docs" / "growth_speed_accuracy.md").write_text("\n".join(text) + "\n")
 
 
 if __name__ == "__main__":

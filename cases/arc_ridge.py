@@ -32,7 +32,9 @@ Variants measured with the solid-shell (centre, then crest): thickness 0.05:
 <= 1.71 at every frame after buckling (t = 3.5 s on); a band along the long
 axis instead (|x| < 0.1 of the 1 x 4 strip) buckles into a wavy ridge, 0.66;
 a narrower band (diffusion 1e-4 or 0 instead of 1e-3): 0.91 / 0.92, crest
-1.74 / 1.75; E = 1e8: 0.90, crest 1.65; a 4x finer mesh (40 x 160 squares,
+1.74 / 1.75; the diffusion's mixed Voronoi mass instead of the thesis's
+lumped thirds (``--set diffusion_mass=mixed``: no vertex checkerboard in the
+morphogen): 0.90 (1.86 across, 2.06 along); E = 1e8: 0.90, crest 1.65; a 4x finer mesh (40 x 160 squares,
 12 800 elements, diffusion 0): 0.91, crest 1.60 (its largest crest ratio,
 2.16, just after buckling at t = 3.2 s), so the shape is mesh-converged.
 Plate theory in one line: outside the grown band a mode cos(k x) obeys

@@ -8,6 +8,15 @@ thesis's damped step, 0.296 with four equilibrium corrections per step --
 between the buckling growth of a Mindlin plate (0.291, with transverse shear)
 and of a Kirchhoff plate (0.343, without).
 
+Not mesh-converged at the thesis's 20 x 20 grid, because its source is not:
+the vertices held inside r < 0.1 release a growth dose (absorbed morphogen
+over the sheet) that depends on the grid -- 0.0178 on 20 squares, 0.0199 on
+40, 0.0212 on 56, 0.0219 on 80 -- and the final height follows it: 0.199,
+0.226, 0.251 (dt 0.01) against 0.258 on 80 squares with dt 0.005, 23 % short
+on the default grid; on 10 or 14 squares the sheet hardly rises at all
+(0.011, 0.005).  The time step matters far less (0.197 at dt 0.02).  Table
+and chart: docs/benchmarks.md, "Growth loop" (benchmarks/growth_speed_accuracy.py).
+
 Run it:  skfgrow run cases/bulge.py --out runs/bulge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
 override any of them with ``--set key=value``.
