@@ -4,7 +4,8 @@ Each morphogen species ``s`` obeys the heat equation ``du/dt = D_s Lap u`` on
 the surface, with no-flux (natural) boundary conditions. Space: P1 finite
 elements, i.e. the lumped mass ``A`` (1/3 of the incident triangle areas per
 vertex; or, with ``mass="mixed"``, the mixed Voronoi areas, which leave no
-vertex checkerboard on alternate diagonals) and the cotangent Laplacian ``L``. Time: backward Euler,
+vertex checkerboard on alternate diagonals) and the cotangent Laplacian
+``L``. Time: backward Euler,
 
     (A - h D_s L) u_1 = A u_0,
 
@@ -78,8 +79,6 @@ def lumped_mass(points, triangles, kind="barycentric"):
     diagonals (the barycentric mass gives 2 h^2 / 3 and 4 h^2 / 3 on
     alternate diagonals: a vertex checkerboard, module docstring).
     """
-    if kind not in MASS_KINDS:
-        raise ValueError(f"lumped mass must be one of {MASS_KINDS}, got {kind!r}")
     return _mesh.vertex_areas(points, triangles, kind)
 
 

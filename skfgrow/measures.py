@@ -385,8 +385,6 @@ def vertex_areas(points, triangles, kind="mixed", *, validate=True):
     (icosphere level 4: 1e-5 relative error; the barycentric area gives up to
     14 % at the valence-5 vertices).
     """
-    if kind not in _mesh.VERTEX_AREA_KINDS:
-        raise ValueError(f"vertex_areas: kind must be 'mixed' or 'barycentric', got {kind!r}")
     p, t = _surface(points, triangles, validate, "vertex_areas")
     return _mesh.vertex_areas(p, t, kind)
 

@@ -221,6 +221,8 @@ def test_mixed_voronoi_mass_removes_the_checkerboard_of_alternate_diagonals():
     assert np.abs(barycentric.mass - d.mass).max() > 0.05 * d.mass.max()   # corners differ
     with pytest.raises(ValueError, match="mass must be one of"):
         Diffusion(p, t, [1e-2], dt=0.01, mass="voronoi")
+    with pytest.raises(ValueError, match="kind must be one of"):
+        lumped_mass(p, t, "voronoi")
 
 
 def test_source_holds_nodes_only_inside_window():
