@@ -152,7 +152,7 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     until = overrides.pop("source_until", 1.0)
     imperfection = overrides.pop("imperfection", 1e-3 * thickness)
     bend_gain = overrides.pop("bend_gain", 0.0)
-    if not is_real(bend_gain) or not np.isfinite(bend_gain):
+    if not np.isfinite(bend_gain):                 # a number: CaseOptions.pop checked that
         raise ValueError(f"basic_shape: bend_gain must be a finite number, got {bend_gain!r}")
     if placement == "centre":
         nodes = np.linalg.norm(p[:, :2], axis=1) < (0.2 if thin else 0.1)

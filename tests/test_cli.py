@@ -196,6 +196,7 @@ def test_killed_process_resumes_bit_identically(case, tmp_path):
     (["run", "cases/fruit.py", "--set", "subdivisions=2.5"],
      "fruit: option subdivisions takes a whole number (default 3), got 2.5"),
     (["run", "cases/bulge.py", "--set", "E=nan"], "LinearElastic: E = nan is not finite"),
+    (["run", "cases/arc_ridge.py", "--set", "bend_gain=inf"], "bend_gain must be a finite number"),
     (["run", "cases/fruit.py", "--set", "radiuss=1", "--set", "zz=1"],
      "fruit: unknown options 'radiuss' (did you mean 'radius'?), 'zz'; this case takes"),
     (["render", "{tmp}/nowhere"], "does not exist"),
