@@ -208,6 +208,32 @@ def resolution_section(case, summary) -> str:
             f"| measure | value |\n|---|---|\n{rows}\n\nWarnings:{said}\n")
 
 
+def dose_section(module, summary) -> str:
+    """Whether the mesh resolves the dose the sources release (summary.json's
+    ``source_dose``; for a summary written before it existed, the same check on the
+    case built as run: it needs no run)."""
+    from skfgrow.runner import source_dose_report
+    report = summary.get("source_dose")
+    if report is None:
+        report = source_dose_report(module.build(**(summary.get("set") or {})), summary["end_time"])
+    head = ("\n## Source dose (summary.json)\n\nThe morphogen the sources release, absorbed into growth "
+            "over the run, on this mesh and with every triangle split in four (the diffusion alone, "
+            "skfgrow/dose.py); a change above 5 % means the grown shape depends on the mesh.  See "
+            "docs/method.md, \"Does the mesh resolve the source?\".\n\n")
+    if not report.get("checked"):
+        return head + f"Not checked: {report.get('reason')}.\n"
+    rows = "\n".join(f"| {name} | {r['dose']:.4g} | {r['dose_refined']:.4g} | "
+                      f"{100 * r['relative_change']:+.1f} % | {r['diffusion_length']:.3g} | "
+                      f"{'**yes**' if r['under_resolved'] else 'no'} |"
+                      for name, r in report["species"].items()
+                      if r["relative_change"] is not None)
+    rim = report["rim_edge_length"]
+    return (head + "| species | dose | refined | change | sqrt(D t) (m) | under-resolved |\n"
+            "|---|---|---|---|---|---|\n" + rows + "\n\n"
+            + (f"Edges at the rim of the held vertices: {rim:.3g} m.  " if rim else "")
+            + f"{report['elements']} -> {report['elements_refined']} elements, {report['wall_s']:.2f} s.\n")
+
+
 def write_page(case, module, summary, variants=None):
     doc = (module.__doc__ or "").strip().split("\n\nRun it:")[0]
     m = summary["measures"]
@@ -252,7 +278,7 @@ machine shared while measured).
 | measure | value |
 |---|---|
 {rows}
-{resolution_section(case, summary)}
+{resolution_section(case, summary)}{dose_section(module, summary)}
 ## Time per step by stage (ms, thesis Table 4.1 columns)
 
 | {' | '.join(STAGES)} |

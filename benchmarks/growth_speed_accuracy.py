@@ -146,7 +146,9 @@ def main():
         f"{bar[40]['err']:.0%}); it is smoother, not more accurate.  Within 5 % of the "
         f"reference's height: {within}.  A scene that needs the height closer on a coarse "
         "grid needs a source that does not depend on it (a prescribed dose instead of held "
-        "vertices).",
+        "vertices).  The run says so: before its first step it checks the dose on the mesh "
+        "against the mesh split in four (`skfgrow.dose`; -13.9 % on 20 squares, warned; -2.6 % "
+        "on 56, not; docs/method.md, \"Does the mesh resolve the source?\").",
         "",
     ] + lines
     (ROOT / "docs" / "growth_speed_accuracy.md").write_text("\n".join(text) + "\n")

@@ -95,6 +95,39 @@ def thin_strip_section():
             "![thin strip](img/thin_strip_lag.png)", ""]
 
 
+def dose_rows() -> list[str]:
+    """Rows of the source-dose check (skfgrow.dose; tests/test_dose.py asserts them)."""
+    from skfgrow.demos import basic_shape
+    from skfgrow.diffusion import Source
+    from skfgrow.dose import check_source_dose, source_dose
+    from skfgrow.verification import HALF_PLANE, held_half_plane_dose, held_half_plane_scene
+    oracle = held_half_plane_dose(**HALF_PLANE)
+    errors, changes = [], []
+    for nx in (8, 16, 32, 64):
+        s = held_half_plane_scene(nx)
+        dose = source_dose(s.state.rest[0], s.state.triangles, s.step_species,
+                           [Source(s.state.sources[0], [HALF_PLANE["concentration"]])],
+                           HALF_PLANE["dt"], round(HALF_PLANE["end_time"] / HALF_PLANE["dt"]))[0]
+        errors.append(f"{dose / oracle - 1:+.2%}")
+        if nx < 64:
+            changes.append(f"{check_source_dose(s)['species']['g']['relative_change']:+.2%}")
+    bulge = {n: check_source_dose(basic_shape("centre", n=n))["species"]["growth"] for n in (20, 56)}
+    s80 = basic_shape("centre", n=80)
+    d80 = source_dose(s80.state.rest[0], s80.state.triangles, s80.step_species,
+                      [Source(s80.state.sources[0], [1.0], 0.0, 1.0)], 0.01, 500)[0]
+    return [
+        "| source dose (`skfgrow.dose`): a half-plane held at 1 for 1 s with absorption 0.01 per "
+        "step (the bulge's D = 1e-3), edges 0.05, 0.025, 0.0125, 0.00625 | Danckwerts's "
+        "absorbed dose | second order, finest within 0.3 % (measured " + ", ".join(errors) + "); "
+        "the check's change on one refinement is 0.6 to 1 times minus the error (measured "
+        + ", ".join(changes) + " on the first three), flagged above 5 % |",
+        "| source dose: the bulge (thesis 4.1, r < 0.1 held for 1 s), 20 and 56 squares | the "
+        "dose on 80 squares | flagged on 20 (change "
+        f"{bulge[20]['relative_change']:+.1%}; the 80-square dose is "
+        f"{d80 / bulge[20]['dose'] - 1:.0%} above), not on 56 ({bulge[56]['relative_change']:+.1%}; "
+        f"{bulge[56]['dose'] / d80 - 1:+.1%} from 80) |"]
+
+
 def main():
     out = ["# Verification", "",
            "Every number below is computed by `python benchmarks/verification.py` and the same",
@@ -223,6 +256,7 @@ def main():
             "2πR²(1 − cos θ) | 1e-12; cap 0.41 % short on 10 rings, 4.0× less on 20 (O(h²)) |",
             "| diffusion: unit sphere eigenvalues | 2, 6, 12 | within 1 % |",
             "| diffusion: point release | variance 2Dt | within 3 % (measured 0.2 %) |",
+            *dose_rows(),
             "| resolution check: faceted cylinder | bend angle 360/N on generators, 0 elsewhere | "
             "to 1e-9 deg |",
             "| resolution check: one director tilted by 70° | tilt 70°, its 6 elements counted | to 1e-9 deg |",

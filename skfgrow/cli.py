@@ -149,18 +149,27 @@ def _cmd_options(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from .runner import CHECKPOINT_NAME, SUMMARY_NAME, RunSetupError, recordable, run
+    from .runner import CHECKPOINT_NAME, SUMMARY_NAME, RunSetupError, recordable, run, source_dose_report
     from .scene import GrowthError
     from .solvers import SolverError
 
     module, overrides, scene = _build(args)
     out = Path(args.out) if args.out else Path("runs") / Path(args.case).stem
     measures = getattr(module, "MEASURES", None)
+    dose, told = True, []
+    if not args.resume:
+        # before the run, so that a user can stop a run that would not be mesh-converged
+        from .dose import dose_warnings
+        dose = source_dose_report(scene, scene.config.end_time if args.end_time is None else args.end_time)
+        told = dose_warnings(dose)
+        for warning in told:
+            print(f"{scene.name}: warning: {warning}", file=sys.stderr)
     try:
         summary = run(scene, out, end_time=args.end_time, output_interval=args.output_interval,
                       checkpoint_interval=args.checkpoint_every, resume=args.resume,
                       progress=False if args.no_progress else None, measures=measures,
-                      record={"case_file": str(args.case), "set": recordable(overrides)})
+                      record={"case_file": str(args.case), "set": recordable(overrides)},
+                      source_check=dose)
     except RunSetupError as exc:
         # raised before the first step: bad schedule or no checkpoint to resume
         raise _UsageError(str(exc)) from None
@@ -194,7 +203,8 @@ def _cmd_run(args) -> int:
           f"{shape} {summary['frames']} frames ({out / 'frame.pvd'}), checkpoint "
           f"{out / CHECKPOINT_NAME}; summary: {out / SUMMARY_NAME}")
     for warning in summary.get("warnings") or []:
-        print(f"{summary['case']}: warning: {warning}", file=sys.stderr)
+        if warning not in told:
+            print(f"{summary['case']}: warning: {warning}", file=sys.stderr)
     return EXIT_OK
 
 

@@ -34,6 +34,7 @@ __all__ = [
     "arc_strip",
     "triangle_patch",
     "spherical_cap",
+    "refine_uniform",
     "edges",
     "edge_triangles",
     "boundary_edges",
@@ -346,16 +347,9 @@ def icosphere(radius, subdivisions):
         [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]], dtype=np.int64)
     pts /= np.linalg.norm(pts, axis=1)[:, None]
     for _ in range(subdivisions):
-        e, te = edges(tris)
-        mid = pts[e[:, 0]] + pts[e[:, 1]]
-        mid /= np.linalg.norm(mid, axis=1)[:, None]
         n0 = len(pts)
-        pts = np.r_[pts, mid]
-        m01, m12, m20 = (te + n0).T
-        v0, v1, v2 = tris.T
-        tris = np.concatenate([
-            np.c_[v0, m01, m20], np.c_[v1, m12, m01],
-            np.c_[v2, m20, m12], np.c_[m01, m12, m20]])
+        pts, tris, _ = refine_uniform(pts, tris)
+        pts[n0:] /= np.linalg.norm(pts[n0:], axis=1)[:, None]
     return radius * pts, tris
 
 
@@ -471,6 +465,38 @@ def edges(triangles):
     uniq, inverse = np.unique(key, return_inverse=True)
     e = np.c_[uniq // base, uniq % base]
     return e, inverse.reshape(-1, 3)
+
+
+def refine_uniform(points, triangles):
+    """Split every triangle into four at its edge midpoints (one uniform refinement).
+
+    Returns
+    -------
+    points : (n + k, 3) float
+        The old vertices first (same indices), then the midpoint of every edge
+        of :func:`edges`, in its row order.
+    triangles : (4 m, 3) int
+        Children of triangle ``t = (v0, v1, v2)`` at rows ``t, m + t, 2 m + t,
+        3 m + t``: the corner triangles ``(v0, m01, m20)``, ``(v1, m12, m01)``,
+        ``(v2, m20, m12)`` and the middle one ``(m01, m12, m20)``, all oriented
+        as their parent (``mij`` the midpoint of edge ``(vi, vj)``).
+    edges : (k, 2) int
+        The parent edges (:func:`edges`); midpoint ``i`` is vertex ``n + i``.
+        A vertex flag carries over as the remesher's splits carry it:
+        ``np.r_[flag, flag[edges[:, 0]] & flag[edges[:, 1]]]``.
+
+    Midpoints lie on the chords, so a curved surface is refined as the
+    piecewise flat surface it is; a P1 field is refined exactly by averaging
+    its two end values at each midpoint.
+    """
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles, dtype=np.int64)
+    e, te = edges(t)
+    m01, m12, m20 = (len(p) + te).T           # midpoint of local edge j = (v_j, v_j+1)
+    v0, v1, v2 = t.T
+    children = np.concatenate([np.c_[v0, m01, m20], np.c_[v1, m12, m01], np.c_[v2, m20, m12],
+                               np.c_[m01, m12, m20]])
+    return np.vstack([p, 0.5 * (p[e[:, 0]] + p[e[:, 1]])]), children, e
 
 
 def edge_triangles(triangles):

@@ -43,7 +43,7 @@ from .io import SeriesWriter, load_checkpoint, save_checkpoint, write_summary
 from .scene import STAGES, GrowthError
 from .state import State
 
-__all__ = ["run", "RunSetupError", "CHECKPOINT_NAME", "SUMMARY_NAME", "FRAME_NAME", "SUMMARY_KEYS",
+__all__ = ["run", "source_dose_report", "RunSetupError", "CHECKPOINT_NAME", "SUMMARY_NAME", "FRAME_NAME", "SUMMARY_KEYS",
            "load_run_checkpoint"]
 
 CHECKPOINT_NAME = "checkpoint.npz"
@@ -53,7 +53,7 @@ FRAME_NAME = "frame"
 #: Keys every summary.json has.
 SUMMARY_KEYS = ("case", "status", "message", "steps", "time", "elements", "nodes", "wall_time_s",
                 "seconds_per_step", "timings_s", "timings_per_step_s", "measures", "resolution",
-                "warnings", "config", "case_options")
+                "warnings", "source_dose", "config", "case_options")
 
 class RunSetupError(ValueError):
     """A run could not start: bad schedule, or nothing valid to resume from."""
@@ -243,7 +243,17 @@ def _resolution(scene) -> tuple[dict, list]:
     return res, resolution_warnings(res)
 
 
-def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
+def source_dose_report(scene, end_time=None) -> dict:
+    """:func:`skfgrow.dose.check_source_dose` of ``scene`` up to ``end_time`` [s]
+    that never raises: a check that fails is reported, it does not stop a run."""
+    from .dose import check_source_dose
+    try:
+        return check_source_dose(scene, end_time)
+    except Exception as exc:
+        return {"checked": False, "reason": f"the check failed: {type(exc).__name__}: {exc}"}
+
+
+def _summary(scene, status, message, wall, step_wall, measures, extra, source_dose) -> dict:
     s = scene.state
     steps = int(s.step)
     timings = {k: float(scene.timings.get(k, 0.0)) for k in STAGES}
@@ -265,6 +275,9 @@ def _summary(scene, status, message, wall, step_wall, measures, extra) -> dict:
         "case_options": recordable(scene.options),    # and the case's own options
     }
     out["resolution"], out["warnings"] = _resolution(scene)
+    from .dose import dose_warnings
+    out["source_dose"] = source_dose
+    out["warnings"] = dose_warnings(source_dose) + out["warnings"]
     if scene.config.equilibrium_iterations:
         # counts of the whole run, like the remesh and contact totals (a checkpoint carries them)
         out["equilibrium"] = {"iterations_per_step": int(scene.config.equilibrium_iterations),
@@ -378,7 +391,8 @@ def _check_record(record) -> dict:
 
 
 def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_interval=None,
-        resume=False, progress=None, measures=None, callback=None, record=None) -> dict:
+        resume=False, progress=None, measures=None, callback=None, record=None,
+        source_check=True) -> dict:
     """Step ``scene`` until ``end_time``, writing frames, checkpoints and a summary.
 
     Parameters
@@ -408,6 +422,14 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         JSON values under new keys (``skfgrow run`` records ``case_file`` and
         ``set``, the options given with ``--set``, so that a summary says how
         to run it again).
+    source_check : True (default): before the first step, check whether the
+        mesh resolves the dose the sources release
+        (:func:`skfgrow.dose.check_source_dose`: the diffusion alone on the
+        mesh and on its uniform refinement, a second or so on the thesis's
+        meshes); the report goes to ``summary["source_dose"]`` and a change
+        above 5 % to ``summary["warnings"]``.  False: skip it; a dict: a report
+        computed already (``skfgrow run`` prints its warnings before the run).
+        A resumed run takes the report from its checkpoint.
 
     Returns
     -------
@@ -446,6 +468,15 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         prior_wall = float(meta.get("wall_time_s", 0.0))
         prior_step_wall = float(meta.get("step_wall_s", 0.0))
         resumed_from = int(scene.state.step)
+    if resume:        # the report of the run's start travels in its checkpoints
+        dose_report = meta.get("source_dose", {"checked": False, "reason": "resumed from a checkpoint "
+                                               "written before the source-dose check existed"})
+    elif isinstance(source_check, dict):
+        dose_report = source_check
+    elif source_check:
+        dose_report = source_dose_report(scene, n_end * dt)
+    else:
+        dose_report = {"checked": False, "reason": "switched off (source_check=False)"}
 
     writer = None
     if out is not None:
@@ -493,13 +524,14 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         if out is not None:
             _save(scene, out / CHECKPOINT_NAME,
                   {"wall_time_s": wall(), "step_wall_s": prior_step_wall + step_wall,
-                   "history": history})
+                   "history": history, "source_dose": dose_report})
 
     def finish(status, message):
         extra = {"dt": dt, "end_time": n_end * dt, "frames": 0 if writer is None else len(writer),
                  "resumed_from_step": resumed_from, "out_dir": None if out is None else str(out),
                  "history": history, **entries}
-        summary = _summary(scene, status, message, wall(), prior_step_wall + step_wall, measures, extra)
+        summary = _summary(scene, status, message, wall(), prior_step_wall + step_wall, measures, extra,
+                           dose_report)
         if out is not None:
             write_summary(out / SUMMARY_NAME, summary)
         return summary

@@ -342,8 +342,9 @@ class Scene:
         self.timings = {s: 0.0 for s in STAGES}
         self._names = names
         ratio = config.dt / ABSORPTION_REFERENCE_DT
-        self._step_species = tuple(replace(sp, absorption=1.0 - (1.0 - sp.absorption) ** ratio)
-                                   for sp in self.species)
+        #: the species with ``absorption`` converted to the fraction per step of ``dt``
+        self.step_species = tuple(replace(sp, absorption=1.0 - (1.0 - sp.absorption) ** ratio)
+                                  for sp in self.species)
         self._rebuild_topology(rg)
 
     # ------------------------------------------------------------------ set-up
@@ -590,12 +591,12 @@ class Scene:
         """Line 4: absorb a fraction of each morphogen into the target metric."""
         t0 = _time.perf_counter()
         s = self.state
-        s.morphogen, absorbed = _growth.absorb(s.morphogen, self._step_species)
+        s.morphogen, absorbed = _growth.absorb(s.morphogen, self.step_species)
         s.absorbed = s.absorbed + absorbed
         if np.any(absorbed):
             rg = self._rest_geometry()
             frames = _growth.growth_frames(rg.M, self.polarity)
-            inc = _growth.plastic_increment(absorbed, s.triangles, self._step_species, frames,
+            inc = _growth.plastic_increment(absorbed, s.triangles, self.step_species, frames,
                                             rule=get_formulation(self.config.formulation).quadrature,
                                             bend_profile=self.config.bend_profile)
             if self.config.embedding == "multiplicative":

@@ -57,6 +57,12 @@ share one definition.  References:
   The antisymmetric part (front - back) / 2, a bending residual, is the
   mesh's: -0.50 / -0.16 / -0.04 % on 10 / 20 / 40 across. Table:
   docs/verification_fold.md (benchmarks/fold_study.py).
+* A half-plane held at concentration c with first-order absorption k
+  (u_t = D u_xx - k u, u(0, t) = c, u(x, 0) = 0): the flux into the free half
+  is c sqrt(D k) [erf(sqrt(k t)) + exp(-k t) / sqrt(pi k t)] (Danckwerts,
+  Trans. Faraday Soc. 47 (1951) 1014; Crank, The Mathematics of Diffusion,
+  2nd ed., 1975, 14.2), and what entered at s has decayed by exp(-k (T - s))
+  at T, so the free half has absorbed int_0^T F(s) (1 - exp(-k (T - s))) ds.
 """
 from __future__ import annotations
 
@@ -73,7 +79,7 @@ __all__ = ["PLATE_COEFFICIENTS", "PlateResult", "square_plate", "quarter_ring",
            "cantilever_frequency", "bend_roll", "circle_curvature", "StripBuckling",
            "clamped_strip_buckling", "FreeSheetBuckling", "free_sheet_buckling",
            "FoldedBand", "folded_band", "SelfEquilibrium", "mean_stress_ratio",
-           "self_equilibrated_bump"]
+           "self_equilibrated_bump", "held_half_plane_dose", "held_half_plane_scene"]
 
 #: Kirchhoff centre-deflection coefficients w = c q a^4 / D.
 PLATE_COEFFICIENTS = {"simply_supported": 0.00406235, "clamped": 0.00126532}
@@ -660,3 +666,50 @@ def free_sheet_buckling(layout: str = "disk", n: int = 20, *, thickness: float =
                                             unstable_modes=unstable_modes)
     return FreeSheetBuckling(points=p, triangles=t, growth=growth, onset=onset, loads=loads / onset,
                              shell=shapes, fvk=path, wall_shell=wall_shell, wall_fvk=wall_fvk)
+
+
+#: the held half-plane of :func:`held_half_plane_scene`: the bulge's diffusion
+#: (1e-3 m^2/s) held at 1 for 1 s, absorption 0.01 per step of 0.01 s; strip
+#: [-0.1, 0.3] x [0, 0.05] m, held where x <= 0
+HALF_PLANE = dict(diffusion=1e-3, concentration=1.0, absorption=0.01, dt=0.01, end_time=1.0,
+                  width=0.05, held_length=0.1, free_length=0.3)
+
+
+def held_half_plane_dose(diffusion=1e-3, concentration=1.0, absorption=0.01, dt=0.01, end_time=1.0,
+                         width=0.05, held_length=0.1, **_) -> float:
+    """Dose (concentration x area) a strip has absorbed at ``end_time`` [s] when its
+    part x <= 0 (``held_length`` x ``width`` [m]) is held at ``concentration`` from
+    t = 0 and its part x > 0 is long enough to be semi-infinite (Danckwerts).
+
+    ``absorption`` is the fraction absorbed per step of ``dt`` (the scene's
+    rule): a held vertex absorbs ``absorption * c`` every step, so the held part
+    contributes that exactly over ``round(end_time / dt)`` steps; the free part
+    uses the continuous rate ``k = -ln(1 - absorption) / dt``.
+    """
+    from scipy.integrate import quad
+    from scipy.special import erf
+    D, c, T = float(diffusion), float(concentration), float(end_time)
+    k = -np.log1p(-absorption) / dt
+
+    def integrand(sigma):            # s = sigma^2 removes the flux's 1/sqrt(s): F ds = (F sigma) 2 dsigma
+        s = sigma * sigma
+        f_sigma = c * np.sqrt(D * k) * (erf(np.sqrt(k * s)) * sigma + np.exp(-k * s) / np.sqrt(np.pi * k))
+        return 2.0 * f_sigma * (1.0 - np.exp(-k * (T - s)))
+    free = quad(integrand, 0.0, np.sqrt(T), epsabs=1e-15, limit=200)[0]
+    return absorption * round(T / dt) * c * held_length * width + width * free
+
+
+def held_half_plane_scene(nx: int, window=(0.0, np.inf), **parameters):
+    """The :data:`HALF_PLANE` strip as a scene on ``nx`` squares along it (``nx // 8``
+    across), alternate diagonals, x = 0 a grid line on every mesh (``nx`` a multiple
+    of 4), one ISO stretch species ``"g"`` held during ``window`` [s]."""
+    from .growth import Species
+    from .scene import MorphogenSource, Scene, SceneConfig
+    h = dict(HALF_PLANE, **parameters)
+    p, t = meshes.rectangle(nx, max(1, nx // 8), h["held_length"] + h["free_length"], h["width"],
+                            pattern="alternate", center=False)
+    p[:, 0] -= h["held_length"]
+    return Scene(Shell.from_surface(p, t, 0.01), LinearElastic(1e5, 0.3),
+                 [Species("g", h["diffusion"], growth="ISO", subtype="stretch", absorption=h["absorption"])],
+                 sources=[MorphogenSource(p[:, 0] <= 1e-12, {"g": h["concentration"]}, *window)],
+                 config=SceneConfig(dt=h["dt"], end_time=h["end_time"]), name="held half-plane")

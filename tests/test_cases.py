@@ -86,9 +86,9 @@ def test_an_under_resolved_run_says_so(tmp_path):
     coarse = _run("ripples", tmp_path / "coarse", n=8, remesh=None, equilibrium_iterations=0)
     fine = _run("ripples", tmp_path / "fine", n=16, remesh=None, equilibrium_iterations=0)
     assert coarse["resolution"]["bend_angle_median_deg"] > 10.0
-    assert any(w.startswith("under-resolved") for w in coarse["warnings"])
+    assert any(w.startswith("under-resolved:") for w in coarse["warnings"])
     assert fine["resolution"]["bend_angle_median_deg"] < 10.0
-    assert not any(w.startswith("under-resolved") for w in fine["warnings"])
+    assert not any(w.startswith("under-resolved:") for w in fine["warnings"])
 
 
 def test_curling_sheet_rolls_half_a_turn(tmp_path):

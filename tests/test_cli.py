@@ -125,13 +125,33 @@ def test_run_resume_and_default_out(case, tmp_path, capsys, monkeypatch):
     assert _summary(tmp_path / "runs" / "tiny_case")["steps"] == 2
 
 
+def test_run_warns_of_an_under_resolved_source_once_before_it_starts(case, tmp_path, capsys):
+    # the tiny case's source (r < 0.3 on 4 x 4 squares of 0.25, D = 0.01 for 0.1 s:
+    # sqrt(D t) = 0.03) is far from resolved: skfgrow.dose flags it
+    out = tmp_path / "out"
+    assert main(["run", str(case), "--out", str(out), "--end-time", "0.1", "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if "under-resolved source" in ln]
+    assert len(lines) == 1 and lines[0].startswith("tiny: warning: under-resolved source"), err
+    s = _summary(out)
+    assert s["source_dose"]["checked"] and s["source_dose"]["steps"] == 10
+    change = s["source_dose"]["species"]["g"]["relative_change"]
+    assert abs(change) > 0.05 and f"{100 * change:+.1f} %" in lines[0]
+    assert lines[0].split("warning: ", 1)[1] in s["warnings"]
+    # resumed, it is not checked again: the report comes from the checkpoint
+    assert main(["run", str(case), "--out", str(out), "--end-time", "0.2", "--resume", "--no-progress"]) == 0
+    assert _summary(out)["source_dose"] == s["source_dose"]
+
+
 def test_run_failure_exit_1(case, tmp_path, capsys):
     out = tmp_path / "fail"
     rc = main(["run", str(case), "--out", str(out), "--no-progress", "--set", "fail_at=6"])
     err = capsys.readouterr().err
     assert rc == 1
     assert "inverted element(s) [7]" in err and "Traceback" not in err
-    assert len(err.strip().splitlines()) == 1
+    # one line for the failure (after the tiny mesh's source-dose warning)
+    lines = [ln for ln in err.strip().splitlines() if "under-resolved source" not in ln]
+    assert len(lines) == 1 and len(err.strip().splitlines()) == 2
     s = _summary(out)
     assert (s["status"], s["steps"]) == ("failed", 6)
     assert load_run_checkpoint(out / "checkpoint.npz")[0].step == 6

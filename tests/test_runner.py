@@ -106,7 +106,11 @@ def test_schedule_frames_checkpoints_and_summary(tmp_path, monkeypatch):
     from skfgrow.measures import mesh_resolution, resolution_warnings
     res = mesh_resolution(scene.state.rest[0], scene.state.rest[1], scene.state.triangles)
     assert on_disk["resolution"] == pytest.approx(res, rel=1e-12)
-    assert on_disk["warnings"] == resolution_warnings(res)
+    # ... after the source-dose check's (the 32-element sheet resolves neither)
+    from skfgrow.dose import check_source_dose, dose_warnings
+    assert on_disk["warnings"] == dose_warnings(on_disk["source_dose"]) + resolution_warnings(res)
+    dose_direct = check_source_dose(_scene(absorption=0.01), end_time=0.6)
+    assert on_disk["source_dose"]["species"] == dose_direct["species"]
 
 
 def test_incommensurate_interval_and_no_output(tmp_path):

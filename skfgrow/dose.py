@@ -1,0 +1,179 @@
+"""Does the mesh resolve the morphogen dose its sources release?
+
+A source holds its vertices at a fixed concentration; what leaves them is the
+diffusive flux across the rim of the held set, and the growth a run makes is
+driven by the dose of morphogen absorbed (``sum_i A_i absorbed_i`` over the
+vertices, concentration x area).  Where the diffusion front that forms
+during the hold window, about ``sqrt(D t)`` wide, is narrower than the
+elements at the rim, P1 elements cannot represent it and the dose depends on
+the mesh -- by much more than the shape measures' other errors.  Measured on
+the bulge (thesis 4.1: D = 1e-3, held 1 s, 20 x 20 squares, sqrt(D t) = 0.032
+against edges of 0.05): the absorbed dose is 0.0178 on 20 squares and 0.0219
+on 80, and the final height 0.199 against 0.258 (docs/benchmarks.md, "Growth:
+speed against accuracy").
+
+:func:`check_source_dose` measures it without running the mechanics: it
+repeats the run's diffusion and absorption alone on the fixed initial
+surface, once on the run's mesh and once on the mesh with every triangle
+split in four (:func:`skfgrow.mesh.refine_uniform`, the held set refined as
+the remesher refines vertex flags: a midpoint is held where both ends are),
+and reports the relative change of the dose.  A change above
+:data:`DOSE_TOLERANCE` means the grown shape depends on the mesh; the runner
+records the report in ``summary.json["source_dose"]`` and adds a warning.
+The check keeps the held *region* of the run's mesh, so it sees the error of
+resolving the front, not that of a held set that is itself a coarse sample
+of a shape (on the bulge's 20 squares ``r < 0.1`` holds a 3 x 3 block of
+vertices); the two errors have opposite signs there.
+"""
+
+from __future__ import annotations
+
+import time as _time
+
+import numpy as np
+
+from .diffusion import Diffusion, Source, lumped_mass
+from .growth import absorb
+from .mesh import refine_uniform
+
+__all__ = ["DOSE_TOLERANCE", "source_dose", "check_source_dose", "dose_warnings"]
+
+#: relative change of a species' dose under one uniform refinement above
+#: which the run is reported as under-resolved [-].  The bulge's height moves
+#: by about 1.3 times its dose (docs/benchmarks.md), so 5 % of dose is ~6 % of shape.
+DOSE_TOLERANCE = 0.05
+
+
+def source_dose(points, triangles, species, sources, dt, n_steps, *, substeps=1,
+                mass="barycentric", solver="auto") -> np.ndarray:
+    """Dose each species has absorbed after ``n_steps`` steps of diffusion and absorption.
+
+    The same sequence as :meth:`skfgrow.scene.Scene.step` (diffuse in
+    ``substeps`` backward Euler steps of ``dt / substeps``, then absorb), from
+    zero concentration at ``t = 0``, on a fixed surface.
+
+    Parameters
+    ----------
+    points : (n, 3) float, triangles : (m, 3) int -- the surface (length units).
+    species : k :class:`skfgrow.growth.Species` whose ``absorption`` is the
+        fraction converted **per step of dt** (a scene's ``step_species``).
+    sources : :class:`skfgrow.diffusion.Source` list on this mesh.
+    dt : step [s]; n_steps : number of steps.
+
+    Returns
+    -------
+    (k,) float : ``sum_i A_i absorbed_i`` [concentration x area], ``A`` the
+        diffusion's lumped mass of kind ``mass``.
+    """
+    p = np.asarray(points, dtype=float)
+    h = float(dt) / int(substeps)
+    diffusion = Diffusion(p, triangles, [sp.diffusion for sp in species], h, sources,
+                          solver=solver, mass=mass)
+    u = np.zeros((len(p), len(species)))
+    absorbed = np.zeros_like(u)
+    t = 0.0
+    for k in range(int(n_steps)):
+        for j in range(int(substeps)):
+            # times as the scene accumulates them (k dt + j h), so the window
+            # tests of Source.active see the same numbers
+            u = diffusion.step(u, t + j * h)
+        t += float(dt)
+        u, a = absorb(u, species)
+        absorbed += a
+    return lumped_mass(p, triangles, mass) @ absorbed
+
+
+def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE) -> dict:
+    """Dose of every held species on the scene's mesh and on its uniform refinement.
+
+    Parameters
+    ----------
+    scene : :class:`skfgrow.scene.Scene`, before its first step (its initial
+        rest front surface and held sets are used).
+    end_time : simulated time [s] the dose is summed to; default the scene's
+        ``config.end_time``.
+    tolerance : relative change above which ``under_resolved`` is True.
+
+    Returns
+    -------
+    dict (JSON values): ``checked`` False with a ``reason`` where the check does
+    not apply (no source, or a remeshed run: there the remesher's sizing sets
+    the resolution); else ``steps``, ``elements``, ``elements_refined``,
+    ``rim_edge_length`` (mean length of the edges joining held to free
+    vertices of a source that holds a value other than 0 [m]; None if there
+    are none), ``wall_s``, ``tolerance`` and per held species
+    ``{"dose", "dose_refined", "relative_change", "diffusion_length",
+    "under_resolved"}``; ``relative_change = dose_refined / dose - 1`` (None
+    where the dose is 0, a species held at 0);
+    ``diffusion_length = sqrt(D * hold time)`` [m], the hold time being the
+    longest window inside the run of a source holding the species at a value
+    other than 0 (a hold at 0, a sink, releases nothing).
+    """
+    cfg = scene.config
+    if int(scene.state.step) != 0:
+        raise ValueError(f"check_source_dose needs the scene before its first step, got one at step "
+                         f"{int(scene.state.step)} (its rest surface has grown)")
+    if cfg.remesh is not None:
+        return {"checked": False, "reason": "the mesh is remeshed during the run (its sizing, not "
+                "the initial mesh, sets the resolution at the sources)"}
+    s = scene.state
+    dt = float(cfg.dt)
+    t_end = float(cfg.end_time if end_time is None else end_time)
+    n_steps = int(round(t_end / dt))
+    windows = [(vals, t0, t1) for vals, t0, t1 in scene.source_specs if t0 < t_end]
+    masks = [m for m, (_, t0, _) in zip(s.sources, scene.source_specs) if t0 < t_end]
+    held = np.zeros(len(scene.species), bool)
+    for (vals, _, _), mask in zip(windows, masks):
+        held |= ~np.isnan(vals) & bool(mask.any())
+    if not held.any() or n_steps == 0:
+        return {"checked": False, "reason": "no source holds a species during the run"}
+    started = _time.perf_counter()
+    species = scene.step_species
+    p, t = s.rest[0], s.triangles
+    common = dict(substeps=cfg.diffusion_substeps, mass=cfg.diffusion_mass, solver=cfg.solver)
+    dose = source_dose(p, t, species, [Source(m, v, a, b) for m, (v, a, b) in zip(masks, windows)],
+                       dt, n_steps, **common)
+    fine_p, fine_t, e = refine_uniform(p, t)
+    fine_masks = [np.r_[m, m[e[:, 0]] & m[e[:, 1]]] for m in masks]
+    dose_fine = source_dose(fine_p, fine_t, species,
+                            [Source(m, v, a, b) for m, (v, a, b) in zip(fine_masks, windows)],
+                            dt, n_steps, **common)
+    # the rim: edges across which a source that releases something (a value
+    # other than 0) changes from held to free
+    releasing = [m for m, (v, _, _) in zip(masks, windows) if np.any(np.nan_to_num(v) != 0)]
+    mixed = np.zeros(len(e), bool)
+    for m in releasing:
+        mixed |= m[e[:, 0]] != m[e[:, 1]]
+    rim = e[mixed]
+    rim_length = float(np.mean(np.linalg.norm(p[rim[:, 0]] - p[rim[:, 1]], axis=1))) if len(rim) else None
+    out = {"checked": True, "steps": n_steps, "elements": int(len(t)), "elements_refined": int(len(fine_t)),
+           "rim_edge_length": rim_length, "tolerance": float(tolerance), "species": {}}
+    for j in np.flatnonzero(held):
+        hold = max((min(t1, t_end) - t0 for vals, t0, t1 in windows
+                    if not np.isnan(vals[j]) and vals[j] != 0), default=0.0)
+        # a species held at 0 (a sink) has no dose to compare: None, never flagged
+        change = float(dose_fine[j] / dose[j] - 1.0) if dose[j] != 0 else None
+        out["species"][scene.species[j].name] = {
+            "dose": float(dose[j]), "dose_refined": float(dose_fine[j]), "relative_change": change,
+            "diffusion_length": float(np.sqrt(species[j].diffusion * hold)),
+            "under_resolved": change is not None and abs(change) > tolerance}
+    out["wall_s"] = _time.perf_counter() - started
+    return out
+
+
+def dose_warnings(report: dict) -> list:
+    """Plain-language warnings from a :func:`check_source_dose` report (empty when all is well)."""
+    if not report.get("checked"):
+        return []
+    out = []
+    for name, r in report["species"].items():
+        if not r["under_resolved"]:
+            continue
+        rim, front = report["rim_edge_length"], r["diffusion_length"]
+        why = (f"; its diffusion front (sqrt(D t) = {front:.3g} m over the hold) is narrower than the "
+               f"edges at the rim of the held vertices ({rim:.3g} m)" if rim and front < rim else "")
+        out.append(f"under-resolved source: the dose of morphogen {name!r} changes by "
+                   f"{100 * r['relative_change']:+.1f} % when every triangle is split in four (more "
+                   f"than {100 * report['tolerance']:.0f} %){why}; the grown shape depends on the "
+                   f"mesh: refine it near the source")
+    return out
