@@ -29,6 +29,7 @@ vertices); the two errors have opposite signs there.
 from __future__ import annotations
 
 import time as _time
+from dataclasses import replace
 
 import numpy as np
 
@@ -36,12 +37,21 @@ from .diffusion import Diffusion, Source, lumped_mass
 from .growth import absorb
 from .mesh import refine_uniform
 
-__all__ = ["DOSE_TOLERANCE", "source_dose", "check_source_dose", "dose_warnings"]
+__all__ = ["DOSE_TOLERANCE", "CHECK_BUDGET", "source_dose", "check_source_dose", "dose_warnings"]
 
 #: relative change of a species' dose under one uniform refinement above
 #: which the run is reported as under-resolved [-].  The bulge's height moves
 #: by about 1.3 times its dose (docs/benchmarks.md), so 5 % of dose is ~6 % of shape.
 DOSE_TOLERANCE = 0.05
+
+
+#: work the check may do, in refined elements x steps; above it the check takes
+#: steps of k dt (k the smallest integer that fits), each absorbing what k of the
+#: run's steps absorb.  Measured here ~5e-8 s per element-step (the thesis's
+#: meshes: 0.08-1.3 s, all under the budget), so about 10 s at the budget.  On the
+#: bulge the change on one refinement moves from -13.9 % at k = 1 to -14.4 % at
+#: k = 10 (tests/test_dose.py): the error is the front's resolution in space.
+CHECK_BUDGET = 2e8
 
 
 def source_dose(points, triangles, species, sources, dt, n_steps, *, substeps=1,
@@ -83,7 +93,7 @@ def source_dose(points, triangles, species, sources, dt, n_steps, *, substeps=1,
     return lumped_mass(p, triangles, mass) @ absorbed
 
 
-def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE) -> dict:
+def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=CHECK_BUDGET) -> dict:
     """Dose of every held species on the scene's mesh and on its uniform refinement.
 
     Parameters
@@ -93,12 +103,14 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE) -> dict
     end_time : simulated time [s] the dose is summed to; default the scene's
         ``config.end_time``.
     tolerance : relative change above which ``under_resolved`` is True.
+    budget : refined elements x steps the check may take (:data:`CHECK_BUDGET`).
 
     Returns
     -------
     dict (JSON values): ``checked`` False with a ``reason`` where the check does
     not apply (no source, or a remeshed run: there the remesher's sizing sets
-    the resolution); else ``steps``, ``elements``, ``elements_refined``,
+    the resolution); else ``steps`` (the run's), ``step_factor`` k and
+    ``check_dt`` (the check's steps: k dt), ``elements``, ``elements_refined``,
     ``rim_edge_length`` (mean length of the edges joining held to free
     vertices of a source that holds a value other than 0 [m]; None if there
     are none), ``wall_s``, ``tolerance`` and per held species
@@ -128,16 +140,18 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE) -> dict
     if not held.any() or n_steps == 0:
         return {"checked": False, "reason": "no source holds a species during the run"}
     started = _time.perf_counter()
-    species = scene.step_species
     p, t = s.rest[0], s.triangles
+    k = max(1, int(np.ceil(4 * len(t) * n_steps / float(budget))))
+    species = [replace(sp, absorption=1.0 - (1.0 - sp.absorption) ** k) for sp in scene.step_species]
+    steps = max(1, int(round(n_steps / k)))
     common = dict(substeps=cfg.diffusion_substeps, mass=cfg.diffusion_mass, solver=cfg.solver)
     dose = source_dose(p, t, species, [Source(m, v, a, b) for m, (v, a, b) in zip(masks, windows)],
-                       dt, n_steps, **common)
+                       k * dt, steps, **common)
     fine_p, fine_t, e = refine_uniform(p, t)
     fine_masks = [np.r_[m, m[e[:, 0]] & m[e[:, 1]]] for m in masks]
     dose_fine = source_dose(fine_p, fine_t, species,
                             [Source(m, v, a, b) for m, (v, a, b) in zip(fine_masks, windows)],
-                            dt, n_steps, **common)
+                            k * dt, steps, **common)
     # the rim: edges across which a source that releases something (a value
     # other than 0) changes from held to free
     releasing = [m for m, (v, _, _) in zip(masks, windows) if np.any(np.nan_to_num(v) != 0)]
@@ -146,7 +160,8 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE) -> dict
         mixed |= m[e[:, 0]] != m[e[:, 1]]
     rim = e[mixed]
     rim_length = float(np.mean(np.linalg.norm(p[rim[:, 0]] - p[rim[:, 1]], axis=1))) if len(rim) else None
-    out = {"checked": True, "steps": n_steps, "elements": int(len(t)), "elements_refined": int(len(fine_t)),
+    out = {"checked": True, "steps": n_steps, "step_factor": k, "check_dt": k * dt,
+           "elements": int(len(t)), "elements_refined": int(len(fine_t)),
            "rim_edge_length": rim_length, "tolerance": float(tolerance), "species": {}}
     for j in np.flatnonzero(held):
         hold = max((min(t1, t_end) - t0 for vals, t0, t1 in windows

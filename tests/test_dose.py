@@ -122,6 +122,19 @@ def test_the_bulge_on_the_thesis_grid_is_reported_under_resolved():
     assert abs(fine["species"]["growth"]["dose"] / d80 - 1) < 0.035
 
 
+def test_a_long_run_is_checked_in_longer_steps():
+    # above CHECK_BUDGET (refined elements x steps) the check steps k dt, absorbing
+    # per step what k of the run's steps absorb; the bulge: 3200 x 500 = 1.6e6
+    one = check_source_dose(basic_shape("centre", n=20))
+    ten = check_source_dose(basic_shape("centre", n=20), budget=1.6e5)
+    assert (one["step_factor"], ten["step_factor"]) == (1, 10) and ten["check_dt"] == pytest.approx(0.1)
+    assert ten["steps"] == one["steps"] == 500
+    # measured -13.9 % and -14.4 %: the mesh's error, not the step's
+    a, b = one["species"]["growth"], ten["species"]["growth"]
+    assert abs(b["relative_change"] - a["relative_change"]) < 0.01
+    assert b["dose"] == pytest.approx(a["dose"], rel=0.05) and b["under_resolved"]
+
+
 def test_the_check_says_when_it_does_not_apply():
     thin = check_source_dose(basic_shape("centre", thin=True))  # remeshed: its sizing sets the resolution
     assert not thin["checked"] and "remeshed" in thin["reason"] and dose_warnings(thin) == []
