@@ -208,14 +208,20 @@ def resolution_section(case, summary) -> str:
             f"| measure | value |\n|---|---|\n{rows}\n\nWarnings:{said}\n")
 
 
-def dose_section(module, summary) -> str:
-    """Whether the mesh resolves the dose the sources release (summary.json's
-    ``source_dose``; for a summary written before it existed, the same check on the
-    case built as run: it needs no run)."""
+def with_source_dose(module, summary) -> dict:
+    """``summary``, and for one written before the source-dose check existed, the
+    check of the case built as run (it needs no run) with its warnings added."""
+    if "source_dose" in summary:
+        return summary
+    from skfgrow.dose import dose_warnings
     from skfgrow.runner import source_dose_report
-    report = summary.get("source_dose")
-    if report is None:
-        report = source_dose_report(module.build(**(summary.get("set") or {})), summary["end_time"])
+    report = source_dose_report(module.build(**(summary.get("set") or {})), summary["end_time"])
+    return dict(summary, source_dose=report, warnings=dose_warnings(report) + (summary.get("warnings") or []))
+
+
+def dose_section(summary) -> str:
+    """Whether the mesh resolves the dose the sources release (summary.json's ``source_dose``)."""
+    report = summary["source_dose"]
     head = ("\n## Source dose (summary.json)\n\nThe morphogen the sources release, absorbed into growth "
             "over the run, on this mesh and with every triangle split in four (the diffusion alone, "
             "skfgrow/dose.py); a change above 5 % means the grown shape depends on the mesh.  See "
@@ -235,6 +241,7 @@ def dose_section(module, summary) -> str:
 
 
 def write_page(case, module, summary, variants=None):
+    summary = with_source_dose(module, summary)
     doc = (module.__doc__ or "").strip().split("\n\nRun it:")[0]
     m = summary["measures"]
     rows = "\n".join(f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |"
@@ -278,7 +285,7 @@ machine shared while measured).
 | measure | value |
 |---|---|
 {rows}
-{resolution_section(case, summary)}{dose_section(module, summary)}
+{resolution_section(case, summary)}{dose_section(summary)}
 ## Time per step by stage (ms, thesis Table 4.1 columns)
 
 | {' | '.join(STAGES)} |

@@ -127,19 +127,37 @@ def test_crater_refines_and_keeps_positive_centre_curvature(tmp_path):
     assert s["measures"]["gaussian_curvature_centre"] > 0
     assert s["history"][0]["elements"] == 200 and s["elements"] >= 10 * 200
     assert s["equilibrium"]["corrections"] >= 50 and s["equilibrium"]["dropped"] == 0
+    # with its two equilibrium corrections per step it keeps up with its growth:
+    # 0.1095 high at 1 s (up to four or eight corrections: 0.1051, 0.1056); the
+    # next test's thesis dynamics stay below CRATER_LAG_HEIGHT, 1/1.5 of this bound
+    assert s["measures"]["height_ratio"] >= CRATER_HEIGHT
+
+
+#: height / size bounds of the crater at 1 s: with its corrections at least the
+#: first, with the thesis's single damped step at most the second (1.5 times less)
+CRATER_HEIGHT, CRATER_LAG_HEIGHT = 0.1, 0.1 / 1.5
+
+
+@pytest.mark.slow
+def test_crater_with_the_thesis_dynamics_lags_behind_its_growth(tmp_path):
     # Known lag, shown (docs/method.md, "Thin sheets lag behind their growth"): with the
     # thesis's single damped step (no equilibrium corrections) the same sheet is 0.0609
-    # high at 1 s against 0.1095 with the case's two corrections per step (up to four
-    # or eight: 0.1051, 0.1056), and its rest directors lag behind the turning
-    # mid-surface: median tilt 15.3 deg (with the corrections 12.3).  The tilt is mostly
-    # the element's shear stabilisation (t^2 / (t^2 + 0.2 h^2), about 1e-4 of the shear
-    # stiffness here): the unstabilised MITC3 keeps it within 3.4 deg on the same scene
-    # (at the price of bending locking at L/t >= 1000).
-    _, lag = _run("crater", tmp_path / "thesis", end_time=1.0, equilibrium_iterations=0)
-    assert s["measures"]["height_ratio"] >= 1.5 * lag["measures"]["height_ratio"]
+    # high at 1 s against 0.1095 with the case's two corrections per step, and its rest
+    # directors lag behind the turning mid-surface: median tilt 15.3 deg (with the
+    # corrections 12.3).
+    _, lag = _run("crater", tmp_path, end_time=1.0, equilibrium_iterations=0)
+    assert lag["measures"]["height_ratio"] <= CRATER_LAG_HEIGHT
     assert lag["measures"]["gaussian_curvature_centre"] > 0
     assert lag["resolution"]["director_tilt_median_deg"] > 10.0
-    _, u = _run("crater", tmp_path / "unstabilised", end_time=1.0, formulation="ans-unstabilised",
+
+
+@pytest.mark.slow
+def test_the_unstabilised_crater_keeps_its_directors_on_the_normal(tmp_path):
+    # The tilt of the thesis-dynamics crater (previous test) is mostly the element's
+    # shear stabilisation (t^2 / (t^2 + 0.2 h^2), about 1e-4 of the shear stiffness
+    # here): the unstabilised MITC3 keeps it within 3.4 deg on the same scene (at the
+    # price of bending locking at L/t >= 1000).
+    _, u = _run("crater", tmp_path, end_time=1.0, formulation="ans-unstabilised",
                 equilibrium_iterations=0)
     assert u["resolution"]["director_tilt_median_deg"] < 6.0
     assert u["measures"]["gaussian_curvature_centre"] > 0
