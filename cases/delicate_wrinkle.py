@@ -62,8 +62,10 @@ __all__ = ["build"]
 
 def build(**overrides):
     """The scene; overrides: ``n``, ``thickness``, ``E``, ``diffusion``,
-    ``source_value``, ``source_until``, ``size_min``, ``size_max``, ``refine_plastic``,
-    ``imperfection`` and any :class:`SceneConfig` field."""
+    ``source_value``, ``source_until``, ``source_region`` (default True: the disk
+    r < 0.2 re-evaluated on every new mesh; False: the initial mesh's vertices
+    carried through remeshing as a flag), ``size_min``, ``size_max``,
+    ``refine_plastic``, ``imperfection`` and any :class:`SceneConfig` field."""
     overrides = CaseOptions(overrides, "delicate_wrinkle")
     n = int(overrides.pop("n", 10))
     thickness = float(overrides.pop("thickness", 1e-4))
@@ -75,8 +77,14 @@ def build(**overrides):
     size_max = float(overrides.pop("size_max", 0.1))
     refine_plastic = float(overrides.pop("refine_plastic", 0.001))
     imperfection = float(overrides.pop("imperfection", 1e-3 * thickness))
+    by_region = overrides.pop("source_region", True)
+    if not isinstance(by_region, (bool, np.bool_)):
+        raise ValueError(f"delicate_wrinkle: option source_region takes True or False, got {by_region!r}")
     p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
-    nodes = np.linalg.norm(p[:, :2], axis=1) < 0.2
+
+    def disk(X):
+        return np.linalg.norm(X[:, :2], axis=1) < 0.2
+    nodes = disk(p)
     shell = Shell.from_surface(p, t, thickness)
     mat = LinearElastic(E, THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
     species = [Species("growth", D, growth="ISO", subtype="stretch",
@@ -84,7 +92,10 @@ def build(**overrides):
     remesh = RemeshConfig(size_min=size_min, size_max=size_max, refine_plastic=refine_plastic)
     cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=3.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                damping_beta=THESIS_DEFAULTS["damping_beta"], remesh=remesh, remesh_interval=0.25)
-    scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, {"growth": value}, 0.0, until)],
+    # the held disk is re-evaluated on every new mesh (MorphogenSource.region; False:
+    # the initial mesh's vertices carried as a flag, which shrink towards their polygon)
+    source = MorphogenSource(nodes, {"growth": value}, 0.0, until, region=disk if by_region else None)
+    scene = Scene(shell, mat, species, sources=[source],
                   config=overrides.config(**cfg), imperfection=imperfection, name="delicate_wrinkle",
                   options=overrides.used)
     scene.measure_options = {"kind": "sheet"}

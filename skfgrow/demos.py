@@ -96,9 +96,18 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
         equilibrium corrections per step (``equilibrium_iterations``).
     overrides : ``n`` (squares along the short side, default 20, thin 10),
         ``thickness``, ``E``, ``diffusion``, ``source_value``, ``source_until``,
-        ``imperfection``, ``bend_gain``, for thin sheets ``size_min``, ``size_max``,
+        ``imperfection``, ``bend_gain``, ``source_region``, for thin sheets ``size_min``, ``size_max``,
         ``refine_plastic`` (:class:`skfgrow.remesh.RemeshConfig`), and any
         :class:`SceneConfig` field (``remesh=None`` switches remeshing off).
+
+    ``source_region`` (default True): every remesh re-evaluates the disk or band
+    on the new vertices' template coordinates
+    (:class:`skfgrow.scene.MorphogenSource` ``region``), so the held set stays
+    the disk or band as the mesh refines.  False: the held set is the initial
+    mesh's vertices, carried through remeshing as a vertex flag, and shrinks as
+    its rim refines (the thin crater at 1 s: held template area 0.060 instead
+    of the disk's 0.126, dose 0.0127 instead of 0.0175, centre Gaussian
+    curvature 0.335 instead of 0.666).  Only remeshed runs (thin sheets) differ.
 
     ``bend_gain`` (default 0: the thesis's demos, one stretch species) adds a
     second species ``"bend"``, held on the same source nodes and with the same
@@ -154,12 +163,13 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     bend_gain = overrides.pop("bend_gain", 0.0)
     if not np.isfinite(bend_gain):                 # a number: CaseOptions.pop checked that
         raise ValueError(f"basic_shape: bend_gain must be a finite number, got {bend_gain!r}")
-    if placement == "centre":
-        nodes = np.linalg.norm(p[:, :2], axis=1) < (0.2 if thin else 0.1)
-    elif placement == "boundary":
-        nodes = meshes.boundary_vertices(t, len(p))
-    else:
-        nodes = np.abs(p[:, 1]) < 0.1
+    by_region = overrides.pop("source_region", True)
+    if not isinstance(by_region, (bool, np.bool_)):
+        raise ValueError(f"{name}: option source_region takes True or False, got {by_region!r}")
+    radius = 0.2 if thin else 0.1
+    region = {"centre": lambda X: np.linalg.norm(X[:, :2], axis=1) < radius,
+              "strip": lambda X: np.abs(X[:, 1]) < 0.1}.get(placement)
+    nodes = meshes.boundary_vertices(t, len(p)) if region is None else region(p)
     shell = Shell.from_surface(p, t, thickness)
     mat = LinearElastic(E, THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
     # the thesis code adds the absorbed amount to PAR and PER: isotropic in-plane growth
@@ -174,7 +184,10 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
                     damping_beta=THESIS_DEFAULTS["damping_beta"])
     defaults.update(remeshing)
     config = overrides.config(**defaults)
-    scene = Scene(shell, mat, species, sources=[MorphogenSource(nodes, held, 0.0, until)],
+    # the held set is a shape, not the initial mesh's sample of it: a remesh
+    # re-evaluates the disk or band on the new vertices (MorphogenSource.region)
+    source = MorphogenSource(nodes, held, 0.0, until, region=region if by_region else None)
+    scene = Scene(shell, mat, species, sources=[source],
                   config=config, imperfection=imperfection, name=name, options=overrides.used)
     if placement == "strip":
         scene.measure_options = {"kind": "strip", "strip_axis": 0}

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import time as _time
 from dataclasses import dataclass, replace
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -182,15 +182,26 @@ class SceneConfig:
 class MorphogenSource:
     """Vertices that hold species concentrations during a time window.
 
-    nodes : (n,) bool mask on the initial mesh (carried through remeshing).
+    nodes : (n,) bool mask on the initial mesh.
     values : dict species name -> concentration held.
     t_start, t_end : window [s].
+    region : optional ``region(points (k, 3)) -> (k,) bool``, the held set as a
+        shape in template coordinates (``Scene.origin``, the initial layout
+        [m]); ``nodes`` must equal it on the initial mesh.  Without it a remesh
+        carries the mask as a vertex flag (a new midpoint is held where both
+        ends are), so the held set stays the initial mesh's sample of the
+        shape: a disk held on a coarse grid shrinks towards the polygon of its
+        fully held triangles as the rim refines (the thin crater's r < 0.2 on
+        10 squares: lumped area 0.120 at the start, 0.074 at 1 s, towards
+        0.060; the disk's is 0.126).  With it every remesh re-evaluates the
+        region on the new vertices' template coordinates.
     """
 
     nodes: np.ndarray
     values: dict
     t_start: float = 0.0
     t_end: float = np.inf
+    region: Callable | None = None
 
 
 @dataclass(frozen=True)
@@ -265,6 +276,8 @@ class Scene:
         for key, values in (initial or {}).items():
             morph[:, self._species_index(key)] = np.broadcast_to(np.asarray(values, float), (n,))
         self.source_specs = []
+        #: ``MorphogenSource.region`` of each source (None: its mask is a remeshed flag)
+        self.source_regions = [src.region for src in sources]
         masks = []
         for k, src in enumerate(sources):
             mask = np.asarray(src.nodes, bool)
@@ -274,6 +287,12 @@ class Scene:
             for key, v in src.values.items():
                 vals[self._species_index(key)] = float(v)
             self.source_specs.append((vals, float(src.t_start), float(src.t_end)))
+            if src.region is not None:
+                inside = self._region_mask(src.region, shell.front, f"sources[{k}]")
+                if not np.array_equal(inside, mask):
+                    bad = np.flatnonzero(inside != mask)
+                    raise ValueError(f"sources[{k}]: nodes differ from region(template points) at "
+                                     f"{bad.size} vertices (first {bad[:5].tolist()})")
             masks.append(mask)
         pinned = np.zeros(n, bool) if pinned is None else np.asarray(pinned, bool)
         if pinned.shape != (n,):
@@ -348,6 +367,15 @@ class Scene:
         self._rebuild_topology(rg)
 
     # ------------------------------------------------------------------ set-up
+    @staticmethod
+    def _region_mask(region, points, name) -> np.ndarray:
+        """``region(points)`` as a checked ``(n,)`` bool mask."""
+        inside = np.asarray(region(np.asarray(points, dtype=float)))
+        if inside.shape != (len(points),) or inside.dtype != bool:
+            raise ValueError(f"{name}.region must return a ({len(points)},) bool mask, got dtype "
+                             f"{inside.dtype} shape {inside.shape}")
+        return inside
+
     def _species_index(self, key) -> int:
         names = [s.name for s in self.species]
         if key not in names:
@@ -529,7 +557,9 @@ class Scene:
                 plastic = s.plastic[np.maximum(origin, 0)]
                 E = rg_new.frame[todo, None]
                 plastic[todo] = E @ new.face_points["accumulated"][todo] @ np.swapaxes(E, -1, -2)
-            sources = np.array([new.flags[f"source{k}"] for k in range(len(s.sources))], bool)
+            sources = np.array([new.flags[f"source{k}"] if region is None else
+                                self._region_mask(region, v["origin"], f"sources[{k}]")
+                                for k, region in enumerate(self.source_regions)], bool)
             self.state = State(rest=rest, world=np.stack([v["world_front"], v["world_back"]]),
                                velocity=np.stack([v["velocity_front"], v["velocity_back"]]),
                                world_velocity=np.stack([v["world_velocity_front"], v["world_velocity_back"]]),

@@ -134,3 +134,44 @@ def test_summary_counts_the_remesh_calls(tmp_path):
     assert r["passes_mean"] == pytest.approx(np.mean([x.passes for x in reps]))
     assert r["calls_not_converged"] == sum(not x.converged for x in reps)
     assert r["analysis_s"] > 0
+
+
+@pytest.mark.parametrize("by_region", [True, False])
+def test_a_held_region_stays_its_shape_when_the_mesh_refines(by_region):
+    # the thin crater's source, r < 0.2 on the template, starts on 10 squares
+    # (11 vertices, lumped area 0.120; the disk's: pi 0.2^2 = 0.1257); refined
+    # to edges <= 0.03, the region re-evaluated on the new vertices' template
+    # coordinates is the disk sampled on the fine mesh (lumped area within 2 % of
+    # the disk's; measured 0.1246), while the flag carried by midpoint splits
+    # (negative control) keeps the coarse sample, which shrinks towards the
+    # polygon of its fully held triangles (0.060; measured 0.0688)
+    scene = basic_shape("centre", thin=True, source_region=by_region)
+    scene.config = replace(scene.config, remesh=RemeshConfig(size_min=0.01, size_max=0.03))
+    scene._remesh()
+    s = scene.state
+    assert s.n_elements >= 16 * 200
+    disk = np.linalg.norm(scene.origin[:, :2], axis=1) < 0.2
+    area = lumped_mass(scene.origin, s.triangles) @ s.sources[0]
+    if by_region:
+        np.testing.assert_array_equal(s.sources[0], disk)
+        assert area == pytest.approx(np.pi * 0.2 ** 2, rel=0.02)
+    else:
+        assert s.sources[0].sum() < disk.sum() and area < 0.6 * np.pi * 0.2 ** 2
+
+
+def test_a_region_must_match_the_nodes_and_return_a_mask():
+    from skfgrow import LinearElastic, Shell, mesh
+    from skfgrow.growth import Species
+    from skfgrow.scene import MorphogenSource, Scene
+    p, t = mesh.rectangle(4, 4)
+    shell = Shell.from_surface(p, t, 0.05)
+    species = [Species("g", 0.01, growth="ISO")]
+    inside = np.linalg.norm(p[:, :2], axis=1) < 0.3
+    with pytest.raises(ValueError, match=r"sources\[0\]: nodes differ from region"):
+        Scene(shell, LinearElastic(1e4, 0.3), species,
+              sources=[MorphogenSource(~inside, {"g": 1.0}, region=lambda X: np.linalg.norm(X[:, :2], axis=1) < 0.3)])
+    with pytest.raises(ValueError, match=r"sources\[0\]\.region must return a \(25,\) bool mask"):
+        Scene(shell, LinearElastic(1e4, 0.3), species,
+              sources=[MorphogenSource(inside, {"g": 1.0}, region=lambda X: X[:, 0])])
+    with pytest.raises(ValueError, match="source_region takes True or False"):
+        basic_shape("centre", thin=True, source_region=1)
