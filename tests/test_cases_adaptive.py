@@ -87,7 +87,7 @@ def test_delicate_wrinkle_refines_the_centre_and_keeps_the_boundary_coarse(tmp_p
     assert last["element_density_ratio"] >= 5.0
     # the boundary band stays coarse: far below the density of a uniform mesh of
     # edge size_min = 0.01, 4 / (sqrt(3) 0.01^2) = 23094 per unit area (measured
-    # 736 at 1 s, from 400 after the first remesh; the centre 12669)
+    # 813 at 1 s; the centre 58436, 12758 elements in all)
     assert last["element_density_boundary"] <= 0.1 * 4 / (np.sqrt(3) * 0.01 ** 2)
 
 
@@ -128,8 +128,9 @@ def test_crater_refines_and_keeps_positive_centre_curvature(tmp_path):
     assert s["history"][0]["elements"] == 200 and s["elements"] >= 10 * 200
     assert s["equilibrium"]["corrections"] >= 50 and s["equilibrium"]["dropped"] == 0
     # with its two equilibrium corrections per step it keeps up with its growth:
-    # 0.1095 high at 1 s (up to four or eight corrections: 0.1051, 0.1056); the
-    # next test's thesis dynamics stay below CRATER_LAG_HEIGHT, 1/1.5 of this bound
+    # 0.1218 high at 1 s (with the held set carried as a flag, source_region=False:
+    # 0.1095, and up to four or eight corrections 0.1051, 0.1056); the next test's
+    # thesis dynamics stay below CRATER_LAG_HEIGHT, 1/1.5 of this bound
     assert s["measures"]["height_ratio"] >= CRATER_HEIGHT
 
 
@@ -141,10 +142,10 @@ CRATER_HEIGHT, CRATER_LAG_HEIGHT = 0.1, 0.1 / 1.5
 @pytest.mark.slow
 def test_crater_with_the_thesis_dynamics_lags_behind_its_growth(tmp_path):
     # Known lag, shown (docs/method.md, "Thin sheets lag behind their growth"): with the
-    # thesis's single damped step (no equilibrium corrections) the same sheet is 0.0609
-    # high at 1 s against 0.1095 with the case's two corrections per step, and its rest
-    # directors lag behind the turning mid-surface: median tilt 15.3 deg (with the
-    # corrections 12.3).
+    # thesis's single damped step (no equilibrium corrections) the same sheet is 0.0546
+    # high at 1 s against 0.1218 with the case's two corrections per step, and its rest
+    # directors lag behind the turning mid-surface: median tilt 16.8 deg (with the
+    # corrections 13.4).  (With the held set as a flag: 0.0609 / 0.1095, 15.3 / 12.3.)
     _, lag = _run("crater", tmp_path, end_time=1.0, equilibrium_iterations=0)
     assert lag["measures"]["height_ratio"] <= CRATER_LAG_HEIGHT
     assert lag["measures"]["gaussian_curvature_centre"] > 0
@@ -155,7 +156,7 @@ def test_crater_with_the_thesis_dynamics_lags_behind_its_growth(tmp_path):
 def test_the_unstabilised_crater_keeps_its_directors_on_the_normal(tmp_path):
     # The tilt of the thesis-dynamics crater (previous test) is mostly the element's
     # shear stabilisation (t^2 / (t^2 + 0.2 h^2), about 1e-4 of the shear stiffness
-    # here): the unstabilised MITC3 keeps it within 3.4 deg on the same scene (at the
+    # here): the unstabilised MITC3 keeps it within 3.7 deg on the same scene (at the
     # price of bending locking at L/t >= 1000).
     _, u = _run("crater", tmp_path, end_time=1.0, formulation="ans-unstabilised",
                 equilibrium_iterations=0)
@@ -179,7 +180,8 @@ def test_ripples_ripple_the_edge(tmp_path):
 def test_grooves_form_a_row_across_the_band(tmp_path):
     # Reduced: 1 s of 5 s.  The band |y| < 0.1, compressed along x, buckles into a
     # row of grooves: many turning points of the height along its centre line
-    # (measured 19 at 0.5 and 1 s) while the ends of the strip stay flat.
+    # (measured 7 at 0.5 and 1 s, from 0.1 s on 7-9) while the ends of the strip
+    # stay flat.
     scene, s = _run("grooves", tmp_path, end_time=1.0)
     assert s["status"] == "finished"
     assert s["history"][-1]["band_extrema"] >= 6
