@@ -147,8 +147,11 @@ def main():
         f"reference's height: {within}.  A scene that needs the height closer on a coarse "
         "grid needs a source that does not depend on it (a prescribed dose instead of held "
         "vertices).  The run says so: before its first step it checks the dose on the mesh "
-        "against the mesh split in four (`skfgrow.dose`; -13.9 % on 20 squares, warned; -2.6 % "
-        "on 56, not; docs/method.md, \"Does the mesh resolve the source?\").",
+        "against the mesh split in four (`skfgrow.dose`; +12.3 % on 20 squares, +8.8 % on 56, "
+        "warned; +4.8 % on 80, +1.4 % on 112, not).  The reference itself is not converged in "
+        "dose: diffusion alone releases 0.0211 on 80 squares against 0.0223 on 112 and 0.0222 "
+        "on 160, so the errors above are measured from a reference about 5 % short in dose "
+        "(docs/method.md, \"Does the mesh resolve the source?\").",
         "",
     ] + lines
     (ROOT / "docs" / "growth_speed_accuracy.md").write_text("\n".join(text) + "\n")

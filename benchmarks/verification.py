@@ -111,21 +111,20 @@ def dose_rows() -> list[str]:
         errors.append(f"{dose / oracle - 1:+.2%}")
         if nx < 64:
             changes.append(f"{check_source_dose(s)['species']['g']['relative_change']:+.2%}")
-    bulge = {n: check_source_dose(basic_shape("centre", n=n))["species"]["growth"] for n in (20, 56)}
-    s80 = basic_shape("centre", n=80)
-    d80 = source_dose(s80.state.rest[0], s80.state.triangles, s80.step_species,
-                      [Source(s80.state.sources[0], [1.0], 0.0, 1.0)], 0.01, 500)[0]
+    bulge = {n: check_source_dose(basic_shape("centre", n=n))["species"]["growth"] for n in (20, 112)}
+    flag = check_source_dose(basic_shape("centre", n=20, source_region=False))["species"]["growth"]
     return [
         "| source dose (`skfgrow.dose`): a half-plane held at 1 for 1 s with absorption 0.01 per "
         "step (the bulge's D = 1e-3), edges 0.05, 0.025, 0.0125, 0.00625 | Danckwerts's "
         "absorbed dose | second order, finest within 0.3 % (measured " + ", ".join(errors) + "); "
         "the check's change on one refinement is 0.6 to 1 times minus the error (measured "
         + ", ".join(changes) + " on the first three), flagged above 5 % |",
-        "| source dose: the bulge (thesis 4.1, r < 0.1 held for 1 s), 20 and 56 squares | the "
-        "dose on 80 squares | flagged on 20 (change "
-        f"{bulge[20]['relative_change']:+.1%}; the 80-square dose is "
-        f"{d80 / bulge[20]['dose'] - 1:.0%} above), not on 56 ({bulge[56]['relative_change']:+.1%}; "
-        f"{bulge[56]['dose'] / d80 - 1:+.1%} from 80) |"]
+        "| source dose: the bulge (thesis 4.1, the disk r < 0.1 held for 1 s), 20 and 112 squares | "
+        "the dose of the refined 112-square mesh | flagged on 20 (change "
+        f"{bulge[20]['relative_change']:+.1%}, a lower bound: the dose is "
+        f"{bulge[20]['dose'] / bulge[112]['dose_refined'] - 1:+.0%} off), not on 112 "
+        f"({bulge[112]['relative_change']:+.1%}); with the held vertices as a flag instead of "
+        f"the disk (negative control) {flag['relative_change']:+.1%}: the front's error alone |"]
 
 
 def main():

@@ -8,22 +8,25 @@ during the hold window, about ``sqrt(D t)`` wide, is narrower than the
 elements at the rim, P1 elements cannot represent it and the dose depends on
 the mesh -- by much more than the shape measures' other errors.  Measured on
 the bulge (thesis 4.1: D = 1e-3, held 1 s, 20 x 20 squares, sqrt(D t) = 0.032
-against edges of 0.05): the absorbed dose is 0.0178 on 20 squares and 0.0219
-on 80, and the final height 0.199 against 0.258 (docs/benchmarks.md, "Growth:
-speed against accuracy").
+against edges of 0.05): the run's absorbed dose is 0.0178 on 20 squares and
+0.0219 on 80, and the final height 0.199 against 0.258 (docs/benchmarks.md,
+"Growth: speed against accuracy"); the diffusion alone releases 0.0173 on 20,
+0.0211 on 80, 0.0223 on 112 and 0.0222 on 160.
 
 :func:`check_source_dose` measures it without running the mechanics: it
 repeats the run's diffusion and absorption alone on the fixed initial
 surface, once on the run's mesh and once on the mesh with every triangle
-split in four (:func:`skfgrow.mesh.refine_uniform`, the held set refined as
-the remesher refines vertex flags: a midpoint is held where both ends are),
-and reports the relative change of the dose.  A change above
+split in four (:func:`skfgrow.mesh.refine_uniform`), and reports the relative
+change of the dose.  On the refined mesh a source with a ``region``
+(:class:`skfgrow.scene.MorphogenSource`) holds that shape sampled on the new
+vertices, so the check sees both errors of a coarse mesh: the front it cannot
+resolve and the held set that is a coarse sample of the shape (on the bulge's
+20 squares ``r < 0.1`` holds 11 vertices); a source without one holds its
+vertices as a remesh carries them (a midpoint is held where both ends are),
+and the check sees the front's error only (of the opposite sign on the bulge:
+-13.9 % against +12.3 % with the region).  A change above
 :data:`DOSE_TOLERANCE` means the grown shape depends on the mesh; the runner
 records the report in ``summary.json["source_dose"]`` and adds a warning.
-The check keeps the held *region* of the run's mesh, so it sees the error of
-resolving the front, not that of a held set that is itself a coarse sample
-of a shape (on the bulge's 20 squares ``r < 0.1`` holds a 3 x 3 block of
-vertices); the two errors have opposite signs there.
 """
 
 from __future__ import annotations
@@ -49,8 +52,8 @@ DOSE_TOLERANCE = 0.05
 #: steps of k dt (k the smallest integer that fits), each absorbing what k of the
 #: run's steps absorb.  Measured here ~5e-8 s per element-step (the thesis's
 #: meshes: 0.08-1.3 s, all under the budget), so about 10 s at the budget.  On the
-#: bulge the change on one refinement moves from -13.9 % at k = 1 to -14.4 % at
-#: k = 10 (tests/test_dose.py): the error is the front's resolution in space.
+#: bulge the change on one refinement moves from +12.3 % at k = 1 to +12.0 % at
+#: k = 10 (tests/test_dose.py): the error is the mesh's, not the step's.
 CHECK_BUDGET = 2e8
 
 
@@ -134,6 +137,7 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
     n_steps = int(round(t_end / dt))
     windows = [(vals, t0, t1) for vals, t0, t1 in scene.source_specs if t0 < t_end]
     masks = [m for m, (_, t0, _) in zip(s.sources, scene.source_specs) if t0 < t_end]
+    regions = [r for r, (_, t0, _) in zip(scene.source_regions, scene.source_specs) if t0 < t_end]
     held = np.zeros(len(scene.species), bool)
     for (vals, _, _), mask in zip(windows, masks):
         held |= ~np.isnan(vals) & bool(mask.any())
@@ -148,7 +152,12 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
     dose = source_dose(p, t, species, [Source(m, v, a, b) for m, (v, a, b) in zip(masks, windows)],
                        k * dt, steps, **common)
     fine_p, fine_t, e = refine_uniform(p, t)
-    fine_masks = [np.r_[m, m[e[:, 0]] & m[e[:, 1]]] for m in masks]
+    fine_template = refine_uniform(scene.origin, t)[0]
+    # a source with a region holds that shape on the refined mesh too; one without
+    # holds its vertices' flag as a remesh would carry it
+    fine_masks = [np.r_[m, m[e[:, 0]] & m[e[:, 1]]] if region is None else
+                  scene._region_mask(region, fine_template, "source")
+                  for m, region in zip(masks, regions)]
     dose_fine = source_dose(fine_p, fine_t, species,
                             [Source(m, v, a, b) for m, (v, a, b) in zip(fine_masks, windows)],
                             k * dt, steps, **common)

@@ -99,27 +99,30 @@ def test_the_dose_converges_to_the_danckwerts_solution_and_the_check_sees_the_er
 
 def test_the_bulge_on_the_thesis_grid_is_reported_under_resolved():
     # thesis 4.1 bulge: D = 1e-3, held r < 0.1 for 1 s, 20 x 20 squares (edges
-    # 0.05 against sqrt(D t) = 0.032).  Measured: dose change on one refinement
-    # -13.9 % on 20 squares, -2.6 % on 56.
+    # 0.05 against sqrt(D t) = 0.032).  The source carries its disk (region), so
+    # the refined mesh holds the disk sampled on its own vertices.  Measured:
+    # dose change on one refinement +12.3 % on 20 squares, +8.8 % on 56, +4.8 %
+    # on 80, +1.4 % on 112.
     coarse = check_source_dose(basic_shape("centre", n=20))
     r = coarse["species"]["growth"]
-    assert r["under_resolved"] and -0.20 < r["relative_change"] < -0.10
+    assert r["under_resolved"] and 0.08 < r["relative_change"] < 0.18
     assert r["diffusion_length"] == pytest.approx(np.sqrt(1e-3 * 1.0))
     assert coarse["rim_edge_length"] == pytest.approx(0.0589, abs=1e-4)
     (warning,) = dose_warnings(coarse)
-    assert "'growth'" in warning and "-13.9 %" in warning and "narrower" in warning and "refine" in warning
-    fine = check_source_dose(basic_shape("centre", n=56))
-    assert not fine["species"]["growth"]["under_resolved"] and dose_warnings(fine) == []
-    assert abs(fine["species"]["growth"]["relative_change"]) < 0.035
-    # not a false alarm: the 20-square dose is 18 % below the 80-square one (the
-    # thesis's r < 0.1 on 80 squares), the 56-square one within 3 % of it (the held
-    # set itself grows with the grid there, so the sign differs from the check's,
-    # whose held region stays that of the run's mesh)
-    s80 = basic_shape("centre", n=80)
-    d80 = source_dose(s80.state.rest[0], s80.state.triangles, s80.step_species,
-                      [Source(s80.state.sources[0], [1.0], 0.0, 1.0)], 0.01, 500)[0]
-    assert r["dose"] / d80 - 1 < -0.10
-    assert abs(fine["species"]["growth"]["dose"] / d80 - 1) < 0.035
+    assert "'growth'" in warning and "+12.3 %" in warning and "narrower" in warning and "refine" in warning
+    fine = check_source_dose(basic_shape("centre", n=112))
+    f = fine["species"]["growth"]
+    assert not f["under_resolved"] and dose_warnings(fine) == [] and abs(f["relative_change"]) < 0.03
+    # not a false alarm: the 20-square dose is 23 % below that of the refined
+    # 112-square mesh (224 squares' worth; an independent 160-square grid gives
+    # 0.02215 against its 0.0226), and the check's +12.3 % is a lower bound of it
+    assert r["dose"] / f["dose_refined"] - 1 < -0.2
+    assert r["relative_change"] < f["dose_refined"] / r["dose"] - 1
+    # without the region (the held vertices as a flag) the check sees the front's
+    # resolution only, with the opposite sign: -13.9 %, still flagged
+    flag = check_source_dose(basic_shape("centre", n=20, source_region=False))["species"]["growth"]
+    assert flag["under_resolved"] and -0.20 < flag["relative_change"] < -0.10
+    assert flag["dose"] == r["dose"]
 
 
 def test_a_long_run_is_checked_in_longer_steps():
@@ -129,7 +132,7 @@ def test_a_long_run_is_checked_in_longer_steps():
     ten = check_source_dose(basic_shape("centre", n=20), budget=1.6e5)
     assert (one["step_factor"], ten["step_factor"]) == (1, 10) and ten["check_dt"] == pytest.approx(0.1)
     assert ten["steps"] == one["steps"] == 500
-    # measured -13.9 % and -14.4 %: the mesh's error, not the step's
+    # measured +12.3 % and +12.0 %: the mesh's error, not the step's
     a, b = one["species"]["growth"], ten["species"]["growth"]
     assert abs(b["relative_change"] - a["relative_change"]) < 0.01
     assert b["dose"] == pytest.approx(a["dose"], rel=0.05) and b["under_resolved"]
