@@ -39,6 +39,7 @@ import numpy as np
 from .diffusion import Diffusion, Source, lumped_mass
 from .growth import absorb
 from .mesh import refine_uniform
+from .scene import region_mask
 
 __all__ = ["DOSE_TOLERANCE", "CHECK_BUDGET", "source_dose", "check_source_dose", "dose_warnings"]
 
@@ -156,7 +157,7 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
     # a source with a region holds that shape on the refined mesh too; one without
     # holds its vertices' flag as a remesh would carry it
     fine_masks = [np.r_[m, m[e[:, 0]] & m[e[:, 1]]] if region is None else
-                  scene._region_mask(region, fine_template, "source")
+                  region_mask(region, fine_template)
                   for m, region in zip(masks, regions)]
     dose_fine = source_dose(fine_p, fine_t, species,
                             [Source(m, v, a, b) for m, (v, a, b) in zip(fine_masks, windows)],

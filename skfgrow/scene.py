@@ -33,7 +33,7 @@ from .shell.kernels import get_formulation
 from .shell.material import LinearElastic
 from .state import State
 
-__all__ = ["SceneConfig", "Scene", "MorphogenSource", "Incision", "GrowthError", "STAGES"]
+__all__ = ["SceneConfig", "Scene", "MorphogenSource", "region_mask", "Incision", "GrowthError", "STAGES"]
 
 #: Step length [s] at which :attr:`Species.absorption` is the absorbed fraction.
 #: The thesis absorbs 0.001 of the morphogen per 0.01-s step; another step h
@@ -178,6 +178,16 @@ class SceneConfig:
         get_formulation(self.formulation)
 
 
+def region_mask(region, points, name="source") -> np.ndarray:
+    """``region(points)`` of a :class:`MorphogenSource` as a checked ``(n,)`` bool
+    mask (``points`` (n, 3) template coordinates [m]); ``name`` for the error."""
+    inside = np.asarray(region(np.asarray(points, dtype=float)))
+    if inside.shape != (len(points),) or inside.dtype != bool:
+        raise ValueError(f"{name}.region must return a ({len(points)},) bool mask, got dtype "
+                         f"{inside.dtype} shape {inside.shape}")
+    return inside
+
+
 @dataclass
 class MorphogenSource:
     """Vertices that hold species concentrations during a time window.
@@ -288,7 +298,7 @@ class Scene:
                 vals[self._species_index(key)] = float(v)
             self.source_specs.append((vals, float(src.t_start), float(src.t_end)))
             if src.region is not None:
-                inside = self._region_mask(src.region, shell.front, f"sources[{k}]")
+                inside = region_mask(src.region, shell.front, f"sources[{k}]")
                 if not np.array_equal(inside, mask):
                     bad = np.flatnonzero(inside != mask)
                     raise ValueError(f"sources[{k}]: nodes differ from region(template points) at "
@@ -367,15 +377,6 @@ class Scene:
         self._rebuild_topology(rg)
 
     # ------------------------------------------------------------------ set-up
-    @staticmethod
-    def _region_mask(region, points, name) -> np.ndarray:
-        """``region(points)`` as a checked ``(n,)`` bool mask."""
-        inside = np.asarray(region(np.asarray(points, dtype=float)))
-        if inside.shape != (len(points),) or inside.dtype != bool:
-            raise ValueError(f"{name}.region must return a ({len(points)},) bool mask, got dtype "
-                             f"{inside.dtype} shape {inside.shape}")
-        return inside
-
     def _species_index(self, key) -> int:
         names = [s.name for s in self.species]
         if key not in names:
@@ -558,7 +559,7 @@ class Scene:
                 E = rg_new.frame[todo, None]
                 plastic[todo] = E @ new.face_points["accumulated"][todo] @ np.swapaxes(E, -1, -2)
             sources = np.array([new.flags[f"source{k}"] if region is None else
-                                self._region_mask(region, v["origin"], f"sources[{k}]")
+                                region_mask(region, v["origin"], f"sources[{k}]")
                                 for k, region in enumerate(self.source_regions)], bool)
             self.state = State(rest=rest, world=np.stack([v["world_front"], v["world_back"]]),
                                velocity=np.stack([v["velocity_front"], v["velocity_back"]]),
