@@ -9,7 +9,7 @@ height ratio and centre Gaussian curvature with a reference run on a finer
 mesh and step than any of them, and writes docs/img/growth_speed_accuracy.png
 and the table docs/growth_speed_accuracy.md (merged into docs/benchmarks.md).
 Wall times are medians of ``REPEATS`` runs (the shapes are deterministic:
-every repeat gives the same numbers); the reference runs once.  About 35
+every repeat gives the same numbers); the reference runs once.  About 45
 minutes on 2 cores.
 """
 from __future__ import annotations
@@ -31,7 +31,9 @@ MESHES = (10, 14, 20, 28, 40, 56)
 STEPS = (0.02, 0.01)
 MASSES = ("barycentric", "mixed")
 #: (squares per side, dt [s]): finer than every run of the sweep, in mesh and step
-REFERENCE = (80, 0.005)
+#: (112, not 80: the bulge's diffusion alone releases 0.0211 on 80 squares, 0.0223 on
+#: 112 and 0.0222 on 160, so an 80-square reference is 5 % short in dose)
+REFERENCE = (112, 0.005)
 REPEATS = 3
 
 
@@ -148,10 +150,10 @@ def main():
         "grid needs a source that does not depend on it (a prescribed dose instead of held "
         "vertices).  The run says so: before its first step it checks the dose on the mesh "
         "against the mesh split in four (`skfgrow.dose`; +12.3 % on 20 squares, +8.8 % on 56, "
-        "warned; +4.8 % on 80, +1.4 % on 112, not).  The reference itself is not converged in "
-        "dose: diffusion alone releases 0.0211 on 80 squares against 0.0223 on 112 and 0.0222 "
-        "on 160, so the errors above are measured from a reference about 5 % short in dose "
-        "(docs/method.md, \"Does the mesh resolve the source?\").",
+        "warned; +4.8 % on 80, +1.4 % on 112, not).  The reference's dose is converged to about "
+        "1 %: diffusion alone releases 0.0211 on 80 squares, 0.0223 on 112 and 0.0222 on 160 "
+        "(an 80-square reference, used before, is 5 % short in dose; docs/method.md, \"Does the "
+        "mesh resolve the source?\").",
         "",
     ] + lines
     (ROOT / "docs" / "growth_speed_accuracy.md").write_text("\n".join(text) + "\n")

@@ -8,16 +8,24 @@ where it buckles.  The summary's ``gaussian_curvature_centre`` (integrated
 angle defect over r < 0.25) is positive: a dome-like crater (theorema
 egregium); the history records the element count.
 
+The held disk is re-evaluated on every new mesh (``source_region``, default
+True; docs/method.md, "Held sets through remeshing"): as a flag carried by the
+remesher the 11 vertices of the coarse start held only 0.060 of template
+area at 1 s instead of the disk's 0.126.
+
 Two equilibrium corrections per step (Newton steps with a line search,
 ``equilibrium_iterations=2``; docs/method.md, "Thin sheets lag behind their
 growth") keep the sheet near its grown shape; under the thesis's single damped
 step (``--set equilibrium_iterations=0``) it lags far behind its growth: at
-1 s 0.0609 high (height / size) against 0.1095 with two corrections and
-0.1051 / 0.1056 with up to four / eight.  At 5 s the thesis's dynamics give
-0.169 high, centre Gaussian curvature 1.58 rad, 18270 elements, rest
-directors tilted by a median 20.7 deg (386 past 60 deg); with the corrections
-0.239, 2.05 rad, 9224 elements, 8.8 deg (173 past 60 deg: the folds of the
-crater wall are still sharper than its mesh, see the warning below).
+1 s 0.0546 high (height / size) against 0.1218 with two corrections.  At 5 s
+with the corrections: 0.294 high, centre Gaussian curvature 3.76 rad, 12769
+elements, rest directors tilted by a median 10.2 deg (298 past 60 deg: the
+folds of the crater wall are still sharper than its mesh, see the warning
+below); 480 s on 2 shared cores.  Measured before the held region (with the
+flag, ``--set source_region=False``): at 1 s 0.0609 / 0.1095 without / with
+the corrections (0.1051 / 0.1056 with up to four / eight); at 5 s the
+thesis's dynamics 0.169 high, 1.58 rad, 18270 elements, 20.7 deg (386 past
+60 deg), the corrections 0.239, 2.05 rad, 9224 elements, 8.8 deg (173).
 
 Run it:  skfgrow run cases/crater.py --out runs/crater
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);

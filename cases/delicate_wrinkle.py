@@ -44,6 +44,16 @@ wedge (16 691 elements, director at 105 deg; 29 corrections halved, none
 dropped).  So this page's wrinkles are a picture of the dynamics, not of the
 grown shape; a mesh that resolves the equilibrium folds is the next step.
 
+The held set is the initial mesh's 11 vertices in r < 0.2, carried through
+remeshing as a vertex flag, which shrinks as the rim refines and coarsens
+(held template area 0.120 at the start, 0.041 at 1 s, against the disk's
+0.126 and 0.125 with the disk re-evaluated; docs/method.md, "Held sets
+through remeshing").  With the
+disk re-evaluated on every new mesh instead (``--set source_region=True``,
+the basic shapes' default) the sheet takes up more morphogen and a fold
+inverts a wedge at t = 2.1 s (47 740 elements, a director at 95 deg past its
+normal; 591 s), so this case keeps the flag until its folds are resolved.
+
 Run it:  skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle
 """
 import numpy as np
@@ -62,9 +72,9 @@ __all__ = ["build"]
 
 def build(**overrides):
     """The scene; overrides: ``n``, ``thickness``, ``E``, ``diffusion``,
-    ``source_value``, ``source_until``, ``source_region`` (default True: the disk
-    r < 0.2 re-evaluated on every new mesh; False: the initial mesh's vertices
-    carried through remeshing as a flag), ``size_min``, ``size_max``,
+    ``source_value``, ``source_until``, ``source_region`` (default False: the
+    initial mesh's vertices carried through remeshing as a flag; True: the disk
+    r < 0.2 re-evaluated on every new mesh, which inverts at 2.1 s), ``size_min``, ``size_max``,
     ``refine_plastic``, ``imperfection`` and any :class:`SceneConfig` field."""
     overrides = CaseOptions(overrides, "delicate_wrinkle")
     n = int(overrides.pop("n", 10))
@@ -77,7 +87,11 @@ def build(**overrides):
     size_max = float(overrides.pop("size_max", 0.1))
     refine_plastic = float(overrides.pop("refine_plastic", 0.001))
     imperfection = float(overrides.pop("imperfection", 1e-3 * thickness))
-    by_region = overrides.pop("source_region", True)
+    # the held set as the initial mesh's vertices, carried as a flag (False), not the
+    # disk re-evaluated on every new mesh (True, as the basic shapes): with the disk
+    # the sheet takes up more morphogen (held template area 0.125 instead of 0.06 at
+    # 1 s) and a fold inverts a wedge at 2.1 s (47740 elements, a director at 95 deg)
+    by_region = overrides.pop("source_region", False)
     if not isinstance(by_region, (bool, np.bool_)):
         raise ValueError(f"delicate_wrinkle: option source_region takes True or False, got {by_region!r}")
     p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
@@ -92,8 +106,8 @@ def build(**overrides):
     remesh = RemeshConfig(size_min=size_min, size_max=size_max, refine_plastic=refine_plastic)
     cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=3.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                damping_beta=THESIS_DEFAULTS["damping_beta"], remesh=remesh, remesh_interval=0.25)
-    # the held disk is re-evaluated on every new mesh (MorphogenSource.region; False:
-    # the initial mesh's vertices carried as a flag, which shrink towards their polygon)
+    # source_region: the held disk re-evaluated on every new mesh (MorphogenSource.region);
+    # without it the initial mesh's vertices, which shrink towards their polygon
     source = MorphogenSource(nodes, {"growth": value}, 0.0, until, region=disk if by_region else None)
     scene = Scene(shell, mat, species, sources=[source],
                   config=overrides.config(**cfg), imperfection=imperfection, name="delicate_wrinkle",

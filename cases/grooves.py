@@ -10,14 +10,22 @@ path).  The history records ``band_extrema``: turning points of the height
 along the band's centre line y = 0 (5 % hysteresis) -- a row of grooves --
 and ``band_height``, their height range.
 
+The held band is re-evaluated on every new mesh (``source_region``, default
+True; docs/method.md, "Held sets through remeshing"): on the coarse start
+|y| < 0.1 is a single row of vertices, which the remesher would carry as a
+line; re-evaluated, it is the band (template area 0.1996 of 0.2 at 1 s).
+
 Two equilibrium corrections per step (``equilibrium_iterations=2``; docs/
 method.md, "Thin sheets lag behind their growth") keep the sheet near its
 grown shape.  At 5 s: 7 turning points along the band (three to four longer
-grooves), height / size 0.149, 13123 elements, median director tilt 7.2 deg;
-under the thesis's single damped step (``--set equilibrium_iterations=0``)
-the lagging band shows 20 turning points (short grooves), 0.087, 21892
-elements and 13.7 deg.  Which wavelength a growing band picks depends on how
-it is driven: the damped dynamics select the fast short modes.
+grooves), height / size 0.162, 17713 elements, median director tilt 8.6 deg
+(192 past 60 deg); 440 s on 2 shared cores.  Measured before the held region
+(the row as a flag, ``--set source_region=False``): 7 turning points, 0.149,
+13123 elements, 7.2 deg; under the thesis's single damped step (``--set
+equilibrium_iterations=0``) the lagging band showed 20 turning points (short
+grooves), 0.087, 21892 elements and 13.7 deg.  Which wavelength a growing
+band picks depends on how it is driven: the damped dynamics select the fast
+short modes.
 
 Run it:  skfgrow run cases/grooves.py --out runs/grooves
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);

@@ -43,8 +43,8 @@ from .io import SeriesWriter, load_checkpoint, save_checkpoint, write_summary
 from .scene import STAGES, GrowthError
 from .state import State
 
-__all__ = ["run", "source_dose_report", "RunSetupError", "CHECKPOINT_NAME", "SUMMARY_NAME", "FRAME_NAME", "SUMMARY_KEYS",
-           "load_run_checkpoint"]
+__all__ = ["run", "source_dose_report", "RunSetupError", "CHECKPOINT_NAME", "SUMMARY_NAME", "FRAME_NAME",
+           "SUMMARY_KEYS", "load_run_checkpoint"]
 
 CHECKPOINT_NAME = "checkpoint.npz"
 SUMMARY_NAME = "summary.json"

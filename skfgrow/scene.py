@@ -202,8 +202,8 @@ class MorphogenSource:
         ends are), so the held set stays the initial mesh's sample of the
         shape: a disk held on a coarse grid shrinks towards the polygon of its
         fully held triangles as the rim refines (the thin crater's r < 0.2 on
-        10 squares: lumped area 0.120 at the start, 0.074 at 1 s, towards
-        0.060; the disk's is 0.126).  With it every remesh re-evaluates the
+        10 squares: lumped template area 0.120 at the start, 0.060 at 1 s; the
+        disk's is 0.126).  With it every remesh re-evaluates the
         region on the new vertices' template coordinates.
     """
 

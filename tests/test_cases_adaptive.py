@@ -87,7 +87,8 @@ def test_delicate_wrinkle_refines_the_centre_and_keeps_the_boundary_coarse(tmp_p
     assert last["element_density_ratio"] >= 5.0
     # the boundary band stays coarse: far below the density of a uniform mesh of
     # edge size_min = 0.01, 4 / (sqrt(3) 0.01^2) = 23094 per unit area (measured
-    # 813 at 1 s; the centre 58436, 12758 elements in all)
+    # 730 at 1 s; the centre 18802, 4758 elements in all; with source_region=True,
+    # the disk re-evaluated on every mesh: 813, 58436, 12758)
     assert last["element_density_boundary"] <= 0.1 * 4 / (np.sqrt(3) * 0.01 ** 2)
 
 
