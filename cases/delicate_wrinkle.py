@@ -29,11 +29,17 @@ target edge is s_max / |residual strain|, so the compressed centre (residual
 strain 0.05-0.09 at 1 s) asks for 0.01-0.02 before it buckles, as in the
 thesis's fig. 4.3 B.  summary.json["history"] records the element density
 (elements per unit template area) of the centre (r < 0.25) and of the
-boundary band (within 0.1 of the edge) and their ratio.  Measured (2-core
-machine, CHOLMOD): 200 -> 46 644 elements at 3 s, density ratio 229 (centre
-199 754, boundary 871 per unit area), height / size 0.040, 379 s wall
-(6.3 min; SOLV 38 %, MTXF 32 %, MESH 5 %).  SciPy's SuperLU instead of
-CHOLMOD: about 7 s per solve at 47k elements, over the 15-minute budget.
+boundary band (within 0.1 of the edge) and their ratio.  Measured on
+2026-12-21 (2-core machine, CHOLMOD): 200 -> 46 644 elements at 3 s, density
+ratio 229 (centre 199 754, boundary 871 per unit area), height / size 0.040,
+379 s wall (6.3 min; SOLV 38 %, MTXF 32 %, MESH 5 %).  SciPy's SuperLU instead
+of CHOLMOD: about 7 s per solve at 47k elements, over the 15-minute budget.
+**Since then it fails at its last step**: on 2026-12-24 (this code, and the
+same at commit 898cb89) a wedge inverts at step 299 of 300 (t = 2.99 s,
+element 23583, a director 109 deg from its element's normal; 46 461
+elements, 740-780 s with another job on the machine); the run stops with the
+last good state kept.  Which change between 2026-12-21 and 2026-12-24 moved
+it is not bisected.
 
 It runs the thesis's single damped step, and at L/t = 1e4 the sheet lags far
 behind its growth (docs/method.md, "Thin sheets lag behind their growth"):
