@@ -11,11 +11,14 @@ and of a Kirchhoff plate (0.343, without).
 Not mesh-converged at the thesis's 20 x 20 grid, because its source is not:
 the vertices held inside r < 0.1 release a growth dose (absorbed morphogen
 over the sheet) that depends on the grid -- 0.0178 on 20 squares, 0.0199 on
-40, 0.0212 on 56, 0.0219 on 80 -- and the final height follows it: 0.199,
-0.226, 0.251 (dt 0.01) against 0.258 on 80 squares with dt 0.005, 23 % short
-on the default grid; on 10 or 14 squares the sheet hardly rises at all
-(0.011, 0.005).  The time step matters far less (0.197 at dt 0.02).  Table
-and chart: docs/benchmarks.md, "Growth loop" (benchmarks/growth_speed_accuracy.py).
+40, 0.0212 on 56, 0.0219 on 80, 0.0231 on 112 -- and the final height follows
+it: 0.199, 0.226, 0.251 (dt 0.01), 0.258 and 0.268 (dt 0.005), 26 % short on
+the default grid; on 10 or 14 squares the sheet hardly rises at all (0.011,
+0.005).  The time step matters far less (0.197 at dt 0.02).  Table and chart:
+docs/benchmarks.md, "Growth loop" (benchmarks/growth_speed_accuracy.py).  The
+run says so before it starts: the dose on its mesh against the mesh split in
+four changes by +12.3 % (skfgrow.dose; docs/method.md, "Does the mesh resolve
+the source?").
 
 Run it:  skfgrow run cases/bulge.py --out runs/bulge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
