@@ -98,8 +98,6 @@ def build(**overrides):
     # the sheet takes up more morphogen (held template area 0.125 instead of 0.06 at
     # 1 s) and a fold inverts a wedge at 2.1 s (47740 elements, a director at 95 deg)
     by_region = overrides.pop("source_region", False)
-    if not isinstance(by_region, (bool, np.bool_)):
-        raise ValueError(f"delicate_wrinkle: option source_region takes True or False, got {by_region!r}")
     p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
 
     def disk(X):

@@ -56,10 +56,16 @@ class CaseOptions(dict):
         Where the default is a number the value given must be one too, and
         where it is an integer (a count: squares, subdivisions) a whole
         number: ``--set E=1e8x`` or ``--set n=2.5`` is refused here, naming
-        the option, instead of failing inside the builder or being truncated.
+        the option, instead of failing inside the builder or being truncated;
+        where it is True or False (a switch), True or False.
         """
         value = super().pop(key, *default)
-        if default and is_real(default[0]):
+        if default and isinstance(default[0], (bool, np.bool_)):
+            # a switch: --set contact=1 or ='no' must not be read as bool(value)
+            if not isinstance(value, (bool, np.bool_)):
+                raise ValueError(f"{self.case}: option {key} takes True or False "
+                                 f"(default {default[0]!r}), got {value!r}")
+        elif default and is_real(default[0]):
             whole = is_count(default[0])
             if not is_real(value) or (whole and not float(value).is_integer()):
                 raise ValueError(f"{self.case}: option {key} takes "
@@ -164,8 +170,6 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     if not np.isfinite(bend_gain):                 # a number: CaseOptions.pop checked that
         raise ValueError(f"basic_shape: bend_gain must be a finite number, got {bend_gain!r}")
     by_region = overrides.pop("source_region", True)
-    if not isinstance(by_region, (bool, np.bool_)):
-        raise ValueError(f"{name}: option source_region takes True or False, got {by_region!r}")
     radius = 0.2 if thin else 0.1
     region = {"centre": lambda X: np.linalg.norm(X[:, :2], axis=1) < radius,
               "strip": lambda X: np.abs(X[:, 1]) < 0.1}.get(placement)

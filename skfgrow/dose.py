@@ -36,7 +36,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .diffusion import Diffusion, Source, lumped_mass
+from .diffusion import Diffusion, Source
 from .growth import absorb
 from .mesh import refine_uniform
 from .scene import region_mask
@@ -94,7 +94,7 @@ def source_dose(points, triangles, species, sources, dt, n_steps, *, substeps=1,
         t += float(dt)
         u, a = absorb(u, species)
         absorbed += a
-    return lumped_mass(p, triangles, mass) @ absorbed
+    return diffusion.mass @ absorbed
 
 
 def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=CHECK_BUDGET) -> dict:

@@ -215,6 +215,11 @@ def test_killed_process_resumes_bit_identically(case, tmp_path):
      "bulge: option E takes a number (default 100000000.0), got '1e8x'"),
     (["run", "cases/fruit.py", "--set", "subdivisions=2.5"],
      "fruit: option subdivisions takes a whole number (default 3), got 2.5"),
+    # and a switch anything but True or False (bool('no') would be True)
+    (["run", "cases/curling_sheet.py", "--set", "contact='no'"],
+     "curling_sheet: option contact takes True or False (default False), got 'no'"),
+    (["run", "cases/crater.py", "--set", "source_region=1"],
+     "crater: option source_region takes True or False (default True), got 1"),
     (["run", "cases/bulge.py", "--set", "E=nan"], "LinearElastic: E = nan is not finite"),
     (["run", "cases/arc_ridge.py", "--set", "bend_gain=inf"], "bend_gain must be a finite number"),
     (["run", "cases/fruit.py", "--set", "radiuss=1", "--set", "zz=1"],
