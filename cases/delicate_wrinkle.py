@@ -30,16 +30,14 @@ strain 0.05-0.09 at 1 s) asks for 0.01-0.02 before it buckles, as in the
 thesis's fig. 4.3 B.  summary.json["history"] records the element density
 (elements per unit template area) of the centre (r < 0.25) and of the
 boundary band (within 0.1 of the edge) and their ratio.  Measured on
-2026-12-21 (2-core machine, CHOLMOD): 200 -> 46 644 elements at 3 s, density
-ratio 229 (centre 199 754, boundary 871 per unit area), height / size 0.040,
-379 s wall (6.3 min; SOLV 38 %, MTXF 32 %, MESH 5 %).  SciPy's SuperLU instead
-of CHOLMOD: about 7 s per solve at 47k elements, over the 15-minute budget.
-**Since then it fails at its last step**: on 2026-12-24 (this code, and the
-same at commit 898cb89) a wedge inverts at step 299 of 300 (t = 2.99 s,
-element 23583, a director 109 deg from its element's normal; 46 461
-elements, 740-780 s with another job on the machine); the run stops with the
-last good state kept.  Which change between 2026-12-21 and 2026-12-24 moved
-it is not bisected.
+2026-12-24 (2-core machine, CHOLMOD): 200 -> 46 617 elements at 3 s, density
+ratio 230 (centre 200 322, boundary 872 per unit area), height / size 0.041,
+246 s wall (SOLV 47 %, MTXF 29 %, MESH 5 %).  **It needs CHOLMOD** (the
+``cholmod`` extra, README): with SciPy's SuperLU a solve takes about 7 s at
+47k elements instead of 1, the run takes 740-780 s, and its round-off tips
+the last fold over: a wedge inverts at step 299 of 300 (t = 2.99 s, element
+23583, a director 109 deg past its normal; the same at commits aea091a and
+898cb89), and the run stops with the last good state kept.
 
 It runs the thesis's single damped step, and at L/t = 1e4 the sheet lags far
 behind its growth (docs/method.md, "Thin sheets lag behind their growth"):
@@ -57,7 +55,7 @@ remeshing as a vertex flag, which shrinks as the rim refines and coarsens
 through remeshing").  With the
 disk re-evaluated on every new mesh instead (``--set source_region=True``,
 the basic shapes' default) the sheet takes up more morphogen and a fold
-inverts a wedge at t = 2.1 s (47 740 elements, a director at 95 deg past its
+inverts a wedge at t = 2.1 s (SuperLU; 47 740 elements, a director at 95 deg past its
 normal; 591 s), so this case keeps the flag until its folds are resolved.
 
 Run it:  skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle
@@ -80,7 +78,7 @@ def build(**overrides):
     """The scene; overrides: ``n``, ``thickness``, ``E``, ``diffusion``,
     ``source_value``, ``source_until``, ``source_region`` (default False: the
     initial mesh's vertices carried through remeshing as a flag; True: the disk
-    r < 0.2 re-evaluated on every new mesh, which inverts at 2.1 s), ``size_min``, ``size_max``,
+    r < 0.2 re-evaluated on every new mesh, which inverted at 2.1 s with SuperLU), ``size_min``, ``size_max``,
     ``refine_plastic``, ``imperfection`` and any :class:`SceneConfig` field."""
     overrides = CaseOptions(overrides, "delicate_wrinkle")
     n = int(overrides.pop("n", 10))
@@ -96,7 +94,7 @@ def build(**overrides):
     # the held set as the initial mesh's vertices, carried as a flag (False), not the
     # disk re-evaluated on every new mesh (True, as the basic shapes): with the disk
     # the sheet takes up more morphogen (held template area 0.125 instead of 0.06 at
-    # 1 s) and a fold inverts a wedge at 2.1 s (47740 elements, a director at 95 deg)
+    # 1 s) and a fold inverted a wedge at 2.1 s (SuperLU; 47740 elements, director 95 deg)
     by_region = overrides.pop("source_region", False)
     p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
 
