@@ -55,8 +55,9 @@ remeshing as a vertex flag, which shrinks as the rim refines and coarsens
 through remeshing").  With the
 disk re-evaluated on every new mesh instead (``--set source_region=True``,
 the basic shapes' default) the sheet takes up more morphogen and a fold
-inverts a wedge at t = 2.1 s (SuperLU; 47 740 elements, a director at 95 deg past its
-normal; 591 s), so this case keeps the flag until its folds are resolved.
+inverts a wedge at t = 2.06 s (47 926 elements, a director 106 deg past its
+normal; 174 s with CHOLMOD; with SuperLU 2.1 s), so this case keeps the flag
+until its folds are resolved.
 
 Run it:  skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle
 """
@@ -78,7 +79,7 @@ def build(**overrides):
     """The scene; overrides: ``n``, ``thickness``, ``E``, ``diffusion``,
     ``source_value``, ``source_until``, ``source_region`` (default False: the
     initial mesh's vertices carried through remeshing as a flag; True: the disk
-    r < 0.2 re-evaluated on every new mesh, which inverted at 2.1 s with SuperLU), ``size_min``, ``size_max``,
+    r < 0.2 re-evaluated on every new mesh, which inverts at 2.06 s), ``size_min``, ``size_max``,
     ``refine_plastic``, ``imperfection`` and any :class:`SceneConfig` field."""
     overrides = CaseOptions(overrides, "delicate_wrinkle")
     n = int(overrides.pop("n", 10))
@@ -94,7 +95,7 @@ def build(**overrides):
     # the held set as the initial mesh's vertices, carried as a flag (False), not the
     # disk re-evaluated on every new mesh (True, as the basic shapes): with the disk
     # the sheet takes up more morphogen (held template area 0.125 instead of 0.06 at
-    # 1 s) and a fold inverted a wedge at 2.1 s (SuperLU; 47740 elements, director 95 deg)
+    # 1 s) and a fold inverts a wedge at 2.06 s (47926 elements, director 106 deg)
     by_region = overrides.pop("source_region", False)
     p, t = meshes.rectangle(n, n, 1.0, 1.0, pattern="alternate")
 
