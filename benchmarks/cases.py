@@ -237,7 +237,31 @@ def dose_section(summary) -> str:
     return (head + "| species | dose | refined | change | sqrt(D t) (m) | under-resolved |\n"
             "|---|---|---|---|---|---|\n" + rows + "\n\n"
             + (f"Edges at the rim of the held vertices: {rim:.3g} m.  " if rim else "")
-            + f"{report['elements']} -> {report['elements_refined']} elements, {report['wall_s']:.2f} s.\n")
+            + _dose_mesh(report) + f", {report['wall_s']:.2f} s."
+            + _dose_remedy(report) + "\n")
+
+
+def _solver(summary) -> str:
+    name = summary.get("solver")
+    return f"linear solver {name}" if name else "linear solver not recorded (a run before 2026-12-24)"
+
+
+def _dose_mesh(report) -> str:
+    level = report.get("diffusion_refinement", 0)
+    diffusion = report.get("diffusion_elements", report["elements"])
+    return (f"{diffusion} -> {report['elements_refined']} elements"
+            + (f" (the diffusion's: the {report['elements']} shell elements split in four "
+               f"{level} times, `diffusion_refinement={level}`)" if level else ""))
+
+
+def _dose_remedy(report) -> str:
+    level = report.get("suggested_refinement")
+    if level is None or not any(r["under_resolved"] for r in report["species"].values()):
+        return ""
+    return (f"  Refined on, the dose settles from `--set diffusion_refinement={level}` on "
+            f"(doses by refinement: " + "; ".join(
+                f"{name} " + ", ".join(f"{k}: {v:.4g}" for k, v in r["doses_by_refinement"].items())
+                for name, r in report["species"].items() if r["relative_change"] is not None) + ").")
 
 
 def write_page(case, module, summary, variants=None):
@@ -278,7 +302,7 @@ Status: **{summary['status']}** {summary.get('message') or ''}
 
 {summary['steps']} steps to t = {summary['time']:g} s, {summary['elements']} elements,
 {summary['seconds_per_step']:.3f} s per step ({platform.processor() or platform.machine()}, 2 cores,
-machine shared while measured).
+machine shared while measured; {_solver(summary)}).
 
 ## Shape measures (summary.json)
 

@@ -37,10 +37,12 @@ REFERENCE = (112, 0.005)
 REPEATS = 3
 
 
-def bulge(n, dt, mass="barycentric", repeats=REPEATS):
+def bulge(n, dt, mass="barycentric", repeats=REPEATS, refinement=0):
+    """The bulge on ``n`` squares per side, its diffusion on the mesh refined
+    ``refinement`` times (``SceneConfig.diffusion_refinement``)."""
     walls = []
     for _ in range(repeats):
-        scene = basic_shape("centre", n=n, dt=dt, diffusion_mass=mass)
+        scene = basic_shape("centre", n=n, dt=dt, diffusion_mass=mass, diffusion_refinement=refinement)
         steps = int(round(scene.config.end_time / dt))
         t0 = time.perf_counter()
         for _ in range(steps):
@@ -56,7 +58,8 @@ def bulge(n, dt, mass="barycentric", repeats=REPEATS):
     # the growth dose: morphogen turned into growth over the run, integrated
     # over the sheet as the elements integrate it (template areas)
     dose = float(areas @ s.absorbed[:, 0])
-    return {"n": n, "dt": dt, "mass": mass, "elements": s.n_elements, "wall": statistics.median(walls),
+    return {"n": n, "dt": dt, "mass": mass, "refinement": refinement, "elements": s.n_elements,
+            "wall": statistics.median(walls), "diff": scene.timings["DIFF"],
             "walls": walls, "height": m["height_ratio"], "K": m["gaussian_curvature_centre"],
             "held": area, "dose": dose}
 

@@ -111,6 +111,13 @@ def dose_rows() -> list[str]:
         errors.append(f"{dose / oracle - 1:+.2%}")
         if nx < 64:
             changes.append(f"{check_source_dose(s)['species']['g']['relative_change']:+.2%}")
+    from skfgrow.diffusion import lumped_mass
+    refined = []
+    for r in (0, 1, 2):
+        s = held_half_plane_scene(8, refinement=r, gain=1e-6)
+        for _ in range(round(HALF_PLANE["end_time"] / HALF_PLANE["dt"])):
+            s.step()
+        refined.append(f"{lumped_mass(s.state.rest[0], s.state.triangles) @ s.state.absorbed[:, 0] / oracle - 1:+.2%}")
     bulge = {n: check_source_dose(basic_shape("centre", n=n))["species"]["growth"] for n in (20, 112)}
     flag = check_source_dose(basic_shape("centre", n=20, source_region=False))["species"]["growth"]
     return [
@@ -124,7 +131,12 @@ def dose_rows() -> list[str]:
         f"{bulge[20]['relative_change']:+.1%}, a lower bound: the dose is "
         f"{bulge[20]['dose'] / bulge[112]['dose_refined'] - 1:+.0%} off), not on 112 "
         f"({bulge[112]['relative_change']:+.1%}); with the held vertices as a flag instead of "
-        f"the disk (negative control) {flag['relative_change']:+.1%}: the front's error alone |"]
+        f"the disk (negative control) {flag['relative_change']:+.1%}: the front's error alone |",
+        "| refined diffusion (`SceneConfig.diffusion_refinement`): the 8-square half-plane run "
+        "as a scene (gain 1e-6: the strip stays flat) with its diffusion refined 0, 1, 2 times | "
+        "Danckwerts's absorbed dose, and the plain 8, 16, 32-square meshes | the errors of the "
+        "plain finer meshes (measured " + ", ".join(refined) + " against " + ", ".join(errors[:3])
+        + "; the dose the shell receives equals the refined diffusion's, tests to 1e-12) |"]
 
 
 def main():

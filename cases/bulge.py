@@ -18,7 +18,12 @@ the default grid; on 10 or 14 squares the sheet hardly rises at all (0.011,
 docs/benchmarks.md, "Growth loop" (benchmarks/growth_speed_accuracy.py).  The
 run says so before it starts: the dose on its mesh against the mesh split in
 four changes by +12.3 % (skfgrow.dose; docs/method.md, "Does the mesh resolve
-the source?").
+the source?"), and names the cure: ``--set diffusion_refinement=2`` runs the
+diffusion on the mesh split in four twice (12 800 triangles) and hands each
+step's absorbed morphogen to the 800 shell elements by a dose-keeping
+projection: dose 0.0219, height 0.230 at dt 0.02 (14 % short instead of
+26 %, the rest is the mechanics mesh's error), for about twice the wall time;
+28 squares with it are 3.5 % short (docs/benchmarks.md, "Refined diffusion").
 
 Run it:  skfgrow run cases/bulge.py --out runs/bulge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);

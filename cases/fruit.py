@@ -121,7 +121,7 @@ def build(**overrides):
     profile = str(overrides.pop("profile", "uniform"))
     bands = int(overrides.pop("bands", 20))
     D = float(overrides.pop("diffusion", 0.0))
-    if bool(overrides.pop("contact", True)):
+    if overrides.pop("contact", True):
         from skfgrow.collisions import CollisionConfig
         overrides.setdefault("collisions", CollisionConfig())
     if profile not in ("uniform", "sin2"):

@@ -227,7 +227,7 @@ def curling_sheet(**overrides) -> Scene:
     a = THESIS_DEFAULTS["absorption"]
     D = overrides.pop("diffusion", 0.0)
     gain = overrides.pop("gain", 0.1)
-    if bool(overrides.pop("contact", False)):
+    if overrides.pop("contact", False):
         # rolls past a full turn (e.g. gain 0.3: two turns) need it; 270 degrees do not
         from .collisions import CollisionConfig
         overrides.setdefault("collisions", CollisionConfig())
@@ -463,8 +463,8 @@ def confined_growth(**overrides) -> Scene:
                        subtype="stretch", absorption=THESIS_DEFAULTS["absorption"])]
     value = overrides.pop("source_value", 1.1)
     sphere = meshes.icosphere(2.0, int(overrides.pop("sphere_subdivisions", 3)))
-    contact = bool(overrides.pop("contact", True))
-    if bool(overrides.pop("adaptive", False)):
+    contact = overrides.pop("contact", True)
+    if overrides.pop("adaptive", False):
         from .remesh import RemeshConfig
         overrides.setdefault("remesh", RemeshConfig(size_min=float(overrides.pop("size_min", 0.1)),
                                                     size_max=float(overrides.pop("size_max", 0.35))))
@@ -540,7 +540,7 @@ def ripple_bouquet(**overrides) -> Scene:
                        subtype="stretch", absorption=THESIS_DEFAULTS["absorption"])]
     rims = meshes.boundary_vertices(t, len(p))
     value = overrides.pop("source_value", 0.5)
-    contact = bool(overrides.pop("contact", True))
+    contact = overrides.pop("contact", True)
     imperfection = overrides.pop("imperfection", 0.1 * thickness)
     # 22 s instead of the thesis's 25 s: on this fixed mesh a wedge of the inner
     # layer creases and inverts at 22.24 s (the rims' edges have grown 2.3-fold;

@@ -38,8 +38,8 @@ import numpy as np
 
 from .diffusion import Diffusion, Source
 from .growth import absorb
-from .mesh import refine_uniform
-from .scene import region_mask
+from .mesh import edges, refine_uniform
+from .scene import MAX_DIFFUSION_REFINEMENT, region_mask
 
 __all__ = ["DOSE_TOLERANCE", "CHECK_BUDGET", "source_dose", "check_source_dose", "dose_warnings"]
 
@@ -114,13 +114,21 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
     dict (JSON values): ``checked`` False with a ``reason`` where the check does
     not apply (no source, or a remeshed run: there the remesher's sizing sets
     the resolution); else ``steps`` (the run's), ``step_factor`` k and
-    ``check_dt`` (the check's steps: k dt), ``elements``, ``elements_refined``,
+    ``check_dt`` (the check's steps: k dt), ``elements`` (the shell's),
+    ``diffusion_refinement`` (the scene's) and ``diffusion_elements`` (the
+    triangles the run diffuses on), ``elements_refined`` (those split in four),
+    ``suggested_refinement`` (the smallest ``SceneConfig.diffusion_refinement``,
+    at least the scene's, whose own refinement changes no dose by more than
+    ``tolerance``: the check refines on while under-resolved and within the
+    budget; None if it found none),
     ``rim_edge_length`` (mean length of the edges joining held to free
     vertices of a source that holds a value other than 0 [m]; None if there
     are none), ``wall_s``, ``tolerance`` and per held species
-    ``{"dose", "dose_refined", "relative_change", "diffusion_length",
-    "under_resolved"}``; ``relative_change = dose_refined / dose - 1`` (None
-    where the dose is 0, a species held at 0);
+    ``{"dose", "dose_refined", "relative_change", "doses_by_refinement",
+    "diffusion_length", "under_resolved"}``; ``relative_change = dose_refined /
+    dose - 1`` (None where the dose is 0, a species held at 0);
+    ``doses_by_refinement`` maps each refinement level checked (as a string)
+    to its dose;
     ``diffusion_length = sqrt(D * hold time)`` [m], the hold time being the
     longest window inside the run of a source holding the species at a value
     other than 0 (a hold at 0, a sink, releases nothing).
@@ -145,45 +153,90 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
     if not held.any() or n_steps == 0:
         return {"checked": False, "reason": "no source holds a species during the run"}
     started = _time.perf_counter()
-    p, t = s.rest[0], s.triangles
+    # the mesh the run diffuses on: the shell's, or its refinement (diffusion_refinement)
+    p, t, template, masks_d = scene.diffusion_mesh()
+    masks_d = [m for m, (_, t0, _) in zip(masks_d, scene.source_specs) if t0 < t_end]
     k = max(1, int(np.ceil(4 * len(t) * n_steps / float(budget))))
     species = [replace(sp, absorption=1.0 - (1.0 - sp.absorption) ** k) for sp in scene.step_species]
     steps = max(1, int(round(n_steps / k)))
     common = dict(substeps=cfg.diffusion_substeps, mass=cfg.diffusion_mass, solver=cfg.solver)
-    dose = source_dose(p, t, species, [Source(m, v, a, b) for m, (v, a, b) in zip(masks, windows)],
-                       k * dt, steps, **common)
-    fine_p, fine_t, e = refine_uniform(p, t)
-    fine_template = refine_uniform(scene.origin, t)[0]
-    # a source with a region holds that shape on the refined mesh too; one without
-    # holds its vertices' flag as a remesh would carry it
-    fine_masks = [np.r_[m, m[e[:, 0]] & m[e[:, 1]]] if region is None else
-                  region_mask(region, fine_template)
-                  for m, region in zip(masks, regions)]
-    dose_fine = source_dose(fine_p, fine_t, species,
-                            [Source(m, v, a, b) for m, (v, a, b) in zip(fine_masks, windows)],
-                            k * dt, steps, **common)
-    # the rim: edges across which a source that releases something (a value
-    # other than 0) changes from held to free
-    releasing = [m for m, (v, _, _) in zip(masks, windows) if np.any(np.nan_to_num(v) != 0)]
+    level = int(cfg.diffusion_refinement)
+
+    def refined(p, t, template, masks):
+        fine_p, fine_t, e = refine_uniform(p, t)
+        fine_template = refine_uniform(template, t)[0]
+        # a source with a region holds that shape on the refined mesh too; one without
+        # holds its vertices' flag as a remesh would carry it
+        fine_masks = [np.r_[m, m[e[:, 0]] & m[e[:, 1]]] if region is None else
+                      region_mask(region, fine_template)
+                      for m, region in zip(masks, regions)]
+        return fine_p, fine_t, fine_template, fine_masks
+
+    def dose_on(p, t, masks):
+        return source_dose(p, t, species, [Source(m, v, a, b) for m, (v, a, b) in zip(masks, windows)],
+                           k * dt, steps, **common)
+
+    dose = dose_on(p, t, masks_d)
+    finer = refined(p, t, template, masks_d)
+    dose_fine = dose_on(finer[0], finer[1], finer[3])
+    # where under-resolved: refine on while the budget allows, to name the
+    # diffusion_refinement whose next refinement changes the dose by <= tolerance
+    doses = [dose, dose_fine]
+    changes = [_change(dose, dose_fine)]
+    suggested = level if _within(changes[-1], tolerance) else None
+    while (suggested is None and level + len(doses) - 1 <= MAX_DIFFUSION_REFINEMENT
+           and 4 * len(finer[1]) * steps <= budget):
+        finer = refined(*finer)
+        doses.append(dose_on(finer[0], finer[1], finer[3]))
+        changes.append(_change(doses[-2], doses[-1]))
+        if _within(changes[-1], tolerance):
+            suggested = level + len(doses) - 2
+    # the rim: edges of the run's diffusion mesh across which a source that
+    # releases something (a value other than 0) changes from held to free
+    e = edges(t)[0]
+    releasing = [m for m, (v, _, _) in zip(masks_d, windows) if np.any(np.nan_to_num(v) != 0)]
     mixed = np.zeros(len(e), bool)
     for m in releasing:
         mixed |= m[e[:, 0]] != m[e[:, 1]]
     rim = e[mixed]
     rim_length = float(np.mean(np.linalg.norm(p[rim[:, 0]] - p[rim[:, 1]], axis=1))) if len(rim) else None
     out = {"checked": True, "steps": n_steps, "step_factor": k, "check_dt": k * dt,
-           "elements": int(len(t)), "elements_refined": int(len(fine_t)),
-           "rim_edge_length": rim_length, "tolerance": float(tolerance), "species": {}}
+           "elements": int(len(s.triangles)), "diffusion_refinement": level,
+           "diffusion_elements": int(len(t)), "elements_refined": int(4 * len(t)),
+           "rim_edge_length": rim_length, "tolerance": float(tolerance),
+           "suggested_refinement": suggested, "species": {}}
     for j in np.flatnonzero(held):
         hold = max((min(t1, t_end) - t0 for vals, t0, t1 in windows
                     if not np.isnan(vals[j]) and vals[j] != 0), default=0.0)
         # a species held at 0 (a sink) has no dose to compare: None, never flagged
-        change = float(dose_fine[j] / dose[j] - 1.0) if dose[j] != 0 else None
+        change = changes[0][j]
         out["species"][scene.species[j].name] = {
             "dose": float(dose[j]), "dose_refined": float(dose_fine[j]), "relative_change": change,
+            "doses_by_refinement": {str(level + i): float(d[j]) for i, d in enumerate(doses)},
             "diffusion_length": float(np.sqrt(species[j].diffusion * hold)),
             "under_resolved": change is not None and abs(change) > tolerance}
     out["wall_s"] = _time.perf_counter() - started
     return out
+
+
+def _change(coarse, fine):
+    """Relative change ``fine / coarse - 1`` per species (None where ``coarse`` is 0)."""
+    return [float(f / c - 1.0) if c != 0 else None for c, f in zip(coarse, fine)]
+
+
+def _within(changes, tolerance) -> bool:
+    return all(c is None or abs(c) <= tolerance for c in changes)
+
+
+def _remedy(report, name) -> str:
+    level = report.get("suggested_refinement")
+    if level is None:
+        return "refine it near the source"
+    doses = report["species"][name]["doses_by_refinement"]
+    change = doses[str(level + 1)] / doses[str(level)] - 1.0
+    return (f"run the diffusion on a finer mesh, --set diffusion_refinement={level} "
+            f"(SceneConfig.diffusion_refinement; one more refinement changes the dose by "
+            f"{100 * change:+.1f} % there), or refine the mesh near the source")
 
 
 def dose_warnings(report: dict) -> list:
@@ -200,5 +253,5 @@ def dose_warnings(report: dict) -> list:
         out.append(f"under-resolved source: the dose of morphogen {name!r} changes by "
                    f"{100 * r['relative_change']:+.1f} % when every triangle is split in four (more "
                    f"than {100 * report['tolerance']:.0f} %){why}; the grown shape depends on the "
-                   f"mesh: refine it near the source")
+                   f"mesh: {_remedy(report, name)}")
     return out

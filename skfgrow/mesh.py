@@ -35,6 +35,8 @@ __all__ = [
     "triangle_patch",
     "spherical_cap",
     "refine_uniform",
+    "uniform_prolongation",
+    "carry_flag",
     "edges",
     "edge_triangles",
     "boundary_edges",
@@ -497,6 +499,57 @@ def refine_uniform(points, triangles):
     children = np.concatenate([np.c_[v0, m01, m20], np.c_[v1, m12, m01], np.c_[v2, m20, m12],
                                np.c_[m01, m12, m20]])
     return np.vstack([p, 0.5 * (p[e[:, 0]] + p[e[:, 1]])]), children, e
+
+
+def uniform_prolongation(triangles, n_points, levels):
+    """Interpolation from a mesh to its ``levels``-fold uniform refinement.
+
+    Parameters
+    ----------
+    triangles : (m, 3) int, the coarse mesh; n_points : its number of vertices.
+    levels : int >= 0, how many times :func:`refine_uniform` splits it.
+
+    Returns
+    -------
+    P : (n_f, n_points) scipy.sparse CSR
+        Linear interpolation of a P1 field: ``P @ u`` is ``u`` on the refined
+        vertices (the coarse vertices first, identity rows; a midpoint averages
+        its parents).  ``P @ points`` places the refined vertices on the coarse
+        surface's flat triangles, as :func:`refine_uniform` does.  Rows sum to 1.
+    triangles : (4**levels m, 3) int, the refined triangles.
+
+    ``P.T @ vertex_areas(P @ points, fine, "barycentric")`` equals the coarse
+    barycentric areas (a coarse hat function is the P-combination of the fine
+    ones), so ``P.T`` carries an amount (concentration x area) to the coarse
+    vertices without loss.
+    """
+    import scipy.sparse as sp
+    levels = _positive_int(levels, "levels", minimum=0)
+    n = _positive_int(n_points, "n_points")
+    t = np.asarray(triangles, dtype=np.int64)
+    P = sp.identity(n, format="csr")
+    for _ in range(levels):
+        _, t, e = refine_uniform(np.zeros((n, 3)), t)      # its topology only
+        k = len(e)
+        rows = np.r_[np.arange(n), n + np.arange(k), n + np.arange(k)]
+        cols = np.r_[np.arange(n), e[:, 0], e[:, 1]]
+        vals = np.r_[np.ones(n), np.full(2 * k, 0.5)]
+        P = sp.csr_matrix((vals, (rows, cols)), shape=(n + k, n)) @ P
+        n += k
+    return P.tocsr(), t
+
+
+def carry_flag(P, flag):
+    """A coarse vertex flag on the refined vertices of :func:`uniform_prolongation`'s ``P``.
+
+    A refined vertex is flagged where every coarse vertex it interpolates is
+    (a midpoint where both ends are), as the remesher's splits carry a flag
+    (:func:`refine_uniform`).  Returns ``(n_f,)`` bool.
+    """
+    flag = np.asarray(flag, bool)
+    support = P.copy()
+    support.data[:] = 1.0
+    return np.asarray(support @ (~flag).astype(float) == 0.0)
 
 
 def edge_triangles(triangles):

@@ -42,6 +42,7 @@ from .checks import is_count
 from .io import SeriesWriter, load_checkpoint, save_checkpoint, write_summary
 from .scene import STAGES, GrowthError
 from .state import State
+from .solvers import LinearSolver
 
 __all__ = ["run", "source_dose_report", "RunSetupError", "CHECKPOINT_NAME", "SUMMARY_NAME", "FRAME_NAME",
            "SUMMARY_KEYS", "load_run_checkpoint"]
@@ -53,7 +54,7 @@ FRAME_NAME = "frame"
 #: Keys every summary.json has.
 SUMMARY_KEYS = ("case", "status", "message", "steps", "time", "elements", "nodes", "wall_time_s",
                 "seconds_per_step", "timings_s", "timings_per_step_s", "measures", "resolution",
-                "warnings", "source_dose", "config", "case_options")
+                "warnings", "source_dose", "config", "case_options", "solver")
 
 class RunSetupError(ValueError):
     """A run could not start: bad schedule, or nothing valid to resume from."""
@@ -271,6 +272,8 @@ def _summary(scene, status, message, wall, step_wall, measures, extra, source_do
         "timings_s": timings,
         "timings_per_step_s": {k: v * per for k, v in timings.items()},
         "measures": _measures(scene, measures),
+        # the backend "auto" resolved to (CHOLMOD or SuperLU: wall times differ 2-7x)
+        "solver": LinearSolver(scene.config.solver).method,
         "config": _config_dict(scene),                 # what ran, every field
         "case_options": recordable(scene.options),    # and the case's own options
     }

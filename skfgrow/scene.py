@@ -41,6 +41,10 @@ __all__ = ["SceneConfig", "Scene", "MorphogenSource", "region_mask", "Incision",
 #: the step (needed for time-step convergence).
 ABSORPTION_REFERENCE_DT = 0.01
 
+#: largest ``SceneConfig.diffusion_refinement``: each level costs the diffusion 4x
+#: (the bulge's 800 elements: 3 levels = 51200 diffusion triangles, 67 ms a step)
+MAX_DIFFUSION_REFINEMENT = 4
+
 #: Timing columns of the thesis's Table 4.1.
 STAGES = ("DIFF", "MESH", "MTXF", "SOLV", "DECT", "RESO", "MISC")
 
@@ -70,6 +74,18 @@ class SceneConfig:
         vertex checkerboard in the morphogen, 17.7 / 2.7 % of a band's flank
         on 10 / 20 squares, which the mixed one does not;
         :func:`skfgrow.diffusion.lumped_mass`, docs/method.md).
+    diffusion_refinement : run the diffusion (and the absorption) on the
+        shell's mesh split in four this many times (:func:`skfgrow.mesh.refine_uniform`;
+        0 = on the shell's own vertices, the thesis's).  A held source releases
+        a dose of morphogen that depends on the grid at its rim (the bulge's
+        20 squares: 23 % short of the converged dose; :mod:`skfgrow.dose`);
+        on the refined mesh it is resolved at 4**r times the diffusion's cost
+        and none of the mechanics', which receives each step's absorbed
+        morphogen as the lumped L2 projection onto its own vertices (the dose
+        is kept exactly).  The morphogen then lives in
+        ``State.morphogen_fine``; ``State.morphogen`` and ``State.absorbed``
+        stay on the shell's vertices.  Only on a fixed mesh (no remeshing, no
+        incisions); docs/method.md, "Refined diffusion".
     bend_profile : through-thickness profile of bend morphogen
         (see :func:`skfgrow.growth.thickness_profile`).
     output_interval : simulated time between written frames [s].
@@ -122,6 +138,7 @@ class SceneConfig:
     damping_beta: float = 0.05
     diffusion_substeps: int = 1
     diffusion_mass: str = "barycentric"
+    diffusion_refinement: int = 0
     bend_profile: str = "antisymmetric"
     output_interval: float = 0.1
     checkpoint_interval: int = 100
@@ -170,6 +187,13 @@ class SceneConfig:
             raise ValueError(f"SceneConfig.equilibrium_tolerance must be a number in [0, 1), got {tol!r}")
         if int(self.diffusion_substeps) < 1:
             raise ValueError("SceneConfig.diffusion_substeps must be >= 1")
+        r = self.diffusion_refinement
+        if not is_count(r) or not 0 <= r <= MAX_DIFFUSION_REFINEMENT:
+            raise ValueError(f"SceneConfig.diffusion_refinement must be an integer in "
+                             f"[0, {MAX_DIFFUSION_REFINEMENT}], got {r!r}")
+        if r and self.remesh is not None:
+            raise ValueError("SceneConfig.diffusion_refinement refines a fixed mesh; a remeshed scene "
+                             "sets its resolution with RemeshConfig's sizes instead")
         if self.diffusion_mass not in MASS_KINDS:
             raise ValueError(f"SceneConfig.diffusion_mass must be one of {MASS_KINDS}, "
                              f"got {self.diffusion_mass!r}")
@@ -281,6 +305,9 @@ class Scene:
         for k, cut in enumerate(self.incisions):
             if not isinstance(cut, Incision) or not (np.isfinite(cut.time) and cut.time >= 0):
                 raise ValueError(f"incisions[{k}] must be an Incision with a finite time >= 0, got {cut!r}")
+        if self.incisions and config.diffusion_refinement:
+            raise ValueError("SceneConfig.diffusion_refinement refines a fixed mesh; a scene with "
+                             "incisions changes its mesh")
         n = shell.n_nodes
         morph = np.zeros((n, len(self.species)))
         for key, values in (initial or {}).items():
@@ -360,6 +387,13 @@ class Scene:
                            triangles=shell.triangles.copy(), target=initial_target(rg),
                            plastic=np.zeros_like(rg.metric))
         self.origin = shell.front.copy()
+        #: ``(P (n_f, n) sparse, triangles (m_f, 3))`` of the refined diffusion mesh
+        #: (:func:`skfgrow.mesh.uniform_prolongation`), None without refinement
+        self._refined = None
+        if config.diffusion_refinement:
+            from .mesh import uniform_prolongation
+            self._refined = uniform_prolongation(shell.triangles, n, config.diffusion_refinement)
+            self.state.morphogen_fine = self._refined[0] @ morph
         #: keyword arguments of :func:`skfgrow.measures.shape_summary` for this scene
         self.measure_options = {"kind": "sheet"}
         #: :class:`skfgrow.remesh.RemeshReport` of every remesh call
@@ -402,11 +436,46 @@ class Scene:
             self._contact = Contact(s.triangles, s.n_nodes, self.config.collisions,
                                     self.contact_distance, surface=self.contact_surface,
                                     reference=self._contact_reference(self.origin, s.triangles))
-        sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(s.sources, self.source_specs)]
+        points, triangles, _, masks = self.diffusion_mesh()
+        sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(masks, self.source_specs)]
         h = self.config.dt / self.config.diffusion_substeps
-        self._diffusion = Diffusion(s.rest[0], s.triangles, [sp.diffusion for sp in self.species], h,
+        self._diffusion = Diffusion(points, triangles, [sp.diffusion for sp in self.species], h,
                                     sources, solver=self.config.solver, validate=not remeshed,
                                     mass=self.config.diffusion_mass)
+
+    def diffusion_mesh(self):
+        """The surface the diffusion runs on now: ``(points (n_d, 3) [m],
+        triangles (m_d, 3), template points (n_d, 3) [m], source masks (s, n_d) bool)``.
+
+        The rest front surface and the state's held sets, or with
+        ``SceneConfig.diffusion_refinement`` their uniform refinement: a source
+        with a ``region`` holds that shape on the refined vertices' template
+        coordinates, one without its flag as a remesh carries it
+        (:func:`skfgrow.mesh.carry_flag`).
+        """
+        s = self.state
+        if self._refined is None:
+            return s.rest[0], s.triangles, self.origin, s.sources
+        from .mesh import carry_flag
+        P, triangles = self._refined
+        template = P @ self.origin
+        masks = np.array([carry_flag(P, mask) if region is None else
+                          region_mask(region, template, f"sources[{k}]")
+                          for k, (mask, region) in enumerate(zip(s.sources, self.source_regions))],
+                         bool).reshape(len(s.sources), len(template))
+        return P @ s.rest[0], triangles, template, masks
+
+    def _to_shell(self, amount):
+        """Per-vertex ``amount`` (n_d, k) of the diffusion mesh on the shell's vertices:
+        the lumped L2 projection ``P^T (A_f a) / (P^T A_f)``, which keeps
+        ``sum A a`` (concentration x area) exactly."""
+        if self._refined is None:
+            return amount
+        P = self._refined[0]
+        # the masses of the current surface (a no-op after this step's diffusion)
+        self._diffusion.update_mesh(P @ self.state.rest[0])
+        mass = self._diffusion.mass
+        return (P.T @ (mass[:, None] * amount)) / (P.T @ mass)[:, None]
 
     @property
     def solves_world(self) -> bool:
@@ -610,19 +679,35 @@ class Scene:
         t0 = _time.perf_counter()
         s = self.state
         if np.any([sp.diffusion > 0 for sp in self.species]) or len(self.source_specs):
-            self._diffusion.update_mesh(s.rest[0])
+            refined = self._refined is not None
+            self._diffusion.update_mesh(self._refined[0] @ s.rest[0] if refined else s.rest[0])
             h = self.config.dt / self.config.diffusion_substeps
             t = s.time
+            u = s.morphogen_fine if refined else s.morphogen
             for _ in range(self.config.diffusion_substeps):
-                s.morphogen = self._diffusion.step(s.morphogen, t)
+                u = self._diffusion.step(u, t)
                 t += h
+            self._set_morphogen(u)
         self._timed("DIFF", t0)
+
+    def _set_morphogen(self, u):
+        """Store the diffusion mesh's concentrations ``u`` (n_d, k); the shell's
+        vertices are the refined mesh's first ones."""
+        s = self.state
+        if self._refined is None:
+            s.morphogen = u
+        else:
+            s.morphogen_fine = u
+            s.morphogen = u[:s.n_nodes].copy()
 
     def _grow(self):
         """Line 4: absorb a fraction of each morphogen into the target metric."""
         t0 = _time.perf_counter()
         s = self.state
-        s.morphogen, absorbed = _growth.absorb(s.morphogen, self.step_species)
+        u, absorbed = _growth.absorb(s.morphogen if self._refined is None else s.morphogen_fine,
+                                     self.step_species)
+        self._set_morphogen(u)
+        absorbed = self._to_shell(absorbed)
         s.absorbed = s.absorbed + absorbed
         if np.any(absorbed):
             rg = self._rest_geometry()

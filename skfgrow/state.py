@@ -14,6 +14,10 @@ per vertex (n = number of surface vertices; index 0/1 of a leading 2 = front/bac
                            [1]; times the species' gain it is the growth strain
                            amplitude the node has received [-] (a record: the
                            mechanics reads the target metric, never this)
+    morphogen_fine (n_f, k) concentration on the diffusion's own mesh when it is
+                           the shell's mesh refined (``SceneConfig.diffusion_refinement``
+                           > 0; its first n vertices are the shell's, where
+                           ``morphogen`` copies it); shape (0, k) otherwise
     pinned      (n,)       bool, vertices whose nodes never move
     sources     (s, n)     bool, membership of each morphogen source
 per element (m = number of triangles)
@@ -40,7 +44,7 @@ import numpy as np
 __all__ = ["State"]
 
 _ARRAYS = ("rest", "world", "velocity", "world_velocity", "morphogen", "absorbed", "pinned",
-           "sources", "triangles", "target", "plastic")
+           "sources", "triangles", "target", "plastic", "morphogen_fine")
 
 
 @dataclass
@@ -58,6 +62,11 @@ class State:
     plastic: np.ndarray
     time: float = 0.0
     step: int = 0
+    morphogen_fine: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.morphogen_fine is None:
+            self.morphogen_fine = np.zeros((0, np.shape(self.morphogen)[1]))
 
     @property
     def n_nodes(self) -> int:
@@ -85,6 +94,9 @@ class State:
             # checkpoints written before the record existed: it restarts from
             # zero (it does not enter the mechanics, so the run is unchanged)
             arrays["absorbed"] = np.zeros_like(np.asarray(arrays["morphogen"]))
+        if "morphogen_fine" not in arrays and "morphogen" in arrays:
+            # checkpoints written before the refined diffusion existed had none
+            arrays["morphogen_fine"] = np.zeros((0, np.shape(arrays["morphogen"])[1]))
         missing = [name for name in _ARRAYS if name not in arrays]
         if missing:
             raise ValueError(f"checkpoint lacks state arrays {missing}")
@@ -94,7 +106,7 @@ class State:
     def check_finite(self) -> None:
         """Raise FloatingPointError naming the first non-finite field and index."""
         for name in ("rest", "world", "velocity", "world_velocity", "morphogen", "absorbed", "target",
-                     "plastic"):
+                     "plastic", "morphogen_fine"):
             a = getattr(self, name)
             if np.isfinite(a).all():          # the common case; argwhere only to name the culprit
                 continue

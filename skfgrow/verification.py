@@ -699,10 +699,12 @@ def held_half_plane_dose(diffusion=1e-3, concentration=1.0, absorption=0.01, dt=
     return absorption * round(T / dt) * c * held_length * width + width * free
 
 
-def held_half_plane_scene(nx: int, window=(0.0, np.inf), **parameters):
+def held_half_plane_scene(nx: int, window=(0.0, np.inf), *, gain=1.0, refinement=0, **parameters):
     """The :data:`HALF_PLANE` strip as a scene on ``nx`` squares along it (``nx // 8``
     across), alternate diagonals, x = 0 a grid line on every mesh (``nx`` a multiple
-    of 4), one ISO stretch species ``"g"`` held during ``window`` [s]."""
+    of 4), one ISO stretch species ``"g"`` (growth per absorbed unit ``gain``) held
+    during ``window`` [s], its diffusion refined ``refinement`` times
+    (``SceneConfig.diffusion_refinement``)."""
     from .growth import Species
     from .scene import MorphogenSource, Scene, SceneConfig
     h = dict(HALF_PLANE, **parameters)
@@ -710,6 +712,8 @@ def held_half_plane_scene(nx: int, window=(0.0, np.inf), **parameters):
                             pattern="alternate", center=False)
     p[:, 0] -= h["held_length"]
     return Scene(Shell.from_surface(p, t, 0.01), LinearElastic(1e5, 0.3),
-                 [Species("g", h["diffusion"], growth="ISO", subtype="stretch", absorption=h["absorption"])],
+                 [Species("g", h["diffusion"], growth="ISO", subtype="stretch", absorption=h["absorption"],
+                          gain=gain)],
                  sources=[MorphogenSource(p[:, 0] <= 1e-12, {"g": h["concentration"]}, *window)],
-                 config=SceneConfig(dt=h["dt"], end_time=h["end_time"]), name="held half-plane")
+                 config=SceneConfig(dt=h["dt"], end_time=h["end_time"], diffusion_refinement=refinement),
+                 name="held half-plane")

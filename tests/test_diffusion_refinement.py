@@ -1,0 +1,165 @@
+"""Diffusion on a refined copy of the shell's mesh (SceneConfig.diffusion_refinement).
+
+Oracles: the refinement operator against refine_uniform applied level by level
+and against the exact partition of unity of the barycentric lumped mass (a
+coarse hat function is the P-combination of the fine ones); the dose a held
+half-plane releases against Danckwerts's solution (quadrature in
+skfgrow.verification.held_half_plane_dose), which a coarse mesh with refined
+diffusion must reach as the plain finer mesh does; the bulge against the
+growth benchmark's 112-square reference (docs/benchmarks.md, "Growth loop").
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skfgrow import LinearElastic, Shell, mesh
+from skfgrow.demos import basic_shape
+from skfgrow.diffusion import Source, lumped_mass
+from skfgrow.dose import check_source_dose, dose_warnings, source_dose
+from skfgrow.mesh import carry_flag, refine_uniform, uniform_prolongation
+from skfgrow.remesh import RemeshConfig
+from skfgrow.runner import run
+from skfgrow.growth import Species
+from skfgrow.measures import shape_summary
+from skfgrow.scene import Incision, Scene, SceneConfig
+from skfgrow.verification import HALF_PLANE, held_half_plane_dose, held_half_plane_scene
+
+
+def _curved_mesh():
+    p, t = mesh.rectangle(5, 4, pattern="alternate")
+    p = mesh.perturb(p, t, 0.05, seed=3)
+    p[:, 2] = 0.3 * np.sin(2 * p[:, 0]) * np.cos(p[:, 1])      # a curved, irregular sheet
+    return p, t
+
+
+@pytest.mark.parametrize("levels", [0, 1, 2])
+def test_the_prolongation_is_refine_uniform_and_keeps_the_lumped_mass(levels):
+    p, t = _curved_mesh()
+    P, fine = uniform_prolongation(t, len(p), levels)
+    q, T = p, t
+    flag = np.linalg.norm(p[:, :2], axis=1) < 0.3
+    f = flag
+    for _ in range(levels):
+        q, T, e = refine_uniform(q, T)
+        f = np.r_[f, f[e[:, 0]] & f[e[:, 1]]]
+    assert np.array_equal(fine, T)
+    assert np.allclose(P @ p, q, rtol=0, atol=1e-14)
+    assert np.allclose(np.asarray(P.sum(axis=1)).ravel(), 1.0, rtol=0, atol=1e-14)
+    assert np.array_equal(carry_flag(P, flag), f)
+    # the barycentric areas of the refined surface, carried back by P^T, are the
+    # coarse ones exactly (round-off only)
+    back = P.T @ lumped_mass(P @ p, fine)
+    assert np.allclose(back, lumped_mass(p, t), rtol=1e-12, atol=0)
+
+
+def test_the_projection_keeps_the_dose_and_the_shell_sees_the_refined_vertices():
+    # no source, a random initial field: after one step the shell's absorbed
+    # amount (its lumped masses) equals what the refined mesh absorbed (its masses)
+    rng = np.random.default_rng(0)
+    sc = held_half_plane_scene(16, window=(5.0, 6.0), refinement=2, gain=1e-6)
+    u0 = rng.uniform(0.0, 1.0, sc.state.n_nodes)
+    sc.state.morphogen_fine = sc._refined[0] @ u0[:, None]
+    front = sc.state.rest[0].copy()
+    sc.step()
+    a = sc.step_species[0].absorption
+    s = sc.state
+    absorbed_fine = a * s.morphogen_fine[:, 0] / (1 - a)        # the absorbed part of the diffused field
+    P, fine = sc._refined
+    dose_fine = lumped_mass(P @ front, fine) @ absorbed_fine
+    dose_shell = lumped_mass(front, s.triangles) @ s.absorbed[:, 0]
+    assert dose_shell == pytest.approx(dose_fine, rel=1e-12)
+    assert np.array_equal(s.morphogen[:, 0], s.morphogen_fine[:s.n_nodes, 0])
+    assert s.morphogen_fine.shape == (len(P @ front), 1)
+
+
+def test_the_refined_diffusion_reaches_the_danckwerts_dose():
+    # Danckwerts: a half-plane held at c from t = 0, absorbed at a per step.  The
+    # plain meshes' errors (tests/test_dose.py) are +9.8 % (8 squares), +2.8 % (16),
+    # +0.73 % (32); refining the diffusion of the 8-square strip r times must give
+    # the error of 8 * 2^r squares.  The mechanics runs too, with a gain of 1e-6 so
+    # that the surface stays the flat strip of the oracle.
+    oracle = held_half_plane_dose(**HALF_PLANE)
+    steps = round(HALF_PLANE["end_time"] / HALF_PLANE["dt"])
+    errors = {}
+    for r in (0, 1, 2):
+        sc = held_half_plane_scene(8, refinement=r, gain=1e-6)
+        for _ in range(steps):
+            sc.step()
+        s = sc.state
+        errors[r] = lumped_mass(s.rest[0], s.triangles) @ s.absorbed[:, 0] / oracle - 1
+        # an independent path: the dose of the plain diffusion on the mesh refined r times
+        q, T, masks = sc.state.rest[0], sc.state.triangles, sc.state.sources[0]
+        for _ in range(r):
+            q, T, e = refine_uniform(q, T)
+            masks = np.r_[masks, masks[e[:, 0]] & masks[e[:, 1]]]
+        plain = source_dose(q, T, sc.step_species, [Source(masks, [HALF_PLANE["concentration"]])],
+                            HALF_PLANE["dt"], steps)[0]
+        assert errors[r] + 1 == pytest.approx(plain / oracle, rel=1e-6), r
+    # measured: +9.76 %, +2.80 %, +0.73 %
+    assert errors[0] > 0.08 and 0.02 < errors[1] < 0.035 and 0 < errors[2] < 0.01
+
+
+def test_the_bulge_with_refined_diffusion_approaches_the_fine_reference():
+    # docs/benchmarks.md "Growth loop": reference 112 squares, dt 0.005: dose
+    # 0.02310, height ratio 0.2680.  The default 20 squares (dt 0.02 here): dose
+    # 0.01775 (-23 %), height 0.1974 (-26 %).  With the diffusion refined twice,
+    # measured: dose 0.02186 (-5.4 %), height 0.2295 (-14 %): the dose error is
+    # gone but for the refinement's own, the rest is the mechanics mesh.
+    ref_dose, ref_height = 0.02310, 0.2680
+    out = {}
+    for r in (0, 2):
+        sc = basic_shape("centre", n=20, dt=0.02, diffusion_refinement=r)
+        for _ in range(round(sc.config.end_time / sc.config.dt)):
+            sc.step()
+        s = sc.state
+        out[r] = (lumped_mass(sc.origin, s.triangles) @ s.absorbed[:, 0],
+                  shape_summary(s.world[0], s.triangles, sc.origin, kind="sheet")["height_ratio"])
+    assert out[0][0] / ref_dose - 1 < -0.2 and out[0][1] / ref_height - 1 < -0.2
+    assert abs(out[2][0] / ref_dose - 1) < 0.07
+    assert -0.17 < out[2][1] / ref_height - 1 < -0.10
+
+
+def test_the_dose_check_names_the_refinement_that_resolves_the_source():
+    # the bulge (tests/test_dose.py): +12.3 % on one refinement of the 20 squares;
+    # the check refines on: 0.01729, 0.01942, 0.02116, 0.02215 -> changes +12.3,
+    # +9.0, +4.7 %: level 2 is the first whose refinement changes it <= 5 %
+    report = check_source_dose(basic_shape("centre", n=20))
+    assert report["suggested_refinement"] == 2
+    doses = report["species"]["growth"]["doses_by_refinement"]
+    assert list(doses) == ["0", "1", "2", "3"]
+    assert doses["3"] / doses["2"] - 1 == pytest.approx(0.047, abs=0.003)
+    (warning,) = dose_warnings(report)
+    assert "--set diffusion_refinement=2" in warning and "+4.7 %" in warning
+    # the scene refined twice is checked on its own diffusion mesh and not flagged
+    again = check_source_dose(basic_shape("centre", n=20, diffusion_refinement=2))
+    g = again["species"]["growth"]
+    assert again["diffusion_elements"] == 16 * 800 and again["suggested_refinement"] == 2
+    assert g["dose"] == pytest.approx(doses["2"], rel=1e-12) and not g["under_resolved"]
+    assert dose_warnings(again) == []
+
+
+def test_resume_with_refined_diffusion_is_bit_identical(tmp_path):
+    # the refined field is state (State.morphogen_fine): a checkpoint carries it
+    whole = held_half_plane_scene(8, refinement=1)
+    run(whole, None, end_time=0.1, progress=False)
+    run(held_half_plane_scene(8, refinement=1), tmp_path, end_time=0.05, progress=False)
+    resumed = held_half_plane_scene(8, refinement=1)
+    run(resumed, tmp_path, end_time=0.1, resume=True, progress=False)
+    a, b = whole.state.to_arrays()[0], resumed.state.to_arrays()[0]
+    assert a["morphogen_fine"].shape[0] > whole.state.n_nodes
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key
+
+
+def test_bad_refinements_are_refused():
+    with pytest.raises(ValueError, match=r"diffusion_refinement must be an integer in \[0, 4\], got -1"):
+        SceneConfig(diffusion_refinement=-1)
+    with pytest.raises(ValueError, match="diffusion_refinement must be an integer"):
+        SceneConfig(diffusion_refinement=1.5)
+    with pytest.raises(ValueError, match="a remeshed scene sets its resolution"):
+        SceneConfig(diffusion_refinement=1, remesh=RemeshConfig(size_min=0.01, size_max=0.1))
+    p, t = mesh.rectangle(4, 4)
+    with pytest.raises(ValueError, match="a scene with incisions changes its mesh"):
+        Scene(Shell.from_surface(p, t, 0.01), LinearElastic(1e4, 0.3), [Species("g", 1e-3)],
+              config=SceneConfig(diffusion_refinement=1), incisions=[Incision(0.1)])
