@@ -36,7 +36,10 @@ a narrower band (diffusion 1e-4 or 0 instead of 1e-3): 0.91 / 0.92, crest
 lumped thirds (``--set diffusion_mass=mixed``: no vertex checkerboard in the
 morphogen): 0.90 (1.86 across, 2.06 along); E = 1e8: 0.90, crest 1.65; a 4x finer mesh (40 x 160 squares,
 12 800 elements, diffusion 0): 0.91, crest 1.60 (its largest crest ratio,
-2.16, just after buckling at t = 3.2 s), so the shape is mesh-converged.
+2.16, just after buckling at t = 3.2 s), so the shape is mesh-converged; the
+band's source resolved (the dose check flags +6.1 % on the default mesh and
+names ``--set diffusion_refinement=1``): 0.94 with one refinement of the
+diffusion, 0.95 with two (height / size 0.315, 0.320 against 0.328).
 Plate theory in one line: outside the grown band a mode cos(k x) obeys
 D w'''' = 0, so it decays across over the same length 1/k as it varies
 along, w ~ cos(k x) (1 + k|y|) exp(-k|y|), whose crest curvature across is
