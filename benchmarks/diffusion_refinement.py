@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from growth_speed_accuracy import REFERENCE, bulge  # noqa: E402
+from growth_speed_accuracy import REFERENCE, bulge, save_chart  # noqa: E402
 
 #: squares per side -> refinement levels run (the diffusion mesh kept <= ~50k triangles)
 PLAN = {20: (0, 1, 2, 3), 28: (0, 1, 2), 40: (0, 1, 2), 56: (0, 1)}
@@ -72,15 +72,8 @@ def main(render=False):
         for row in sel:
             ax.annotate(f"{row['n']}", (row["wall"], max(row["err"], 1e-4)), fontsize=7)
     ax.axhline(0.05, color="0.6", lw=0.8, ls=":")
-    ax.set_xlabel(f"wall time of the run [s] (median of {REPEATS})")
-    ax.set_ylabel("|height / height_ref - 1|")
-    ax.set_title(f"bulge, dt = {DT} s: error vs cost (labels: squares per side; reference "
-                 f"{REFERENCE[0]} squares, dt {REFERENCE[1]} s)", fontsize=9)
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    img = ROOT / "docs" / "img" / "diffusion_refinement.png"
-    fig.tight_layout()
-    fig.savefig(img, dpi=120)
+    save_chart(fig, ax, f"bulge, dt = {DT} s: error vs cost (labels: squares per side; reference "
+               f"{REFERENCE[0]} squares, dt {REFERENCE[1]} s)", "diffusion_refinement.png", REPEATS)
     lines = ["| squares/side | elements | diffusion refinement | diffusion triangles | growth dose | "
              "dose error | wall [s] | DIFF [s] | height ratio | centre ∫K | height error |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]

@@ -64,6 +64,20 @@ def bulge(n, dt, mass="barycentric", repeats=REPEATS, refinement=0):
             "held": area, "dose": dose}
 
 
+def save_chart(fig, ax, title, name, repeats):
+    """Axes, title, legend and grid of a height-error-vs-wall-time chart (walls the
+    median of ``repeats`` runs), saved as docs/img/``name``."""
+    ax.set_xlabel(f"wall time of the run [s] (median of {repeats})")
+    ax.set_ylabel("|height / height_ref - 1|")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    img = ROOT / "docs" / "img" / name
+    img.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(img, dpi=120)
+
+
 def main():
     ref = bulge(*REFERENCE, repeats=1)
     print(ref, flush=True)
@@ -90,16 +104,9 @@ def main():
                       label=f"dt = {dt} s, {mass} mass")
             for r in sel:
                 ax.annotate(f"{r['n']}", (r["wall"], max(r["err"], 1e-5)), fontsize=7)
-    ax.set_xlabel("wall time of the run [s] (median of %d)" % REPEATS)
-    ax.set_ylabel("|height / height_ref - 1|")
-    ax.set_title(f"bulge: error vs cost (labels: squares per side; "
-                 f"reference n = {REFERENCE[0]}, dt = {REFERENCE[1]} s)", fontsize=9)
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    img = ROOT / "docs" / "img" / "growth_speed_accuracy.png"
-    img.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(img, dpi=120)
+    save_chart(fig, ax, f"bulge: error vs cost (labels: squares per side; "
+               f"reference n = {REFERENCE[0]}, dt = {REFERENCE[1]} s)", "growth_speed_accuracy.png",
+               REPEATS)
     lines = ["| squares/side | elements | dt [s] | mass | held area | growth dose | wall [s] | "
              "height ratio | centre ∫K | height error | ∫K error |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
