@@ -84,8 +84,9 @@ class SceneConfig:
         morphogen as the lumped L2 projection onto its own vertices (the dose
         is kept exactly).  The morphogen then lives in
         ``State.morphogen_fine``; ``State.morphogen`` and ``State.absorbed``
-        stay on the shell's vertices.  Only on a fixed mesh (no remeshing, no
-        incisions); docs/method.md, "Refined diffusion".
+        stay on the shell's vertices.  Not with remeshing (an incision, which
+        only duplicates vertices, carries the refined field); docs/method.md,
+        "Refined diffusion".
     bend_profile : through-thickness profile of bend morphogen
         (see :func:`skfgrow.growth.thickness_profile`).
     output_interval : simulated time between written frames [s].
@@ -260,6 +261,24 @@ class Incision:
     box: tuple | None = None
 
 
+def _same_interpolation(new, old, parent) -> np.ndarray:
+    """For every row of the prolongation ``new`` (n_f', n') the row of ``old``
+    (n_f, n) that interpolates the same vertices, ``parent`` (n',) mapping the
+    new coarse vertices to the old (a cut duplicates vertices, never moves
+    them).  Returns ``(n_f',)`` int.  Weights are exact binary fractions, so
+    rows match exactly."""
+    def keys(P, index):
+        P = P.tocsr()
+        return [tuple(sorted(zip(index[P.indices[a:b]].tolist(), P.data[a:b].tolist())))
+                for a, b in zip(P.indptr[:-1], P.indptr[1:])]
+    row = {key: i for i, key in enumerate(keys(old, np.arange(old.shape[1])))}
+    try:
+        return np.array([row[key] for key in keys(new, np.asarray(parent))], dtype=np.int64)
+    except KeyError:
+        raise RuntimeError("incision: a refined diffusion vertex of the cut mesh has no "
+                           "counterpart on the mesh before the cut") from None
+
+
 class Scene:
     """A growing sheet: geometry, material, morphogens and the time loop.
 
@@ -305,9 +324,6 @@ class Scene:
         for k, cut in enumerate(self.incisions):
             if not isinstance(cut, Incision) or not (np.isfinite(cut.time) and cut.time >= 0):
                 raise ValueError(f"incisions[{k}] must be an Incision with a finite time >= 0, got {cut!r}")
-        if self.incisions and config.diffusion_refinement:
-            raise ValueError("SceneConfig.diffusion_refinement refines a fixed mesh; a scene with "
-                             "incisions changes its mesh")
         n = shell.n_nodes
         morph = np.zeros((n, len(self.species)))
         for key, values in (initial or {}).items():
@@ -555,12 +571,20 @@ class Scene:
         from .incision import incise
         s = self.state
         triangles, parent = incise(s.triangles, s.n_nodes, edges)
+        fine = s.morphogen_fine
+        if self._refined is not None:
+            # the refined diffusion mesh of the cut mesh: each of its vertices is one
+            # of the old refined mesh's (the same interpolation of parent vertices)
+            from .mesh import uniform_prolongation
+            old = self._refined[0]
+            self._refined = uniform_prolongation(triangles, len(parent), self.config.diffusion_refinement)
+            fine = fine[_same_interpolation(self._refined[0], old, parent)]
         self.state = State(rest=s.rest[:, parent], world=s.world[:, parent],
                            velocity=s.velocity[:, parent], world_velocity=s.world_velocity[:, parent],
                            morphogen=s.morphogen[parent], absorbed=s.absorbed[parent],
                            pinned=s.pinned[parent],
                            sources=s.sources[:, parent], triangles=triangles, target=s.target,
-                           plastic=s.plastic, time=s.time, step=s.step)
+                           plastic=s.plastic, time=s.time, step=s.step, morphogen_fine=fine)
         self.origin = self.origin[parent]
         self._rebuild_topology()
         return len(parent) - len(s.rest[0])

@@ -22,7 +22,7 @@ from skfgrow.remesh import RemeshConfig
 from skfgrow.runner import run
 from skfgrow.growth import Species
 from skfgrow.measures import shape_summary
-from skfgrow.scene import Incision, Scene, SceneConfig
+from skfgrow.scene import MorphogenSource, Scene, SceneConfig
 from skfgrow.verification import HALF_PLANE, held_half_plane_dose, held_half_plane_scene
 
 
@@ -159,7 +159,32 @@ def test_bad_refinements_are_refused():
         SceneConfig(diffusion_refinement=1.5)
     with pytest.raises(ValueError, match="a remeshed scene sets its resolution"):
         SceneConfig(diffusion_refinement=1, remesh=RemeshConfig(size_min=0.01, size_max=0.1))
-    p, t = mesh.rectangle(4, 4)
-    with pytest.raises(ValueError, match="a scene with incisions changes its mesh"):
-        Scene(Shell.from_surface(p, t, 0.01), LinearElastic(1e4, 0.3), [Species("g", 1e-3)],
-              config=SceneConfig(diffusion_refinement=1), incisions=[Incision(0.1)])
+
+
+@pytest.mark.parametrize("levels", [1, 2])
+def test_a_cut_carries_the_refined_field(levels):
+    # an incision duplicates the vertices on the cut; the refined diffusion mesh of
+    # the cut mesh has the same vertices, the lips' copies included, so the field
+    # is the same function: each refined vertex keeps its value, and the amount
+    # (lumped masses of the unchanged surface) is the same to round-off
+    from skfgrow.incision import plane_cut_edges
+    p, t = mesh.rectangle(6, 6, pattern="alternate")
+    sc = Scene(Shell.from_surface(p, t, 0.01), LinearElastic(1e4, 0.3), [Species("g", 1e-2)],
+               sources=[MorphogenSource(p[:, 0] < -0.2, {"g": 1.0})],
+               config=SceneConfig(diffusion_refinement=levels))
+    for _ in range(3):
+        sc.step()
+    P, fine = sc._refined
+    before = lumped_mass(P @ sc.state.rest[0], fine) @ sc.state.morphogen_fine[:, 0]
+    positions = P @ sc.state.rest[0]
+    value = dict(zip(map(tuple, positions.round(12)), sc.state.morphogen_fine[:, 0]))
+    added = sc.incise(plane_cut_edges(sc.origin, sc.state.triangles, (0, 0, 0), (1, 0, 0)))
+    P2, fine2 = sc._refined
+    u = sc.state.morphogen_fine[:, 0]
+    assert added == 7 and len(u) == P2.shape[0] > P.shape[0]
+    after = lumped_mass(P2 @ sc.state.rest[0], fine2) @ u
+    assert after == pytest.approx(before, rel=1e-13)
+    assert all(value[tuple(x)] == v for x, v in zip((P2 @ sc.state.rest[0]).round(12), u))
+    assert np.array_equal(sc.state.morphogen[:, 0], u[:sc.state.n_nodes])
+    sc.step()                                      # the diffusion runs on the cut mesh
+    assert np.all(np.isfinite(sc.state.morphogen_fine))
