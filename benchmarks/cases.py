@@ -243,7 +243,7 @@ def dose_section(summary) -> str:
 
 def _solver(summary) -> str:
     name = summary.get("solver")
-    return f"linear solver {name}" if name else "linear solver not recorded (a run before 2026-12-24)"
+    return f"linear solver {name}" if name else "linear solver not recorded: the run predates the record"
 
 
 def _dose_mesh(report) -> str:

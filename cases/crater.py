@@ -27,6 +27,15 @@ the corrections (0.1051 / 0.1056 with up to four / eight); at 5 s the
 thesis's dynamics 0.169 high, 1.58 rad, 18270 elements, 20.7 deg (386 past
 60 deg), the corrections 0.239, 2.05 rad, 9224 elements, 8.8 deg (173).
 
+Not mesh-converged, and a finer mesh fails sooner (measured 2026-12-24):
+with edges in [0.005, 0.05] from a 20-square start the crater is 0.173 high
+(2.12 rad, 22 179 elements) at 2.34 s, where a fold inverts a wedge (a
+director 101 deg past its normal), against 0.2015 (2.02 rad, 12 626 elements)
+at 2.3 s at the defaults: 14 % apart in height.  Its source is resolved
+(absorbed dose at 1.5 s 0.02273 here, 0.02318 with edges up to 0.025 from a
+40-square start: +2.0 %), so the difference is the thin sheet's buckling,
+which folds at the scale of the finer mesh, as the resolution warning says.
+
 Run it:  skfgrow run cases/crater.py --out runs/crater
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
 override any of them with ``--set key=value``.

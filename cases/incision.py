@@ -22,6 +22,15 @@ two triangles of a square (the picture's checkerboard): the usual
 oscillation of constant-strain triangles under incompatible growth; the
 averages above do not depend on it.
 
+Its stripes' source is under-resolved on 32 x 32 squares (the dose check:
+-15.2 % on one refinement, -7.3 % on the next; the check's budget stops it
+there without naming a level): with the diffusion refined twice
+(``--set diffusion_refinement=2``, the shell's 2048 elements kept; a cut
+carries the refined field) the grown mean residual stress at 10 s is 10.4
+kPa instead of 12.8 (-19 %; 108 s instead of 61 for the growth phase), so
+the absolute stresses here are about a fifth too high; the relative drops
+after the cuts are what the case shows.
+
 The cut itself (:mod:`skfgrow.incision`) is verified on the opening-angle
 experiment (tests/test_incision.py): a ring grown to want curvature 0.7
 instead of 1 keeps its radius and its stress while closed; cut open, it
