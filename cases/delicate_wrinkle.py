@@ -37,7 +37,8 @@ ratio 230 (centre 200 322, boundary 872 per unit area), height / size 0.041,
 47k elements instead of 1, the run takes 740-780 s, and its round-off tips
 the last fold over: a wedge inverts at step 299 of 300 (t = 2.99 s, element
 23583, a director 109 deg past its normal; the same at commits aea091a and
-898cb89), and the run stops with the last good state kept.
+898cb89), and the run stops with the last good state kept.  A run without CHOLMOD
+says so before it starts (``Scene.solver_advice``).
 
 It runs the thesis's single damped step, and at L/t = 1e4 the sheet lags far
 behind its growth (docs/method.md, "Thin sheets lag behind their growth"):
@@ -116,6 +117,10 @@ def build(**overrides):
                   config=overrides.config(**cfg), imperfection=imperfection, name="delicate_wrinkle",
                   options=overrides.used)
     scene.measure_options = {"kind": "sheet"}
+    # measured 2026-12-24: with SuperLU the run takes 740-780 s and a wedge inverts at 2.99 s
+    scene.solver_advice = ("cholmod", "with SciPy's SuperLU a solve at 47k elements takes about 7 s "
+                           "instead of 1, the run 13 minutes instead of 4, and its round-off tips "
+                           "the last fold over: a wedge inverts at 2.99 s of 3")
     # mesh density in the centre (r < 0.25) over that in the boundary band
     # (within 0.1 of the edge), regions on the template layout as in
     # shape_summary; recorded in summary.json["history"] at every frame

@@ -149,7 +149,8 @@ def _cmd_options(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from .runner import CHECKPOINT_NAME, SUMMARY_NAME, RunSetupError, recordable, run, source_dose_report
+    from .runner import (CHECKPOINT_NAME, SUMMARY_NAME, RunSetupError, recordable, run, solver_warnings,
+                         source_dose_report)
     from .scene import GrowthError
     from .solvers import SolverError
 
@@ -161,7 +162,7 @@ def _cmd_run(args) -> int:
         # before the run, so that a user can stop a run that would not be mesh-converged
         from .dose import dose_warnings
         dose = source_dose_report(scene, scene.config.end_time if args.end_time is None else args.end_time)
-        told = dose_warnings(dose)
+        told = solver_warnings(scene) + dose_warnings(dose)
         for warning in told:
             print(f"{scene.name}: warning: {warning}", file=sys.stderr)
     try:

@@ -44,7 +44,7 @@ from .scene import STAGES, GrowthError
 from .state import State
 from .solvers import LinearSolver
 
-__all__ = ["run", "source_dose_report", "RunSetupError", "CHECKPOINT_NAME", "SUMMARY_NAME", "FRAME_NAME",
+__all__ = ["run", "source_dose_report", "solver_warnings", "RunSetupError", "CHECKPOINT_NAME", "SUMMARY_NAME", "FRAME_NAME",
            "SUMMARY_KEYS", "load_run_checkpoint"]
 
 CHECKPOINT_NAME = "checkpoint.npz"
@@ -244,6 +244,23 @@ def _resolution(scene) -> tuple[dict, list]:
     return res, resolution_warnings(res)
 
 
+def solver_warnings(scene) -> list:
+    """A warning when the scene asks for a solver backend (``Scene.solver_advice``)
+    that this run does not use; empty otherwise."""
+    from .solvers import PREFERENCE
+    advice = getattr(scene, "solver_advice", None)
+    if advice is None:
+        return []
+    method, why = advice
+    if method not in PREFERENCE:
+        raise ValueError(f"Scene.solver_advice names {method!r}, not one of {PREFERENCE}")
+    used = LinearSolver(scene.config.solver).method
+    if used == method:
+        return []
+    return [f"this case needs the {method} solver to finish as documented ({why}); this run uses "
+            f"{used}: install {method} (README, 'Optional faster direct solvers') or expect that"]
+
+
 def source_dose_report(scene, end_time=None) -> dict:
     """:func:`skfgrow.dose.check_source_dose` of ``scene`` up to ``end_time`` [s]
     that never raises: a check that fails is reported, it does not stop a run."""
@@ -280,7 +297,7 @@ def _summary(scene, status, message, wall, step_wall, measures, extra, source_do
     out["resolution"], out["warnings"] = _resolution(scene)
     from .dose import dose_warnings
     out["source_dose"] = source_dose
-    out["warnings"] = dose_warnings(source_dose) + out["warnings"]
+    out["warnings"] = solver_warnings(scene) + dose_warnings(source_dose) + out["warnings"]
     if scene.config.equilibrium_iterations:
         # counts of the whole run, like the remesh and contact totals (a checkpoint carries them)
         out["equilibrium"] = {"iterations_per_step": int(scene.config.equilibrium_iterations),

@@ -418,6 +418,10 @@ class Scene:
         #: :func:`skfgrow.runner.run` records at every frame time into
         #: ``summary.json["history"]`` (e.g. the ripple count of a growing edge)
         self.probes = {}
+        #: optional ``(method, why)``: the solver backend (a name of
+        #: :data:`skfgrow.solvers.PREFERENCE`) this scene needs to finish as its
+        #: case documents, and why; a run on another backend warns before it starts
+        self.solver_advice = None
         self.timings = {s: 0.0 for s in STAGES}
         self._names = names
         ratio = config.dt / ABSORPTION_REFERENCE_DT

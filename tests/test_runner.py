@@ -378,3 +378,20 @@ def test_the_state_records_the_morphogen_absorbed_into_growth(tmp_path):
     old = type(s).from_arrays(arrays, meta)
     assert np.array_equal(old.absorbed, np.zeros_like(s.morphogen))
     assert np.array_equal(old.morphogen, s.morphogen)
+
+
+def test_a_scene_that_needs_a_solver_warns_when_the_run_uses_another(tmp_path):
+    # Scene.solver_advice (the delicate wrinkle asks for CHOLMOD): a run on another
+    # backend says so in its summary; on the advised one it does not
+    scene = _scene(solver="splu")
+    scene.solver_advice = ("cholmod", "its last fold tips over with SuperLU")
+    summary = run(scene, None, end_time=0.02, progress=False)
+    (warning,) = [w for w in summary["warnings"] if "solver" in w]
+    assert "needs the cholmod solver" in warning and "this run uses splu" in warning
+    assert "its last fold tips over with SuperLU" in warning and summary["solver"] == "splu"
+    same = _scene(solver="splu")
+    same.solver_advice = ("splu", "for the test")
+    assert runner.solver_warnings(same) == []
+    same.solver_advice = ("umfpack", "not a backend")
+    with pytest.raises(ValueError, match="Scene.solver_advice names 'umfpack'"):
+        runner.solver_warnings(same)
