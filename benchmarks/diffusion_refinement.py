@@ -45,11 +45,36 @@ def reference():
             "wall": float(cells[6])}
 
 
+#: the mechanics alone: a prescribed smooth morphogen field c0 exp(-r^2 / 2 s^2) on
+#: every mesh, no diffusion and no source, so that every mesh absorbs the same dose
+SMOOTH = {"sigma": 0.08, "c0": 1.5, "meshes": (20, 28, 40, 56, 80)}
+
+
+def smooth_bulge(n, equilibrium_iterations=0):
+    """The bulge's sheet growing from the prescribed field of :data:`SMOOTH` (dt = DT)."""
+    import numpy as np
+    from skfgrow.demos import basic_shape
+    from skfgrow.diffusion import lumped_mass
+    from skfgrow.measures import shape_summary
+    scene = basic_shape("centre", n=n, dt=DT, diffusion=0.0, source_until=1e-6,
+                        equilibrium_iterations=equilibrium_iterations)
+    r2 = (scene.origin[:, :2] ** 2).sum(axis=1)
+    scene.state.morphogen[:, 0] = SMOOTH["c0"] * np.exp(-r2 / (2 * SMOOTH["sigma"] ** 2))
+    for _ in range(round(scene.config.end_time / DT)):
+        scene.step()
+    s = scene.state
+    m = shape_summary(s.world[0], s.triangles, scene.origin, kind="sheet")
+    return {"n": n, "corrections": equilibrium_iterations, "height": m["height_ratio"],
+            "K": m["gaussian_curvature_centre"],
+            "dose": float(lumped_mass(scene.origin, s.triangles) @ s.absorbed[:, 0])}
+
+
 def main(render=False):
     ref = reference()
     data = ROOT / "docs" / "diffusion_refinement.json"
     if render:
-        rows = json.loads(data.read_text())
+        stored = json.loads(data.read_text())
+        rows, smooth = stored["rows"], stored["smooth"]
     else:
         rows = []
         for n, levels in PLAN.items():
@@ -57,7 +82,9 @@ def main(render=False):
                 row = bulge(n, DT, repeats=REPEATS, refinement=r)
                 rows.append(row)
                 print({k: v for k, v in row.items() if k != "walls"}, flush=True)
-        data.write_text(json.dumps(rows, indent=1) + "\n")
+        smooth = [smooth_bulge(n) for n in SMOOTH["meshes"]] + [smooth_bulge(40, 2)]
+        print(smooth, flush=True)
+        data.write_text(json.dumps({"rows": rows, "smooth": smooth}, indent=1) + "\n")
     for row in rows:
         row["err"] = abs(row["height"] / ref["height"] - 1)
         row["dose_err"] = row["dose"] / ref["dose"] - 1
@@ -118,6 +145,18 @@ def main(render=False):
         "proves no convergence.  The refinement a run needs is printed by its source-dose "
         "check (`summary.json[\"source_dose\"][\"suggested_refinement\"]`, docs/method.md).", "",
     ] + lines
+    finest = max((row for row in smooth if not row["corrections"]), key=lambda row: row["n"])
+    text += ["", "### The mechanics alone", "",
+             f"The same sheet growing from a prescribed smooth field, c = {SMOOTH['c0']} exp(-r² / "
+             f"2 · {SMOOTH['sigma']}²) at t = 0, no diffusion and no source, so that every mesh absorbs "
+             "the same dose (column *dose*); the height error is taken against the finest mesh here.  "
+             "The mechanics converges from 56 squares on, and the coarser grids are off irregularly, "
+             "not monotonically (the 40-square grid further than the 28-square one, with equilibrium "
+             "corrections too): the refined diffusion removes the dose's error, not this one.", "",
+             "| squares/side | corrections/step | dose | height ratio | centre ∫K | height vs finest |",
+             "|---|---|---|---|---|---|"]
+    text += [f"| {row['n']} | {row['corrections']} | {row['dose']:.5f} | {row['height']:.4f} | "
+             f"{row['K']:.4f} | {row['height'] / finest['height'] - 1:+.1%} |" for row in smooth]
     (ROOT / "docs" / "diffusion_refinement.md").write_text("\n".join(text) + "\n")
 
 
