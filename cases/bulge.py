@@ -22,8 +22,11 @@ the source?"), and names the cure: ``--set diffusion_refinement=2`` runs the
 diffusion on the mesh split in four twice (12 800 triangles) and hands each
 step's absorbed morphogen to the 800 shell elements by a dose-keeping
 projection: dose 0.0219, height 0.230 at dt 0.02 (14 % short instead of
-26 %, the rest is the mechanics mesh's error), for about twice the wall time;
-28 squares with it are 3.5 % short (docs/benchmarks.md, "Refined diffusion").
+26 %, the rest is the mechanics mesh's error), for about twice the wall time.
+That error is irregular on coarse grids (with the dose resolved: 3.5 % on 28
+squares, 7.3 % on 40, 1.3 % on 56; grown from a prescribed smooth field,
+9.4 / 1.8 / 6.9 / 0.4 % on 20 / 28 / 40 / 56 against 80): about 56 squares
+make the height good to 1 % (docs/benchmarks.md, "Refined diffusion").
 
 Run it:  skfgrow run cases/bulge.py --out runs/bulge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
