@@ -55,7 +55,7 @@ def smooth_bulge(n, equilibrium_iterations=0):
     import numpy as np
     from skfgrow.demos import basic_shape
     from skfgrow.diffusion import lumped_mass
-    from skfgrow.measures import shape_summary
+    from skfgrow.measures import reference_plane, shape_summary, sheet_size
     scene = basic_shape("centre", n=n, dt=DT, diffusion=0.0, source_until=1e-6,
                         equilibrium_iterations=equilibrium_iterations)
     r2 = (scene.origin[:, :2] ** 2).sum(axis=1)
@@ -64,9 +64,15 @@ def smooth_bulge(n, equilibrium_iterations=0):
         scene.step()
     s = scene.state
     m = shape_summary(s.world[0], s.triangles, scene.origin, kind="sheet")
+    # the dome alone: its centre above the ring 0.35 < r < 0.4 (template radius),
+    # along the reference plane's normal -- free of the sheet's in-plane size
+    c, axes = reference_plane(s.world[0], s.triangles)
+    d = (s.world[0] - c) @ axes[2]
+    r = np.sqrt(r2)
+    dome = abs(d[np.argmin(r)] - d[(r > 0.35) & (r < 0.4)].mean())
     return {"n": n, "corrections": equilibrium_iterations, "height": m["height_ratio"],
-            "K": m["gaussian_curvature_centre"],
-            "dose": float(lumped_mass(scene.origin, s.triangles) @ s.absorbed[:, 0])}
+            "K": m["gaussian_curvature_centre"], "size": sheet_size(s.world[0], s.triangles),
+            "dome": float(dome), "dose": float(lumped_mass(scene.origin, s.triangles) @ s.absorbed[:, 0])}
 
 
 def main(render=False):
@@ -149,14 +155,22 @@ def main(render=False):
     text += ["", "### The mechanics alone", "",
              f"The same sheet growing from a prescribed smooth field, c = {SMOOTH['c0']} exp(-r² / "
              f"2 · {SMOOTH['sigma']}²) at t = 0, no diffusion and no source, so that every mesh absorbs "
-             "the same dose (column *dose*); the height error is taken against the finest mesh here.  "
-             "The mechanics converges from 56 squares on, and the coarser grids are off irregularly, "
-             "not monotonically (the 40-square grid further than the 28-square one, with equilibrium "
-             "corrections too): the refined diffusion removes the dose's error, not this one.", "",
-             "| squares/side | corrections/step | dose | height ratio | centre ∫K | height vs finest |",
-             "|---|---|---|---|---|---|"]
-    text += [f"| {row['n']} | {row['corrections']} | {row['dose']:.5f} | {row['height']:.4f} | "
-             f"{row['K']:.4f} | {row['height'] / finest['height'] - 1:+.1%} |" for row in smooth]
+             "the same dose (column *dose*); errors against the finest mesh here.  The height ratio "
+             "is irregular on coarse grids (the 40-square grid further off than the 28-square one, "
+             "with equilibrium corrections too), but the dome itself (*dome*: its centre above the "
+             "ring 0.35 < r < 0.4) converges steadily: what moves the ratio is its denominator, the "
+             "deformed sheet's width (*size*).  Before buckling every mesh pushes the ungrown sheet "
+             "out alike (width 1.025 at 2.8 s); after it, the sheet on 28, 56 and 80 squares draws "
+             "in to about 0.967 while on 20 and 40 squares it stays out (1.028, 1.027 at 5 s; on 40 "
+             "relaxing by 3e-4 per 0.2 s, and two corrections per step leave it there), an in-plane "
+             "state of the free outer sheet that the shape measure divides by, not explained yet."
+             "  The refined diffusion removes the dose's error, not this one.", "",
+             "| squares/side | corrections/step | dose | size | dome | dome vs finest | height ratio | "
+             "height vs finest | centre ∫K |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    text += [f"| {row['n']} | {row['corrections']} | {row['dose']:.5f} | {row['size']:.4f} | "
+             f"{row['dome']:.4f} | {row['dome'] / finest['dome'] - 1:+.1%} | {row['height']:.4f} | "
+             f"{row['height'] / finest['height'] - 1:+.1%} | {row['K']:.4f} |" for row in smooth]
     (ROOT / "docs" / "diffusion_refinement.md").write_text("\n".join(text) + "\n")
 
 
