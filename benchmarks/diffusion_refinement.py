@@ -149,7 +149,10 @@ def main(render=False):
         + "): the coarse elements receive the growth smeared over their hat functions, and where "
         "the dome's rim falls on the grid moves its height by a few per cent, so one lucky grid "
         "proves no convergence.  The refinement a run needs is printed by its source-dose "
-        "check (`summary.json[\"source_dose\"][\"suggested_refinement\"]`, docs/method.md).", "",
+        "check (`summary.json[\"source_dose\"][\"suggested_refinement\"]`, docs/method.md)." + "  Heights here are measured on the front face (`world[0]`), as before 2026-12-24; run "
+        "summaries now measure the mid-surface, which does not depend on which way the thick "
+        "sheet buckled (its front face's width moves by about 3 %: tests/test_runner.py); this "
+        "table is not re-measured on it yet.", "",
     ] + lines
     finest = max((row for row in smooth if not row["corrections"]), key=lambda row: row["n"])
     text += ["", "### The mechanics alone", "",
@@ -160,10 +163,12 @@ def main(render=False):
              "with equilibrium corrections too), but the dome itself (*dome*: its centre above the "
              "ring 0.35 < r < 0.4) converges steadily: what moves the ratio is its denominator, the "
              "deformed sheet's width (*size*).  Before buckling every mesh pushes the ungrown sheet "
-             "out alike (width 1.025 at 2.8 s); after it, the sheet on 28, 56 and 80 squares draws "
-             "in to about 0.967 while on 20 and 40 squares it stays out (1.028, 1.027 at 5 s; on 40 "
-             "relaxing by 3e-4 per 0.2 s, and two corrections per step leave it there), an in-plane "
-             "state of the free outer sheet that the shape measure divides by, not explained yet."
+             "out alike (width 1.025 at 2.8 s); after it the front face's width is 0.967 on 28, 56 "
+             "and 80 squares and 1.027 on 20 and 40: there the dome popped up, elsewhere down (the "
+             "seeded imperfection differs with the mesh), and the front face of the bent outer sheet "
+             "is 3 % narrower or wider than its mid-surface (0.996 on all).  Measured on the "
+             "mid-surface, as run summaries now are, the height ratio converges too (0.2941, "
+             "0.2968, 0.2981 on 28, 40, 56 squares)."
              "  The refined diffusion removes the dose's error, not this one.", "",
              "| squares/side | corrections/step | dose | size | dome | dome vs finest | height ratio | "
              "height vs finest | centre ∫K |",

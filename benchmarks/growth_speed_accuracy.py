@@ -163,7 +163,10 @@ def main():
         "warned; +4.8 % on 80, +1.4 % on 112, not).  The reference's dose is converged to about "
         "1 %: diffusion alone releases 0.0211 on 80 squares, 0.0223 on 112 and 0.0222 on 160 "
         "(an 80-square reference, used before, is 5 % short in dose; docs/method.md, \"Does the "
-        "mesh resolve the source?\").",
+        "mesh resolve the source?\")." + "  Heights here are measured on the front face (`world[0]`), as before 2026-12-24; run "
+        "summaries now measure the mid-surface, which does not depend on which way the thick "
+        "sheet buckled (its front face's width moves by about 3 %: tests/test_runner.py); this "
+        "table is not re-measured on it yet.",
         "",
     ] + lines
     (ROOT / "docs" / "growth_speed_accuracy.md").write_text("\n".join(text) + "\n")

@@ -7,7 +7,10 @@ ridge along the band: an elongated bulge.
 
 Not the target shape of issue 3 (curvature across the ridge >= 3x that
 along it in the middle): at the default settings the centre disk (r < 0.25)
-gives 1.86 across vs 2.06 along (1/m), a ratio of 0.90, and the crest
+gives 1.73 across vs 1.88 along (1/m) on the mid-surface, a ratio of 0.917
+(summary.json since 2026-12-24; the front face, which the figures below were
+measured on, gives 1.86 / 2.06 = 0.90; the fold variant 4.15 instead of 4.81),
+and the crest
 (|y| < 0.05, |x| < 0.25) 1.56 -- the ridge arches along the band about as
 strongly as it is curved across it.  Open target, recorded in
 tests/test_cases.py.  **The independent oracle says why**: the first buckling
@@ -38,8 +41,9 @@ morphogen): 0.90 (1.86 across, 2.06 along); E = 1e8: 0.90, crest 1.65; a 4x fine
 12 800 elements, diffusion 0): 0.91, crest 1.60 (its largest crest ratio,
 2.16, just after buckling at t = 3.2 s), so the shape is mesh-converged; the
 band's source resolved (the dose check flags +6.1 % on the default mesh and
-names ``--set diffusion_refinement=1``): 0.94 with one refinement of the
-diffusion, 0.95 with two (height / size 0.315, 0.320 against 0.328).
+names ``--set diffusion_refinement=1``): on the mid-surface 0.928 with one
+refinement of the diffusion, 0.934 with two (height / size 0.322, 0.328
+against 0.319), next to the buckling mode's 0.935.
 Plate theory in one line: outside the grown band a mode cos(k x) obeys
 D w'''' = 0, so it decays across over the same length 1/k as it varies
 along, w ~ cos(k x) (1 + k|y|) exp(-k|y|), whose crest curvature across is

@@ -27,9 +27,11 @@ That error is irregular on coarse grids (with the dose resolved: 3.5 % on 28
 squares, 7.3 % on 40, 1.3 % on 56), and most of it is the ratio's
 denominator: grown from a prescribed smooth field the dome itself converges
 steadily (6.5 / 3.1 / 1.1 / 0.5 % below the 80-square one on 20 / 28 / 40 /
-56 squares) while the deformed sheet's width is 0.967 on 28, 56 and 80 squares
-but 1.027 on 20 and 40, so the height ratio is 9.4 / 1.8 / 6.9 / 0.4 % off
-(docs/benchmarks.md, "Refined diffusion", "The mechanics alone").
+56 squares) while the front face's width is 0.967 on 28, 56 and 80 squares
+but 1.027 on 20 and 40, where the dome popped up instead of down, so the
+front face's height ratio is 9.4 / 1.8 / 6.9 / 0.4 % off (docs/benchmarks.md,
+"Refined diffusion", "The mechanics alone").  The summary measures the
+mid-surface, which does not depend on the direction (width 0.996 on all).
 
 Run it:  skfgrow run cases/bulge.py --out runs/bulge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);

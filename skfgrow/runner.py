@@ -11,7 +11,7 @@ long simulation and that the scene itself should not know about:
   to an uninterrupted run;
 - ``summary.json`` at the end -- also when the run fails or is interrupted --
   with the thesis's Table 4.1 stage times and the shape measures of the final
-  state (:func:`skfgrow.measures.shape_summary`), and under ``history`` the
+  state's world mid-surface (:func:`skfgrow.measures.shape_summary`), and under ``history`` the
   values of the scene's probes (``Scene.probes``) at every frame time;
 - a tqdm progress bar.
 
@@ -215,7 +215,10 @@ def _restore(scene, path: Path) -> dict:
 # ---------------------------------------------------------------------------
 
 def _measures(scene, measures) -> dict:
-    """Shape measures of the current front surface, or ``{}`` if unavailable."""
+    """Shape measures of the current world mid-surface (:attr:`State.world_mid`),
+    or ``{}`` if unavailable.  Not the front face: on the thick bulge (t = 0.1)
+    the front face's width is 0.967 or 1.027 as the dome buckled down or up,
+    and its height ratio 3 % higher or lower; the mid-surface's is 0.996."""
     if measures is False:
         return {}
     from .measures import shape_summary
@@ -224,7 +227,7 @@ def _measures(scene, measures) -> dict:
     kwargs = {"kind": measures} if isinstance(measures, str) else dict(measures or {})
     s = scene.state
     try:
-        return shape_summary(s.world[0], s.triangles, scene.origin, **kwargs)
+        return shape_summary(s.world_mid, s.triangles, scene.origin, **kwargs)
     except Exception as exc:
         # After a remesh the template coordinates may no longer match the
         # vertices, or a failed state may be degenerate: report it in the

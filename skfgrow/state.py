@@ -76,6 +76,14 @@ class State:
     def n_elements(self) -> int:
         return self.triangles.shape[0]
 
+    @property
+    def world_mid(self) -> np.ndarray:
+        """(n, 3) mid-surface of the world configuration [m]: the shell's own
+        geometry, where shape measures are taken (the front face of a bent
+        sheet is offset from it by half the thickness, so its width and height
+        depend on which way the sheet buckled)."""
+        return 0.5 * (self.world[0] + self.world[1])
+
     def copy(self) -> "State":
         kw = {f.name: getattr(self, f.name) for f in fields(self)}
         for name in _ARRAYS:

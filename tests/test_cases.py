@@ -39,8 +39,8 @@ def test_saddle_has_negative_centre_curvature(tmp_path):
 
 
 @pytest.mark.xfail(strict=True, reason="target not met: the band arches along its length about "
-                   "as strongly as it curves across (default 20 x 80: across 1.86, along 2.06 1/m "
-                   "in the centre, ratio 0.90; 10 x 40: 0.87), as the first buckling mode of "
+                   "as strongly as it curves across (default 20 x 80, mid-surface: across 1.73, along "
+                   "1.88 1/m in the centre, ratio 0.917; front face 0.90; 10 x 40: 0.87), as the first buckling mode of "
                    "the layout does (FvK oracle: 0.935; tests/test_buckling.py), and past the "
                    "onset the nonlinear FvK plate's ratio falls to ~0.7 (verification.md section 10)")
 def test_arc_ridge_is_curved_across_the_strip(tmp_path):

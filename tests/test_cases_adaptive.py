@@ -99,8 +99,11 @@ def test_fruit_isotropic_growth_is_a_similarity(tmp_path):
     # change (oracle: similarity); 2 subdivisions, 0.5 s, no remeshing.
     scene, s = _run("fruit", tmp_path, subdivisions=2, growth="ISO", remesh=False, end_time=0.5)
     m = s["measures"]
-    area0 = 4 * np.pi * 0.5 ** 2
-    # it did grow (measured: +2.2 % of area at 0.5 s)
+    # the summary measures the mid-surface, half the thickness (0.1) inside the
+    # template sphere of radius 0.5
+    area0 = 4 * np.pi * (0.5 - 0.05) ** 2
+    # it did grow (measured: +2.6 % of the mid-surface's area at 0.5 s; +2.2 % of the
+    # front face's against 4 pi 0.5^2)
     assert m["area"] >= 1.015 * area0
     assert m["principal_axes_ratio"] <= 1e-3
 

@@ -98,9 +98,10 @@ def test_schedule_frames_checkpoints_and_summary(tmp_path, monkeypatch):
         assert s["timings_s"]["DIFF"] > 0 and s["timings_s"]["SOLV"] > 0
         assert s["measures"]["kind"] == "sheet" and s["measures"]["n_triangles"] == 32
         assert s["frames"] == 7
-    # measures of the final front surface against a direct call (independent of the runner)
+    # measures of the final mid-surface against a direct call (independent of the runner)
     from skfgrow.measures import shape_summary
-    direct = shape_summary(scene.state.world[0], scene.state.triangles, scene.origin)
+    w = scene.state.world
+    direct = shape_summary(0.5 * (w[0] + w[1]), scene.state.triangles, scene.origin)
     assert on_disk["measures"]["height_ratio"] == pytest.approx(direct["height_ratio"], rel=1e-12)
     # the resolution of the final rest configuration and its warnings, against direct calls
     from skfgrow.measures import mesh_resolution, resolution_warnings
@@ -395,3 +396,31 @@ def test_a_scene_that_needs_a_solver_warns_when_the_run_uses_another(tmp_path):
     same.solver_advice = ("umfpack", "not a backend")
     with pytest.raises(ValueError, match="Scene.solver_advice names 'umfpack'"):
         runner.solver_warnings(same)
+
+
+def test_shape_measures_do_not_depend_on_which_way_a_thick_sheet_buckled():
+    # A thick sheet (t = 0.1, side 1) with a dome in its centre and its outer part
+    # bent the other way, z = +-(0.2 exp(-r^2 / 0.04) - 0.5 r^2), the front face on
+    # the +z side in both, as the bulge's sheet pops up or down from its
+    # imperfection.  The summary measures the mid-surface, so both give the same
+    # numbers (mirror images: to round-off); the front faces' height ratios differ
+    # by 4.7 % (negative control; on the thick bulge the front face's width is 0.967
+    # or 1.027 as its dome went down or up, the mid-surface's 0.996).
+    from skfgrow.measures import shape_summary
+    p, t = mesh.rectangle(16, 16, pattern="alternate")
+    r2 = (p[:, :2] ** 2).sum(axis=1)
+    out = []
+    for sign in (1.0, -1.0):
+        q = p.copy()
+        q[:, 2] = sign * (0.2 * np.exp(-r2 / 0.04) - 0.5 * r2)
+        shell = Shell.from_surface(q, t, 0.1)
+        scene = Scene(shell, LinearElastic(1e4, 0.3), [Species("g", 0.0, absorption=0.0)],
+                      config=SceneConfig(dt=0.01, end_time=0.01), name="cap")
+        assert np.all((shell.front - q)[:, 2] > 0)          # the front on the +z side
+        summary = run(scene, None, progress=False)
+        front = shape_summary(scene.state.world[0], scene.state.triangles, scene.origin)
+        out.append((summary["measures"], front))
+    (up, up_front), (down, down_front) = out
+    assert down["height_ratio"] == pytest.approx(up["height_ratio"], rel=1e-9)
+    assert down["size"] == pytest.approx(up["size"], rel=1e-9)
+    assert abs(down_front["height_ratio"] / up_front["height_ratio"] - 1) > 0.02
