@@ -483,7 +483,17 @@ class Scene:
                           region_mask(region, template, f"sources[{k}]")
                           for k, (mask, region) in enumerate(zip(s.sources, self.source_regions))],
                          bool).reshape(len(s.sources), len(template))
-        return P @ s.rest[0], triangles, template, masks
+        return self._diffusion_points(), triangles, template, masks
+
+    def _diffusion_points(self):
+        """Vertices of the diffusion mesh on the current rest front surface (n_d, 3) [m]."""
+        front = self.state.rest[0]
+        return front if self._refined is None else self._refined[0] @ front
+
+    def _diffusion_field(self):
+        """Concentrations on the diffusion mesh's vertices (n_d, k)."""
+        s = self.state
+        return s.morphogen if self._refined is None else s.morphogen_fine
 
     def _to_shell(self, amount):
         """Per-vertex ``amount`` (n_d, k) of the diffusion mesh on the shell's vertices:
@@ -493,7 +503,7 @@ class Scene:
             return amount
         P = self._refined[0]
         # the masses of the current surface (a no-op after this step's diffusion)
-        self._diffusion.update_mesh(P @ self.state.rest[0])
+        self._diffusion.update_mesh(self._diffusion_points())
         mass = self._diffusion.mass
         return (P.T @ (mass[:, None] * amount)) / (P.T @ mass)[:, None]
 
@@ -707,11 +717,10 @@ class Scene:
         t0 = _time.perf_counter()
         s = self.state
         if np.any([sp.diffusion > 0 for sp in self.species]) or len(self.source_specs):
-            refined = self._refined is not None
-            self._diffusion.update_mesh(self._refined[0] @ s.rest[0] if refined else s.rest[0])
+            self._diffusion.update_mesh(self._diffusion_points())
             h = self.config.dt / self.config.diffusion_substeps
             t = s.time
-            u = s.morphogen_fine if refined else s.morphogen
+            u = self._diffusion_field()
             for _ in range(self.config.diffusion_substeps):
                 u = self._diffusion.step(u, t)
                 t += h
@@ -732,8 +741,7 @@ class Scene:
         """Line 4: absorb a fraction of each morphogen into the target metric."""
         t0 = _time.perf_counter()
         s = self.state
-        u, absorbed = _growth.absorb(s.morphogen if self._refined is None else s.morphogen_fine,
-                                     self.step_species)
+        u, absorbed = _growth.absorb(self._diffusion_field(), self.step_species)
         self._set_morphogen(u)
         absorbed = self._to_shell(absorbed)
         s.absorbed = s.absorbed + absorbed
