@@ -38,7 +38,7 @@ import numpy as np
 
 from .diffusion import Diffusion, Source
 from .growth import absorb
-from .mesh import edges, refine_uniform
+from .mesh import carry_flag, edges, uniform_prolongation
 from .scene import MAX_DIFFUSION_REFINEMENT, region_mask
 
 __all__ = ["DOSE_TOLERANCE", "CHECK_BUDGET", "source_dose", "check_source_dose", "dose_warnings"]
@@ -163,14 +163,13 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
     level = int(cfg.diffusion_refinement)
 
     def refined(p, t, template, masks):
-        fine_p, fine_t, e = refine_uniform(p, t)
-        fine_template = refine_uniform(template, t)[0]
+        P, fine_t = uniform_prolongation(t, len(p), 1)
+        fine_template = P @ template
         # a source with a region holds that shape on the refined mesh too; one without
         # holds its vertices' flag as a remesh would carry it
-        fine_masks = [np.r_[m, m[e[:, 0]] & m[e[:, 1]]] if region is None else
-                      region_mask(region, fine_template)
+        fine_masks = [carry_flag(P, m) if region is None else region_mask(region, fine_template)
                       for m, region in zip(masks, regions)]
-        return fine_p, fine_t, fine_template, fine_masks
+        return P @ p, fine_t, fine_template, fine_masks
 
     def dose_on(p, t, masks):
         return source_dose(p, t, species, [Source(m, v, a, b) for m, (v, a, b) in zip(masks, windows)],
