@@ -33,8 +33,10 @@ with edges in [0.005, 0.05] from a 20-square start the crater is 0.173 high
 director 101 deg past its normal), against 0.2015 (2.02 rad, 12 626 elements)
 at 2.3 s at the defaults: 14 % apart in height.  Its source is resolved
 (absorbed dose at 1.5 s 0.02273 here, 0.02318 with edges up to 0.025 from a
-40-square start: +2.0 %), so the difference is the thin sheet's buckling,
-which folds at the scale of the finer mesh, as the resolution warning says.
+40-square start: +2.0 %; 0.02309 with ``--set diffusion_refinement=1``,
+the refined field carried through every remesh), so the difference is the
+thin sheet's buckling, which folds at the scale of the finer mesh, as the
+resolution warning says.
 
 Run it:  skfgrow run cases/crater.py --out runs/crater
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);

@@ -84,9 +84,11 @@ class SceneConfig:
         morphogen as the lumped L2 projection onto its own vertices (the dose
         is kept exactly).  The morphogen then lives in
         ``State.morphogen_fine``; ``State.morphogen`` and ``State.absorbed``
-        stay on the shell's vertices.  Not with remeshing (an incision, which
-        only duplicates vertices, carries the refined field); docs/method.md,
-        "Refined diffusion".
+        stay on the shell's vertices.  A remesh carries the refined field by
+        linear interpolation in the template coordinates (exact where the mesh
+        is unchanged and for linear fields; it does not keep the amount exactly),
+        an incision, which only duplicates vertices, by copying it;
+        docs/method.md, "Refined diffusion".
     bend_profile : through-thickness profile of bend morphogen
         (see :func:`skfgrow.growth.thickness_profile`).
     output_interval : simulated time between written frames [s].
@@ -192,9 +194,6 @@ class SceneConfig:
         if not is_count(r) or not 0 <= r <= MAX_DIFFUSION_REFINEMENT:
             raise ValueError(f"SceneConfig.diffusion_refinement must be an integer in "
                              f"[0, {MAX_DIFFUSION_REFINEMENT}], got {r!r}")
-        if r and self.remesh is not None:
-            raise ValueError("SceneConfig.diffusion_refinement refines a fixed mesh; a remeshed scene "
-                             "sets its resolution with RemeshConfig's sizes instead")
         if self.diffusion_mass not in MASS_KINDS:
             raise ValueError(f"SceneConfig.diffusion_mass must be one of {MASS_KINDS}, "
                              f"got {self.diffusion_mass!r}")
@@ -404,11 +403,11 @@ class Scene:
                            plastic=np.zeros_like(rg.metric))
         self.origin = shell.front.copy()
         #: ``(P (n_f, n) sparse, triangles (m_f, 3))`` of the refined diffusion mesh
-        #: (:func:`skfgrow.mesh.uniform_prolongation`), None without refinement
-        self._refined = None
+        #: (:func:`skfgrow.mesh.uniform_prolongation`) of the triangles ``_refined_of``;
+        #: None without refinement
+        self._refined = self._refined_of = None
         if config.diffusion_refinement:
-            from .mesh import uniform_prolongation
-            self._refined = uniform_prolongation(shell.triangles, n, config.diffusion_refinement)
+            self._refresh_refinement()
             self.state.morphogen_fine = self._refined[0] @ morph
         #: keyword arguments of :func:`skfgrow.measures.shape_summary` for this scene
         self.measure_options = {"kind": "sheet"}
@@ -456,12 +455,24 @@ class Scene:
             self._contact = Contact(s.triangles, s.n_nodes, self.config.collisions,
                                     self.contact_distance, surface=self.contact_surface,
                                     reference=self._contact_reference(self.origin, s.triangles))
+        self._refresh_refinement()
         points, triangles, _, masks = self.diffusion_mesh()
         sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(masks, self.source_specs)]
         h = self.config.dt / self.config.diffusion_substeps
         self._diffusion = Diffusion(points, triangles, [sp.diffusion for sp in self.species], h,
                                     sources, solver=self.config.solver, validate=not remeshed,
                                     mass=self.config.diffusion_mass)
+
+    def _refresh_refinement(self):
+        """Build the refined diffusion mesh of the state's triangles, unless it is
+        built already (a cut or a remesh builds it to carry the field; a resume or
+        a failed step's restore swaps the triangles)."""
+        s = self.state
+        if not self.config.diffusion_refinement or self._refined_of is s.triangles:
+            return
+        from .mesh import uniform_prolongation
+        self._refined = uniform_prolongation(s.triangles, s.n_nodes, self.config.diffusion_refinement)
+        self._refined_of = s.triangles
 
     def diffusion_mesh(self):
         """The surface the diffusion runs on now: ``(points (n_d, 3) [m],
@@ -592,6 +603,7 @@ class Scene:
             from .mesh import uniform_prolongation
             old = self._refined[0]
             self._refined = uniform_prolongation(triangles, len(parent), self.config.diffusion_refinement)
+            self._refined_of = triangles
             fine = fine[_same_interpolation(self._refined[0], old, parent)]
         self.state = State(rest=s.rest[:, parent], world=s.world[:, parent],
                            velocity=s.velocity[:, parent], world_velocity=s.world_velocity[:, parent],
@@ -668,18 +680,42 @@ class Scene:
             sources = np.array([new.flags[f"source{k}"] if region is None else
                                 region_mask(region, v["origin"], f"sources[{k}]")
                                 for k, region in enumerate(self.source_regions)], bool)
+            morphogen = v["morphogen"].reshape(len(rest[0]), -1)
+            fine, refined = self._remesh_fine(new.triangles, v["origin"])
+            if refined is not None:
+                morphogen = fine[:len(rest[0])].copy()
             self.state = State(rest=rest, world=np.stack([v["world_front"], v["world_back"]]),
                                velocity=np.stack([v["velocity_front"], v["velocity_back"]]),
                                world_velocity=np.stack([v["world_velocity_front"], v["world_velocity_back"]]),
-                               morphogen=v["morphogen"].reshape(len(rest[0]), -1),
+                               morphogen=morphogen,
                                absorbed=v["absorbed"].reshape(len(rest[0]), -1),
                                pinned=new.flags["pinned"],
                                sources=sources.reshape(len(s.sources), len(rest[0])),
                                triangles=new.triangles, target=target, plastic=plastic,
-                               time=s.time, step=s.step)
+                               time=s.time, step=s.step, morphogen_fine=fine)
             self.origin = v["origin"]
+            if refined is not None:
+                self._refined, self._refined_of = refined, self.state.triangles
             self._rebuild_topology(rg_new, remeshed=True)
         self._timed("MESH", t0)
+
+    def _remesh_fine(self, triangles, origin):
+        """The refined field carried to the refined mesh of a remeshed shell
+        (``triangles (m', 3)``, template points ``origin (n', 3)``): ``(field
+        (n_f', k), (P', refined triangles))``, or ``(State.morphogen_fine, None)``
+        without refinement.  Each new refined vertex takes the old refined field's linear
+        interpolant at its template position
+        (:func:`skfgrow.remesh.transfer.p1_transfer`): a vertex the remesh left
+        in place keeps its value exactly, and a field linear in the template
+        coordinates is carried exactly."""
+        s = self.state
+        if self._refined is None:
+            return s.morphogen_fine, None
+        from .mesh import uniform_prolongation
+        from .remesh.transfer import p1_transfer
+        P, fine = self._refined
+        P_new, fine_new = uniform_prolongation(triangles, len(origin), self.config.diffusion_refinement)
+        return p1_transfer(P @ self.origin, fine, s.morphogen_fine, P_new @ origin), (P_new, fine_new)
 
     def _contact_reference(self, origin, triangles):
         """Reference configuration of the collision mesh from the template

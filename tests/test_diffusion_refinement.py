@@ -157,8 +157,6 @@ def test_bad_refinements_are_refused():
         SceneConfig(diffusion_refinement=-1)
     with pytest.raises(ValueError, match="diffusion_refinement must be an integer"):
         SceneConfig(diffusion_refinement=1.5)
-    with pytest.raises(ValueError, match="a remeshed scene sets its resolution"):
-        SceneConfig(diffusion_refinement=1, remesh=RemeshConfig(size_min=0.01, size_max=0.1))
 
 
 @pytest.mark.parametrize("levels", [1, 2])
@@ -188,3 +186,92 @@ def test_a_cut_carries_the_refined_field(levels):
     assert np.array_equal(sc.state.morphogen[:, 0], u[:sc.state.n_nodes])
     sc.step()                                      # the diffusion runs on the cut mesh
     assert np.all(np.isfinite(sc.state.morphogen_fine))
+
+
+def test_p1_transfer_reproduces_linear_fields_and_copies_coincident_vertices():
+    # oracle: linear (P1) interpolation reproduces every field linear in the
+    # coordinates, at any point of a flat mesh, however irregular
+    from skfgrow.remesh.transfer import p1_transfer
+    rng = np.random.default_rng(3)
+    p, t = mesh.rectangle(7, 5, pattern="alternate")
+    p = p.copy()
+    inner = np.abs(p[:, :2]).max(axis=1) < 0.49
+    p[inner, :2] += rng.uniform(-0.03, 0.03, (inner.sum(), 2))
+    linear = lambda x: np.c_[1.0 + 2.0 * x[:, 0] - 3.0 * x[:, 1], x[:, 0]]   # noqa: E731
+    q = np.c_[rng.uniform(-0.5, 0.5, (3000, 2)), np.zeros(3000)]
+    assert np.abs(p1_transfer(p, t, linear(p), q) - linear(q)).max() < 1e-12
+    # a point on an old vertex copies its value bit for bit (a remesh's unchanged part)
+    u = rng.normal(size=(len(p), 2))
+    assert np.array_equal(p1_transfer(p, t, u, p[::-1]), u[::-1])
+    # a point beside the surface takes the closest point's value: above the middle of
+    # a triangle, the mean of its corners
+    c = p[t[5]].mean(axis=0) + [0.0, 0.0, 0.05]
+    assert np.allclose(p1_transfer(p, t, u, c[None]), u[t[5]].mean(axis=0), rtol=0, atol=1e-12)
+
+
+def _grown_refined_bulge():
+    """The bulge on 8 squares, diffusion refined once, grown 6 steps, then remeshing
+    every 3 steps with sizes 0.04-0.1 (as tests/test_scene_remesh.py)."""
+    from dataclasses import replace
+    scene = basic_shape("centre", n=8, end_time=0.3, diffusion_refinement=1)
+    for _ in range(6):
+        scene.step()
+    scene.config = replace(scene.config, remesh=RemeshConfig(size_min=0.04, size_max=0.1),
+                           remesh_interval=0.03)
+    return scene
+
+
+def test_a_remesh_carries_the_refined_field():
+    # A remesh builds the refined mesh of the new shell, and each of its vertices
+    # takes the old refined field's linear interpolant at its template position
+    # (Scene._remesh_fine).  Oracles: a field linear in the template coordinates
+    # is carried exactly; every new value is a convex combination of old ones
+    # (no new extrema); the amount (integral of u dA over the refined rest
+    # surface) is kept to 0.2 % (measured +0.05 %: the new refined mesh is not a
+    # refinement of the old one, so the interpolant changes between its vertices;
+    # issue 4's target for the shell's own field is 1 %, tests/test_scene_remesh.py);
+    # the shell's morphogen is the refined field at its vertices, as after every
+    # diffusion step; the loop goes on.
+    scene, linear = _grown_refined_bulge(), _grown_refined_bulge()
+    P, fine = scene._refined
+    s = scene.state
+    before = lumped_mass(P @ s.rest[0], fine) @ s.morphogen_fine[:, 0]
+    low, high = s.morphogen_fine.min(), s.morphogen_fine.max()
+    assert before > 0 and high > low
+    f = lambda x: (0.3 + 0.7 * x[:, 0] - 0.2 * x[:, 1])[:, None]   # noqa: E731
+    linear.state.morphogen_fine = f(P @ linear.origin)
+    for sc in (scene, linear):
+        sc._remesh()
+        assert sc.remesh_reports[-1].changed
+    s = scene.state
+    P2, fine2 = scene._refined
+    assert P2.shape == (len(s.morphogen_fine), s.n_nodes) and len(fine2) == 4 * s.n_elements
+    assert s.n_elements != 2 * 8 * 8
+    after = lumped_mass(P2 @ s.rest[0], fine2) @ s.morphogen_fine[:, 0]
+    assert after == pytest.approx(before, rel=2e-3)
+    assert low - 1e-15 <= s.morphogen_fine.min() and s.morphogen_fine.max() <= high + 1e-15
+    assert np.array_equal(s.morphogen, s.morphogen_fine[:s.n_nodes])
+    P3 = linear._refined[0]
+    assert np.abs(linear.state.morphogen_fine - f(P3 @ linear.origin)).max() < 1e-12
+    for _ in range(3):
+        scene.step()
+    assert np.all(np.isfinite(scene.state.morphogen_fine)) and scene.state.morphogen_fine.max() > 0
+
+
+def test_resume_through_a_remesh_with_refined_diffusion_is_bit_identical(tmp_path):
+    # the first remesh (step 0) changes the mesh, so the checkpoint holds the refined
+    # field of a remeshed mesh; a resume rebuilds that refined mesh from the saved
+    # triangles (Scene._refresh_refinement), not the constructor's
+    def scene():
+        return basic_shape("centre", n=8, diffusion_refinement=1, remesh_interval=0.03,
+                           remesh=RemeshConfig(size_min=0.04, size_max=0.1))
+    whole = scene()
+    run(whole, None, end_time=0.12, progress=False)
+    assert whole.remesh_reports[0].changed and whole.state.n_elements != 2 * 8 * 8
+    run(scene(), tmp_path, end_time=0.06, checkpoint_interval=3, progress=False)
+    resumed = scene()
+    run(resumed, tmp_path, end_time=0.12, resume=True, progress=False)
+    a, b = whole.state.to_arrays()[0], resumed.state.to_arrays()[0]
+    assert a["morphogen_fine"].shape[0] > whole.state.n_nodes
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key

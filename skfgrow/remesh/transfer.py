@@ -26,7 +26,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-__all__ = ["INPLANE_POINTS", "integration_points", "idw_transfer",
+__all__ = ["INPLANE_POINTS", "integration_points", "idw_transfer", "p1_transfer",
            "pack_face_points", "unpack_face_points"]
 
 #: in-plane integration points ``(xi, eta)`` of the solid-shell (docs/conventions.md)
@@ -124,6 +124,89 @@ def idw_transfer(old_points, old_values, new_points, changed, k=6, *, tree=None)
             new[todo] = res.reshape((len(todo), 9) + tail)
         out[name] = new
     return out
+
+
+def closest_barycentric(points, a, b, c):
+    """Closest points of the triangles ``(a, b, c)`` to ``points``, all ``(..., 3)``.
+
+    Returns ``(weights (..., 3), distance (...,))``: the barycentric
+    coordinates of the closest point of each (closed) triangle, non-negative
+    and summing to 1, and its distance [m].  A degenerate triangle counts by
+    its edges.
+    """
+    e0, e1, v = b - a, c - a, points - a
+    d00, d01, d11 = (e0 * e0).sum(-1), (e0 * e1).sum(-1), (e1 * e1).sum(-1)
+    d20, d21 = (v * e0).sum(-1), (v * e1).sum(-1)
+    den = d00 * d11 - d01 ** 2
+    ok = den > 1e-14 * np.maximum(d00 * d11, 1e-300)
+    den = np.where(ok, den, 1.0)
+    l1 = (d11 * d20 - d01 * d21) / den
+    l2 = (d00 * d21 - d01 * d20) / den
+    weights = np.stack([1.0 - l1 - l2, l1, l2], axis=-1)
+    inside = ok & (weights.min(axis=-1) >= 0.0)
+    foot = a + l1[..., None] * e0 + l2[..., None] * e1
+    dist = np.where(inside, np.linalg.norm(points - foot, axis=-1), np.inf)
+    corners = (a, b, c)
+    # outside the triangle the closest point lies on an edge: try all three
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        p, q = corners[i], corners[j]
+        e = q - p
+        s = np.clip(((points - p) * e).sum(-1) / np.maximum((e * e).sum(-1), 1e-300), 0.0, 1.0)
+        d = np.linalg.norm(points - p - s[..., None] * e, axis=-1)
+        better = ~inside & (d < dist)
+        w = np.zeros(weights.shape)
+        w[..., i], w[..., j] = 1.0 - s, s
+        weights = np.where(better[..., None], w, weights)
+        dist = np.where(better, d, dist)
+    return weights, dist
+
+
+def p1_transfer(old_points, old_triangles, old_values, new_points, k=12):
+    """Linear (P1) interpolation of a vertex field onto other points of the same surface.
+
+    Parameters
+    ----------
+    old_points : (n, 3) vertices of the old mesh [m]; old_triangles : (m, 3) int.
+    old_values : (n, ...) floats, the P1 field.
+    new_points : (n', 3) where to evaluate it [m].
+    k : how many old triangles, by nearest centroid, are tried for each point.
+
+    Returns ``(n', ...)``: at each new point the field's interpolant on the old
+    triangle closest to it (among the ``k`` candidates), so a field linear in
+    the coordinates is carried exactly on a flat mesh; a new point that
+    coincides with an old vertex (to 1e-12 of the mesh's extent) copies its
+    value bit for bit.
+    """
+    x = np.asarray(old_points, dtype=float)
+    t = np.asarray(old_triangles, dtype=np.int64)
+    u = np.asarray(old_values, dtype=float)
+    y = np.asarray(new_points, dtype=float)
+    flat = u.reshape(len(u), -1)
+    out = np.empty((len(y), flat.shape[1]))
+    scale = float(np.ptp(x, axis=0).max()) if len(x) else 0.0
+    dist, nearest = cKDTree(x).query(y)
+    same = dist <= 1e-12 * scale
+    out[same] = flat[nearest[same]]
+    todo = np.flatnonzero(~same)
+    tree = cKDTree(x[t].mean(axis=1)) if len(todo) else None
+    # most points lie inside one of the few triangles with the nearest
+    # centroids; the others try all k
+    for kk in sorted({min(4, k, len(t)), min(k, len(t))}):
+        if not len(todo):
+            break
+        _, cand = tree.query(y[todo], k=kk)
+        cand = cand.reshape(len(todo), kk)
+        corners = x[t[cand]]                                    # (q, k, 3 corners, 3)
+        w, d = closest_barycentric(y[todo, None, :], corners[..., 0, :], corners[..., 1, :],
+                                   corners[..., 2, :])
+        best = np.argmin(d, axis=1)
+        rows = np.arange(len(todo))
+        tri, wb = t[cand[rows, best]], w[rows, best]            # (q, 3), (q, 3)
+        # found: the point projects inside the triangle (no weight clipped to 0)
+        done = (wb > 0.0).all(axis=1) | (kk == min(k, len(t)))
+        out[todo[done]] = np.einsum("qa,qac->qc", wb[done], flat[tri[done]])
+        todo = todo[~done]
+    return out.reshape((len(y),) + u.shape[1:])
 
 
 def points_tree(points):
