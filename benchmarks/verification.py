@@ -118,6 +118,13 @@ def dose_rows() -> list[str]:
         for _ in range(round(HALF_PLANE["end_time"] / HALF_PLANE["dt"])):
             s.step()
         refined.append(f"{lumped_mass(s.state.rest[0], s.state.triangles) @ s.state.absorbed[:, 0] / oracle - 1:+.2%}")
+    from skfgrow.verification import refined_field_through_remesh
+    carried = refined_field_through_remesh()
+    def f(x):
+        return (0.3 + 0.7 * x[:, 0] - 0.2 * x[:, 1])[:, None]
+    linear = refined_field_through_remesh(f)["scene"]
+    linear_error = float(np.abs(linear.state.morphogen_fine - f(linear._refined[0] @ linear.origin)).max())
+    u = carried["scene"].state.morphogen_fine
     bulge = {n: check_source_dose(basic_shape("centre", n=n))["species"]["growth"] for n in (20, 112)}
     flag = check_source_dose(basic_shape("centre", n=20, source_region=False))["species"]["growth"]
     return [
@@ -136,7 +143,14 @@ def dose_rows() -> list[str]:
         "as a scene (gain 1e-6: the strip stays flat) with its diffusion refined 0, 1, 2 times | "
         "Danckwerts's absorbed dose, and the plain 8, 16, 32-square meshes | the errors of the "
         "plain finer meshes (measured " + ", ".join(refined) + " against " + ", ".join(errors[:3])
-        + "; the dose the shell receives equals the refined diffusion's, tests to 1e-12) |"]
+        + "; the dose the shell receives equals the refined diffusion's, tests to 1e-12) |",
+        "| refined diffusion through a remesh: the 8-square bulge refined once, grown 6 steps, "
+        "remeshed to edges 0.04-0.1 (the refined field carried by its linear interpolant at the "
+        "new refined vertices' template positions) | a field linear in the template coordinates; "
+        "the old field's extremes and amount | linear field exact (tests 1e-12; measured "
+        f"{linear_error:.1e}), no new extrema (range [{u.min():.3g}, {u.max():.3g}] within "
+        f"[{carried['low']:.3g}, {carried['high']:.3g}]), amount {carried['after'] / carried['before'] - 1:+.3%} "
+        "(tests 0.2 %) |"]
 
 
 def main():

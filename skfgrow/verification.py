@@ -79,7 +79,8 @@ __all__ = ["PLATE_COEFFICIENTS", "PlateResult", "square_plate", "quarter_ring",
            "cantilever_frequency", "bend_roll", "circle_curvature", "StripBuckling",
            "clamped_strip_buckling", "FreeSheetBuckling", "free_sheet_buckling",
            "FoldedBand", "folded_band", "SelfEquilibrium", "mean_stress_ratio",
-           "self_equilibrated_bump", "held_half_plane_dose", "held_half_plane_scene"]
+           "self_equilibrated_bump", "held_half_plane_dose", "held_half_plane_scene",
+           "refined_field_through_remesh"]
 
 #: Kirchhoff centre-deflection coefficients w = c q a^4 / D.
 PLATE_COEFFICIENTS = {"simply_supported": 0.00406235, "clamped": 0.00126532}
@@ -717,3 +718,34 @@ def held_half_plane_scene(nx: int, window=(0.0, np.inf), *, gain=1.0, refinement
                  sources=[MorphogenSource(p[:, 0] <= 1e-12, {"g": h["concentration"]}, *window)],
                  config=SceneConfig(dt=h["dt"], end_time=h["end_time"], diffusion_refinement=refinement),
                  name="held half-plane")
+
+
+def refined_field_through_remesh(linear=None) -> dict:
+    """The refined diffusion's field carried through one remesh
+    (``Scene._remesh_fine``): the bulge on 8 squares, its diffusion refined
+    once, grown 6 steps, then remeshed to edge lengths in [0.04, 0.1].
+
+    ``linear``: optional ``f(template points (n, 3)) -> (n, 1)`` put in the
+    refined field just before the remesh (a field linear in the template
+    coordinates must come out exact).  Returns ``{"scene", "before", "after"}``:
+    the remeshed scene and the amount ``sum A_f u_f`` over the refined rest
+    surface before and after, plus ``"low", "high"``: the field's extremes before.
+    """
+    from dataclasses import replace
+    from .demos import basic_shape
+    from .diffusion import lumped_mass
+    from .remesh import RemeshConfig
+    scene = basic_shape("centre", n=8, end_time=0.3, diffusion_refinement=1)
+    for _ in range(6):
+        scene.step()
+    scene.config = replace(scene.config, remesh=RemeshConfig(size_min=0.04, size_max=0.1),
+                           remesh_interval=0.03)
+    if linear is not None:
+        scene.state.morphogen_fine = linear(scene._refined[0] @ scene.origin)
+
+    def amount():
+        P, fine = scene._refined
+        return float(lumped_mass(P @ scene.state.rest[0], fine) @ scene.state.morphogen_fine[:, 0])
+    before, low, high = amount(), scene.state.morphogen_fine.min(), scene.state.morphogen_fine.max()
+    scene._remesh()
+    return {"scene": scene, "before": before, "after": amount(), "low": float(low), "high": float(high)}

@@ -23,7 +23,8 @@ from skfgrow.runner import run
 from skfgrow.growth import Species
 from skfgrow.measures import shape_summary
 from skfgrow.scene import MorphogenSource, Scene, SceneConfig
-from skfgrow.verification import HALF_PLANE, held_half_plane_dose, held_half_plane_scene
+from skfgrow.verification import (HALF_PLANE, held_half_plane_dose, held_half_plane_scene,
+                                  refined_field_through_remesh)
 
 
 def _curved_mesh():
@@ -209,50 +210,30 @@ def test_p1_transfer_reproduces_linear_fields_and_copies_coincident_vertices():
     assert np.allclose(p1_transfer(p, t, u, c[None]), u[t[5]].mean(axis=0), rtol=0, atol=1e-12)
 
 
-def _grown_refined_bulge():
-    """The bulge on 8 squares, diffusion refined once, grown 6 steps, then remeshing
-    every 3 steps with sizes 0.04-0.1 (as tests/test_scene_remesh.py)."""
-    from dataclasses import replace
-    scene = basic_shape("centre", n=8, end_time=0.3, diffusion_refinement=1)
-    for _ in range(6):
-        scene.step()
-    scene.config = replace(scene.config, remesh=RemeshConfig(size_min=0.04, size_max=0.1),
-                           remesh_interval=0.03)
-    return scene
-
-
 def test_a_remesh_carries_the_refined_field():
     # A remesh builds the refined mesh of the new shell, and each of its vertices
     # takes the old refined field's linear interpolant at its template position
-    # (Scene._remesh_fine).  Oracles: a field linear in the template coordinates
-    # is carried exactly; every new value is a convex combination of old ones
-    # (no new extrema); the amount (integral of u dA over the refined rest
-    # surface) is kept to 0.2 % (measured +0.05 %: the new refined mesh is not a
-    # refinement of the old one, so the interpolant changes between its vertices;
-    # issue 4's target for the shell's own field is 1 %, tests/test_scene_remesh.py);
-    # the shell's morphogen is the refined field at its vertices, as after every
-    # diffusion step; the loop goes on.
-    scene, linear = _grown_refined_bulge(), _grown_refined_bulge()
-    P, fine = scene._refined
-    s = scene.state
-    before = lumped_mass(P @ s.rest[0], fine) @ s.morphogen_fine[:, 0]
-    low, high = s.morphogen_fine.min(), s.morphogen_fine.max()
-    assert before > 0 and high > low
-    f = lambda x: (0.3 + 0.7 * x[:, 0] - 0.2 * x[:, 1])[:, None]   # noqa: E731
-    linear.state.morphogen_fine = f(P @ linear.origin)
-    for sc in (scene, linear):
-        sc._remesh()
-        assert sc.remesh_reports[-1].changed
-    s = scene.state
+    # (Scene._remesh_fine; the 8-square bulge refined once, remeshed to sizes
+    # 0.04-0.1 after 6 steps).  Oracles: a field linear in the template
+    # coordinates is carried exactly; every new value is a convex combination of
+    # old ones (no new extrema); the amount (integral of u dA over the refined
+    # rest surface) is kept to 0.2 % (measured +0.05 %: the new refined mesh is
+    # not a refinement of the old one, so the interpolant changes between its
+    # vertices; issue 4's target for the shell's own field is 1 %,
+    # tests/test_scene_remesh.py); the shell's morphogen is the refined field at
+    # its vertices, as after every diffusion step; the loop goes on.
+    res = refined_field_through_remesh()
+    scene, s = res["scene"], res["scene"].state
+    assert scene.remesh_reports[-1].changed and s.n_elements != 2 * 8 * 8
     P2, fine2 = scene._refined
     assert P2.shape == (len(s.morphogen_fine), s.n_nodes) and len(fine2) == 4 * s.n_elements
-    assert s.n_elements != 2 * 8 * 8
-    after = lumped_mass(P2 @ s.rest[0], fine2) @ s.morphogen_fine[:, 0]
-    assert after == pytest.approx(before, rel=2e-3)
-    assert low - 1e-15 <= s.morphogen_fine.min() and s.morphogen_fine.max() <= high + 1e-15
+    assert res["before"] > 0 and res["high"] > res["low"]
+    assert res["after"] == pytest.approx(res["before"], rel=2e-3)
+    assert res["low"] - 1e-15 <= s.morphogen_fine.min() and s.morphogen_fine.max() <= res["high"] + 1e-15
     assert np.array_equal(s.morphogen, s.morphogen_fine[:s.n_nodes])
-    P3 = linear._refined[0]
-    assert np.abs(linear.state.morphogen_fine - f(P3 @ linear.origin)).max() < 1e-12
+    f = lambda x: (0.3 + 0.7 * x[:, 0] - 0.2 * x[:, 1])[:, None]   # noqa: E731
+    linear = refined_field_through_remesh(f)["scene"]
+    assert np.abs(linear.state.morphogen_fine - f(linear._refined[0] @ linear.origin)).max() < 1e-12
     for _ in range(3):
         scene.step()
     assert np.all(np.isfinite(scene.state.morphogen_fine)) and scene.state.morphogen_fine.max() > 0
