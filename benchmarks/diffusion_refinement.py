@@ -63,15 +63,15 @@ def smooth_bulge(n, equilibrium_iterations=0):
     for _ in range(round(scene.config.end_time / DT)):
         scene.step()
     s = scene.state
-    m = shape_summary(s.world[0], s.triangles, scene.origin, kind="sheet")
+    m = shape_summary(s.world_mid, s.triangles, scene.origin, kind="sheet")
     # the dome alone: its centre above the ring 0.35 < r < 0.4 (template radius),
     # along the reference plane's normal -- free of the sheet's in-plane size
-    c, axes = reference_plane(s.world[0], s.triangles)
-    d = (s.world[0] - c) @ axes[2]
+    c, axes = reference_plane(s.world_mid, s.triangles)
+    d = (s.world_mid - c) @ axes[2]
     r = np.sqrt(r2)
     dome = abs(d[np.argmin(r)] - d[(r > 0.35) & (r < 0.4)].mean())
     return {"n": n, "corrections": equilibrium_iterations, "height": m["height_ratio"],
-            "K": m["gaussian_curvature_centre"], "size": sheet_size(s.world[0], s.triangles),
+            "K": m["gaussian_curvature_centre"], "size": sheet_size(s.world_mid, s.triangles),
             "dome": float(dome), "dose": float(lumped_mass(scene.origin, s.triangles) @ s.absorbed[:, 0])}
 
 
@@ -123,6 +123,8 @@ def main(render=False):
     cheapest = min(within, key=lambda row: row["wall"]) if within else None
     best_plain = min(plain, key=lambda row: row["err"])
     default = {row["refinement"]: row for row in rows if row["n"] == 20}
+    resolved = sorted((row for row in rows if abs(row["dose_err"]) < 0.01), key=lambda row: row["n"])
+    steady = all(a["err"] > b["err"] for a, b in zip(resolved, resolved[1:]))
     text = [
         "## Refined diffusion: bulge shape error against wall time", "",
         "![refined diffusion](img/diffusion_refinement.png)", "",
@@ -143,32 +145,31 @@ def main(render=False):
            if cheapest else "No run within 5 % of the reference height; ")
         + f"the best plain run here is {best_plain['n']} squares, {best_plain['err']:.1%} off in "
         f"{best_plain['wall']:.0f} s.  With the dose within 1 % of the reference's the height "
-        "error is the mechanics mesh's, and it is not monotone in the mesh ("
-        + ", ".join(f"{row['n']} squares r = {row['refinement']}: {row['err']:.1%}"
-                    for row in rows if abs(row["dose_err"]) < 0.01)
-        + "): the coarse elements receive the growth smeared over their hat functions, and where "
-        "the dome's rim falls on the grid moves its height by a few per cent, so one lucky grid "
-        "proves no convergence.  The refinement a run needs is printed by its source-dose "
-        "check (`summary.json[\"source_dose\"][\"suggested_refinement\"]`, docs/method.md)." + "  Heights here are measured on the front face (`world[0]`), as before 2026-12-24; run "
-        "summaries now measure the mid-surface, which does not depend on which way the thick "
-        "sheet buckled (its front face's width moves by about 3 %: tests/test_runner.py); this "
-        "table is not re-measured on it yet.", "",
+        "error is the mechanics mesh's, the growth smeared over its coarse hat functions, and it "
+        + ("falls steadily with the mesh (" if steady else "is not monotone in the mesh (")
+        + ", ".join(f"{row['n']} squares r = {row['refinement']}: {row['err']:.1%}" for row in resolved)
+        + ("; the mechanics alone, below, converges alike).  " if steady else
+           "): where the dome's rim falls on the grid moves its height, so one grid proves no "
+           "convergence.  ")
+        + "The refinement a run needs is printed by its source-dose "
+        "check (`summary.json[\"source_dose\"][\"suggested_refinement\"]`, docs/method.md).  Heights are measured on the world mid-surface (`State.world_mid`), as run "
+        "summaries are: the front face of a thick sheet is about 3 % wider or narrower "
+        "depending on which way it buckled (tests/test_runner.py).", "",
     ] + lines
     finest = max((row for row in smooth if not row["corrections"]), key=lambda row: row["n"])
     text += ["", "### The mechanics alone", "",
              f"The same sheet growing from a prescribed smooth field, c = {SMOOTH['c0']} exp(-r² / "
              f"2 · {SMOOTH['sigma']}²) at t = 0, no diffusion and no source, so that every mesh absorbs "
-             "the same dose (column *dose*); errors against the finest mesh here.  The height ratio "
-             "is irregular on coarse grids (the 40-square grid further off than the 28-square one, "
-             "with equilibrium corrections too), but the dome itself (*dome*: its centre above the "
-             "ring 0.35 < r < 0.4) converges steadily: what moves the ratio is its denominator, the "
-             "deformed sheet's width (*size*).  Before buckling every mesh pushes the ungrown sheet "
-             "out alike (width 1.025 at 2.8 s); after it the front face's width is 0.967 on 28, 56 "
-             "and 80 squares and 1.027 on 20 and 40: there the dome popped up, elsewhere down (the "
-             "seeded imperfection differs with the mesh), and the front face of the bent outer sheet "
-             "is 3 % narrower or wider than its mid-surface (0.996 on all).  Measured on the "
-             "mid-surface, as run summaries now are, the height ratio converges too (0.2941, "
-             "0.2968, 0.2981 on 28, 40, 56 squares)."
+             "the same dose (column *dose*); errors against the finest mesh here.  Measured on the "
+             "mid-surface, the height ratio and the dome itself (*dome*: its centre above the ring "
+             "0.35 < r < 0.4) converge together ("
+             + ", ".join(f"{row['n']}: {row['height'] / finest['height'] - 1:+.1%} / "
+                         f"{row['dome'] / finest['dome'] - 1:+.1%}" for row in smooth if not row["corrections"] and row is not finest)
+             + f" squares against {finest['n']}, height / dome).  On the front face, which the benchmarks measured before "
+             "2026-12-24, the ratio jumped instead: the front face's width was 0.967 on 28, 56 and 80 "
+             "squares and 1.027 on 20 and 40, because there the dome popped up and elsewhere down (the "
+             "seeded imperfection differs with the mesh) and the front face of the bent outer sheet "
+             "is 3 % narrower or wider than its mid-surface (column *size*, the mid-surface's)."
              "  The refined diffusion removes the dose's error, not this one.", "",
              "| squares/side | corrections/step | dose | size | dome | dome vs finest | height ratio | "
              "height vs finest | centre ∫K |",

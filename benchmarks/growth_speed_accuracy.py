@@ -49,7 +49,7 @@ def bulge(n, dt, mass="barycentric", repeats=REPEATS, refinement=0):
             scene.step()
         walls.append(time.perf_counter() - t0)
     s = scene.state
-    m = shape_summary(s.world[0], s.triangles, scene.origin, kind="sheet")
+    m = shape_summary(s.world_mid, s.triangles, scene.origin, kind="sheet")
     # the area the held source nodes stand for (the thesis holds the vertices
     # inside r < 0.1: a disk of pi / 100 = 0.0314 that a coarse grid samples)
     held = scene.state.sources[0]
@@ -163,10 +163,9 @@ def main():
         "warned; +4.8 % on 80, +1.4 % on 112, not).  The reference's dose is converged to about "
         "1 %: diffusion alone releases 0.0211 on 80 squares, 0.0223 on 112 and 0.0222 on 160 "
         "(an 80-square reference, used before, is 5 % short in dose; docs/method.md, \"Does the "
-        "mesh resolve the source?\")." + "  Heights here are measured on the front face (`world[0]`), as before 2026-12-24; run "
-        "summaries now measure the mid-surface, which does not depend on which way the thick "
-        "sheet buckled (its front face's width moves by about 3 %: tests/test_runner.py); this "
-        "table is not re-measured on it yet.",
+        "mesh resolve the source?\").  Heights are measured on the world mid-surface (`State.world_mid`), as run "
+        "summaries are: the front face of a thick sheet is about 3 % wider or narrower "
+        "depending on which way it buckled (tests/test_runner.py).",
         "",
     ] + lines
     (ROOT / "docs" / "growth_speed_accuracy.md").write_text("\n".join(text) + "\n")

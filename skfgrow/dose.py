@@ -9,9 +9,10 @@ elements at the rim, P1 elements cannot represent it and the dose depends on
 the mesh -- by much more than the shape measures' other errors.  Measured on
 the bulge (thesis 4.1: D = 1e-3, held 1 s, 20 x 20 squares, sqrt(D t) = 0.032
 against edges of 0.05): the run's absorbed dose is 0.0178 on 20 squares,
-0.0219 on 80 and 0.0231 on 112, and the final height 0.199, 0.258 and 0.268
-(docs/benchmarks.md, "Growth loop"); the diffusion alone releases 0.0173 on
-20, 0.0211 on 80, 0.0223 on 112 and 0.0222 on 160.
+0.0219 on 80 and 0.0231 on 112, and the final height ratio (mid-surface)
+0.204 on 20 and 0.260 on 112 (docs/benchmarks.md, "Growth loop"); the
+diffusion alone releases 0.0173 on 20, 0.0211 on 80, 0.0223 on 112 and
+0.0222 on 160.
 
 :func:`check_source_dose` measures it without running the mechanics: it
 repeats the run's diffusion and absorption alone on the fixed initial

@@ -103,11 +103,12 @@ def test_the_refined_diffusion_reaches_the_danckwerts_dose():
 
 def test_the_bulge_with_refined_diffusion_approaches_the_fine_reference():
     # docs/benchmarks.md "Growth loop": reference 112 squares, dt 0.005: dose
-    # 0.02310, height ratio 0.2680.  The default 20 squares (dt 0.02 here): dose
-    # 0.01775 (-23 %), height 0.1974 (-26 %).  With the diffusion refined twice,
-    # measured: dose 0.02186 (-5.4 %), height 0.2295 (-14 %): the dose error is
-    # gone but for the refinement's own, the rest is the mechanics mesh.
-    ref_dose, ref_height = 0.02310, 0.2680
+    # 0.02310, height ratio 0.2605 (world mid-surface).  The default 20 squares
+    # (dt 0.02 here): dose 0.01775 (-23 %), height 0.2018 (-22.5 %).  With the
+    # diffusion refined twice, measured: dose 0.02186 (-5.4 %), height 0.2352
+    # (-9.7 %): the dose error is gone but for the refinement's own, the rest
+    # is the mechanics mesh's.
+    ref_dose, ref_height = 0.02310, 0.2605
     out = {}
     for r in (0, 2):
         sc = basic_shape("centre", n=20, dt=0.02, diffusion_refinement=r)
@@ -115,10 +116,10 @@ def test_the_bulge_with_refined_diffusion_approaches_the_fine_reference():
             sc.step()
         s = sc.state
         out[r] = (lumped_mass(sc.origin, s.triangles) @ s.absorbed[:, 0],
-                  shape_summary(s.world[0], s.triangles, sc.origin, kind="sheet")["height_ratio"])
+                  shape_summary(s.world_mid, s.triangles, sc.origin, kind="sheet")["height_ratio"])
     assert out[0][0] / ref_dose - 1 < -0.2 and out[0][1] / ref_height - 1 < -0.2
     assert abs(out[2][0] / ref_dose - 1) < 0.07
-    assert -0.17 < out[2][1] / ref_height - 1 < -0.10
+    assert -0.13 < out[2][1] / ref_height - 1 < -0.07
 
 
 def test_the_dose_check_names_the_refinement_that_resolves_the_source():
