@@ -3,8 +3,9 @@
 Starts from 256 elements; the adaptive remesher refines the rippling edge.
 Default run (20 s, dt = 0.04 s): 256 -> ~22k elements; the edge first buckles
 into 4 ripples (8 turning points at 10 sheet thicknesses, t = 0.48 s), which
-ripple again and again: 48 turning points at the end (6x, issue 4 asks
->= 2x).  The rest mesh (second picture) is finest along the rippling edge.
+ripple again and again: 48 turning points at the end on the front face
+(the history's probe; 50 on the mid-surface, the summary's measure; 6x,
+issue 4 asks >= 2x).  The rest mesh (second picture) is finest along the rippling edge.
 
 It runs the thesis's single damped step, and at L/t = 1000 the edge lags
 behind its growth: with two equilibrium corrections per step (``--set
