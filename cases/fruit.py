@@ -11,18 +11,25 @@ the run), and the run ends at 19 s instead of 20 s.  Between 17 and 18 s
 the over-long equator snaps through, the mesh grows from 4k to 17k
 elements and the shell folds onto itself, so the case has contact on (the
 thesis's collision pass, 3.9): the fold becomes a deep navel whose walls
-touch as solids instead of passing through each other (navel depth 0.01 at
-16.5 s, 0.42 at 18 s, 0.52 at 19 s; 200 steps in contact, 1 cut short by
-the CCD; 440 s wall, shared).  Once the walls touch, each remesh holds the
-faces around the contact pairs as they are and adapts the rest (5 such
-remeshes).  Before it could, the remesher's first attempt brought
-elements too close and the whole remesh was undone, which froze the mesh
-at 14886 elements from 17.6 s on; the shape at 19 s differs by 1 % (navel
-depth 0.516 both ways, axes ratio 0.416 against 0.420).  The shell is thick (0.1)
+touch as solids instead of passing through each other (on the world
+mid-surface, as summary and history measure it: navel depth 0.010 at
+16.5 s, 0.14 at 18 s, 0.35 at 19 s; axes ratio 2.05, 1.77, 0.90; 200 steps
+in contact, none cut short by the CCD; 16 880 elements, 347 s wall, shared;
+run of 2026-12-24).  The fold after the snap-through has no oracle and its
+path moves with small changes of the code: the run of 2026-12-18 agreed
+with this one to three digits up to 16.5 s but reached a front-face navel
+depth of 0.42 at 18 s and 0.52 at 19 s (axes ratio 0.416; 17 306
+elements), where this one has 0.14 and 0.35 on its front face.  Once the
+walls touch, each remesh holds the faces around the contact pairs as they
+are and adapts the rest (4 such remeshes).  Before it could, the remesher's
+first attempt brought elements too close and the whole remesh was undone,
+which froze the mesh at 14886 elements from 17.6 s on; on 2026-12-18 the
+shape at 19 s differed by 1 % from the holding remesh's (navel depth 0.516
+both ways, axes ratio 0.416 against 0.420).  The shell is thick (0.1)
 against its refined elements (size_min 0.05), so the contact acts on the
 front and back faces (skfgrow/collisions.py), held 0.005 apart (0.1 of
-size_min).  Pressed on by the growing shell, a wedge in the fold inverts
-at 19.10 s (GrowthError, last good state kept; 19.12 s on the frozen mesh;
+size_min).  Pressed on by the growing shell, a wedge in the fold inverted
+(2026-12-18) at 19.10 s (GrowthError, last good state kept; 19.12 s on the frozen mesh;
 measured there also with the barrier's reference gap at 0.03 instead of
 0.1 of the activation: 19.19 s).  The error says why: the director at one
 vertex of the crease leans 78 deg from the element's normal, on a wedge 4
@@ -41,8 +48,8 @@ navel, depth 0.33 at 20 s).  An earlier version of the code happened to
 reach 20 s without contact (axes ratio 0.13, "the rim rises above the
 poles"); max_passes 6 or 3 fails at the same step.
 
-Mesh sensitivity (no oracle exists for the shape after the snap-through),
-at 19 s for size_min 0.1 / 0.05 (default) / 0.035: navel depth 0.066 /
+Mesh sensitivity (no oracle exists for the shape after the snap-through;
+measured 2026-12-18 on the front face), at 19 s for size_min 0.1 / 0.05 (default) / 0.035: navel depth 0.066 /
 0.516 / 0.517, axes ratio 0.67 / 0.416 / 0.392 (4.7k / 17.3k / 19.2k
 elements; 411 s wall for 0.035).  The default's deep navel holds on the
 finer mesh; at 0.1 (edges as long as the thickness, contact distance
@@ -70,10 +77,10 @@ by (1 + g) while the meridians keep their length.  That target metric keeps
 the Gaussian curvature 1/R^2 but has no embedding as a surface of revolution
 near the poles (|dr/ds| = (1 + g) cos(s/R) > 1), so the equator bulges, the
 poles flatten and then sink in: an oblate ellipsoid with two polar navels on
-the y axis.  Measured on the default run (summary.json history): principal
-axes ratio 0.13 at 2 s, 0.88 at 10 s, 1.61 at 16 s (a thick disc, y extent
-0.55 against 1.9 across); navel depth 0.003 at 10 s, 0.009 (2 % of the
-radius) at 16 s.  Then the over-long equator buckles out of plane (the
+the y axis.  Measured on the default run (summary.json history, world
+mid-surface): principal axes ratio 0.15 at 2 s, 1.05 at 10 s, 1.98 at 16 s
+(a thick disc); navel depth 0.003 at 10 s, 0.009 (2 % of the radius) at
+16 s.  Then the over-long equator buckles out of plane (the
 thesis's "bulges form when grown further"), which needs contact (see
 above).  PAR would lengthen the
 meridians instead (prolate, lemon-like).  At the poles the projected
@@ -145,10 +152,11 @@ def build(**overrides):
                   polarity=(0.0, 1.0, 0.0), config=overrides.config(**cfg), name="fruit",
                   options=overrides.used)
     scene.measure_options = {"kind": "closed"}
-    # shape history in summary.json["history"]: flattening and navel depth about y
+    # shape history in summary.json["history"]: flattening and navel depth about y, on the
+    # world mid-surface as the summary's measures
     scene.probes.update({
-        "principal_axes_ratio": lambda sc: principal_axes_ratio(sc.state.world[0], sc.state.triangles),
-        "navel_depth": lambda sc: navel_depth(sc.state.world[0], axis=1),
+        "principal_axes_ratio": lambda sc: principal_axes_ratio(sc.state.world_mid, sc.state.triangles),
+        "navel_depth": lambda sc: navel_depth(sc.state.world_mid, axis=1),
         "elements": lambda sc: sc.state.n_elements,
     })
     return scene

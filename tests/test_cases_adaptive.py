@@ -111,7 +111,8 @@ def test_fruit_isotropic_growth_is_a_similarity(tmp_path):
 @pytest.mark.slow
 def test_fruit_flattens_along_the_polar_axis(tmp_path):
     # Reduced: dt 0.02 s, 2.5 s of 20 s.  PER growth about the y axis widens the
-    # equator: the axes ratio passes 10 % (measured 0.1 at 1.75 s) with y the
+    # equator: the axes ratio passes 10 % (measured on the mid-surface, as the
+    # summary: 0.105 at 1.5 s in the default run) with y the
     # short axis; the navels form later (2 % of the radius at 17 s).
     scene, s = _run("fruit", tmp_path, dt=0.02, end_time=2.5)
     assert s["status"] == "finished"
