@@ -149,8 +149,9 @@ def test_arc_ridge_has_the_shape_of_its_first_buckling_mode(tmp_path):
     # The independent oracle of the arc ridge (thesis 4.1, C1): the solid-shell run's
     # ratio of mean curvature across the band to along it, in the centre disk, against
     # the FvK plate's first buckling mode under the growth the run absorbed, both read
-    # by the same shape_summary.  Measured: run on 10 x 40 0.866, oracle on 40 x 160
-    # 0.924 (the default 20 x 80 run: 0.902, its oracle on 80 x 320: 0.935).  Tolerance 10 %: the run is after a
+    # by the same shape_summary.  Measured (world mid-surface): run on 10 x 40 0.879,
+    # oracle on 40 x 160 0.924 (the default 20 x 80 run: 0.917, its oracle on 80 x 320:
+    # 0.935; on the front face the runs gave 0.866 and 0.902).  Tolerance 10 %: the run is after a
     # finite post-buckling growth and on a coarse mesh, the oracle at the onset.
     # This is why the issue-3 target (>= 3, tests/test_cases.py) is not met: the
     # layout's first buckling mode itself has a ratio near 1.
