@@ -152,8 +152,9 @@ def main(render=False):
            "): where the dome's rim falls on the grid moves its height, so one grid proves no "
            "convergence.  ")
         + "The refinement a run needs is printed by its source-dose "
-        "check (`summary.json[\"source_dose\"][\"suggested_refinement\"]`, docs/method.md).  Heights are measured on the world mid-surface (`State.world_mid`), as run "
-        "summaries are: the front face of a thick sheet is about 3 % wider or narrower "
+        "check (`summary.json[\"source_dose\"][\"suggested_refinement\"]`, docs/method.md).  "
+        "Heights are measured on the world mid-surface (`State.world_mid`), as run summaries "
+        "are: the front face of a thick sheet is about 3 % wider or narrower "
         "depending on which way it buckled (tests/test_runner.py).", "",
     ] + lines
     finest = max((row for row in smooth if not row["corrections"]), key=lambda row: row["n"])
@@ -164,9 +165,10 @@ def main(render=False):
              "mid-surface, the height ratio and the dome itself (*dome*: its centre above the ring "
              "0.35 < r < 0.4) converge together ("
              + ", ".join(f"{row['n']}: {row['height'] / finest['height'] - 1:+.1%} / "
-                         f"{row['dome'] / finest['dome'] - 1:+.1%}" for row in smooth if not row["corrections"] and row is not finest)
-             + f" squares against {finest['n']}, height / dome).  On the front face, which the benchmarks measured before "
-             "2026-12-24, the ratio jumped instead: the front face's width was 0.967 on 28, 56 and 80 "
+                         f"{row['dome'] / finest['dome'] - 1:+.1%}"
+                         for row in smooth if not row["corrections"] and row is not finest)
+             + f" squares against {finest['n']}, height / dome).  On the front face, which the "
+             "benchmarks measured before 2026-12-24, the ratio jumped instead: the front face's width was 0.967 on 28, 56 and 80 "
              "squares and 1.027 on 20 and 40, because there the dome popped up and elsewhere down (the "
              "seeded imperfection differs with the mesh) and the front face of the bent outer sheet "
              "is 3 % narrower or wider than its mid-surface (column *size*, the mid-surface's)."

@@ -163,8 +163,8 @@ def main():
         "warned; +4.8 % on 80, +1.4 % on 112, not).  The reference's dose is converged to about "
         "1 %: diffusion alone releases 0.0211 on 80 squares, 0.0223 on 112 and 0.0222 on 160 "
         "(an 80-square reference, used before, is 5 % short in dose; docs/method.md, \"Does the "
-        "mesh resolve the source?\").  Heights are measured on the world mid-surface (`State.world_mid`), as run "
-        "summaries are: the front face of a thick sheet is about 3 % wider or narrower "
+        "mesh resolve the source?\").  Heights are measured on the world mid-surface "
+        "(`State.world_mid`), as run summaries are: the front face of a thick sheet is about 3 % wider or narrower "
         "depending on which way it buckled (tests/test_runner.py).",
         "",
     ] + lines

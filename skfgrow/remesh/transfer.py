@@ -18,6 +18,10 @@ Two options for per-integration-point face fields ``(m, 9, ...)``
 
 In both options a face the remesher did not touch keeps its values
 bit-for-bit.
+
+A vertex field that lives on a mesh of its own (the refined diffusion's,
+``SceneConfig.diffusion_refinement``) goes to the new one by
+:func:`p1_transfer`: its linear interpolant at the new vertices.
 """
 
 from __future__ import annotations
