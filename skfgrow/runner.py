@@ -450,8 +450,8 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         (:func:`skfgrow.dose.check_source_dose`: the diffusion alone on the
         mesh and on its uniform refinement, 0.1-1 s on the thesis's meshes;
         where that flags the mesh it refines on, within its budget, to name
-        the level that resolves the source: 2.6 s on the bulge, about 8 s on
-        the ablation's 256-element fixed-mesh runs and 13 s on the incision);
+        the level that resolves the source: measured 1.9 s on the bulge, 5.8 s
+        on the ablation's 256-element fixed-mesh runs, 7.1 s on the incision);
         the report goes to ``summary["source_dose"]`` and a change above 5 %
         to ``summary["warnings"]``.  False: skip it; a dict: a report
         computed already (``skfgrow run`` prints its warnings before the run).
