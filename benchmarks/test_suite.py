@@ -30,7 +30,7 @@ from skfgrow.solvers import available_methods
 ROOT = Path(__file__).resolve().parents[1]
 
 OUT = ROOT / "docs" / "benchmarks_suite.md"
-#: Measured by hand on this machine (fresh-clone ``.ci/run``: a new venv, SciPy's SuperLU).
+#: Measured by hand on this machine (the 2026-12-24 figures: fresh-clone ``.ci/run``, SciPy's SuperLU).
 BY_HAND = ("By hand: on 2026-12-23 (408 tests) one process 1020 s (user time 16.8 min), "
            "`-n 2` 725 s (1.41x; user 17.6 min), `-n 2 --dist worksteal` with "
            "OPENBLAS_NUM_THREADS=1 667 s (1.53x; user 19.9 min).  The fresh-clone `.ci/run` "
