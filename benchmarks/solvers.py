@@ -3,6 +3,10 @@
 Synthetic solid-shell-like systems: a structured triangle grid, each
 triangle -> 6 nodes (front and back of its vertices) x 3 dofs, random SPD
 18x18 element blocks. Every figure is the median of ``--repeat`` runs.
+A last section times SuperLU's ordering (MMD alone against reverse
+Cuthill-McKee then MMD, what ``LinearSolver("splu")`` does) on meshes
+numbered as uniform refinement numbers them, scalar (diffusion) and 18-dof
+(shell) systems alike.
 
     /work/venv/bin/python benchmarks/solvers.py            # 5k, 20k, 50k elements
     /work/venv/bin/python benchmarks/solvers.py --sizes 5000 --repeat 1
@@ -28,6 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from machine import describe  # noqa: E402
+from skfgrow.mesh import edges, rectangle, uniform_prolongation  # noqa: E402
 from skfgrow.solvers import PREFERENCE, LinearSolver, SparsePattern, available_methods  # noqa: E402
 
 
@@ -62,6 +67,63 @@ def permuted_gather(A: sp.csr_matrix, p: np.ndarray):
     Ap = marker[p][:, p].tocsc()
     Ap.sort_indices()
     return Ap, Ap.data.astype(np.int64) - 1
+
+
+def shell_dofs(triangles, n_vertices):
+    """(m, 18) solid-shell dofs of a triangle mesh: front and back nodes, 3 dofs each."""
+    nodes = np.concatenate([triangles, triangles + n_vertices], axis=1)
+    return (3 * nodes[:, :, None] + np.arange(3)).reshape(len(triangles), 18), 6 * n_vertices
+
+
+def scalar_system(triangles, n_vertices):
+    """SPD matrix on the vertex graph: a graph Laplacian plus a diagonal (the pattern of
+    the diffusion's ``A - h D L``; SuperLU's ordering sees the pattern only)."""
+    e = edges(triangles)[0]
+    ones = np.ones(len(e))
+    L = sp.coo_matrix((np.r_[ones, ones], (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])),
+                      shape=(n_vertices, n_vertices)).tocsr()
+    return (sp.diags(np.asarray(L.sum(axis=1)).ravel() + 1.0) - L).tocsr()
+
+
+def bench_orderings(levels, repeat, rng):
+    """SuperLU's ordering on a 16 x 8 "alternate" sheet (the ripple cascade's and the
+    ablation's) refined uniformly ``levels`` times, numbered as
+    skfgrow.mesh.uniform_prolongation numbers it."""
+    kw = splu_kwargs()
+    p0, t0 = rectangle(16, 8, 2.0, 1.0, pattern="alternate")
+    rows = []
+    for level in levels:
+        _, t = uniform_prolongation(t0, len(p0), level)
+        n = int(t.max()) + 1
+        dofs, n_dofs = shell_dofs(t, n)
+        B = rng.standard_normal((len(t), 18, 18))
+        shell = SparsePattern(dofs, n_dofs).assemble(B @ B.transpose(0, 2, 1) / 18 + 0.05 * np.eye(18))
+        for kind, A in (("scalar", scalar_system(t, n)), ("shell", shell)):
+            if kind == "shell" and level > max(levels) - 1:
+                continue        # 18-dof systems at the finest level: beyond this machine's patience
+            b = rng.standard_normal(A.shape[0])
+            times = {"MMD": [], "RCM then MMD": []}
+            fills, resid = {}, {}
+            for _ in range(repeat):
+                for name in times:
+                    c0 = time.perf_counter()
+                    if name == "MMD":
+                        lu = spla.splu(A.T.tocsc(), permc_spec="MMD_AT_PLUS_A", **kw)
+                        x = lu.solve(b)
+                    else:
+                        q = reverse_cuthill_mckee(A, symmetric_mode=True)
+                        lu = spla.splu(A[q][:, q].T.tocsc(), permc_spec="MMD_AT_PLUS_A", **kw)
+                        x = np.empty_like(b)
+                        x[q] = lu.solve(b[q])
+                    times[name].append(time.perf_counter() - c0)
+                    fills[name] = lu.L.nnz + lu.U.nnz
+                    resid[name] = float(np.linalg.norm(A @ x - b) / np.linalg.norm(b))
+            rows.append(dict(level=level, kind=kind, elements=len(t), n=A.shape[0],
+                             variants={k: dict(wall=statistics.median(v), fill=fills[k], residual=resid[k])
+                                       for k, v in times.items()}))
+            print(f"  ordering: level {level} {kind} {A.shape[0]} dofs "
+                  + ", ".join(f"{k} {statistics.median(v):.2f} s" for k, v in times.items()), flush=True)
+    return rows
 
 
 def bench_size(n_target: int, repeat: int, methods, rng):
@@ -123,10 +185,13 @@ def bench_size(n_target: int, repeat: int, methods, rng):
     kw = splu_kwargs()
     C2 = A2.T.tocsc()
     lu = spla.splu(A.T.tocsc(), permc_spec="MMD_AT_PLUS_A", **kw)
+    q = reverse_cuthill_mckee(A, symmetric_mode=True)
+    lu_q = spla.splu(A[q][:, q].T.tocsc(), permc_spec="MMD_AT_PLUS_A", **kw)
     setups = {}
     for name, perm in [
         ("MMD perm_c kept", np.argsort(lu.perm_c)),  # column j of A Pc is column argsort(perm_c)[j]
-        ("RCM kept", reverse_cuthill_mckee(A, symmetric_mode=True)),
+        ("RCM then MMD kept", q[np.argsort(lu_q.perm_c)]),
+        ("RCM kept", q),
     ]:
         t0 = time.perf_counter()
         setups[name] = (perm,) + permuted_gather(A, perm)
@@ -178,7 +243,7 @@ def machine_notes():
             + f"; system BLAS (used by CHOLMOD): {blas}")
 
 
-def render(rows, repeat, methods):
+def render(rows, repeat, methods, orderings=()):
     out = ["## Sparse assembly and direct solvers (skfgrow.solvers)", ""]
     out.append(f"Machine: {machine_notes()}.")
     out.append("")
@@ -235,8 +300,10 @@ def render(rows, repeat, methods):
         "The ordering is computed once per pattern (setup: the permutation plus the gather map of the "
         "symmetric permutation) and each refactor factors the permuted matrix with "
         'permc_spec="NATURAL", against a fresh MMD_AT_PLUS_A splu per matrix (raw scipy calls, '
-        "variants interleaved run by run; CPU time is the steadier figure on a shared machine). "
-        "`LinearSolver(\"splu\")` keeps the MMD ordering."
+        "variants interleaved run by run; CPU time is the steadier figure on a shared machine; "
+        "setup leaves out the factorisation that yields an MMD ordering). "
+        "`LinearSolver(\"splu\")` keeps the RCM then MMD ordering (reverse Cuthill-McKee applied "
+        "before SuperLU's MMD: see the last section for why)."
     )
     out.append("")
     out.append("| elements | variant | setup (s) | refactor wall (s) | refactor CPU (s) | nnz(L+U) | rel. residual |")
@@ -263,6 +330,35 @@ def render(rows, repeat, methods):
         f"{', '.join(PREFERENCE)}."
     )
     out.append("")
+    if orderings:
+        out.append("### SuperLU's ordering on a uniformly refined mesh")
+        out.append("")
+        out.append(
+            "The 16 x 8 sheet of the ripple cascade and the ablation (256 elements, \"alternate\" "
+            "diagonals) refined uniformly, its vertices numbered as `skfgrow.mesh.uniform_prolongation` "
+            "numbers them (the coarse vertices first, then each level's midpoints): the meshes the "
+            "source-dose check (`skfgrow.dose`) diffuses on. Scalar = the pattern of the diffusion "
+            "system (vertex graph), shell = 18-dof element blocks on the same triangles. Time = ordering "
+            "plus first factorisation and one solve (wall, median of "
+            f"{repeat}); \"RCM then MMD\" permutes the matrix by reverse Cuthill-McKee before SuperLU's "
+            "MMD_AT_PLUS_A, as `LinearSolver(\"splu\")` does."
+        )
+        out.append("")
+        out.append("| refinements | elements | system | unknowns | MMD (s) | RCM then MMD (s) | nnz(L+U) MMD "
+                   "| nnz(L+U) RCM then MMD | rel. residual |")
+        out.append("|---|---|---|---|---|---|---|---|---|")
+        for r in orderings:
+            a, b = r["variants"]["MMD"], r["variants"]["RCM then MMD"]
+            out.append(f"| {r['level']} | {r['elements']} | {r['kind']} | {r['n']} | {a['wall']:.2f} "
+                       f"| {b['wall']:.2f} | {a['fill']} | {b['fill']} | {max(a['residual'], b['residual']):.1e} |")
+        out.append("")
+        worst = max(orderings, key=lambda r: r["variants"]["MMD"]["wall"] / r["variants"]["RCM then MMD"]["wall"])
+        ratio = worst["variants"]["MMD"]["wall"] / worst["variants"]["RCM then MMD"]["wall"]
+        out.append(
+            f"Largest ratio in this run: MMD alone took {ratio:.0f} times as long as RCM then MMD "
+            f"({worst['kind']}, {worst['level']} refinements, {worst['n']} unknowns)."
+        )
+        out.append("")
     return "\n".join(out)
 
 
@@ -274,6 +370,8 @@ def main():
     ap.add_argument("--sizes", type=int, nargs="+", default=[5000, 20000, 50000])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--methods", nargs="+", default=None, help="default: all available")
+    ap.add_argument("--levels", type=int, nargs="*", default=[3, 4, 5],
+                    help="uniform refinements of the 16 x 8 sheet for the ordering section (none: skip)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks_solvers.md"))
     args = ap.parse_args()
     methods = args.methods or list(available_methods())
@@ -283,7 +381,8 @@ def main():
         t0 = time.perf_counter()
         rows.append(bench_size(n, args.repeat, methods, rng))
         print(f"{n} elements done in {time.perf_counter() - t0:.1f} s", flush=True)
-    text = render(rows, args.repeat, methods)
+    orderings = bench_orderings(args.levels, args.repeat, rng) if args.levels else []
+    text = render(rows, args.repeat, methods, orderings)
     Path(args.out).write_text(text)
     print(text)
 

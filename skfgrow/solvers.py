@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 __all__ = [
     "SolverError",
@@ -575,33 +576,52 @@ class _SpsolveBackend(_Backend):
 
 
 class _SpluBackend(_Backend):
-    """SuperLU in symmetric mode: diagonal pivots, MMD ordering of A^T + A.
+    """SuperLU in symmetric mode: diagonal pivots, MMD ordering of A^T + A
+    computed after a reverse Cuthill-McKee pre-ordering.
 
-    The first factorisation of a pattern orders with MMD_AT_PLUS_A; its
-    column permutation is then kept, and later matrices of the same pattern
-    are permuted symmetrically (a precomputed gather) and factored with
-    permc_spec="NATURAL". Same fill; skipping the ordering saved 11-17 % CPU
-    time per refactorisation at 15k-60k dofs (docs/benchmarks_solvers.md).
-    The first factorisation of a pattern is repeated through the permuted
-    path so that all factorisations of a pattern are bit-for-bit consistent
-    (needed for bit-identical resume).
+    The first factorisation of a pattern finds the ordering: the matrix is
+    permuted symmetrically by reverse Cuthill-McKee, then SuperLU orders that
+    with MMD_AT_PLUS_A. The composed permutation is kept, and every matrix of
+    the pattern -- the first one included, factored a second time -- is
+    permuted symmetrically (a precomputed gather) and factored with
+    permc_spec="NATURAL": all factorisations of a pattern run the same
+    arithmetic (needed for bit-identical resume), and skipping the ordering
+    saved 11-17 % CPU time per refactorisation at 15k-60k dofs
+    (docs/benchmarks_solvers.md). The pre-ordering is there because SuperLU's
+    MMD is slow on some vertex numberings: on the diffusion system of a
+    16 x 8 sheet refined uniformly five times (132k vertices, numbered as
+    :func:`skfgrow.mesh.uniform_prolongation` numbers them) MMD_AT_PLUS_A
+    took 37-63 s, and 0.7-1.2 s after reverse Cuthill-McKee, with 8 % less
+    fill, and the source-dose check of the ablation's run A went from 81 s to
+    6 s; on a grid numbered row by row the refactorisation time changed by
+    -15 % and +4 % in two runs, the fill by under 0.3 % (same page).
     """
 
     name = "splu"
     reuses_symbolic = True
 
     def analyze(self, A):
-        self._perm = None  # symmetric permutation, known after the first factor
+        self._perm = None  # symmetric permutation, found by the first factor
         self._Ap = self._gather = None
 
     @staticmethod
     def _splu(M, permc_spec):
-        return spla.splu(M, permc_spec=permc_spec, diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+        try:
+            return spla.splu(M, permc_spec=permc_spec, diag_pivot_thresh=0.0,
+                             options=dict(SymmetricMode=True))
+        except RuntimeError as exc:  # "Factor is exactly singular"
+            raise SolverError("splu", f"factorisation failed: {exc}") from exc
 
-    def _keep_ordering(self, A, lu):
-        # column j of A Pc is column argsort(perm_c)[j]; entry slots of
-        # A[p][:, p] found by permuting a matrix that holds its own slot numbers
-        p = np.argsort(lu.perm_c)
+    def _ordering(self, A):
+        """Symmetric permutation p (A[p][:, p] is factored): RCM, then SuperLU's MMD."""
+        q = reverse_cuthill_mckee(A, symmetric_mode=True)
+        lu = self._splu(A[q][:, q].T.tocsc(), "MMD_AT_PLUS_A")
+        # column j of B Pc is column argsort(perm_c)[j] of B = A[q][:, q]
+        return q[np.argsort(lu.perm_c)]
+
+    def _keep_ordering(self, A, p):
+        # entry slots of A[p][:, p] found by permuting a matrix that holds its
+        # own slot numbers
         marker = sp.csr_matrix(
             (np.arange(1, A.nnz + 1, dtype=np.float64), A.indices, A.indptr), shape=A.shape
         )
@@ -612,34 +632,19 @@ class _SpluBackend(_Backend):
         self._perm = p
 
     def factor(self, A):
-        permuted = self._perm is not None and self.options.reuse_symbolic
-        try:
-            if permuted:
-                # a symmetric matrix: CSR rows of A[p][:, p] are its CSC columns
-                self._Ap.data = A.data[self._gather]
-                lu = self._splu(self._Ap, "NATURAL")
-            else:
-                lu = self._splu(A.T.tocsc(), "MMD_AT_PLUS_A")
-        except RuntimeError as exc:  # "Factor is exactly singular"
-            raise SolverError(self.name, f"factorisation failed: {exc}") from exc
+        if self._perm is None:
+            self._keep_ordering(A, self._ordering(A))
+        # a symmetric matrix: CSR rows of A[p][:, p] are its CSC columns
+        self._Ap.data = A.data[self._gather]
+        lu = self._splu(self._Ap, "NATURAL")
         # symmetric pivoting keeps U = D L^T, so diag(U) are the LDL^T pivots
         # (reading them costs ~1 % of the factorisation)
         if not np.array_equal(lu.perm_r, lu.perm_c):
             raise SolverError(self.name, "SuperLU left the diagonal: matrix is not positive definite")
         _check_pivots(self.name, lu.U.diagonal(), self.options.singular_tol)
-        if not permuted and self.options.reuse_symbolic and self._perm is None:
-            self._keep_ordering(A, lu)
-            # factor once more through the permuted path, so that every
-            # factorisation of this pattern -- the first one included -- runs the
-            # same arithmetic: a run resumed from a checkpoint (which starts with
-            # a fresh solver) then stays bit-identical to an uninterrupted run
-            return self.factor(A)
         self._lu = lu
-        self._permuted = permuted
 
     def solve(self, b):
-        if not self._permuted:
-            return self._lu.solve(b)
         x = np.empty_like(b)
         x[self._perm] = self._lu.solve(np.ascontiguousarray(b[self._perm]))
         return x

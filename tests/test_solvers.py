@@ -208,6 +208,38 @@ def test_new_pattern_triggers_new_analysis(shell_system, method):
     assert np.linalg.norm(A2 @ x - b) <= 1e-10 * np.linalg.norm(b)
 
 
+def test_splu_orders_a_refined_mesh_after_reverse_cuthill_mckee():
+    # A uniformly refined mesh numbered as skfgrow.mesh.uniform_prolongation
+    # numbers it (coarse vertices first, then each level's midpoints) is where
+    # SuperLU's MMD is slow (docs/benchmarks_solvers.md: 63 s against 1.2 s on
+    # the 16 x 8 sheet refined five times); LinearSolver("splu") orders after a
+    # reverse Cuthill-McKee pre-ordering.  Time is the benchmark's; this test
+    # checks the ordering it keeps by two numbers an ordering change moves: the
+    # fill of its factor against SuperLU's MMD on the matrix as numbered (7 %
+    # less here, three refinements; measured 444 160 against 476 912 entries of
+    # L + U) and the solution against a dense solve.
+    import scipy.sparse.linalg as spla
+
+    from skfgrow.mesh import edges, rectangle, uniform_prolongation
+
+    p0, t0 = rectangle(16, 8, 2.0, 1.0, pattern="alternate")
+    _, t = uniform_prolongation(t0, len(p0), 3)
+    n = int(t.max()) + 1
+    e = edges(t)[0]
+    ones = np.ones(len(e))
+    L = sp.coo_matrix((np.r_[ones, ones], (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])), shape=(n, n))
+    A = (sp.diags(np.asarray(L.sum(axis=1)).ravel() + 1.0) - L).tocsr()
+    solver = LinearSolver("splu").factorize(A)
+    plain = spla.splu(A.T.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                      options=dict(SymmetricMode=True))
+    fill = solver._backend._lu.L.nnz + solver._backend._lu.U.nnz
+    assert fill <= 0.95 * (plain.L.nnz + plain.U.nnz)
+    assert sorted(solver._backend._perm) == list(range(n))      # a permutation
+    b = np.random.default_rng(3).standard_normal(n)
+    x = solver.solve(b)
+    np.testing.assert_allclose(x, np.linalg.solve(A.toarray(), b), rtol=0, atol=1e-12 * np.abs(x).max())
+
+
 def grid_laplacian(nx):
     """Neumann graph Laplacian of an nx x nx grid: SPSD, null space = constants."""
     T = sp.diags([-np.ones(nx - 1), np.r_[1.0, 2 * np.ones(nx - 2), 1.0], -np.ones(nx - 1)], [-1, 0, 1])
