@@ -127,6 +127,10 @@ def dose_rows() -> list[str]:
     u = carried["scene"].state.morphogen_fine
     bulge = {n: check_source_dose(basic_shape("centre", n=n))["species"]["growth"] for n in (20, 112)}
     flag = check_source_dose(basic_shape("centre", n=20, source_region=False))["species"]["growth"]
+    line = check_source_dose(held_half_plane_scene(8, diffusion=0.0, held_length=0.0))
+    exact_line = (round(HALF_PLANE["end_time"] / HALF_PLANE["dt"]) * HALF_PLANE["absorption"]
+                  * HALF_PLANE["concentration"] * HALF_PLANE["width"] * HALF_PLANE["free_length"] / 8 / 2)
+    lg = line["species"]["g"]
     return [
         "| source dose (`skfgrow.dose`): a half-plane held at 1 for 1 s with absorption 0.01 per "
         "step (the bulge's D = 1e-3), edges 0.05, 0.025, 0.0125, 0.00625 | Danckwerts's "
@@ -138,7 +142,14 @@ def dose_rows() -> list[str]:
         f"{bulge[20]['relative_change']:+.1%}, a lower bound: the dose is "
         f"{bulge[20]['dose'] / bulge[112]['dose_refined'] - 1:+.0%} off), not on 112 "
         f"({bulge[112]['relative_change']:+.1%}); with the held vertices as a flag instead of "
-        f"the disk (negative control) {flag['relative_change']:+.1%}: the front's error alone |",
+        f"the disk (negative control) {flag['relative_change']:+.1%}: the front's error alone; "
+        f"absorbed on the held vertices themselves {bulge[20]['held_share']:.0%} (not the held set's "
+        "area: the front's error) |",
+        "| source dose of a line of held vertices: the strip's end x = 0 held at 1, D = 0, 8 squares "
+        "| N a c w dx / 2 (nothing leaves the held vertices; their lumped area w dx / 2 halves per "
+        f"split) | dose {lg['dose'] / exact_line - 1:+.1e} off, change {lg['relative_change']:+.3%} "
+        f"(exact -50 %), {lg['held_share']:.0%} on the held vertices: reported as set by the held "
+        f"set's area, refinement stopped after one split (levels {', '.join(lg['doses_by_refinement'])}) |",
         "| refined diffusion (`SceneConfig.diffusion_refinement`): the 8-square half-plane run "
         "as a scene (gain 1e-6: the strip stays flat) with its diffusion refined 0, 1, 2 times | "
         "Danckwerts's absorbed dose, and the plain 8, 16, 32-square meshes | the errors of the "

@@ -28,6 +28,15 @@ and the check sees the front's error only (of the opposite sign on the bulge:
 -13.9 % against +12.3 % with the region).  A change above
 :data:`DOSE_TOLERANCE` means the grown shape depends on the mesh; the runner
 records the report in ``summary.json["source_dose"]`` and adds a warning.
+
+The check also reports how much of each dose the held vertices absorb
+themselves.  Where that is most of it (above :data:`HELD_SHARE`) the dose is
+their lumped area times what they absorb: a source that holds a line or a flag
+of vertices (the ripple cascade's edge; the ablation's runs A and B, D = 1e-5:
+99.75 % on the held vertices, doses 0.0561, 0.0282, 0.0145, 0.0081 over 0-3
+refinements) loses half its held area with every split, so no refinement
+converges its dose, the check stops after one split and the warning says to
+hold an area of finite width instead.
 """
 
 from __future__ import annotations
@@ -42,7 +51,7 @@ from .growth import absorb
 from .mesh import carry_flag, edges, uniform_prolongation
 from .scene import MAX_DIFFUSION_REFINEMENT, region_mask
 
-__all__ = ["DOSE_TOLERANCE", "CHECK_BUDGET", "source_dose", "check_source_dose", "dose_warnings"]
+__all__ = ["DOSE_TOLERANCE", "CHECK_BUDGET", "HELD_SHARE", "source_dose", "check_source_dose", "dose_warnings"]
 
 #: relative change of a species' dose under one uniform refinement above
 #: which the run is reported as under-resolved [-].  The bulge's height moves
@@ -59,8 +68,13 @@ DOSE_TOLERANCE = 0.05
 CHECK_BUDGET = 2e8
 
 
+#: share of a dose absorbed on the held vertices themselves above which a
+#: change under refinement is put down to the held set's area, not to the front
+HELD_SHARE = 0.5
+
+
 def source_dose(points, triangles, species, sources, dt, n_steps, *, substeps=1,
-                mass="barycentric", solver="auto") -> np.ndarray:
+                mass="barycentric", solver="auto", held_part=False):
     """Dose each species has absorbed after ``n_steps`` steps of diffusion and absorption.
 
     The same sequence as :meth:`skfgrow.scene.Scene.step` (diffuse in
@@ -75,10 +89,14 @@ def source_dose(points, triangles, species, sources, dt, n_steps, *, substeps=1,
     sources : :class:`skfgrow.diffusion.Source` list on this mesh.
     dt : step [s]; n_steps : number of steps.
 
+    held_part : also return the part of the dose absorbed on vertices held at
+        the time of absorption.
+
     Returns
     -------
     (k,) float : ``sum_i A_i absorbed_i`` [concentration x area], ``A`` the
-        diffusion's lumped mass of kind ``mass``.
+        diffusion's lumped mass of kind ``mass``; with ``held_part`` a pair
+        ``(dose, dose on held vertices)``.
     """
     p = np.asarray(points, dtype=float)
     h = float(dt) / int(substeps)
@@ -86,15 +104,21 @@ def source_dose(points, triangles, species, sources, dt, n_steps, *, substeps=1,
                           solver=solver, mass=mass)
     u = np.zeros((len(p), len(species)))
     absorbed = np.zeros_like(u)
+    on_held = np.zeros_like(u)
     t = 0.0
     for k in range(int(n_steps)):
         for j in range(int(substeps)):
             # times as the scene accumulates them (k dt + j h), so the window
             # tests of Source.active see the same numbers
             u = diffusion.step(u, t + j * h)
+        held = diffusion.held(t + (int(substeps) - 1) * h + h)[0] if held_part else None
         t += float(dt)
         u, a = absorb(u, species)
         absorbed += a
+        if held_part:
+            on_held += np.where(held, a, 0.0)
+    if held_part:
+        return diffusion.mass @ absorbed, diffusion.mass @ on_held
     return diffusion.mass @ absorbed
 
 
@@ -122,6 +146,11 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
     at least the scene's, whose own refinement changes no dose by more than
     ``tolerance``: the check refines on while under-resolved and within the
     budget; None if it found none),
+    ``stopped_by_held_share`` (the species whose held vertices absorb more
+    than :data:`HELD_SHARE` of their dose on the refined mesh while that dose
+    changes by more than ``tolerance``: for them refinement would shrink the
+    held set rather than resolve the front, so the check refines no further;
+    empty if none),
     ``rim_edge_length`` (mean length of the edges joining held to free
     vertices of a source that holds a value other than 0 [m]; None if there
     are none), ``wall_s``, ``tolerance`` and per held species
@@ -129,7 +158,11 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
     "diffusion_length", "under_resolved"}``; ``relative_change = dose_refined /
     dose - 1`` (None where the dose is 0, a species held at 0);
     ``doses_by_refinement`` maps each refinement level checked (as a string)
-    to its dose;
+    to its dose; ``held_share`` (``held_share_refined``) is the part of the dose
+    (of the refined mesh's) absorbed on vertices while they are held (None
+    where the dose is 0): near 1 the dose is the held vertices' lumped area
+    times what they absorb, set by how many vertices the source holds rather
+    than by the diffusion;
     ``diffusion_length = sqrt(D * hold time)`` [m], the hold time being the
     longest window inside the run of a source holding the species at a value
     other than 0 (a hold at 0, a sink, releases nothing).
@@ -172,19 +205,24 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
                       for m, region in zip(masks, regions)]
         return P @ p, fine_t, fine_template, fine_masks
 
-    def dose_on(p, t, masks):
+    def dose_on(p, t, masks, held_part=False):
         return source_dose(p, t, species, [Source(m, v, a, b) for m, (v, a, b) in zip(masks, windows)],
-                           k * dt, steps, **common)
+                           k * dt, steps, held_part=held_part, **common)
 
-    dose = dose_on(p, t, masks_d)
+    dose, dose_held = dose_on(p, t, masks_d, held_part=True)
     finer = refined(p, t, template, masks_d)
-    dose_fine = dose_on(finer[0], finer[1], finer[3])
+    dose_fine, dose_fine_held = dose_on(finer[0], finer[1], finer[3], held_part=True)
     # where under-resolved: refine on while the budget allows, to name the
     # diffusion_refinement whose next refinement changes the dose by <= tolerance
     doses = [dose, dose_fine]
     changes = [_change(dose, dose_fine)]
     suggested = level if _within(changes[-1], tolerance) else None
-    while (suggested is None and level + len(doses) - 1 <= MAX_DIFFUSION_REFINEMENT
+    # where the held vertices themselves absorb most of a dose that moves, the
+    # dose follows the held set's lumped area, which a finer mesh shrinks for a
+    # line or a flag of vertices: refining on would not find a resolving level
+    held_bound = [j for j, c in enumerate(changes[0]) if c is not None and abs(c) > tolerance
+                  and dose_fine[j] != 0 and dose_fine_held[j] / dose_fine[j] > HELD_SHARE]
+    while (suggested is None and not held_bound and level + len(doses) - 1 <= MAX_DIFFUSION_REFINEMENT
            and 4 * len(finer[1]) * steps <= budget):
         finer = refined(*finer)
         doses.append(dose_on(finer[0], finer[1], finer[3]))
@@ -204,7 +242,8 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
            "elements": int(len(s.triangles)), "diffusion_refinement": level,
            "diffusion_elements": int(len(t)), "elements_refined": int(4 * len(t)),
            "rim_edge_length": rim_length, "tolerance": float(tolerance),
-           "suggested_refinement": suggested, "species": {}}
+           "suggested_refinement": suggested,
+           "stopped_by_held_share": [scene.species[j].name for j in held_bound], "species": {}}
     for j in np.flatnonzero(held):
         hold = max((min(t1, t_end) - t0 for vals, t0, t1 in windows
                     if not np.isnan(vals[j]) and vals[j] != 0), default=0.0)
@@ -213,6 +252,8 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
         out["species"][scene.species[j].name] = {
             "dose": float(dose[j]), "dose_refined": float(dose_fine[j]), "relative_change": change,
             "doses_by_refinement": {str(level + i): float(d[j]) for i, d in enumerate(doses)},
+            "held_share": float(dose_held[j] / dose[j]) if dose[j] != 0 else None,
+            "held_share_refined": float(dose_fine_held[j] / dose_fine[j]) if dose_fine[j] != 0 else None,
             "diffusion_length": float(np.sqrt(species[j].diffusion * hold)),
             "under_resolved": change is not None and abs(change) > tolerance}
     out["wall_s"] = _time.perf_counter() - started
@@ -246,6 +287,21 @@ def dose_warnings(report: dict) -> list:
     out = []
     for name, r in report["species"].items():
         if not r["under_resolved"]:
+            continue
+        share = r.get("held_share")
+        if share is not None and share > HELD_SHARE:
+            # the held vertices absorb the dose themselves: it follows their lumped
+            # area, which refinement shrinks where the source holds vertices (a line,
+            # a flag) rather than an area; refining near it moves the dose, never settles it
+            out.append(f"under-resolved source: the dose of morphogen {name!r} changes by "
+                       f"{100 * r['relative_change']:+.1f} % when every triangle is split in four (more "
+                       f"than {100 * report['tolerance']:.0f} %), and {100 * share:.1f} % of it is absorbed "
+                       f"on the held vertices themselves ({100 * r['held_share_refined']:.1f} % after the "
+                       f"split), so it follows the lumped area of the vertices the source holds, not the "
+                       f"diffusion: the grown shape depends on the mesh, and refining near the source "
+                       f"shrinks that area rather than resolving it; hold an area of finite width "
+                       f"(MorphogenSource.region, e.g. a band instead of a line of vertices) for a dose "
+                       f"that converges")
             continue
         rim, front = report["rim_edge_length"], r["diffusion_length"]
         why = (f"; its diffusion front (sqrt(D t) = {front:.3g} m over the hold) is narrower than the "

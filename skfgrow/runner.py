@@ -451,11 +451,10 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         mesh and on its uniform refinement, 0.1-1 s on the thesis's meshes;
         where that flags the mesh it refines on, within its budget, to name
         the level that resolves the source: measured with CHOLMOD 1.9 s on the
-        bulge, 5.8 s on the ablation's 256-element fixed-mesh runs, 7.1 s on
-        the incision; with SciPy's SuperLU 5.5-5.9 s on the ablation's run A,
-        whose edge source never converges, so the check reaches its finest
-        level, against 1.0 s for the run itself -- 81 s before SuperLU's
-        ordering was preceded by reverse Cuthill-McKee, docs/benchmarks.md);
+        bulge and 7.1 s on the incision, with SciPy's SuperLU 2.0 and 6.8 s;
+        where the held vertices absorb most of the dose themselves, as on the
+        ablation's fixed-mesh runs, no level can, and it stops after one
+        split: 0.03 s against 1.0 s for run A itself);
         the report goes to ``summary["source_dose"]`` and a change above 5 %
         to ``summary["warnings"]``.  False: skip it; a dict: a report
         computed already (``skfgrow run`` prints its warnings before the run).

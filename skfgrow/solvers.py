@@ -592,8 +592,8 @@ class _SpluBackend(_Backend):
     16 x 8 sheet refined uniformly five times (132k vertices, numbered as
     :func:`skfgrow.mesh.uniform_prolongation` numbers them) MMD_AT_PLUS_A
     took 37-63 s, and 0.7-1.2 s after reverse Cuthill-McKee, with 8 % less
-    fill, and the source-dose check of the ablation's run A went from 81 s to
-    6 s; on a grid numbered row by row the refactorisation time changed by
+    fill, and the source-dose check of the ablation's run A, refined to its
+    finest level, went from 81 s to 6 s; on a grid numbered row by row the refactorisation time changed by
     -15 % and +4 % in two runs, the fill by under 0.3 % (same page).
     """
 

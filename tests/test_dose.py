@@ -95,6 +95,28 @@ def test_the_dose_converges_to_the_danckwerts_solution_and_the_check_sees_the_er
     assert not check_source_dose(_strip_scene(16))["species"]["g"]["under_resolved"]
 
 
+def test_a_line_of_held_vertices_is_reported_as_setting_the_dose_by_its_area():
+    # exact oracle: with D = 0 nothing leaves the held vertices, each absorbs a c per
+    # step, so the dose is N a c A_held with A_held the lumped area of the held line
+    # x = 0 of the strip: w dx / 2 (a third of each incident triangle, whatever the
+    # diagonals), halved by every refinement -- a change of exactly -50 %, all of
+    # it absorbed on the held vertices.  The thesis's ripple cascade holds its edge
+    # the same way (ablation A, D = 1e-5: 99.75 % on the held vertices, the dose
+    # 0.0561, 0.0282, 0.0145, 0.0081 over 0-3 refinements).
+    nx, w, a, c, n = 8, HALF_PLANE["width"], HALF_PLANE["absorption"], C, round(T_END / DT)
+    report = check_source_dose(_strip_scene(nx, diffusion=0.0, held_length=0.0))
+    r = report["species"]["g"]
+    assert r["dose"] == pytest.approx(n * a * c * w * (HALF_PLANE["free_length"] / nx) / 2, rel=1e-12)
+    assert r["relative_change"] == pytest.approx(-0.5, abs=1e-12)
+    assert r["held_share"] == pytest.approx(1.0, abs=1e-12) and r["held_share_refined"] == pytest.approx(1.0)
+    # refining on would only halve it again: the check stops after one split
+    assert report["suggested_refinement"] is None and report["stopped_by_held_share"] == ["g"]
+    assert list(r["doses_by_refinement"]) == ["0", "1"]
+    (warning,) = dose_warnings(report)
+    assert "-50.0 %" in warning and "100.0 % of it is absorbed on the held vertices" in warning
+    assert "MorphogenSource.region" in warning and "diffusion front" not in warning
+
+
 # ---------------------------------------------------------------- the bulge
 
 def test_the_bulge_on_the_thesis_grid_is_reported_under_resolved():
@@ -110,6 +132,10 @@ def test_the_bulge_on_the_thesis_grid_is_reported_under_resolved():
     assert coarse["rim_edge_length"] == pytest.approx(0.0589, abs=1e-4)
     (warning,) = dose_warnings(coarse)
     assert "'growth'" in warning and "+12.3 %" in warning and "narrower" in warning and "refine" in warning
+    # the front's error, not the held set's: measured 17 % of the dose absorbed on the
+    # held vertices (15 % after one split), below HELD_SHARE
+    assert 0.1 < r["held_share"] < 0.25 and "held vertices themselves" not in warning
+    assert coarse["stopped_by_held_share"] == [] and len(r["doses_by_refinement"]) > 2
     fine = check_source_dose(basic_shape("centre", n=112))
     f = fine["species"]["growth"]
     assert not f["under_resolved"] and dose_warnings(fine) == [] and abs(f["relative_change"]) < 0.03
