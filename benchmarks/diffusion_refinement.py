@@ -168,7 +168,8 @@ def main(render=False):
                          f"{row['dome'] / finest['dome'] - 1:+.1%}"
                          for row in smooth if not row["corrections"] and row is not finest)
              + f" squares against {finest['n']}, height / dome).  On the front face, which the "
-             "benchmarks measured before 2026-12-24, the ratio jumped instead: the front face's width was 0.967 on 28, 56 and 80 "
+             "benchmarks measured before 2026-12-24, the ratio jumped instead: the front face's "
+             "width was 0.967 on 28, 56 and 80 "
              "squares and 1.027 on 20 and 40, because there the dome popped up and elsewhere down (the "
              "seeded imperfection differs with the mesh) and the front face of the bent outer sheet "
              "is 3 % narrower or wider than its mid-surface (column *size*, the mid-surface's)."

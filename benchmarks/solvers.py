@@ -4,9 +4,10 @@ Synthetic solid-shell-like systems: a structured triangle grid, each
 triangle -> 6 nodes (front and back of its vertices) x 3 dofs, random SPD
 18x18 element blocks. Every figure is the median of ``--repeat`` runs.
 A last section times SuperLU's ordering (MMD alone against reverse
-Cuthill-McKee then MMD, what ``LinearSolver("splu")`` does) on meshes
-numbered as uniform refinement numbers them, scalar (diffusion) and 18-dof
-(shell) systems alike.
+Cuthill-McKee then MMD, ``SolverOptions(preorder="rcm")``) on meshes
+numbered as uniform refinement numbers them and on the delicate wrinkle's
+remeshed last mesh (runs/delicate_wrinkle/checkpoint.npz, if present),
+scalar (diffusion) and 18-dof (shell) systems alike.
 
     /work/venv/bin/python benchmarks/solvers.py            # 5k, 20k, 50k elements
     /work/venv/bin/python benchmarks/solvers.py --sizes 5000 --repeat 1
@@ -85,21 +86,38 @@ def scalar_system(triangles, n_vertices):
     return (sp.diags(np.asarray(L.sum(axis=1)).ravel() + 1.0) - L).tocsr()
 
 
-def bench_orderings(levels, repeat, rng):
-    """SuperLU's ordering on a 16 x 8 "alternate" sheet (the ripple cascade's and the
-    ablation's) refined uniformly ``levels`` times, numbered as
-    skfgrow.mesh.uniform_prolongation numbers it."""
-    kw = splu_kwargs()
+WRINKLE = ROOT / "runs" / "delicate_wrinkle" / "checkpoint.npz"
+
+
+def ordering_meshes(levels):
+    """(label, triangles) of the ordering section: a 16 x 8 "alternate" sheet (the
+    ripple cascade's and the ablation's) refined uniformly ``levels`` times, numbered
+    as skfgrow.mesh.uniform_prolongation numbers it, then the delicate wrinkle's last
+    (remeshed) mesh where a run left its checkpoint (``skfgrow run
+    cases/delicate_wrinkle.py --out runs/delicate_wrinkle``)."""
     p0, t0 = rectangle(16, 8, 2.0, 1.0, pattern="alternate")
+    meshes = [(f"16 x 8 refined {level} times", uniform_prolongation(t0, len(p0), level)[1])
+              for level in levels]
+    if WRINKLE.is_file():
+        from skfgrow.runner import load_run_checkpoint
+        state = load_run_checkpoint(WRINKLE)[0]
+        meshes.append((f"delicate wrinkle's last mesh (remeshed, t = {float(state.time):g} s)",
+                       np.asarray(state.triangles)))
+    return meshes
+
+
+def bench_orderings(levels, repeat, rng):
+    """SuperLU's ordering, MMD alone against RCM then MMD, on :func:`ordering_meshes`."""
+    kw = splu_kwargs()
     rows = []
-    for level in levels:
-        _, t = uniform_prolongation(t0, len(p0), level)
+    finest = max(levels) if levels else None
+    for label, t in ordering_meshes(levels):
         n = int(t.max()) + 1
         dofs, n_dofs = shell_dofs(t, n)
         B = rng.standard_normal((len(t), 18, 18))
         shell = SparsePattern(dofs, n_dofs).assemble(B @ B.transpose(0, 2, 1) / 18 + 0.05 * np.eye(18))
         for kind, A in (("scalar", scalar_system(t, n)), ("shell", shell)):
-            if kind == "shell" and level > max(levels) - 1:
+            if kind == "shell" and label == f"16 x 8 refined {finest} times":
                 continue        # 18-dof systems at the finest level: beyond this machine's patience
             b = rng.standard_normal(A.shape[0])
             times = {"MMD": [], "RCM then MMD": []}
@@ -118,10 +136,10 @@ def bench_orderings(levels, repeat, rng):
                     times[name].append(time.perf_counter() - c0)
                     fills[name] = lu.L.nnz + lu.U.nnz
                     resid[name] = float(np.linalg.norm(A @ x - b) / np.linalg.norm(b))
-            rows.append(dict(level=level, kind=kind, elements=len(t), n=A.shape[0],
+            rows.append(dict(mesh=label, kind=kind, elements=len(t), n=A.shape[0],
                              variants={k: dict(wall=statistics.median(v), fill=fills[k], residual=resid[k])
                                        for k, v in times.items()}))
-            print(f"  ordering: level {level} {kind} {A.shape[0]} dofs "
+            print(f"  ordering: {label} {kind} {A.shape[0]} dofs "
                   + ", ".join(f"{k} {statistics.median(v):.2f} s" for k, v in times.items()), flush=True)
     return rows
 
@@ -302,8 +320,8 @@ def render(rows, repeat, methods, orderings=()):
         'permc_spec="NATURAL", against a fresh MMD_AT_PLUS_A splu per matrix (raw scipy calls, '
         "variants interleaved run by run; CPU time is the steadier figure on a shared machine; "
         "setup leaves out the factorisation that yields an MMD ordering). "
-        "`LinearSolver(\"splu\")` keeps the RCM then MMD ordering (reverse Cuthill-McKee applied "
-        "before SuperLU's MMD: see the last section for why)."
+        "`LinearSolver(\"splu\")` keeps the MMD ordering; with `preorder=\"rcm\"` (the "
+        "diffusion's systems) the RCM then MMD one (last section)."
     )
     out.append("")
     out.append("| elements | variant | setup (s) | refactor wall (s) | refactor CPU (s) | nnz(L+U) | rel. residual |")
@@ -331,33 +349,45 @@ def render(rows, repeat, methods, orderings=()):
     )
     out.append("")
     if orderings:
-        out.append("### SuperLU's ordering on a uniformly refined mesh")
+        out.append("### SuperLU's ordering: reverse Cuthill-McKee first?")
         out.append("")
         out.append(
             "The 16 x 8 sheet of the ripple cascade and the ablation (256 elements, \"alternate\" "
             "diagonals) refined uniformly, its vertices numbered as `skfgrow.mesh.uniform_prolongation` "
             "numbers them (the coarse vertices first, then each level's midpoints): the meshes the "
-            "source-dose check (`skfgrow.dose`) diffuses on. Scalar = the pattern of the diffusion "
+            "source-dose check (`skfgrow.dose`) diffuses on; then the delicate wrinkle's last mesh, "
+            "graded by the remesher and numbered as it left it. Scalar = the pattern of the diffusion "
             "system (vertex graph), shell = 18-dof element blocks on the same triangles. Time = ordering "
             "plus first factorisation and one solve (wall, median of "
             f"{repeat}); \"RCM then MMD\" permutes the matrix by reverse Cuthill-McKee before SuperLU's "
-            "MMD_AT_PLUS_A, as `LinearSolver(\"splu\")` does."
+            "MMD_AT_PLUS_A (`SolverOptions(preorder=\"rcm\")`, what `Diffusion` uses); \"MMD\" orders "
+            "it as numbered (the default, what the shell's systems use)."
         )
         out.append("")
-        out.append("| refinements | elements | system | unknowns | MMD (s) | RCM then MMD (s) | nnz(L+U) MMD "
+        out.append("| mesh | elements | system | unknowns | MMD (s) | RCM then MMD (s) | nnz(L+U) MMD "
                    "| nnz(L+U) RCM then MMD | rel. residual |")
         out.append("|---|---|---|---|---|---|---|---|---|")
         for r in orderings:
             a, b = r["variants"]["MMD"], r["variants"]["RCM then MMD"]
-            out.append(f"| {r['level']} | {r['elements']} | {r['kind']} | {r['n']} | {a['wall']:.2f} "
+            out.append(f"| {r['mesh']} | {r['elements']} | {r['kind']} | {r['n']} | {a['wall']:.2f} "
                        f"| {b['wall']:.2f} | {a['fill']} | {b['fill']} | {max(a['residual'], b['residual']):.1e} |")
         out.append("")
         worst = max(orderings, key=lambda r: r["variants"]["MMD"]["wall"] / r["variants"]["RCM then MMD"]["wall"])
         ratio = worst["variants"]["MMD"]["wall"] / worst["variants"]["RCM then MMD"]["wall"]
         out.append(
             f"Largest ratio in this run: MMD alone took {ratio:.0f} times as long as RCM then MMD "
-            f"({worst['kind']}, {worst['level']} refinements, {worst['n']} unknowns)."
+            f"({worst['kind']}, {worst['mesh']}, {worst['n']} unknowns)."
         )
+        slow = [r for r in orderings if r["variants"]["RCM then MMD"]["wall"] > r["variants"]["MMD"]["wall"]]
+        if slow:
+            r = max(slow, key=lambda r: r["variants"]["RCM then MMD"]["wall"] / r["variants"]["MMD"]["wall"])
+            out.append("")
+            out.append(
+                f"Where RCM first costs most: {r['kind']}, {r['mesh']}, "
+                f"{r['variants']['RCM then MMD']['wall'] / r['variants']['MMD']['wall']:.2f} times MMD's time. "
+                "So `Diffusion` pre-orders (its scalar systems are cheap to factor and MMD's slow cases "
+                "are theirs) and the shell does not."
+            )
         out.append("")
     return "\n".join(out)
 

@@ -11,9 +11,9 @@ The thesis reports one arc for A, several for B, more for C, and bends within
 bends for D.  ``summary.json`` of each run counts the turning points of the
 grown edge (``measures.edge_extrema``, ripples at least 10 thicknesses tall).
 Measured here (2026-12-24, CHOLMOD): A 7, B 12, C 8, D 17, and the same
-with SciPy's SuperLU (A gave 6 with SuperLU's earlier ordering, MMD without
-the reverse Cuthill-McKee pre-ordering: the solver's round-off decides how
-its coarse sheet crumples) -- embedding plus remeshing ripples most,
+with SciPy's SuperLU (A gave 6 before the diffusion's SuperLU ordering was
+preceded by reverse Cuthill-McKee: the solvers' round-off decides how its
+coarse sheet crumples) -- embedding plus remeshing ripples most,
 as in the thesis.  Unlike the thesis, remeshing alone (C) does not ripple
 more than embedding alone (B): without embedding the rest sheet stays flat,
 the plastic strain piles up in the multiplicative factor, and the sheet

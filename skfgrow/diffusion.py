@@ -470,7 +470,10 @@ class Diffusion:
         key = (dt, D, held.tobytes())
         entry = self._cache.get(key)
         if entry is None:
-            entry = self._cache[key] = [LinearSolver(self.solver), False]
+            # reverse Cuthill-McKee before SuperLU's MMD: on a uniformly refined
+            # mesh's numbering (the source-dose check's) MMD alone took 37-63 s
+            # (skfgrow.solvers.SolverOptions.preorder; other backends ignore it)
+            entry = self._cache[key] = [LinearSolver(self.solver, preorder="rcm"), False]
             while len(self._cache) > self.max_factorizations:
                 self._cache.popitem(last=False)
         self._cache.move_to_end(key)

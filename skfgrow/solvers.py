@@ -24,8 +24,9 @@ Backends (``LinearSolver(method=...)``):
   SuiteSparse 5.12). Symbolic analysis reused; pivots checked.
 - "pardiso": pypardiso (MKL, ~0.9 GB), optional. Symbolic analysis reused;
   failures reported by PARDISO's error codes (no pivot access).
-- "splu": SuperLU, symmetric mode; ordering reused; pivots checked; always
-  available.
+- "splu": SuperLU, symmetric mode; ordering reused (optionally after a
+  reverse Cuthill-McKee pre-ordering, ``SolverOptions.preorder``); pivots
+  checked; always available.
 - "spsolve": plain scipy LU with partial pivoting; always available, no
   reuse, detects only exact singularity and non-finite solutions (it
   accepts indefinite matrices).
@@ -50,6 +51,7 @@ __all__ = [
     "LinearSolver",
     "available_methods",
     "PREFERENCE",
+    "PREORDERS",
 ]
 
 _I32_MAX = np.iinfo(np.int32).max
@@ -59,6 +61,9 @@ _I32_MAX = np.iinfo(np.int32).max
 #: measured by benchmarks/solvers.py (docs/benchmarks_solvers.md).
 #: splu and spsolve (scipy) always work.
 PREFERENCE = ("pardiso", "cholmod", "splu", "spsolve")
+
+#: Pre-orderings splu can apply before SuperLU's own MMD ordering (SolverOptions.preorder).
+PREORDERS = ("none", "rcm")
 
 
 class SolverError(RuntimeError):
@@ -509,16 +514,27 @@ class SolverOptions:
     residual_tol : float or None
         If set, every solve also checks ``|A x - b| <= residual_tol |b|``
         (one extra sparse product). Default None (off).
+    preorder : "none" or "rcm"
+        splu only: permute the matrix by reverse Cuthill-McKee before
+        SuperLU's MMD ordering ("rcm") or order it as numbered ("none",
+        default). The diffusion's scalar systems use "rcm": on a uniformly
+        refined mesh's numbering MMD took 37-63 s where it takes 0.7-1.2 s
+        after RCM. The shell's systems keep "none": on the delicate wrinkle's
+        remeshed 47k-element mesh RCM first made the first factorisation 1.4
+        times slower (docs/benchmarks_solvers.md).
     """
 
     method: str = "auto"
     reuse_symbolic: bool = True
     singular_tol: float = 1e-14
     residual_tol: float | None = None
+    preorder: str = "none"
 
     def __post_init__(self):
         if self.method not in ("auto",) + PREFERENCE:
             raise ValueError(f"method must be one of {('auto',) + PREFERENCE}, got {self.method!r}")
+        if self.preorder not in PREORDERS:
+            raise ValueError(f"preorder must be one of {PREORDERS}, got {self.preorder!r}")
         if not self.singular_tol >= 0:
             raise ValueError(f"singular_tol must be >= 0, got {self.singular_tol}")
         if self.residual_tol is not None and not self.residual_tol > 0:
@@ -576,12 +592,12 @@ class _SpsolveBackend(_Backend):
 
 
 class _SpluBackend(_Backend):
-    """SuperLU in symmetric mode: diagonal pivots, MMD ordering of A^T + A
-    computed after a reverse Cuthill-McKee pre-ordering.
+    """SuperLU in symmetric mode: diagonal pivots, MMD ordering of A^T + A,
+    optionally after a reverse Cuthill-McKee pre-ordering (``preorder``).
 
-    The first factorisation of a pattern finds the ordering: the matrix is
-    permuted symmetrically by reverse Cuthill-McKee, then SuperLU orders that
-    with MMD_AT_PLUS_A. The composed permutation is kept, and every matrix of
+    The first factorisation of a pattern finds the ordering: SuperLU orders
+    the matrix (permuted symmetrically by reverse Cuthill-McKee first where
+    ``preorder="rcm"``) with MMD_AT_PLUS_A. The permutation is kept, and every matrix of
     the pattern -- the first one included, factored a second time -- is
     permuted symmetrically (a precomputed gather) and factored with
     permc_spec="NATURAL": all factorisations of a pattern run the same
@@ -593,8 +609,10 @@ class _SpluBackend(_Backend):
     :func:`skfgrow.mesh.uniform_prolongation` numbers them) MMD_AT_PLUS_A
     took 37-63 s, and 0.7-1.2 s after reverse Cuthill-McKee, with 8 % less
     fill, and the source-dose check of the ablation's run A, refined to its
-    finest level, went from 81 s to 6 s; on a grid numbered row by row the refactorisation time changed by
-    -15 % and +4 % in two runs, the fill by under 0.3 % (same page).
+    finest level, went from 81 s to 6 s. It is not the default: on a grid
+    numbered row by row it changed the shell's refactorisation time by -15 %
+    and +4 % in two runs, and on the delicate wrinkle's remeshed last mesh it
+    made the shell's first factorisation 1.4 times slower (same page).
     """
 
     name = "splu"
@@ -613,11 +631,15 @@ class _SpluBackend(_Backend):
             raise SolverError("splu", f"factorisation failed: {exc}") from exc
 
     def _ordering(self, A):
-        """Symmetric permutation p (A[p][:, p] is factored): RCM, then SuperLU's MMD."""
-        q = reverse_cuthill_mckee(A, symmetric_mode=True)
-        lu = self._splu(A[q][:, q].T.tocsc(), "MMD_AT_PLUS_A")
-        # column j of B Pc is column argsort(perm_c)[j] of B = A[q][:, q]
-        return q[np.argsort(lu.perm_c)]
+        """Symmetric permutation p (A[p][:, p] is factored): SuperLU's MMD, after RCM
+        where ``preorder="rcm"``."""
+        if self.options.preorder == "rcm":
+            q = reverse_cuthill_mckee(A, symmetric_mode=True)
+            lu = self._splu(A[q][:, q].T.tocsc(), "MMD_AT_PLUS_A")
+            # column j of B Pc is column argsort(perm_c)[j] of B = A[q][:, q]
+            return q[np.argsort(lu.perm_c)]
+        lu = self._splu(A.T.tocsc(), "MMD_AT_PLUS_A")
+        return np.argsort(lu.perm_c)       # column j of A Pc is column argsort(perm_c)[j]
 
     def _keep_ordering(self, A, p):
         # entry slots of A[p][:, p] found by permuting a matrix that holds its

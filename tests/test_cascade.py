@@ -54,7 +54,7 @@ def test_cascade_default_run_grows_generations_of_ripples(tmp_path):
 def test_ablation_embedding_and_remeshing_give_the_most_ripples(tmp_path):
     # the four runs of thesis 4.6 at their default settings (about 2 minutes in all);
     # measured: A 7, B 12, C 8, D 17 turning points with CHOLMOD and with SuperLU (A gave 6
-    # with SuperLU's earlier ordering: the solver's round-off decides how it crumples);
+    # with the diffusion's earlier SuperLU ordering: round-off decides how it crumples);
     # D also refines (~7k elements)
     module = load_case("cases/ablation.py")
     figure = tmp_path / "ablation.png"

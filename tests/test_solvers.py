@@ -208,16 +208,16 @@ def test_new_pattern_triggers_new_analysis(shell_system, method):
     assert np.linalg.norm(A2 @ x - b) <= 1e-10 * np.linalg.norm(b)
 
 
-def test_splu_orders_a_refined_mesh_after_reverse_cuthill_mckee():
+def test_splu_preorder_rcm_on_a_refined_mesh():
     # A uniformly refined mesh numbered as skfgrow.mesh.uniform_prolongation
     # numbers it (coarse vertices first, then each level's midpoints) is where
-    # SuperLU's MMD is slow (docs/benchmarks_solvers.md: 63 s against 1.2 s on
-    # the 16 x 8 sheet refined five times); LinearSolver("splu") orders after a
-    # reverse Cuthill-McKee pre-ordering.  Time is the benchmark's; this test
-    # checks the ordering it keeps by two numbers an ordering change moves: the
-    # fill of its factor against SuperLU's MMD on the matrix as numbered (7 %
-    # less here, three refinements; measured 444 160 against 476 912 entries of
-    # L + U) and the solution against a dense solve.
+    # SuperLU's MMD is slow (docs/benchmarks_solvers.md: 37-63 s against 0.7-1.2 s
+    # on the 16 x 8 sheet refined five times); preorder="rcm" (the diffusion's
+    # systems) orders after reverse Cuthill-McKee.  Time is the benchmark's; this
+    # test checks the orderings by numbers an ordering change moves: with "rcm" the
+    # factor's fill is 7 % below SuperLU's MMD on the matrix as numbered (three
+    # refinements; measured 444 160 against 476 912 entries of L + U), with the
+    # default "none" it is MMD's exactly; both solve to a dense solve's accuracy.
     import scipy.sparse.linalg as spla
 
     from skfgrow.mesh import edges, rectangle, uniform_prolongation
@@ -229,15 +229,21 @@ def test_splu_orders_a_refined_mesh_after_reverse_cuthill_mckee():
     ones = np.ones(len(e))
     L = sp.coo_matrix((np.r_[ones, ones], (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])), shape=(n, n))
     A = (sp.diags(np.asarray(L.sum(axis=1)).ravel() + 1.0) - L).tocsr()
-    solver = LinearSolver("splu").factorize(A)
     plain = spla.splu(A.T.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                       options=dict(SymmetricMode=True))
-    fill = solver._backend._lu.L.nnz + solver._backend._lu.U.nnz
-    assert fill <= 0.95 * (plain.L.nnz + plain.U.nnz)
-    assert sorted(solver._backend._perm) == list(range(n))      # a permutation
+    plain_fill = plain.L.nnz + plain.U.nnz
     b = np.random.default_rng(3).standard_normal(n)
-    x = solver.solve(b)
-    np.testing.assert_allclose(x, np.linalg.solve(A.toarray(), b), rtol=0, atol=1e-12 * np.abs(x).max())
+    x_dense = np.linalg.solve(A.toarray(), b)
+    fills = {}
+    for preorder in ("rcm", "none"):
+        solver = LinearSolver("splu", preorder=preorder).factorize(A)
+        lu = solver._backend._lu
+        fills[preorder] = lu.L.nnz + lu.U.nnz
+        assert sorted(solver._backend._perm) == list(range(n))      # a permutation
+        np.testing.assert_allclose(solver.solve(b), x_dense, rtol=0, atol=1e-12 * np.abs(x_dense).max())
+    assert fills["rcm"] <= 0.95 * plain_fill and fills["none"] == plain_fill
+    with pytest.raises(ValueError, match="preorder"):
+        SolverOptions(preorder="amd")
 
 
 def grid_laplacian(nx):
