@@ -88,7 +88,8 @@ def solve_table(checkpoint):
             d.update_mesh(p * (1.0 + 1e-9 * np.random.rand()))   # new values, same pattern
             return d.step(u0, 0.0)
         fresh_step()                          # the ordering / analysis, once per topology
-        rows.append((f"`Diffusion`, {method} (ordering kept)", median_time(fresh_step)[0]))
+        kept = "reverse Cuthill-McKee then MMD, kept" if method == "splu" else "ordering kept"
+        rows.append((f"`Diffusion`, {method} ({kept})", median_time(fresh_step)[0]))
     mine = d.step(u0, 0.0)                    # on the surface of the last update
     S = (sp.diags(d.mass) - h * D * d.laplacian).tocsc()
     b = d.mass * u0[:, 0]

@@ -33,12 +33,17 @@ boundary band (within 0.1 of the edge) and their ratio.  Measured on
 2026-12-24 (2-core machine, CHOLMOD): 200 -> 46 617 elements at 3 s, density
 ratio 230 (centre 200 322, boundary 872 per unit area), height / size 0.041,
 246 s wall (SOLV 47 %, MTXF 29 %, MESH 5 %).  **It needs CHOLMOD** (the
-``cholmod`` extra, README): with SciPy's SuperLU a solve takes about 7 s at
-47k elements instead of 1, the run takes 740-780 s, and its round-off tips
-the last fold over: a wedge inverts at step 299 of 300 (t = 2.99 s, element
-23583, a director 109 deg past its normal; the same at commits aea091a and
-898cb89), and the run stops with the last good state kept.  A run without CHOLMOD
-says so before it starts (``Scene.solver_advice``).
+``cholmod`` extra, README) to finish in that time: with SciPy's SuperLU a
+solve takes about 7 s at 47k elements instead of 1 and the run 730 s
+(SOLV 595 s; 46 686 elements, height / size 0.0409, measured 2026-12-24).
+Its last fold sits at the edge of inverting (directors up to 115 deg from
+their normals at the end, 6926 elements past 60 deg), so the solver's
+round-off decides whether it finishes: with SuperLU it did not before the
+diffusion's SuperLU ordering was preceded by reverse Cuthill-McKee (a wedge
+inverted at step 299 of 300, t = 2.99 s, element 23583, a director 109 deg
+past its normal; the same at commits aea091a and 898cb89), and it does
+since.  A run without CHOLMOD says so before it starts
+(``Scene.solver_advice``).
 
 It runs the thesis's single damped step, and at L/t = 1e4 the sheet lags far
 behind its growth (docs/method.md, "Thin sheets lag behind their growth"):
@@ -117,10 +122,13 @@ def build(**overrides):
                   config=overrides.config(**cfg), imperfection=imperfection, name="delicate_wrinkle",
                   options=overrides.used)
     scene.measure_options = {"kind": "sheet"}
-    # measured 2026-12-24: with SuperLU the run takes 740-780 s and a wedge inverts at 2.99 s
+    # measured 2026-12-24: with SuperLU the run takes 730 s (CHOLMOD 246 s); its last fold is
+    # at the edge of inverting, and SuperLU's round-off inverted a wedge at 2.99 s until the
+    # diffusion's SuperLU ordering changed
     scene.solver_advice = ("cholmod", "with SciPy's SuperLU a solve at 47k elements takes about 7 s "
-                           "instead of 1, the run 13 minutes instead of 4, and its round-off tips "
-                           "the last fold over: a wedge inverts at 2.99 s of 3")
+                           "instead of 1 and the run 12 minutes instead of 4; its last fold is at "
+                           "the edge of inverting, so the solver's round-off decides whether it "
+                           "finishes")
     # mesh density in the centre (r < 0.25) over that in the boundary band
     # (within 0.1 of the edge), regions on the template layout as in
     # shape_summary; recorded in summary.json["history"] at every frame

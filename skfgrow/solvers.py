@@ -597,9 +597,9 @@ class _SpluBackend(_Backend):
 
     The first factorisation of a pattern finds the ordering: SuperLU orders
     the matrix (permuted symmetrically by reverse Cuthill-McKee first where
-    ``preorder="rcm"``) with MMD_AT_PLUS_A. The permutation is kept, and every matrix of
-    the pattern -- the first one included, factored a second time -- is
-    permuted symmetrically (a precomputed gather) and factored with
+    ``preorder="rcm"``) with MMD_AT_PLUS_A. The permutation is kept, and
+    every matrix of the pattern -- the first one included, factored a second
+    time -- is permuted symmetrically (a precomputed gather) and factored with
     permc_spec="NATURAL": all factorisations of a pattern run the same
     arithmetic (needed for bit-identical resume), and skipping the ordering
     saved 11-17 % CPU time per refactorisation at 15k-60k dofs
