@@ -44,9 +44,7 @@ def shell_grid_dofs(n_elements: int):
     v = lambda a, b: (a * (nx + 1) + b).ravel()  # noqa: E731
     p0, p1, p2, p3 = v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)
     tri = np.concatenate([np.stack([p0, p1, p2], 1), np.stack([p0, p2, p3], 1)])
-    n = (nx + 1) ** 2
-    nodes = np.concatenate([tri, tri + n], axis=1)
-    return (3 * nodes[:, :, None] + np.arange(3)).reshape(len(tri), 18), 6 * n
+    return shell_dofs(tri, (nx + 1) ** 2)
 
 
 def median_time(fn, repeat):

@@ -217,7 +217,8 @@ def test_splu_preorder_rcm_on_a_refined_mesh():
     # test checks the orderings by numbers an ordering change moves: with "rcm" the
     # factor's fill is 7 % below SuperLU's MMD on the matrix as numbered (three
     # refinements; measured 444 160 against 476 912 entries of L + U), with the
-    # default "none" it is MMD's exactly; both solve to a dense solve's accuracy.
+    # default "none" it is MMD's exactly; both solve to round-off (relative residual)
+    # and agree with each other.
     import scipy.sparse.linalg as spla
 
     from skfgrow.mesh import edges, rectangle, uniform_prolongation
@@ -233,14 +234,15 @@ def test_splu_preorder_rcm_on_a_refined_mesh():
                       options=dict(SymmetricMode=True))
     plain_fill = plain.L.nnz + plain.U.nnz
     b = np.random.default_rng(3).standard_normal(n)
-    x_dense = np.linalg.solve(A.toarray(), b)
-    fills = {}
+    fills, x = {}, {}
     for preorder in ("rcm", "none"):
         solver = LinearSolver("splu", preorder=preorder).factorize(A)
         lu = solver._backend._lu
         fills[preorder] = lu.L.nnz + lu.U.nnz
         assert sorted(solver._backend._perm) == list(range(n))      # a permutation
-        np.testing.assert_allclose(solver.solve(b), x_dense, rtol=0, atol=1e-12 * np.abs(x_dense).max())
+        x[preorder] = solver.solve(b)
+        assert np.linalg.norm(A @ x[preorder] - b) <= 1e-13 * np.linalg.norm(b)
+    np.testing.assert_allclose(x["rcm"], x["none"], rtol=0, atol=1e-12 * np.abs(x["none"]).max())
     assert fills["rcm"] <= 0.95 * plain_fill and fills["none"] == plain_fill
     with pytest.raises(ValueError, match="preorder"):
         SolverOptions(preorder="amd")
