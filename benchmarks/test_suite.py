@@ -35,8 +35,10 @@ BY_HAND = ("By hand: on 2026-12-23 (408 tests) one process 1020 s (user time 16.
            "`-n 2` 725 s (1.41x; user 17.6 min), `-n 2 --dist worksteal` with "
            "OPENBLAS_NUM_THREADS=1 667 s (1.53x; user 19.9 min).  The fresh-clone `.ci/run` "
            "took 18.4 and 21.8 minutes on 2026-12-24 with BLAS threads, 14.8 and 17.4 minutes the "
-           "same afternoon with one per worker (466 tests; the machine's speed varied over the day, "
-           "so the rounds above are the paired figures).")
+           "same afternoon with one per worker (466 tests), 10.7 and 9.7 minutes later that day once "
+           "the diffusion's SuperLU ordering was preceded by reverse Cuthill-McKee (467-468 tests; "
+           "the ablation test fell from 203 s to 50 s in one process); the machine's speed varied "
+           "over the day, so the rounds above are the paired figures.")
 
 #: BLAS thread variables that tests/conftest.py sets to 1 unless the environment sets them.
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
