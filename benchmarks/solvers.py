@@ -88,19 +88,20 @@ WRINKLE = ROOT / "runs" / "delicate_wrinkle" / "checkpoint.npz"
 
 
 def ordering_meshes(levels):
-    """(label, triangles) of the ordering section: a 16 x 8 "alternate" sheet (the
-    ripple cascade's and the ablation's) refined uniformly ``levels`` times, numbered
-    as skfgrow.mesh.uniform_prolongation numbers it, then the delicate wrinkle's last
-    (remeshed) mesh where a run left its checkpoint (``skfgrow run
-    cases/delicate_wrinkle.py --out runs/delicate_wrinkle``)."""
+    """(label, triangles, shell too) of the ordering section: a 16 x 8 "alternate"
+    sheet (the ripple cascade's and the ablation's) refined uniformly ``levels``
+    times, numbered as skfgrow.mesh.uniform_prolongation numbers it, then the
+    delicate wrinkle's last (remeshed) mesh where a run left its checkpoint
+    (``skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle``).  The
+    18-dof system is left out at the finest refinement: beyond this machine's patience."""
     p0, t0 = rectangle(16, 8, 2.0, 1.0, pattern="alternate")
-    meshes = [(f"16 x 8 refined {level} times", uniform_prolongation(t0, len(p0), level)[1])
-              for level in levels]
+    meshes = [(f"16 x 8 refined {level} times", uniform_prolongation(t0, len(p0), level)[1],
+               level < max(levels)) for level in levels]
     if WRINKLE.is_file():
         from skfgrow.runner import load_run_checkpoint
         state = load_run_checkpoint(WRINKLE)[0]
         meshes.append((f"delicate wrinkle's last mesh (remeshed, t = {float(state.time):g} s)",
-                       np.asarray(state.triangles)))
+                       np.asarray(state.triangles), True))
     return meshes
 
 
@@ -108,15 +109,15 @@ def bench_orderings(levels, repeat, rng):
     """SuperLU's ordering, MMD alone against RCM then MMD, on :func:`ordering_meshes`."""
     kw = splu_kwargs()
     rows = []
-    finest = max(levels) if levels else None
-    for label, t in ordering_meshes(levels):
+    for label, t, with_shell in ordering_meshes(levels):
         n = int(t.max()) + 1
-        dofs, n_dofs = shell_dofs(t, n)
-        B = rng.standard_normal((len(t), 18, 18))
-        shell = SparsePattern(dofs, n_dofs).assemble(B @ B.transpose(0, 2, 1) / 18 + 0.05 * np.eye(18))
-        for kind, A in (("scalar", scalar_system(t, n)), ("shell", shell)):
-            if kind == "shell" and label == f"16 x 8 refined {finest} times":
-                continue        # 18-dof systems at the finest level: beyond this machine's patience
+        systems = [("scalar", scalar_system(t, n))]
+        if with_shell:
+            dofs, n_dofs = shell_dofs(t, n)
+            B = rng.standard_normal((len(t), 18, 18))
+            systems.append(("shell", SparsePattern(dofs, n_dofs).assemble(
+                B @ B.transpose(0, 2, 1) / 18 + 0.05 * np.eye(18))))
+        for kind, A in systems:
             b = rng.standard_normal(A.shape[0])
             times = {"MMD": [], "RCM then MMD": []}
             fills, resid = {}, {}
