@@ -131,6 +131,21 @@ def dose_rows() -> list[str]:
     exact_line = (round(HALF_PLANE["end_time"] / HALF_PLANE["dt"]) * HALF_PLANE["absorption"]
                   * HALF_PLANE["concentration"] * HALF_PLANE["width"] * HALF_PLANE["free_length"] / 8 / 2)
     lg = line["species"]["g"]
+    from skfgrow.mesh import triangle_areas
+    from skfgrow.scene import region_coverage
+    from skfgrow.verification import produced_dose
+    produced = []
+    for n in (20, 40):
+        scene = basic_shape("centre", n=n, source_rate=2.0)
+        report = check_source_dose(scene)
+        points, triangles, template, _ = scene.diffusion_mesh()
+        source = scene.source_regions[0]
+        area = float((triangle_areas(points, triangles)[:, None]
+                      * region_coverage(source, template, triangles)).sum())
+        exact = produced_dose(2.0, area, scene.step_species[0].absorption, scene.config.dt,
+                              report["steps"], 99)
+        g = report["species"]["growth"]
+        produced.append((n, g["dose"] / exact - 1, g["relative_change"], area / (np.pi * 0.01) - 1))
     return [
         "| source dose (`skfgrow.dose`): a half-plane held at 1 for 1 s with absorption 0.01 per "
         "step (the bulge's D = 1e-3), edges 0.05, 0.025, 0.0125, 0.00625 | Danckwerts's "
@@ -150,6 +165,14 @@ def dose_rows() -> list[str]:
         f"split) | dose {lg['dose'] / exact_line - 1:+.1e} off, change {lg['relative_change']:+.3%} "
         f"(exact -50 %), {lg['held_share']:.0%} on the held vertices: reported as set by the held "
         f"set's area, refinement stopped after one split (levels {', '.join(lg['doses_by_refinement'])}) |",
+        "| production source (`MorphogenSource(production=True)`): the bulge's disk r < 0.1 "
+        "producing 2 per second for 1 s instead of held at 1 (`--set source_rate=2`), 20 and 40 "
+        "squares | the exact recurrence of the total (`skfgrow.verification.produced_dose`: "
+        "the Laplacian's columns sum to zero) and pi r^2 | dose off by "
+        + ", ".join(f"{e:+.0e}" for _, e, _, _ in produced) + "; change on one refinement "
+        + ", ".join(f"{c:+.2%}" for _, _, c, _ in produced) + " (the hold's +12.3 %: not "
+        "flagged); producing area against pi r^2 " + ", ".join(f"{a:+.2%}" for _, _, _, a in produced)
+        + " (64 sub-triangle centroids per triangle) |",
         "| refined diffusion (`SceneConfig.diffusion_refinement`): the 8-square half-plane run "
         "as a scene (gain 1e-6: the strip stays flat) with its diffusion refined 0, 1, 2 times | "
         "Danckwerts's absorbed dose, and the plain 8, 16, 32-square meshes | the errors of the "

@@ -31,6 +31,15 @@ bent thick sheet is 3 % wider or narrower than it, depending on whether the
 dome popped up or down (which the mesh's seeded imperfection decides), and
 its height ratio jumped by several per cent from mesh to mesh.
 
+A source of another kind, not the thesis's: ``--set source_rate=2`` lets the
+disk produce 2 units of morphogen per unit area and second for the first
+second instead of holding it at 1 (skfgrow.scene.MorphogenSource
+``production``).  Its dose is the same on every mesh (0.02256-0.02262 on 20 to 80
+squares, within 0.3 %), close to the hold's converged one, and the height
+ratio is 0.282 on 20 squares, 0.290 on 28, 0.298 on 40, 0.297 on 56 and 0.298
+on 80: what is left is the mechanics mesh's error, 5.5 % on the default grid
+(docs/method.md, "Production sources").
+
 Run it:  skfgrow run cases/bulge.py --out runs/bulge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
 override any of them with ``--set key=value``.

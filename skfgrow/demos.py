@@ -102,8 +102,9 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
         equilibrium corrections per step (``equilibrium_iterations``).
     overrides : ``n`` (squares along the short side, default 20, thin 10),
         ``thickness``, ``E``, ``diffusion``, ``source_value``, ``source_until``,
-        ``imperfection``, ``bend_gain``, ``source_region``, for thin sheets ``size_min``, ``size_max``,
-        ``refine_plastic`` (:class:`skfgrow.remesh.RemeshConfig`), and any
+        ``imperfection``, ``bend_gain``, ``source_region``, ``source_rate``, for thin
+        sheets ``size_min``, ``size_max``, ``refine_plastic``
+        (:class:`skfgrow.remesh.RemeshConfig`), and any
         :class:`SceneConfig` field (``remesh=None`` switches remeshing off).
 
     ``source_region`` (default True): every remesh re-evaluates the disk or band
@@ -114,6 +115,11 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     its rim refines (the thin crater at 1 s: held template area 0.060 instead
     of the disk's 0.126, dose 0.0127 instead of 0.0175, centre Gaussian
     curvature 0.335 instead of 0.666).  Only remeshed runs (thin sheets) differ.
+
+    ``source_rate`` (default 0: the thesis's hold of ``source_value``): the disk
+    or band **produces** the morphogen at this rate [concentration / s] during
+    the window instead of holding it (:class:`skfgrow.scene.MorphogenSource`
+    ``production``), so its dose does not depend on the mesh.
 
     ``bend_gain`` (default 0: the thesis's demos, one stretch species) adds a
     second species ``"bend"``, held on the same source nodes and with the same
@@ -170,27 +176,36 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     if not np.isfinite(bend_gain):                 # a number: CaseOptions.pop checked that
         raise ValueError(f"basic_shape: bend_gain must be a finite number, got {bend_gain!r}")
     by_region = overrides.pop("source_region", True)
+    rate = overrides.pop("source_rate", 0.0)
+    if not (np.isfinite(rate) and rate >= 0.0):
+        raise ValueError(f"basic_shape: source_rate must be a finite number >= 0, got {rate!r}")
     radius = 0.2 if thin else 0.1
     region = {"centre": lambda X: np.linalg.norm(X[:, :2], axis=1) < radius,
               "strip": lambda X: np.abs(X[:, 1]) < 0.1}.get(placement)
     nodes = meshes.boundary_vertices(t, len(p)) if region is None else region(p)
+    if rate and (region is None or not by_region):
+        raise ValueError(f"basic_shape: source_rate needs the source's region (placement 'centre' or "
+                         f"'strip' with source_region=True), got placement {placement!r}, "
+                         f"source_region={by_region!r}")
     shell = Shell.from_surface(p, t, thickness)
     mat = LinearElastic(E, THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
     # the thesis code adds the absorbed amount to PAR and PER: isotropic in-plane growth
     species = [Species("growth", D, growth="ISO", subtype="stretch",
                        absorption=THESIS_DEFAULTS["absorption"])]
-    held = {"growth": value}
+    # a production source releases source_rate per unit area and second instead of holding
+    held = {"growth": rate if rate else value}
     if bend_gain != 0.0:
         species.append(Species("bend", D, growth="PAR", subtype="bend",
                                absorption=THESIS_DEFAULTS["absorption"], gain=bend_gain))
-        held["bend"] = value
+        held["bend"] = held["growth"]
     defaults = dict(dt=THESIS_DEFAULTS["dt"], end_time=5.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                     damping_beta=THESIS_DEFAULTS["damping_beta"])
     defaults.update(remeshing)
     config = overrides.config(**defaults)
     # the held set is a shape, not the initial mesh's sample of it: a remesh
     # re-evaluates the disk or band on the new vertices (MorphogenSource.region)
-    source = MorphogenSource(nodes, held, 0.0, until, region=region if by_region else None)
+    source = MorphogenSource(nodes, held, 0.0, until, region=region if by_region else None,
+                             production=bool(rate))
     scene = Scene(shell, mat, species, sources=[source],
                   config=config, imperfection=imperfection, name=name, options=overrides.used)
     if placement == "strip":

@@ -274,12 +274,23 @@ class Source:
         ``t`` to ``t + h`` holds the nodes if ``t + h`` lies in the window
         (the scheme is implicit at ``t + h``); the comparison tolerates
         ``1e-9 h`` of round-off in accumulated times.
+    coverage : optional (m, 3) float
+        Makes this a **production** source instead of a hold: ``values`` are
+        then production rates ``q_s >= 0`` (concentration / time, i.e. amount
+        per unit area per unit time) and nothing is held.  ``coverage[T, a] =
+        (1/|T|) int_T phi_a chi dA``, the share of triangle ``T``'s area that
+        produces, weighted by the hat function of its corner ``a``
+        (:func:`skfgrow.scene.region_coverage`); the step adds ``h q_s f`` to
+        the right-hand side, ``f_i = sum_T |T| coverage[T, a(i)]`` on the
+        current surface, so one step releases exactly ``h q_s`` times the
+        producing area, whatever the mesh and ``D``.  ``nodes`` is ignored.
     """
 
     nodes: np.ndarray
     values: np.ndarray
     t_start: float = 0.0
     t_end: float = np.inf
+    coverage: np.ndarray | None = None
 
     def __post_init__(self):
         nodes = np.asarray(self.nodes)
@@ -294,8 +305,24 @@ class Source:
         if not (self.t_start < self.t_end) or np.isnan(self.t_start):
             raise ValueError(f"Source window must have t_start < t_end, got "
                              f"[{self.t_start}, {self.t_end})")
+        if self.coverage is not None:
+            coverage = np.asarray(self.coverage, dtype=float)
+            if coverage.ndim != 2 or coverage.shape[1] != 3:
+                raise ValueError(f"Source.coverage must have shape (m, 3), got {coverage.shape}")
+            if (not np.all(np.isfinite(coverage)) or np.any(coverage < 0.0)
+                    or np.any(coverage.sum(axis=1) > 1.0 + 1e-12)):
+                raise ValueError("Source.coverage must be finite, >= 0, with row sums <= 1 (shares of "
+                                 "each triangle's area)")
+            if np.any(values[~np.isnan(values)] < 0.0):
+                raise ValueError(f"Source.values of a production source are rates >= 0, got {values}")
+            object.__setattr__(self, "coverage", coverage)
         object.__setattr__(self, "nodes", nodes)
         object.__setattr__(self, "values", values)
+
+    @property
+    def produces(self) -> bool:
+        """Whether this source produces (``coverage`` given) rather than holds."""
+        return self.coverage is not None
 
     def active(self, t, tol=0.0):
         """Whether the nodes are held at time ``t``."""
@@ -318,7 +345,9 @@ class Diffusion:
         Held nodes (Dirichlet rows: the row of a held node in
         ``A - h D L`` is replaced by the identity and its right-hand side by
         the value). Where sources overlap, the later one in the list wins.
-        All other boundaries are no-flux.
+        Production sources (``Source.coverage``) add ``h f(t + h)`` to the
+        right-hand side instead (:meth:`production`); a held node keeps its
+        value. All other boundaries are no-flux.
     mass : ``"barycentric"`` (default: a third of the incident triangle areas,
         the thesis's) or ``"mixed"`` (mixed Voronoi areas: no vertex
         checkerboard on alternate diagonals); see :func:`lumped_mass`.
@@ -424,8 +453,12 @@ class Diffusion:
             # Zero mass and an empty Laplacian row would make A - hDL singular.
             raise ValueError(f"vertex {lonely[0]} is not used by any triangle; "
                              f"Diffusion needs every vertex referenced")
+        self.triangle_areas = _mesh.triangle_areas(p, t)
         for k, src in enumerate(self.sources):
-            if src.nodes.shape != (n,):
+            if src.produces and src.coverage.shape != (len(t), 3):
+                raise ValueError(f"sources[{k}].coverage has shape {src.coverage.shape}, "
+                                 f"expected ({len(t)}, 3)")
+            if not src.produces and src.nodes.shape != (n,):
                 raise ValueError(f"sources[{k}].nodes has shape {src.nodes.shape}, "
                                  f"expected ({n},)")
             if src.values.shape != (self.n_species,):
@@ -451,12 +484,26 @@ class Diffusion:
         values = np.zeros((n, ns))
         tol = 1e-9 * self.dt
         for src in self.sources:
-            if not src.active(t, tol):
+            if src.produces or not src.active(t, tol):
                 continue
             for s in np.flatnonzero(~np.isnan(src.values)):
                 mask[src.nodes, s] = True
                 values[src.nodes, s] = src.values[s]
         return mask, values
+
+    def production(self, t):
+        """Production ``(n, n_species)`` at time ``t`` [amount / time]: ``sum_T |T|
+        coverage[T, a] q_s`` of the production sources active at ``t``, on the
+        current surface (its areas), each vertex's share of the producing area."""
+        out = np.zeros((self.n_points, self.n_species))
+        tol = 1e-9 * self.dt
+        for src in self.sources:
+            if not (src.produces and src.active(t, tol)):
+                continue
+            load = np.bincount(self.triangles.ravel(), minlength=self.n_points,
+                               weights=(self.triangle_areas[:, None] * src.coverage).ravel())
+            out += load[:, None] * np.nan_to_num(src.values)[None, :]
+        return out
 
     def _system(self, dt, D):
         """Data of ``A - dt D L`` on the pattern of ``L`` (CSR slot order)."""
@@ -498,6 +545,9 @@ class Diffusion:
         t_new = float(t) + self.dt
         mask, values = self.held(t_new)
         rhs = self.mass[:, None] * u
+        if any(src.produces for src in self.sources):
+            # implicit in the production too: (A - h D L) u1 = A u0 + h f(t + h)
+            rhs = rhs + self.dt * self.production(t_new)
         out = np.empty_like(u)
         # Species with equal D and held set share one factorisation.
         groups = {}

@@ -37,6 +37,12 @@ of vertices (the ripple cascade's edge; the ablation's runs A and B, D = 1e-5:
 refinements) loses half its held area with every split, so no refinement
 converges its dose, the check stops after one split and the warning says to
 hold an area of finite width instead.
+
+A production source (``MorphogenSource(production=True)``) releases its rate
+times its region's area whatever the mesh, so its dose changes only by the
+region's sampling (the bulge's disk producing: +0.12 % on one refinement,
+tests/test_production.py); the check runs it like a hold, and the warnings
+name it as the remedy that needs no finer mesh.
 """
 
 from __future__ import annotations
@@ -46,10 +52,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from .diffusion import Diffusion, Source
+from .diffusion import Diffusion
 from .growth import absorb
 from .mesh import carry_flag, edges, uniform_prolongation
-from .scene import MAX_DIFFUSION_REFINEMENT, region_mask
+from .scene import MAX_DIFFUSION_REFINEMENT, diffusion_sources, region_mask
 
 __all__ = ["DOSE_TOLERANCE", "CHECK_BUDGET", "HELD_SHARE", "source_dose", "check_source_dose", "dose_warnings"]
 
@@ -123,7 +129,7 @@ def source_dose(points, triangles, species, sources, dt, n_steps, *, substeps=1,
 
 
 def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=CHECK_BUDGET) -> dict:
-    """Dose of every held species on the scene's mesh and on its uniform refinement.
+    """Dose of every held or produced species on the scene's mesh and on its uniform refinement.
 
     Parameters
     ----------
@@ -164,8 +170,8 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
     times what they absorb, set by how many vertices the source holds rather
     than by the diffusion;
     ``diffusion_length = sqrt(D * hold time)`` [m], the hold time being the
-    longest window inside the run of a source holding the species at a value
-    other than 0 (a hold at 0, a sink, releases nothing).
+    longest window inside the run of a source holding (or producing) the
+    species at a value other than 0 (a hold at 0, a sink, releases nothing).
     """
     cfg = scene.config
     if int(scene.state.step) != 0:
@@ -178,18 +184,20 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
     dt = float(cfg.dt)
     t_end = float(cfg.end_time if end_time is None else end_time)
     n_steps = int(round(t_end / dt))
-    windows = [(vals, t0, t1) for vals, t0, t1 in scene.source_specs if t0 < t_end]
-    masks = [m for m, (_, t0, _) in zip(s.sources, scene.source_specs) if t0 < t_end]
-    regions = [r for r, (_, t0, _) in zip(scene.source_regions, scene.source_specs) if t0 < t_end]
-    held = np.zeros(len(scene.species), bool)
-    for (vals, _, _), mask in zip(windows, masks):
-        held |= ~np.isnan(vals) & bool(mask.any())
+    within = [t0 < t_end for _, t0, _ in scene.source_specs]
+    windows = [spec for spec, w in zip(scene.source_specs, within) if w]
+    masks = [m for m, w in zip(s.sources, within) if w]
+    regions = [r for r, w in zip(scene.source_regions, within) if w]
+    producing = [p for p, w in zip(scene.source_production, within) if w]
+    held = np.zeros(len(scene.species), bool)      # species a source holds or produces
+    for (vals, _, _), mask, prod in zip(windows, masks, producing):
+        held |= ~np.isnan(vals) & ((np.nan_to_num(vals) > 0) if prod else bool(mask.any()))
     if not held.any() or n_steps == 0:
-        return {"checked": False, "reason": "no source holds a species during the run"}
+        return {"checked": False, "reason": "no source holds or produces a species during the run"}
     started = _time.perf_counter()
     # the mesh the run diffuses on: the shell's, or its refinement (diffusion_refinement)
     p, t, template, masks_d = scene.diffusion_mesh()
-    masks_d = [m for m, (_, t0, _) in zip(masks_d, scene.source_specs) if t0 < t_end]
+    masks_d = [m for m, w in zip(masks_d, within) if w]
     k = max(1, int(np.ceil(4 * len(t) * n_steps / float(budget))))
     species = [replace(sp, absorption=1.0 - (1.0 - sp.absorption) ** k) for sp in scene.step_species]
     steps = max(1, int(round(n_steps / k)))
@@ -205,13 +213,13 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
                       for m, region in zip(masks, regions)]
         return P @ p, fine_t, fine_template, fine_masks
 
-    def dose_on(p, t, masks, held_part=False):
-        return source_dose(p, t, species, [Source(m, v, a, b) for m, (v, a, b) in zip(masks, windows)],
-                           k * dt, steps, held_part=held_part, **common)
+    def dose_on(p, t, template, masks, held_part=False):
+        sources = diffusion_sources(masks, windows, producing, regions, template, t)
+        return source_dose(p, t, species, sources, k * dt, steps, held_part=held_part, **common)
 
-    dose, dose_held = dose_on(p, t, masks_d, held_part=True)
+    dose, dose_held = dose_on(p, t, template, masks_d, held_part=True)
     finer = refined(p, t, template, masks_d)
-    dose_fine, dose_fine_held = dose_on(finer[0], finer[1], finer[3], held_part=True)
+    dose_fine, dose_fine_held = dose_on(*finer, held_part=True)
     # where under-resolved: refine on while the budget allows, to name the
     # diffusion_refinement whose next refinement changes the dose by <= tolerance
     doses = [dose, dose_fine]
@@ -225,14 +233,15 @@ def check_source_dose(scene, end_time=None, *, tolerance=DOSE_TOLERANCE, budget=
     while (suggested is None and not held_bound and level + len(doses) - 1 <= MAX_DIFFUSION_REFINEMENT
            and 4 * len(finer[1]) * steps <= budget):
         finer = refined(*finer)
-        doses.append(dose_on(finer[0], finer[1], finer[3]))
+        doses.append(dose_on(*finer))
         changes.append(_change(doses[-2], doses[-1]))
         if _within(changes[-1], tolerance):
             suggested = level + len(doses) - 2
     # the rim: edges of the run's diffusion mesh across which a source that
     # releases something (a value other than 0) changes from held to free
     e = edges(t)[0]
-    releasing = [m for m, (v, _, _) in zip(masks_d, windows) if np.any(np.nan_to_num(v) != 0)]
+    releasing = [m for m, (v, _, _), prod in zip(masks_d, windows, producing)
+                 if not prod and np.any(np.nan_to_num(v) != 0)]
     mixed = np.zeros(len(e), bool)
     for m in releasing:
         mixed |= m[e[:, 0]] != m[e[:, 1]]
@@ -269,15 +278,22 @@ def _within(changes, tolerance) -> bool:
     return all(c is None or abs(c) <= tolerance for c in changes)
 
 
+#: the remedy that needs no finer mesh: a region that produces rather than holds
+PRODUCTION_REMEDY = ("or model the source as a region that produces morphogen at a rate instead "
+                     "of holding a concentration (MorphogenSource(production=True); the basic "
+                     "shapes: --set source_rate=R), a different source whose dose does not depend "
+                     "on the mesh")
+
+
 def _remedy(report, name) -> str:
     level = report.get("suggested_refinement")
     if level is None:
-        return "refine it near the source"
+        return f"refine it near the source, {PRODUCTION_REMEDY}"
     doses = report["species"][name]["doses_by_refinement"]
     change = doses[str(level + 1)] / doses[str(level)] - 1.0
     return (f"run the diffusion on a finer mesh, --set diffusion_refinement={level} "
             f"(SceneConfig.diffusion_refinement; one more refinement changes the dose by "
-            f"{100 * change:+.1f} % there), or refine the mesh near the source")
+            f"{100 * change:+.1f} % there), refine the mesh near the source, {PRODUCTION_REMEDY}")
 
 
 def dose_warnings(report: dict) -> list:
@@ -301,7 +317,7 @@ def dose_warnings(report: dict) -> list:
                        f"diffusion: the grown shape depends on the mesh, and refining near the source "
                        f"shrinks that area rather than resolving it; hold an area of finite width "
                        f"(MorphogenSource.region, e.g. a band instead of a line of vertices) for a dose "
-                       f"that converges")
+                       f"that converges, {PRODUCTION_REMEDY}")
             continue
         rim, front = report["rim_edge_length"], r["diffusion_length"]
         why = (f"; its diffusion front (sqrt(D t) = {front:.3g} m over the hold) is narrower than the "

@@ -33,7 +33,8 @@ from .shell.kernels import get_formulation
 from .shell.material import LinearElastic
 from .state import State
 
-__all__ = ["SceneConfig", "Scene", "MorphogenSource", "region_mask", "Incision", "GrowthError", "STAGES"]
+__all__ = ["SceneConfig", "Scene", "MorphogenSource", "region_mask", "region_coverage", "Incision",
+           "GrowthError", "STAGES"]
 
 #: Step length [s] at which :attr:`Species.absorption` is the absorbed fraction.
 #: The thesis absorbs 0.001 of the morphogen per 0.01-s step; another step h
@@ -212,12 +213,67 @@ def region_mask(region, points, name="source") -> np.ndarray:
     return inside
 
 
+#: sub-triangles per edge of :func:`region_coverage`'s rule (k**2 points per triangle)
+COVERAGE_SUBDIVISIONS = 8
+
+
+def _subtriangle_centroids(k):
+    """Barycentric coordinates ``(k**2, 3)`` of the centroids of the k**2 congruent
+    sub-triangles of a triangle split k times along each edge (equal weights)."""
+    i, j = np.meshgrid(np.arange(k), np.arange(k), indexing="ij")
+    up = (i + j) <= k - 1                       # (i, j), (i+1, j), (i, j+1)
+    down = (i + j) <= k - 2                     # (i+1, j), (i, j+1), (i+1, j+1)
+    x = np.concatenate([(i[up] + 1 / 3) / k, (i[down] + 2 / 3) / k])
+    y = np.concatenate([(j[up] + 1 / 3) / k, (j[down] + 2 / 3) / k])
+    return np.column_stack([1.0 - x - y, x, y])
+
+
+def region_coverage(region, template, triangles, subdivisions=COVERAGE_SUBDIVISIONS,
+                    name="source") -> np.ndarray:
+    """``(m, 3)`` shares ``(1/|T|) int_T phi_a chi dA`` of a region over each triangle.
+
+    ``region(points (k, 3)) -> (k,) bool`` in template coordinates (a
+    :class:`MorphogenSource` ``region``), ``template`` (n, 3) [m] the vertices'
+    template coordinates, ``triangles`` (m, 3).  ``phi_a`` is the hat function
+    of corner ``a`` and ``chi`` the region's indicator, evaluated at the
+    centroids of the ``subdivisions**2`` sub-triangles of each triangle (equal
+    weights; exact where a triangle is wholly inside or outside).  Row sums are
+    the produced share of each triangle's area; a production source's load is
+    ``sum_T |T| coverage[T, a]`` on the current surface
+    (:meth:`skfgrow.diffusion.Diffusion.production`).  Dimensionless.
+    """
+    X = np.asarray(template, dtype=float)
+    t = np.asarray(triangles, dtype=np.int64)
+    bary = _subtriangle_centroids(int(subdivisions))                  # (q, 3)
+    out = np.empty((len(t), 3))
+    chunk = max(1, 2_000_000 // len(bary))     # about 2M points per call of region
+    for a in range(0, len(t), chunk):
+        corners = X[t[a:a + chunk]]                                   # (c, 3, 3)
+        points = np.einsum("qa,cak->cqk", bary, corners).reshape(-1, 3)
+        inside = region_mask(region, points, name).reshape(len(corners), len(bary))
+        out[a:a + chunk] = inside @ bary / len(bary)
+    return out
+
+
+def diffusion_sources(masks, specs, production, regions, template, triangles) -> list:
+    """:class:`skfgrow.diffusion.Source` list of a scene's sources on a diffusion mesh:
+    ``masks`` (s, n_d) bool, ``specs`` ``(values, t_start, t_end)`` per source,
+    ``production`` and ``regions`` per source, ``template`` (n_d, 3) [m] and
+    ``triangles`` (m_d, 3) of the mesh; a production source gets its
+    :func:`region_coverage` there."""
+    return [Source(mask, vals, t0, t1,
+                   coverage=region_coverage(region, template, triangles) if prod else None)
+            for mask, (vals, t0, t1), prod, region in zip(masks, specs, production, regions)]
+
+
 @dataclass
 class MorphogenSource:
-    """Vertices that hold species concentrations during a time window.
+    """Vertices that hold species concentrations during a time window, or a
+    region that produces them (``production``).
 
     nodes : (n,) bool mask on the initial mesh.
-    values : dict species name -> concentration held.
+    values : dict species name -> concentration held (a production source:
+        rate produced, below).
     t_start, t_end : window [s].
     region : optional ``region(points (k, 3)) -> (k,) bool``, the held set as a
         shape in template coordinates (``Scene.origin``, the initial layout
@@ -229,6 +285,15 @@ class MorphogenSource:
         10 squares: lumped template area 0.120 at the start, 0.060 at 1 s; the
         disk's is 0.126).  With it every remesh re-evaluates the
         region on the new vertices' template coordinates.
+    production : False (default, the thesis's): the vertices are held at
+        ``values``.  True: the region **produces** morphogen instead, ``values``
+        being rates [concentration / s] (amount per unit of current area per
+        second, >= 0) and nothing held: each step of ``dt`` releases ``dt`` x rate
+        x the region's area (the triangles' shares of it,
+        :func:`region_coverage`), so the released dose does not depend on the
+        mesh or on the diffusion, which a hold's does (the bulge's: +12.3 % on
+        one refinement, ``skfgrow.dose``).  Needs ``region``; ``nodes`` must still
+        equal it on the template (the mask is carried as for a hold).
     """
 
     nodes: np.ndarray
@@ -236,6 +301,7 @@ class MorphogenSource:
     t_start: float = 0.0
     t_end: float = np.inf
     region: Callable | None = None
+    production: bool = False
 
 
 @dataclass(frozen=True)
@@ -328,6 +394,8 @@ class Scene:
         for key, values in (initial or {}).items():
             morph[:, self._species_index(key)] = np.broadcast_to(np.asarray(values, float), (n,))
         self.source_specs = []
+        #: ``MorphogenSource.production`` of each source
+        self.source_production = []
         #: ``MorphogenSource.region`` of each source (None: its mask is a remeshed flag)
         self.source_regions = [src.region for src in sources]
         masks = []
@@ -338,7 +406,15 @@ class Scene:
             vals = np.full(len(self.species), np.nan)
             for key, v in src.values.items():
                 vals[self._species_index(key)] = float(v)
+            if src.production and src.region is None:
+                raise ValueError(f"sources[{k}]: a production source needs a region (its rate is "
+                                 f"per unit area of that shape)")
+            rates = vals[~np.isnan(vals)]
+            if src.production and not np.all(np.isfinite(rates) & (rates >= 0.0)):
+                raise ValueError(f"sources[{k}]: production rates must be finite and >= 0, got "
+                                 f"{src.values}")
             self.source_specs.append((vals, float(src.t_start), float(src.t_end)))
+            self.source_production.append(bool(src.production))
             if src.region is not None:
                 inside = region_mask(src.region, shell.front, f"sources[{k}]")
                 if not np.array_equal(inside, mask):
@@ -456,8 +532,9 @@ class Scene:
                                     self.contact_distance, surface=self.contact_surface,
                                     reference=self._contact_reference(self.origin, s.triangles))
         self._refresh_refinement()
-        points, triangles, _, masks = self.diffusion_mesh()
-        sources = [Source(mask, vals, t0, t1) for mask, (vals, t0, t1) in zip(masks, self.source_specs)]
+        points, triangles, template, masks = self.diffusion_mesh()
+        sources = diffusion_sources(masks, self.source_specs, self.source_production,
+                                    self.source_regions, template, triangles)
         h = self.config.dt / self.config.diffusion_substeps
         self._diffusion = Diffusion(points, triangles, [sp.diffusion for sp in self.species], h,
                                     sources, solver=self.config.solver, validate=not remeshed,

@@ -80,7 +80,7 @@ __all__ = ["PLATE_COEFFICIENTS", "PlateResult", "square_plate", "quarter_ring",
            "clamped_strip_buckling", "FreeSheetBuckling", "free_sheet_buckling",
            "FoldedBand", "folded_band", "SelfEquilibrium", "mean_stress_ratio",
            "self_equilibrated_bump", "held_half_plane_dose", "held_half_plane_scene",
-           "refined_field_through_remesh"]
+           "produced_dose", "refined_field_through_remesh"]
 
 #: Kirchhoff centre-deflection coefficients w = c q a^4 / D.
 PLATE_COEFFICIENTS = {"simply_supported": 0.00406235, "clamped": 0.00126532}
@@ -698,6 +698,27 @@ def held_half_plane_dose(diffusion=1e-3, concentration=1.0, absorption=0.01, dt=
         return 2.0 * f_sigma * (1.0 - np.exp(-k * (T - s)))
     free = quad(integrand, 0.0, np.sqrt(T), epsabs=1e-15, limit=200)[0]
     return absorption * round(T / dt) * c * held_length * width + width * free
+
+
+def produced_dose(rate, area, absorption, dt, n_steps, window_steps) -> float:
+    """Dose (concentration x area) absorbed after ``n_steps`` steps of ``dt`` [s]
+    from a production source of ``area`` [m^2] releasing ``rate``
+    [concentration / s] in its first ``window_steps`` steps, with the fraction
+    ``absorption`` absorbed after every step (:func:`skfgrow.growth.absorb`).
+
+    Exact for any mesh and diffusion coefficient: the Laplacian's columns sum
+    to zero, so the total ``M`` only grows by ``dt rate area`` per producing
+    step, and each step absorbs ``absorption M``:
+    ``M_k^- = M_{k-1} + dt rate area``, ``dose += absorption M_k^-``,
+    ``M_k = (1 - absorption) M_k^-``.
+    """
+    total = dose = 0.0
+    for k in range(int(n_steps)):
+        if k < int(window_steps):
+            total += float(dt) * float(rate) * float(area)
+        dose += absorption * total
+        total -= absorption * total
+    return dose
 
 
 def held_half_plane_scene(nx: int, window=(0.0, np.inf), *, gain=1.0, refinement=0, **parameters):

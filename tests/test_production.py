@@ -1,0 +1,148 @@
+"""Production sources: a region that releases morphogen at a rate per unit area.
+
+Oracles: the producing area is the region's exact area (a disk, pi r^2) up to
+the sub-triangle rule's sampling of its rim; the released amount is that area
+times rate times time, because the Laplacian's columns sum to zero
+(conservation), whatever the mesh and the diffusion coefficient; with the
+absorption of :func:`skfgrow.growth.absorb` after every step the dose then
+follows a scalar recurrence exactly (the whole-surface hold's closed form in
+tests/test_dose.py is its sibling).  Negative control: the thesis's hold of the
+same disk changes its dose by +12.3 % on one refinement (tests/test_dose.py).
+"""
+
+import numpy as np
+import pytest
+
+from skfgrow.demos import basic_shape
+from skfgrow.diffusion import Diffusion, Source
+from skfgrow.dose import check_source_dose, dose_warnings
+from skfgrow.growth import Species
+from skfgrow.mesh import rectangle, triangle_areas, vertex_areas
+from skfgrow.scene import MorphogenSource, Scene, region_coverage
+from skfgrow.shell.geometry import Shell
+from skfgrow.shell.material import LinearElastic
+from skfgrow.verification import produced_dose
+
+
+def disk(radius):
+    return lambda X: np.linalg.norm(X[:, :2], axis=1) < radius
+
+
+def irregular_sheet(n, seed=3):
+    """A unit square, n x n squares, interior vertices jittered by 0.25 h, slightly curved."""
+    p, t = rectangle(n, n, 1.0, 1.0, pattern="alternate")
+    rng = np.random.default_rng(seed)
+    inner = np.all(np.abs(p[:, :2]) < 0.5 - 1e-9, axis=1)
+    p[inner, :2] += rng.uniform(-0.25, 0.25, (inner.sum(), 2)) / n
+    p[:, 2] = 0.3 * (p[:, 0] ** 2 - 0.5 * p[:, 1] ** 2)
+    return p, t
+
+
+def produced_area(points, template, triangles, region):
+    return float((triangle_areas(points, triangles)[:, None]
+                  * region_coverage(region, template, triangles)).sum())
+
+
+def test_the_coverage_integrates_the_region_and_is_a_partition_of_the_hat_functions():
+    # a region covering everything: each corner gets a third of its triangle
+    # (the sub-triangle centroids' barycentric mean), so the production load is
+    # the barycentric lumped mass
+    p, t = irregular_sheet(12)
+    everything = region_coverage(lambda X: np.ones(len(X), bool), p, t)
+    np.testing.assert_allclose(everything, 1.0 / 3.0, rtol=1e-14)
+    load = np.bincount(t.ravel(), (triangle_areas(p, t)[:, None] * everything).ravel(), len(p))
+    np.testing.assert_allclose(load, vertex_areas(p, t), rtol=1e-13)
+    # a disk r = 0.1 on grids of 20, 40, 80 squares: within 0.3 % of pi r^2
+    # (measured -0.03, +0.22, -0.06 %); the vertex sample a hold uses is off by
+    # -4.5, +3.5, +1.5 % (the lumped area of the vertices inside)
+    for n in (20, 40, 80):
+        p, t = rectangle(n, n, 1.0, 1.0, pattern="alternate")
+        assert produced_area(p, p, t, disk(0.1)) == pytest.approx(np.pi * 0.01, rel=3e-3)
+    # a triangle wholly inside or outside is exact: the unit square's right half
+    p, t = rectangle(20, 20, 1.0, 1.0, pattern="alternate")
+    assert produced_area(p, p, t, lambda X: X[:, 0] > 0.0) == pytest.approx(0.5, rel=1e-14)
+
+
+@pytest.mark.parametrize("D", [0.0, 1e-3, 1.0])
+def test_a_production_source_releases_rate_times_area_times_time_on_any_mesh(D):
+    # conservation oracle: (A - h D L) u1 = A u0 + h f and 1^T L = 0, so the
+    # total grows by h q sum(f) = h q |R| per step exactly, on a curved
+    # irregular mesh, whatever D; the field itself is not uniform
+    p, t = irregular_sheet(16)
+    q, h, steps = 0.7, 0.01, 30
+    template = p.copy()
+    template[:, 2] = 0.0                       # the region lives in template coordinates
+    area = produced_area(p, template, t, disk(0.2))
+    src = Source(np.zeros(len(p), bool), [q], 0.0, 1.0,
+                 coverage=region_coverage(disk(0.2), template, t))
+    diffusion = Diffusion(p, t, [D], h, [src])
+    u, _ = diffusion.run(np.zeros((len(p), 1)), 0.0, steps)
+    assert diffusion.total(u)[0] == pytest.approx(steps * h * q * area, rel=1e-12)
+    if D <= 1e-3:                              # a produced spot, not a uniform field
+        assert u.max() > 1.5 * u[u > 0].mean()
+    # after the window nothing more is released
+    u2, _ = diffusion.run(u, 1.0, 5)
+    assert diffusion.total(u2)[0] == pytest.approx(diffusion.total(u)[0], rel=1e-12)
+
+
+def test_the_bulge_produced_dose_is_the_recurrence_and_does_not_depend_on_the_mesh():
+    # the bulge (thesis 4.1) with its disk r < 0.1 producing 2 per second for 1 s
+    # instead of held at 1: dose = a sum_k M_k^-, M_k^- = M_{k-1} + dt q |R| in
+    # the window's steps (end times 0.01 .. 0.99: 99 of them), M_k = (1 - a) M_k^-
+    scene = basic_shape("centre", n=20, source_rate=2.0)
+    report = check_source_dose(scene)
+    r = report["species"]["growth"]
+    a = scene.step_species[0].absorption
+    # the rest front surface (seeded imperfection: its areas differ from the template's by 2.5e-6)
+    points, triangles, template, _ = scene.diffusion_mesh()
+    area = produced_area(points, template, triangles, disk(0.1))
+    dose = produced_dose(2.0, area, a, scene.config.dt, report["steps"], 99)
+    assert r["dose"] == pytest.approx(dose, rel=1e-10)
+    # one refinement moves it by the coverage's sampling only: measured +0.12 %,
+    # where the hold moves by +12.3 % (tests/test_dose.py), so no warning
+    assert abs(r["relative_change"]) < 5e-3 and not r["under_resolved"]
+    assert report["suggested_refinement"] == 0 and dose_warnings(report) == []
+    assert r["held_share"] == 0.0 and report["rim_edge_length"] is None
+    hold = check_source_dose(basic_shape("centre", n=20))["species"]["growth"]
+    assert hold["relative_change"] > 0.08                     # negative control
+
+
+def test_a_remesh_rebuilds_the_coverage_on_the_new_triangles():
+    # the thin crater remeshes every 0.25 s (its rim refines): the producing area
+    # on the template after the first remesh is still the disk r < 0.2
+    scene = basic_shape("centre", thin=True, source_rate=1.0, end_time=0.3)
+    before = len(scene.state.triangles)
+    while not scene.remesh_reports:
+        scene.step()
+    (src,) = scene._diffusion.sources
+    assert len(scene.state.triangles) != before and src.coverage.shape == (len(scene.state.triangles), 3)
+    area = float((triangle_areas(scene.origin, scene.state.triangles)[:, None] * src.coverage).sum())
+    assert area == pytest.approx(np.pi * 0.04, rel=3e-3)
+
+
+def test_bad_production_sources_are_refused():
+    p, t = rectangle(4, 4, 1.0, 1.0)
+    with pytest.raises(ValueError, match="source_rate needs the source's region"):
+        basic_shape("boundary", source_rate=1.0)
+    shell = Shell.from_surface(p, t, 0.1)
+    material = LinearElastic(1e5, 0.3)
+    species = [Species("g", 1e-3, growth="ISO", subtype="stretch", absorption=1e-3)]
+    inside = disk(0.3)(p)
+    with pytest.raises(ValueError, match=r"sources\[0\]: a production source needs a region"):
+        Scene(shell, material, species, sources=[MorphogenSource(inside, {"g": 1.0}, production=True)])
+    with pytest.raises(ValueError, match=r"sources\[0\]: production rates must be finite and >= 0"):
+        Scene(shell, material, species, sources=[MorphogenSource(inside, {"g": -2.0}, region=disk(0.3),
+                                                                 production=True)])
+    scene_args = dict(n=4)
+    with pytest.raises(ValueError, match="source_rate must be a finite number >= 0"):
+        basic_shape("centre", source_rate=-1.0, **scene_args)
+    with pytest.raises(ValueError, match=r"coverage must have shape \(m, 3\)"):
+        Source(np.zeros(len(p), bool), [1.0], coverage=np.zeros(len(t)))
+    with pytest.raises(ValueError, match="rates >= 0"):
+        Source(np.zeros(len(p), bool), [-1.0], coverage=np.zeros((len(t), 3)))
+    with pytest.raises(ValueError, match="row sums <= 1"):
+        Source(np.zeros(len(p), bool), [1.0], coverage=np.full((len(t), 3), 0.5))
+    with pytest.raises(ValueError, match=r"sources\[0\].coverage has shape"):
+        Diffusion(p, t, [1e-3], 0.01, [Source(np.zeros(len(p), bool), [1.0],
+                                             coverage=np.zeros((len(t) + 1, 3)))])
+    assert MorphogenSource(np.zeros(len(p), bool), {"g": 1.0}).production is False
