@@ -105,6 +105,27 @@ def test_the_bulge_produced_dose_is_the_recurrence_and_does_not_depend_on_the_me
     assert r["held_share"] == 0.0 and report["rim_edge_length"] is None
     hold = check_source_dose(basic_shape("centre", n=20))["species"]["growth"]
     assert hold["relative_change"] > 0.08                     # negative control
+    # with the diffusion on the mesh split in four (diffusion_refinement) the
+    # coverage is taken on the refined triangles: the same recurrence there
+    refined = basic_shape("centre", n=8, source_rate=2.0, diffusion_refinement=1)
+    points, triangles, template, _ = refined.diffusion_mesh()
+    assert len(triangles) == 4 * len(refined.state.triangles)
+    dose = produced_dose(2.0, produced_area(points, template, triangles, disk(0.1)), a,
+                         refined.config.dt, report["steps"], 99)
+    assert check_source_dose(refined)["species"]["growth"]["dose"] == pytest.approx(dose, rel=1e-10)
+
+
+def test_a_scene_step_releases_dt_rate_area():
+    # Scene.step wires the production into its diffusion: after one step the
+    # morphogen left plus that absorbed is dt q |R| on the surface it diffused on
+    scene = basic_shape("centre", n=12, source_rate=3.0)
+    points, triangles, template, _ = scene.diffusion_mesh()
+    area = produced_area(points, template, triangles, disk(0.1))
+    scene.step()
+    s = scene.state
+    amount = vertex_areas(points, triangles) @ (s.morphogen[:, 0] + s.absorbed[:, 0])
+    assert amount == pytest.approx(scene.config.dt * 3.0 * area, rel=1e-12)
+    assert disk(0.1)(template[[np.argmax(s.morphogen[:, 0])]])[0]     # the peak is in the disk
 
 
 def test_a_remesh_rebuilds_the_coverage_on_the_new_triangles():
