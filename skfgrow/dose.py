@@ -280,9 +280,9 @@ def _within(changes, tolerance) -> bool:
 
 #: the remedy that needs no finer mesh: a region that produces rather than holds
 PRODUCTION_REMEDY = ("or model the source as a region that produces morphogen at a rate instead "
-                     "of holding a concentration (MorphogenSource(production=True); the basic "
-                     "shapes: --set source_rate=R), a different source whose dose does not depend "
-                     "on the mesh")
+                     "of holding a concentration (MorphogenSource(production=True) with a region; "
+                     "the bulge, arc ridge, crater and grooves: --set source_rate=R), a different "
+                     "source whose dose does not depend on the mesh")
 
 
 def _remedy(report, name) -> str:
