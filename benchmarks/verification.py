@@ -172,7 +172,7 @@ def dose_rows() -> list[str]:
         + ", ".join(f"{e:+.0e}" for _, e, _, _ in produced) + "; change on one refinement "
         + ", ".join(f"{c:+.2%}" for _, _, c, _ in produced) + " (the hold's +12.3 %: not "
         "flagged); producing area against pi r^2 " + ", ".join(f"{a:+.2%}" for _, _, _, a in produced)
-        + " (64 sub-triangle centroids per triangle) |",
+        + " (64 sub-triangle centroids per triangle, 4096 on the triangles the rim cuts) |",
         "| refined diffusion (`SceneConfig.diffusion_refinement`): the 8-square half-plane run "
         "as a scene (gain 1e-6: the strip stays flat) with its diffusion refined 0, 1, 2 times | "
         "Danckwerts's absorbed dose, and the plain 8, 16, 32-square meshes | the errors of the "

@@ -43,7 +43,10 @@ morphogen): 0.90 (1.86 across, 2.06 along); E = 1e8: 0.90, crest 1.65; a 4x fine
 band's source resolved (the dose check flags +6.1 % on the default mesh and
 names ``--set diffusion_refinement=1``): on the mid-surface 0.928 with one
 refinement of the diffusion, 0.934 with two (height / size 0.322, 0.328
-against 0.319), next to the buckling mode's 0.935.
+against 0.319), next to the buckling mode's 0.935; the band producing
+morphogen instead of held (``--set source_rate=2``, MorphogenSource
+``production``: dose 0.144 against the hold's 0.098, the same on every mesh):
+1.08 (2.16 across, 2.01 along), height / size 0.72.
 Plate theory in one line: outside the grown band a mode cos(k x) obeys
 D w'''' = 0, so it decays across over the same length 1/k as it varies
 along, w ~ cos(k x) (1 + k|y|) exp(-k|y|), whose crest curvature across is

@@ -34,10 +34,10 @@ its height ratio jumped by several per cent from mesh to mesh.
 A source of another kind, not the thesis's: ``--set source_rate=2`` lets the
 disk produce 2 units of morphogen per unit area and second for the first
 second instead of holding it at 1 (skfgrow.scene.MorphogenSource
-``production``).  Its dose is the same on every mesh (0.02256-0.02262 on 20 to 80
-squares, within 0.3 %), close to the hold's converged one, and the height
-ratio is 0.282 on 20 squares, 0.290 on 28, 0.298 on 40, 0.297 on 56 and 0.298
-on 80: what is left is the mechanics mesh's error, 5.5 % on the default grid
+``production``).  Its dose is the same on every mesh (0.022574-0.022576 on 20
+to 80 squares), close to the hold's converged one, and the height ratio is
+0.282 on 20 squares, 0.290 on 28, 0.297 on 40 and 56 and 0.298 on 80: what is
+left is the mechanics mesh's error, 5.6 % on the default grid
 (docs/method.md, "Production sources").
 
 Run it:  skfgrow run cases/bulge.py --out runs/bulge

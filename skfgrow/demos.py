@@ -89,6 +89,13 @@ class CaseOptions(dict):
         return SceneConfig(**{**defaults, **self})
 
 
+def _edge_band(width):
+    """Region of the unit square's points within ``width`` [m] of its edge."""
+    def band(X):
+        return np.max(np.abs(X[:, :2]), axis=1) > 0.5 - width
+    return band
+
+
 def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     """Basic shapes of thesis 4.1.
 
@@ -102,8 +109,9 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
         equilibrium corrections per step (``equilibrium_iterations``).
     overrides : ``n`` (squares along the short side, default 20, thin 10),
         ``thickness``, ``E``, ``diffusion``, ``source_value``, ``source_until``,
-        ``imperfection``, ``bend_gain``, ``source_region``, ``source_rate``, for thin
-        sheets ``size_min``, ``size_max``, ``refine_plastic``
+        ``imperfection``, ``bend_gain``, ``source_region``, ``source_rate``,
+        for the boundary placement ``source_band``, for thin sheets
+        ``size_min``, ``size_max``, ``refine_plastic``
         (:class:`skfgrow.remesh.RemeshConfig`), and any
         :class:`SceneConfig` field (``remesh=None`` switches remeshing off).
 
@@ -119,7 +127,10 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     ``source_rate`` (default 0: the thesis's hold of ``source_value``): the disk
     or band **produces** the morphogen at this rate [concentration / s] during
     the window instead of holding it (:class:`skfgrow.scene.MorphogenSource`
-    ``production``), so its dose does not depend on the mesh.
+    ``production``), so its dose does not depend on the mesh.  The boundary
+    placement then produces in the band within ``source_band`` (default 0.05 m,
+    one element of the thesis's grid) of the edge, since a rate needs an area
+    and the thesis's held boundary is a line of vertices.
 
     ``bend_gain`` (default 0: the thesis's demos, one stretch species) adds a
     second species ``"bend"``, held on the same source nodes and with the same
@@ -180,13 +191,19 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
     if not (np.isfinite(rate) and rate >= 0.0):
         raise ValueError(f"basic_shape: source_rate must be a finite number >= 0, got {rate!r}")
     radius = 0.2 if thin else 0.1
-    region = {"centre": lambda X: np.linalg.norm(X[:, :2], axis=1) < radius,
-              "strip": lambda X: np.abs(X[:, 1]) < 0.1}.get(placement)
+    if placement == "boundary":
+        band = overrides.pop("source_band", 0.05)
+        if not (np.isfinite(band) and 0.0 < band < 0.5):
+            raise ValueError(f"basic_shape: source_band must be a number in (0, 0.5) [m], got {band!r}")
+        # the thesis holds the boundary's vertices, a line (no region); a rate
+        # needs an area: the band within source_band of the edge
+        region = _edge_band(band) if rate else None
+    else:
+        region = {"centre": lambda X: np.linalg.norm(X[:, :2], axis=1) < radius,
+                  "strip": lambda X: np.abs(X[:, 1]) < 0.1}[placement]
     nodes = meshes.boundary_vertices(t, len(p)) if region is None else region(p)
-    if rate and (region is None or not by_region):
-        raise ValueError(f"basic_shape: source_rate needs the source's region (placement 'centre' or "
-                         f"'strip' with source_region=True), got placement {placement!r}, "
-                         f"source_region={by_region!r}")
+    if rate and not by_region:
+        raise ValueError("basic_shape: source_rate needs the source's region (source_region=True)")
     shell = Shell.from_surface(p, t, thickness)
     mat = LinearElastic(E, THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
     # the thesis code adds the absorbed amount to PAR and PER: isotropic in-plane growth

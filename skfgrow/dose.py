@@ -40,7 +40,7 @@ hold an area of finite width instead.
 
 A production source (``MorphogenSource(production=True)``) releases its rate
 times its region's area whatever the mesh, so its dose changes only by the
-region's sampling (the bulge's disk producing: +0.12 % on one refinement,
+region's sampling (the bulge's disk producing: -0.008 % on one refinement,
 tests/test_production.py); the check runs it like a hold, and the warnings
 name it as the remedy that needs no finer mesh.
 """
@@ -281,8 +281,8 @@ def _within(changes, tolerance) -> bool:
 #: the remedy that needs no finer mesh: a region that produces rather than holds
 PRODUCTION_REMEDY = ("or model the source as a region that produces morphogen at a rate instead "
                      "of holding a concentration (MorphogenSource(production=True) with a region; "
-                     "the bulge, arc ridge, crater and grooves: --set source_rate=R), a different "
-                     "source whose dose does not depend on the mesh")
+                     "the basic shapes: --set source_rate=R), a different source whose dose does "
+                     "not depend on the mesh")
 
 
 def _remedy(report, name) -> str:

@@ -213,8 +213,11 @@ def region_mask(region, points, name="source") -> np.ndarray:
     return inside
 
 
-#: sub-triangles per edge of :func:`region_coverage`'s rule (k**2 points per triangle)
+#: sub-triangles per edge of :func:`region_coverage`'s rule (k**2 points per
+#: triangle), and of its second pass on the triangles the first finds cut by
+#: the region's rim
 COVERAGE_SUBDIVISIONS = 8
+RIM_SUBDIVISIONS = 64
 
 
 def _subtriangle_centroids(k):
@@ -228,30 +231,46 @@ def _subtriangle_centroids(k):
     return np.column_stack([1.0 - x - y, x, y])
 
 
-def region_coverage(region, template, triangles, subdivisions=COVERAGE_SUBDIVISIONS,
-                    name="source") -> np.ndarray:
+def _sampled_coverage(region, corners, k, name):
+    """(c, 3) coverage of the triangles ``corners`` (c, 3, 3) by k**2 centroids,
+    and (c,) whether the samples of each were all inside or all outside."""
+    bary = _subtriangle_centroids(k)                                  # (q, 3)
+    out = np.empty((len(corners), 3))
+    uniform = np.empty(len(corners), bool)
+    chunk = max(1, 2_000_000 // len(bary))     # about 2M points per call of region
+    for a in range(0, len(corners), chunk):
+        c = corners[a:a + chunk]
+        points = np.einsum("qa,cak->cqk", bary, c).reshape(-1, 3)
+        inside = region_mask(region, points, name).reshape(len(c), len(bary))
+        out[a:a + chunk] = inside @ bary / len(bary)
+        count = inside.sum(axis=1)
+        uniform[a:a + chunk] = (count == 0) | (count == len(bary))
+    return out, uniform
+
+
+def region_coverage(region, template, triangles, name="source") -> np.ndarray:
     """``(m, 3)`` shares ``(1/|T|) int_T phi_a chi dA`` of a region over each triangle.
 
     ``region(points (k, 3)) -> (k,) bool`` in template coordinates (a
     :class:`MorphogenSource` ``region``), ``template`` (n, 3) [m] the vertices'
     template coordinates, ``triangles`` (m, 3).  ``phi_a`` is the hat function
     of corner ``a`` and ``chi`` the region's indicator, evaluated at the
-    centroids of the ``subdivisions**2`` sub-triangles of each triangle (equal
-    weights; exact where a triangle is wholly inside or outside).  Row sums are
-    the produced share of each triangle's area; a production source's load is
-    ``sum_T |T| coverage[T, a]`` on the current surface
+    centroids of the 64 sub-triangles of each triangle (equal weights; exact
+    where a triangle is wholly inside or outside), and of 4096 on the triangles
+    whose 64 samples are not all inside or all outside (the rim's): a straight
+    rim parallel to the grid lines, where the errors of the triangles it cuts
+    add up, then stays within ~0.1 % of its band's area (measured: a band
+    0.05 wide along a 28-square sheet's edge, -1.7 % with 64 points alone).
+    Row sums are the produced share of each triangle's area; a production
+    source's load is ``sum_T |T| coverage[T, a]`` on the current surface
     (:meth:`skfgrow.diffusion.Diffusion.production`).  Dimensionless.
     """
     X = np.asarray(template, dtype=float)
-    t = np.asarray(triangles, dtype=np.int64)
-    bary = _subtriangle_centroids(int(subdivisions))                  # (q, 3)
-    out = np.empty((len(t), 3))
-    chunk = max(1, 2_000_000 // len(bary))     # about 2M points per call of region
-    for a in range(0, len(t), chunk):
-        corners = X[t[a:a + chunk]]                                   # (c, 3, 3)
-        points = np.einsum("qa,cak->cqk", bary, corners).reshape(-1, 3)
-        inside = region_mask(region, points, name).reshape(len(corners), len(bary))
-        out[a:a + chunk] = inside @ bary / len(bary)
+    corners = X[np.asarray(triangles, dtype=np.int64)]               # (m, 3, 3)
+    out, uniform = _sampled_coverage(region, corners, COVERAGE_SUBDIVISIONS, name)
+    rim = np.flatnonzero(~uniform)
+    if rim.size:
+        out[rim] = _sampled_coverage(region, corners[rim], RIM_SUBDIVISIONS, name)[0]
     return out
 
 

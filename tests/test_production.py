@@ -52,12 +52,19 @@ def test_the_coverage_integrates_the_region_and_is_a_partition_of_the_hat_functi
     np.testing.assert_allclose(everything, 1.0 / 3.0, rtol=1e-14)
     load = np.bincount(t.ravel(), (triangle_areas(p, t)[:, None] * everything).ravel(), len(p))
     np.testing.assert_allclose(load, vertex_areas(p, t), rtol=1e-13)
-    # a disk r = 0.1 on grids of 20, 40, 80 squares: within 0.3 % of pi r^2
-    # (measured -0.03, +0.22, -0.06 %); the vertex sample a hold uses is off by
-    # -4.5, +3.5, +1.5 % (the lumped area of the vertices inside)
+    # a disk r = 0.1 on grids of 20, 40, 80 squares: within 0.05 % of pi r^2
+    # (measured +8.1e-5, +2.2e-5, +2.7e-5 relative; 64 points per triangle alone
+    # gave -0.03, +0.22, -0.06 %); the vertex sample a hold uses is off by -4.5,
+    # +3.5, +1.5 % (the lumped area of the vertices inside)
     for n in (20, 40, 80):
         p, t = rectangle(n, n, 1.0, 1.0, pattern="alternate")
-        assert produced_area(p, p, t, disk(0.1)) == pytest.approx(np.pi * 0.01, rel=3e-3)
+        assert produced_area(p, p, t, disk(0.1)) == pytest.approx(np.pi * 0.01, rel=5e-4)
+    # a straight rim parallel to the grid lines, between them: the band within
+    # 0.05 of a 28-square sheet's edge (area 0.19), where the cut triangles'
+    # sampling errors add up: measured -0.106 % (-1.7 % with 64 points alone)
+    p, t = rectangle(28, 28, 1.0, 1.0, pattern="alternate")
+    band = produced_area(p, p, t, lambda X: np.max(np.abs(X[:, :2]), axis=1) > 0.45)
+    assert band == pytest.approx(0.19, rel=3e-3)
     # a triangle wholly inside or outside is exact: the unit square's right half
     p, t = rectangle(20, 20, 1.0, 1.0, pattern="alternate")
     assert produced_area(p, p, t, lambda X: X[:, 0] > 0.0) == pytest.approx(0.5, rel=1e-14)
@@ -98,9 +105,9 @@ def test_the_bulge_produced_dose_is_the_recurrence_and_does_not_depend_on_the_me
     area = produced_area(points, template, triangles, disk(0.1))
     dose = produced_dose(2.0, area, a, scene.config.dt, report["steps"], 99)
     assert r["dose"] == pytest.approx(dose, rel=1e-10)
-    # one refinement moves it by the coverage's sampling only: measured +0.12 %,
+    # one refinement moves it by the coverage's sampling only: measured -0.008 %,
     # where the hold moves by +12.3 % (tests/test_dose.py), so no warning
-    assert abs(r["relative_change"]) < 5e-3 and not r["under_resolved"]
+    assert abs(r["relative_change"]) < 1e-3 and not r["under_resolved"]
     assert report["suggested_refinement"] == 0 and dose_warnings(report) == []
     assert r["held_share"] == 0.0 and report["rim_edge_length"] is None
     hold = check_source_dose(basic_shape("centre", n=20))["species"]["growth"]
@@ -113,6 +120,28 @@ def test_the_bulge_produced_dose_is_the_recurrence_and_does_not_depend_on_the_me
     dose = produced_dose(2.0, produced_area(points, template, triangles, disk(0.1)), a,
                          refined.config.dt, report["steps"], 99)
     assert check_source_dose(refined)["species"]["growth"]["dose"] == pytest.approx(dose, rel=1e-10)
+
+
+def test_the_saddle_produces_in_a_band_along_its_edge():
+    # the thesis's saddle holds the boundary's vertices (a line); with a rate it
+    # produces in the band within source_band of the edge instead: area
+    # 1 - (1 - 2 w)^2, on grid lines on 20 squares, between them on 28
+    def band(X):
+        return np.max(np.abs(X[:, :2]), axis=1) > 0.45
+
+    for n, tol in ((20, 1e-13), (28, 3e-3)):
+        scene = basic_shape("boundary", n=n, source_rate=1.0)
+        points, triangles, template, _ = scene.diffusion_mesh()
+        assert produced_area(template, template, triangles, band) == pytest.approx(1 - 0.9 ** 2, rel=tol)
+        report = check_source_dose(scene)
+        exact = produced_dose(1.0, produced_area(points, template, triangles, band),
+                              scene.step_species[0].absorption, scene.config.dt, report["steps"], 99)
+        r = report["species"]["growth"]
+        assert r["dose"] == pytest.approx(exact, rel=1e-10) and abs(r["relative_change"]) < 1e-3
+    with pytest.raises(ValueError, match="source_band must be a number in"):
+        basic_shape("boundary", source_band=0.6, source_rate=1.0)
+    with pytest.raises(ValueError, match="unknown option|source_band"):
+        basic_shape("centre", source_band=0.1)        # only the boundary placement has a band
 
 
 def test_a_scene_step_releases_dt_rate_area():
@@ -144,7 +173,7 @@ def test_a_remesh_rebuilds_the_coverage_on_the_new_triangles():
 def test_bad_production_sources_are_refused():
     p, t = rectangle(4, 4, 1.0, 1.0)
     with pytest.raises(ValueError, match="source_rate needs the source's region"):
-        basic_shape("boundary", source_rate=1.0)
+        basic_shape("centre", source_rate=1.0, source_region=False)
     shell = Shell.from_surface(p, t, 0.1)
     material = LinearElastic(1e5, 0.3)
     species = [Species("g", 1e-3, growth="ISO", subtype="stretch", absorption=1e-3)]
