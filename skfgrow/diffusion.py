@@ -453,7 +453,8 @@ class Diffusion:
             # Zero mass and an empty Laplacian row would make A - hDL singular.
             raise ValueError(f"vertex {lonely[0]} is not used by any triangle; "
                              f"Diffusion needs every vertex referenced")
-        self.triangle_areas = _mesh.triangle_areas(p, t)
+        # the production sources' load needs the current areas; nothing else does
+        self._areas = _mesh.triangle_areas(p, t) if any(src.produces for src in self.sources) else None
         for k, src in enumerate(self.sources):
             if src.produces and src.coverage.shape != (len(t), 3):
                 raise ValueError(f"sources[{k}].coverage has shape {src.coverage.shape}, "
@@ -501,7 +502,7 @@ class Diffusion:
             if not (src.produces and src.active(t, tol)):
                 continue
             load = np.bincount(self.triangles.ravel(), minlength=self.n_points,
-                               weights=(self.triangle_areas[:, None] * src.coverage).ravel())
+                               weights=(self._areas[:, None] * src.coverage).ravel())
             out += load[:, None] * np.nan_to_num(src.values)[None, :]
         return out
 

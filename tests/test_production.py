@@ -183,9 +183,8 @@ def test_bad_production_sources_are_refused():
     with pytest.raises(ValueError, match=r"sources\[0\]: production rates must be finite and >= 0"):
         Scene(shell, material, species, sources=[MorphogenSource(inside, {"g": -2.0}, region=disk(0.3),
                                                                  production=True)])
-    scene_args = dict(n=4)
     with pytest.raises(ValueError, match="source_rate must be a finite number >= 0"):
-        basic_shape("centre", source_rate=-1.0, **scene_args)
+        basic_shape("centre", n=4, source_rate=-1.0)
     with pytest.raises(ValueError, match=r"coverage must have shape \(m, 3\)"):
         Source(np.zeros(len(p), bool), [1.0], coverage=np.zeros(len(t)))
     with pytest.raises(ValueError, match="rates >= 0"):
