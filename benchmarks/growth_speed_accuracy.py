@@ -37,12 +37,14 @@ REFERENCE = (112, 0.005)
 REPEATS = 3
 
 
-def bulge(n, dt, mass="barycentric", repeats=REPEATS, refinement=0):
+def bulge(n, dt, mass="barycentric", repeats=REPEATS, refinement=0, **overrides):
     """The bulge on ``n`` squares per side, its diffusion on the mesh refined
-    ``refinement`` times (``SceneConfig.diffusion_refinement``)."""
+    ``refinement`` times (``SceneConfig.diffusion_refinement``); ``overrides``
+    go to :func:`skfgrow.demos.basic_shape` (e.g. ``source_rate``)."""
     walls = []
     for _ in range(repeats):
-        scene = basic_shape("centre", n=n, dt=dt, diffusion_mass=mass, diffusion_refinement=refinement)
+        scene = basic_shape("centre", n=n, dt=dt, diffusion_mass=mass, diffusion_refinement=refinement,
+                            **overrides)
         steps = int(round(scene.config.end_time / dt))
         t0 = time.perf_counter()
         for _ in range(steps):

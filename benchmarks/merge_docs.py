@@ -5,7 +5,8 @@
 Fragments (each written by its script): benchmarks_element.md (assembly.py),
 benchmarks_solvers.md (solvers.py), step_cost.md (step_cost.py),
 growth_speed_accuracy.md (growth_speed_accuracy.py), diffusion_refinement.md
-(diffusion_refinement.py), benchmarks_diffusion.md
+(diffusion_refinement.py), source_speed_accuracy.md (source_speed_accuracy.py),
+benchmarks_diffusion.md
 (diffusion.py), benchmarks_remesh.md
 (remesh.py), benchmarks_contact.md (contact.py), benchmarks_equilibrium.md
 (equilibrium.py), benchmarks_suite.md (test_suite.py).  A missing fragment is listed as not yet measured.
@@ -18,6 +19,7 @@ FRAGMENTS = [("benchmarks_element.md", "benchmarks/assembly.py"),
              ("step_cost.md", "benchmarks/step_cost.py"),
              ("growth_speed_accuracy.md", "benchmarks/growth_speed_accuracy.py"),
              ("diffusion_refinement.md", "benchmarks/diffusion_refinement.py"),
+             ("source_speed_accuracy.md", "benchmarks/source_speed_accuracy.py"),
              ("benchmarks_diffusion.md", "benchmarks/diffusion.py"),
              ("benchmarks_remesh.md", "benchmarks/remesh.py"),
              ("benchmarks_contact.md", "benchmarks/contact.py"),
