@@ -274,15 +274,20 @@ def region_coverage(region, template, triangles, name="source") -> np.ndarray:
     return out
 
 
-def diffusion_sources(masks, specs, production, regions, template, triangles) -> list:
+def diffusion_sources(masks, specs, production, regions, template, triangles, now=-np.inf) -> list:
     """:class:`skfgrow.diffusion.Source` list of a scene's sources on a diffusion mesh:
     ``masks`` (s, n_d) bool, ``specs`` ``(values, t_start, t_end)`` per source,
     ``production`` and ``regions`` per source, ``template`` (n_d, 3) [m] and
     ``triangles`` (m_d, 3) of the mesh; a production source gets its
-    :func:`region_coverage` there."""
-    return [Source(mask, vals, t0, t1,
-                   coverage=region_coverage(region, template, triangles) if prod else None)
-            for mask, (vals, t0, t1), prod, region in zip(masks, specs, production, regions)]
+    :func:`region_coverage` there, except where its window has closed by the
+    time ``now`` [s] (every later step is past ``t_end``, so it releases nothing):
+    zeros, which saves the sampling (0.4 s at 47k triangles) on every later remesh."""
+    def coverage(k, region, t_end):
+        if t_end <= now:
+            return np.zeros((len(triangles), 3))
+        return region_coverage(region, template, triangles, f"sources[{k}]")
+    return [Source(mask, vals, t0, t1, coverage=coverage(k, region, t1) if prod else None)
+            for k, (mask, (vals, t0, t1), prod, region) in enumerate(zip(masks, specs, production, regions))]
 
 
 @dataclass
@@ -553,7 +558,7 @@ class Scene:
         self._refresh_refinement()
         points, triangles, template, masks = self.diffusion_mesh()
         sources = diffusion_sources(masks, self.source_specs, self.source_production,
-                                    self.source_regions, template, triangles)
+                                    self.source_regions, template, triangles, now=float(s.time))
         h = self.config.dt / self.config.diffusion_substeps
         self._diffusion = Diffusion(points, triangles, [sp.diffusion for sp in self.species], h,
                                     sources, solver=self.config.solver, validate=not remeshed,

@@ -170,6 +170,22 @@ def test_a_remesh_rebuilds_the_coverage_on_the_new_triangles():
     assert area == pytest.approx(np.pi * 0.04, rel=3e-3)
 
 
+def test_a_remesh_after_the_window_skips_the_sampling_and_releases_nothing():
+    # the thin crater producing until 0.1 s: the remesh at 0.25 s finds the window
+    # closed, so the source gets zero coverage (nothing to sample) and its
+    # production is zero at the next step's time; producing to 1 s, it keeps it
+    scene = basic_shape("centre", thin=True, source_rate=1.0, source_until=0.1, end_time=0.4)
+    while len(scene.remesh_reports) < 2:
+        scene.step()
+    (src,) = scene._diffusion.sources
+    assert scene.state.time > 0.1 and src.produces and not src.coverage.any()
+    assert not scene._diffusion.production(scene.state.time + scene.config.dt).any()
+    scene_open = basic_shape("centre", thin=True, source_rate=1.0, end_time=0.4)
+    while len(scene_open.remesh_reports) < 2:
+        scene_open.step()
+    assert scene_open._diffusion.sources[0].coverage.any()      # the control: still open
+
+
 def test_bad_production_sources_are_refused():
     p, t = rectangle(4, 4, 1.0, 1.0)
     with pytest.raises(ValueError, match="source_rate needs the source's region"):
