@@ -1,6 +1,8 @@
-"""Output of simulation runs: frame series, checkpoints and summary files.
+"""Input of surface meshes; output of simulation runs: frame series, checkpoints and summary files.
 
-Three independent concepts live here, all written atomically (temporary file
+:func:`read_surface` reads a user's triangle mesh from a file (any format
+meshio reads) into the ``(points, triangles)`` pair of :mod:`skfgrow.mesh`.
+Three independent output concepts live here, all written atomically (temporary file
 in the target directory, ``fsync``, ``os.replace``) so that a crash or a
 killed job never leaves a half-written file behind:
 
@@ -31,6 +33,7 @@ from typing import Any, Iterable, Iterator, Mapping
 import numpy as np
 
 __all__ = [
+    "read_surface",
     "SeriesWriter",
     "read_pvd",
     "save_checkpoint",
@@ -135,6 +138,85 @@ def _check_field(name: str, kind: str, value, count: int) -> np.ndarray:
             f"{kind}[{name!r}] must have shape ({count},) or ({count}, 3), got {a.shape}"
         )
     return a
+
+
+# ---------------------------------------------------------------------------
+# surface meshes from files
+# ---------------------------------------------------------------------------
+
+#: cell types a surface file may carry besides its triangles: gmsh writes its
+#: geometry's points and curves as "vertex" and "line" cells next to the surface
+IGNORED_CELLS = frozenset({"vertex", "line", "line3"})
+
+
+def read_surface(path, *, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Triangle surface from a mesh file, ready for :meth:`skfgrow.Shell.from_surface`.
+
+    Parameters
+    ----------
+    path : a file meshio reads, chosen by its extension (.obj, .ply, .stl,
+        .off, .vtk, .vtu, .msh, ...).
+    scale : factor from the file's length unit to metres (e.g. 1e-3 for a
+        mesh drawn in millimetres), > 0.
+
+    Returns
+    -------
+    points : (n, 3) float64 [m], only the vertices a triangle uses, in the
+        file's order (2D files get z = 0); triangles : (m, 3) int64, the
+        triangle cells of every block in the file's order and orientation
+        (second-order "triangle6" cells give their corners).
+
+    Raises
+    ------
+    ValueError (naming the file) when there is no triangle, when the file
+    holds cells of another kind ("quad", "polygon", "tetra", ...: triangulate
+    the surface first; "vertex" and "line" cells, which gmsh writes for the
+    geometry, are ignored), or when the surface fails
+    :func:`skfgrow.mesh.validate_surface` (non-finite coordinates, degenerate
+    triangles, non-manifold edges, inconsistent orientation).  Vertices no
+    triangle uses (a gmsh file's geometry points, an .obj's stray ones) are
+    dropped: the shell would have no stiffness there.
+    """
+    import meshio
+    from .mesh import validate_surface
+
+    path = Path(path)
+    if not (np.isfinite(scale) and scale > 0):
+        raise ValueError(f"read_surface({str(path)!r}): scale must be a finite number > 0, got {scale!r}")
+    if not path.is_file():
+        raise ValueError(f"read_surface: no file {str(path)!r}")
+    try:
+        data = meshio.read(path)
+    except Exception as exc:  # meshio raises its own ReadError, KeyError, ValueError ...
+        raise ValueError(f"read_surface({str(path)!r}): meshio cannot read it: {exc}") from exc
+    blocks, other = [], {}
+    for block in data.cells:
+        if block.type == "triangle":
+            blocks.append(np.asarray(block.data))
+        elif block.type == "triangle6":
+            blocks.append(np.asarray(block.data)[:, :3])
+        elif block.type not in IGNORED_CELLS:
+            other[block.type] = other.get(block.type, 0) + len(block.data)
+    if other:
+        found = ", ".join(f"{n} {kind}" for kind, n in other.items())
+        raise ValueError(f"read_surface({str(path)!r}): the file holds {found} cells; skfgrow needs a "
+                         f"surface of triangles only (triangulate it first)")
+    if not blocks or sum(len(b) for b in blocks) == 0:
+        raise ValueError(f"read_surface({str(path)!r}): the file holds no triangle cells")
+    points = np.asarray(data.points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] not in (2, 3):
+        raise ValueError(f"read_surface({str(path)!r}): points must be 2D or 3D, got shape {points.shape}")
+    if points.shape[1] == 2:
+        points = np.column_stack([points, np.zeros(len(points))])
+    triangles = np.concatenate(blocks).astype(np.int64)
+    if triangles.min() < 0 or triangles.max() >= len(points):
+        raise ValueError(f"read_surface({str(path)!r}): a triangle refers to a point outside "
+                         f"0..{len(points) - 1}")
+    used, triangles = np.unique(triangles, return_inverse=True)
+    triangles = triangles.reshape(-1, 3)
+    points = points[used] * float(scale)
+    validate_surface(points, triangles, name=str(path))
+    return points, triangles
 
 
 # ---------------------------------------------------------------------------

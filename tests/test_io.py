@@ -391,3 +391,86 @@ def test_import_is_light():
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
+
+
+# ---------------------------------------------------------------- surfaces from files
+# Oracle: the mesh written is known (skfgrow.mesh.disk on a curved cap), so
+# what read_surface returns is compared with it exactly; the error cases are
+# files built to hold one defect each.
+
+def _cap():
+    from skfgrow.mesh import disk
+    p, t = disk(1.0, 3)
+    p[:, 2] = 0.2 * (p[:, 0] ** 2 + p[:, 1] ** 2)
+    return p, t
+
+
+# meshio's STL reader overflows a scalar while it tells binary from ASCII (harmless)
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
+@pytest.mark.parametrize("ext", ["obj", "ply", "stl", "off", "vtk", "vtu", "msh"])
+def test_read_surface_gives_back_the_mesh_written(tmp_path, ext):
+    from skfgrow.io import read_surface
+    p, t = _cap()
+    f = tmp_path / f"cap.{ext}"
+    meshio.write(f, meshio.Mesh(p, [("triangle", t)]))
+    q, s = read_surface(f)
+    assert q.dtype == np.float64 and s.dtype == np.int64 and q.dtype.isnative and s.dtype.isnative
+    # single-precision formats (binary STL) round to float32
+    tol = 1e-7 if ext == "stl" else 0.0
+    np.testing.assert_allclose(q[s], p[t], rtol=0, atol=tol)
+    assert len(q) == len(p) and len(s) == len(t)
+
+
+def test_read_surface_drops_unused_points_pads_2d_and_scales(tmp_path):
+    from skfgrow.io import read_surface
+    p, t = _cap()
+    flat = p[:, :2]
+    # a gmsh-like file: a stray geometry point, point and line cells beside the triangles
+    points = np.vstack([[[9.0, 9.0]], flat])
+    cells = [("vertex", np.array([[0]])), ("line", np.array([[1, 2]])), ("triangle", t + 1)]
+    f = tmp_path / "flat.vtu"
+    meshio.write(f, meshio.Mesh(points, cells))
+    q, s = read_surface(f, scale=1e-3)
+    assert q.shape == (len(p), 3) and np.all(q[:, 2] == 0.0)
+    np.testing.assert_allclose(q[s][..., :2], 1e-3 * flat[t], rtol=1e-15, atol=0)
+
+
+def test_read_surface_takes_the_corners_of_second_order_triangles(tmp_path):
+    from skfgrow.io import read_surface
+    from skfgrow.mesh import edges
+    p, t = _cap()
+    e, tri_edges = edges(t)
+    mids = 0.5 * (p[e[:, 0]] + p[e[:, 1]])
+    t6 = np.column_stack([t, len(p) + tri_edges])
+    f = tmp_path / "cap6.vtu"
+    meshio.write(f, meshio.Mesh(np.vstack([p, mids]), [("triangle6", t6)]))
+    q, s = read_surface(f)
+    assert len(q) == len(p)
+    np.testing.assert_array_equal(q[s], p[t])
+
+
+def test_read_surface_names_what_is_wrong(tmp_path):
+    from skfgrow.io import read_surface
+    p, t = _cap()
+    quad = tmp_path / "quad.vtu"
+    meshio.write(quad, meshio.Mesh(p, [("triangle", t), ("quad", np.array([[0, 1, 2, 3]]))]))
+    with pytest.raises(ValueError, match=r"quad.vtu.*1 quad cells.*triangulate"):
+        read_surface(quad)
+    lines = tmp_path / "lines.vtu"
+    meshio.write(lines, meshio.Mesh(p, [("line", np.array([[0, 1]]))]))
+    with pytest.raises(ValueError, match="no triangle cells"):
+        read_surface(lines)
+    flipped = t.copy()
+    flipped[0] = flipped[0, ::-1]
+    bad = tmp_path / "flipped.obj"
+    meshio.write(bad, meshio.Mesh(p, [("triangle", flipped)]))
+    with pytest.raises(ValueError, match=r"flipped.obj: inconsistent orientation: triangles 0 and"):
+        read_surface(bad)
+    with pytest.raises(ValueError, match="no file"):
+        read_surface(tmp_path / "missing.obj")
+    with pytest.raises(ValueError, match="scale must be"):
+        read_surface(bad, scale=-1.0)
+    junk = tmp_path / "junk.obj"
+    junk.write_text("this is not a mesh\n")
+    with pytest.raises(ValueError, match="junk.obj"):
+        read_surface(junk)
