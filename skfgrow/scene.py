@@ -33,7 +33,8 @@ from .shell.kernels import get_formulation
 from .shell.material import LinearElastic
 from .state import State
 
-__all__ = ["SceneConfig", "Scene", "MorphogenSource", "region_mask", "region_coverage", "Incision",
+__all__ = ["SceneConfig", "Scene", "MorphogenSource", "region_mask", "region_coverage", "boundary_band",
+           "Incision",
            "GrowthError", "STAGES"]
 
 #: Step length [s] at which :attr:`Species.absorption` is the absorbed fraction.
@@ -274,6 +275,63 @@ def region_coverage(region, template, triangles, name="source") -> np.ndarray:
     return out
 
 
+def _segment_distance(X, a, b):
+    """Distances [m] from the points X (k, 3) to segments a -> b, each (k, j, 3)
+    (j segments per point) or (j, 3) (the same j for every point): (k, j)."""
+    ab = b - a
+    ax = X[:, None, :] - a
+    r = np.clip(np.sum(ax * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
+    return np.linalg.norm(ax - r[..., None] * ab, axis=-1)
+
+
+def boundary_band(template, triangles, width: float):
+    """Region of the points within ``width`` [m] of the boundary of a surface.
+
+    ``template`` (n, 3) [m] and ``triangles`` (m, 3): the surface whose
+    boundary edges (every loop: outline and holes) the distance is measured to,
+    in template coordinates (a scene's initial front, :attr:`Scene.origin`).
+    Returns ``region(points (k, 3)) -> (k,) bool`` for
+    :class:`MorphogenSource` ``region``: True where the Euclidean distance to
+    the nearest boundary edge is ``< width``, so a band along the margin of any
+    mesh, e.g. one read with :func:`skfgrow.io.read_surface`.  The test is
+    exact, not sampled: no edge is nearer than its midpoint's distance less half
+    the longest edge, so a point whose nearest midpoint is farther than that
+    from ``width`` is outside, one whose 16th nearest is is decided by those 16
+    edges, and the rest (bands wider than about 8 edges) by all of them.
+    """
+    from scipy.spatial import cKDTree
+    from .mesh import boundary_edges
+
+    X = np.asarray(template, dtype=float)
+    if not (np.isfinite(width) and width > 0):
+        raise ValueError(f"boundary_band: width must be a finite number > 0, got {width!r}")
+    e = boundary_edges(np.asarray(triangles, dtype=np.int64))
+    if len(e) == 0:
+        raise ValueError("boundary_band: the surface is closed (it has no boundary edges)")
+    a, b = X[e[:, 0]], X[e[:, 1]]
+    tree = cKDTree(0.5 * (a + b))
+    half_longest = 0.5 * float(np.max(np.linalg.norm(b - a, axis=1)))
+    k = min(16, len(e))
+
+    def band(points):
+        P = np.asarray(points, dtype=float)
+        out = np.zeros(len(P), bool)
+        for lo in range(0, len(P), 100_000):           # (100k, 16, 3) temporaries: ~40 MB
+            Q = P[lo:lo + 100_000]
+            near, idx = tree.query(Q, k=k)
+            near, idx = near.reshape(len(Q), k), idx.reshape(len(Q), k)
+            maybe = np.flatnonzero(near[:, 0] - half_longest < width)
+            d = _segment_distance(Q[maybe], a[idx[maybe]], b[idx[maybe]]).min(axis=1)
+            if k < len(e):
+                unsure = near[maybe, -1] - half_longest < width
+                if unsure.any():
+                    d[unsure] = _segment_distance(Q[maybe[unsure]], a, b).min(axis=1)
+            out[lo + maybe] = d < width
+        return out
+
+    return band
+
+
 def diffusion_sources(masks, specs, production, regions, template, triangles, now=-np.inf) -> list:
     """:class:`skfgrow.diffusion.Source` list of a scene's sources on a diffusion mesh:
     ``masks`` (s, n_d) bool, ``specs`` ``(values, t_start, t_end)`` per source,
@@ -414,6 +472,11 @@ class Scene:
             if not isinstance(cut, Incision) or not (np.isfinite(cut.time) and cut.time >= 0):
                 raise ValueError(f"incisions[{k}] must be an Incision with a finite time >= 0, got {cut!r}")
         n = shell.n_nodes
+        lonely = np.setdiff1d(np.arange(n), shell.triangles)
+        if lonely.size:
+            # no stiffness, mass or diffusion there: the first solve would be singular
+            raise ValueError(f"shell vertex {int(lonely[0])} is used by no triangle ({lonely.size} such "
+                             f"vertices); drop them (skfgrow.io.read_surface does)")
         morph = np.zeros((n, len(self.species)))
         for key, values in (initial or {}).items():
             morph[:, self._species_index(key)] = np.broadcast_to(np.asarray(values, float), (n,))

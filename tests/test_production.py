@@ -211,3 +211,41 @@ def test_bad_production_sources_are_refused():
         Diffusion(p, t, [1e-3], 0.01, [Source(np.zeros(len(p), bool), [1.0],
                                              coverage=np.zeros((len(t) + 1, 3)))])
     assert MorphogenSource(np.zeros(len(p), bool), {"g": 1.0}).production is False
+
+
+# ---------------------------------------------------------------- a band along any outline
+
+def test_boundary_band_is_exact_against_all_edges_and_integrates_the_offset_polygon():
+    # oracle 1: the distance to every boundary edge, brute force, at random points
+    # (a narrow band, decided by the 16 nearest edges, and a wide one, by all of them);
+    # oracle 2: within w of a regular N-gon's boundary lies the N-gon less the N-gon of
+    # apothem (a - w), area N (a^2 - (a - w)^2) tan(pi / N); the coverage's rim
+    # sampling keeps it to ~1e-4 (measured 5.9e-5 and 7.8e-5 for w = 0.1, 0.3)
+    from skfgrow.mesh import boundary_edges, disk as disk_mesh
+    from skfgrow.scene import _segment_distance, boundary_band
+    p, t = disk_mesh(1.0, 30)
+    e = boundary_edges(t)
+    rng = np.random.default_rng(0)
+    X = np.column_stack([rng.uniform(-1.1, 1.1, (20000, 2)), np.zeros(20000)])
+    d = _segment_distance(X, p[e[:, 0]], p[e[:, 1]]).min(axis=1)
+    N, apothem = 180, np.cos(np.pi / 180)
+    for w in (0.01, 0.1, 0.3, 1.5):
+        band = boundary_band(p, t, w)
+        np.testing.assert_array_equal(band(X), d < w)
+        if w in (0.1, 0.3):
+            exact = N * (apothem ** 2 - (apothem - w) ** 2) * np.tan(np.pi / N)
+            assert produced_area(p, p, t, band) == pytest.approx(exact, rel=2e-4)
+    with pytest.raises(ValueError, match="width must be"):
+        boundary_band(p, t, 0.0)
+    from skfgrow.mesh import icosphere
+    with pytest.raises(ValueError, match="closed"):
+        boundary_band(*icosphere(1.0, 1), 0.1)
+
+
+def test_a_scene_refuses_a_vertex_no_triangle_uses():
+    # it would have no stiffness, mass or diffusion: the first solve would be singular
+    p, t = rectangle(3, 3)
+    p = np.vstack([p, [[5.0, 5.0, 0.0]]])
+    shell = Shell.from_surface(p, t, 0.01)
+    with pytest.raises(ValueError, match=r"shell vertex 16 is used by no triangle.*read_surface"):
+        Scene(shell, LinearElastic(1e5, 0.3), [Species("g", 1e-3)])
