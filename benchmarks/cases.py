@@ -26,7 +26,8 @@ from skfgrow.runner import load_run_checkpoint, run  # noqa: E402
 from skfgrow.scene import STAGES, GrowthError        # noqa: E402
 
 CASES = ["bulge", "saddle", "arc_ridge", "crater", "ripples", "grooves", "curling_sheet",
-         "ripple_cascade", "delicate_wrinkle", "fruit", "ablation", "incision", "confined_growth", "ripple_bouquet"]
+         "ripple_cascade", "delicate_wrinkle", "fruit", "ablation", "incision", "confined_growth", "ripple_bouquet",
+         "petal"]     # the last: not a thesis demo, the tutorial's scene (docs/your_scene.md)
 
 #: Thesis Table 4.1 (i7-7700K, seconds per frame), where the thesis reports the case.
 THESIS_TIMINGS = {
@@ -112,7 +113,7 @@ def picture(case, module, scene, state):
 
 
 #: cases whose morphogen sits on a few vertices: colour the picture by height instead
-PICTURE_BY_HEIGHT = {"ripple_cascade", "delicate_wrinkle"}
+PICTURE_BY_HEIGHT = {"ripple_cascade", "delicate_wrinkle", "petal"}
 
 
 def render_picture(case, scene, s):

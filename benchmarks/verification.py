@@ -95,6 +95,48 @@ def thin_strip_section():
             "![thin strip](img/thin_strip_lag.png)", ""]
 
 
+def petal_bath_row() -> str:
+    """The tutorial's petal (cases/petal.py), read from its .obj, in a uniform bath of PAR
+    morphogen: the exact affine stretch, with corrections and without (tests/test_petal.py)."""
+    from skfgrow.cli import load_case
+    module = load_case(str(ROOT / "cases" / "petal.py"))
+    u0, steps, a = 5.0, 20, 0.001
+    lam = float(np.prod(1.0 + a * (1.0 - a) ** np.arange(steps) * u0))
+    reached = {}
+    for corrections in (3, 0):
+        scene = module.build(bath=u0, equilibrium_iterations=corrections, equilibrium_tolerance=0.0,
+                             imperfection=0.0)
+        for _ in range(steps):
+            scene.step()
+        X, Y = scene.origin, scene.state.world[0]
+        A = np.column_stack([X, np.ones(len(X))])
+        M = np.linalg.lstsq(A, Y, rcond=None)[0][:2, :2]
+        w, V = np.linalg.eigh(M.T @ M)
+        reached[corrections] = (V @ np.diag(np.sqrt(w)) @ V.T)[0, 0]
+    return ("| uniform PAR growth of the tutorial's petal read from its .obj (`cases/petal.py --set "
+            "bath=5`: 864 irregular triangles, free), 20 steps | the affine stretch "
+            f"prod_k (1 + g a (1 - a)^k u0) = {lam:.8f} along x, 1 across | with 3 corrections per step "
+            f"to 1e-9 (measured {reached[3] / lam - 1:+.0e}); the thesis's damped step (negative "
+            f"control) {(lam - reached[0]) / (lam - 1):.1%} of the growth not yet reached |")
+
+
+def band_row() -> str:
+    """Producing area of :func:`skfgrow.scene.boundary_band` on a regular 180-gon."""
+    from skfgrow.mesh import disk, triangle_areas
+    from skfgrow.scene import boundary_band, region_coverage
+    p, t = disk(1.0, 30)
+    N, apothem = 180, np.cos(np.pi / 180)
+    errors = []
+    for w in (0.1, 0.3):
+        area = float((triangle_areas(p, t)[:, None] * region_coverage(boundary_band(p, t, w), p, t)).sum())
+        errors.append(area / (N * (apothem ** 2 - (apothem - w) ** 2) * np.tan(np.pi / N)) - 1)
+    return ("| a band along a mesh's outline (`skfgrow.scene.boundary_band`, exact distance to the "
+            "boundary edges): a regular 180-gon (disk of 30 rings), widths 0.1 and 0.3 | the offset "
+            "polygon's area N (a^2 - (a - w)^2) tan(pi / N); membership against the distance to "
+            "every edge | area within 2e-4 (measured " + ", ".join(f"{e:+.0e}" for e in errors)
+            + "); membership exact at 20 000 random points (tests) |")
+
+
 def dose_rows() -> list[str]:
     """Rows of the source-dose check (skfgrow.dose; tests/test_dose.py asserts them)."""
     from skfgrow.demos import basic_shape
@@ -173,6 +215,7 @@ def dose_rows() -> list[str]:
         + ", ".join(f"{c:+.2%}" for _, _, c, _ in produced) + " (the hold's +12.3 %: not "
         "flagged); producing area against pi r^2 " + ", ".join(f"{a:+.2%}" for _, _, _, a in produced)
         + " (64 sub-triangle centroids per triangle, 4096 on the triangles the rim cuts) |",
+        band_row(),
         "| refined diffusion (`SceneConfig.diffusion_refinement`): the 8-square half-plane run "
         "as a scene (gain 1e-6: the strip stays flat) with its diffusion refined 0, 1, 2 times | "
         "Danckwerts's absorbed dose, and the plain 8, 16, 32-square meshes | the errors of the "
@@ -257,6 +300,7 @@ def main():
             "| isotropic in-plane growth, free flat sheet, perturbed mesh | similarity, scale 1 + g | "
             "similarity residual < 1e-8, scale exact to 1e-10, residual strain < 1e-10 |",
             "| isotropic 3D growth, free spherical cap, perturbed mesh | similarity | same (measured 6e-16) |",
+            petal_bath_row(),
             "| bend growth, free strip, ν = 0 and 0.33 | cylinder, κ = (10/3)√(3/5) g/t | issue: 2 %; "
             "tested to 1e-6 (measured 1 + 3e-10, 1 + 4e-11) |",
             "| bend growth rolled one full turn | same | embedding within 1 %; multiplicative "

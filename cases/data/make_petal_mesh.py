@@ -1,0 +1,33 @@
+"""Write cases/data/petal.obj: the mesh of the tutorial's petal (docs/your_scene.md).
+
+It stands in for a mesh of your own (drawn in gmsh, Blender or from a traced
+outline): a disk mesh (skfgrow.mesh.disk, 12 rings, 864 triangles) mapped onto
+an obovate petal 1 m long along x (base at x = 0, tip at x = 1) whose width
+grows from 0.18 m at the base to 0.6 m.  The map is smooth with a positive
+Jacobian, so every triangle keeps its orientation (normal +z).
+
+    python cases/data/make_petal_mesh.py
+"""
+from pathlib import Path
+
+import meshio
+import numpy as np
+
+from skfgrow.mesh import disk
+
+LENGTH, WIDTH, BASE_WIDTH = 1.0, 0.6, 0.18
+
+
+def petal_points(p):
+    """Disk (radius 1) points -> petal points: x = L (X + 1) / 2, y = Y w(x) / 2."""
+    x = 0.5 * LENGTH * (p[:, 0] + 1.0)
+    s = x / LENGTH
+    width = BASE_WIDTH + (WIDTH - BASE_WIDTH) * np.sin(0.5 * np.pi * s) ** 0.5
+    return np.column_stack([x, 0.5 * width * p[:, 1], np.zeros(len(p))])
+
+
+if __name__ == "__main__":
+    p, t = disk(1.0, 12)
+    out = Path(__file__).with_name("petal.obj")
+    meshio.write(out, meshio.Mesh(petal_points(p), [("triangle", t)]))
+    print(f"{out}: {len(p)} vertices, {len(t)} triangles")
