@@ -149,7 +149,7 @@ def _check_field(name: str, kind: str, value, count: int) -> np.ndarray:
 IGNORED_CELLS = frozenset({"vertex", "line", "line3"})
 
 
-def read_surface(path, *, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+def read_surface(path, *, scale: float = 1.0, orient: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Triangle surface from a mesh file, ready for :meth:`skfgrow.Shell.from_surface`.
 
     Parameters
@@ -158,6 +158,12 @@ def read_surface(path, *, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
         .off, .vtk, .vtu, .msh, ...).
     scale : factor from the file's length unit to metres (e.g. 1e-3 for a
         mesh drawn in millimetres), > 0.
+    orient : turn triangles round where they disagree with their neighbours
+        (:func:`skfgrow.mesh.orient_consistently`; each connected piece keeps
+        the orientation of its first triangle in the file, whose right-hand
+        normal is then the front: reverse every triangle,
+        ``triangles[:, ::-1]``, for the other side).  Default False: such a
+        file is refused, the message naming two triangles that disagree.
 
     Returns
     -------
@@ -178,7 +184,7 @@ def read_surface(path, *, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     dropped: the shell would have no stiffness there.
     """
     import meshio
-    from .mesh import validate_surface
+    from .mesh import orient_consistently, validate_surface
 
     path = Path(path)
     if not (np.isfinite(scale) and scale > 0):
@@ -215,7 +221,17 @@ def read_surface(path, *, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     used, triangles = np.unique(triangles, return_inverse=True)
     triangles = triangles.reshape(-1, 3)
     points = points[used] * float(scale)
-    validate_surface(points, triangles, name=str(path))
+    if orient:
+        try:
+            triangles = orient_consistently(triangles)[0]
+        except ValueError as exc:
+            raise ValueError(f"read_surface({str(path)!r}): {exc}") from None
+    try:
+        validate_surface(points, triangles, name=str(path))
+    except ValueError as exc:
+        if orient or "inconsistent orientation" not in str(exc):
+            raise
+        raise ValueError(f"{exc}; read_surface(..., orient=True) turns such triangles round") from None
     return points, triangles
 
 

@@ -49,6 +49,7 @@ __all__ = [
     "triangle_quality",
     "edge_lengths",
     "validate_surface",
+    "orient_consistently",
 ]
 
 _PATTERNS = ("right", "left", "alternate", "crossed")
@@ -840,3 +841,64 @@ def validate_surface(points, triangles, *, name="mesh"):
         raise ValueError(
             f"{name}: inconsistent orientation: triangles {t0} and {t1} both "
             f"traverse edge ({a}, {b}) in the same direction")
+
+
+
+def _shared_edge_directions(t):
+    """For every interior edge: its two triangles (k, 2) and whether both
+    traverse it in the same direction (k,) -- an orientation conflict."""
+    e, te = edges(t)
+    flat = te.ravel()
+    order = np.argsort(flat, kind="stable")
+    counts = np.bincount(flat)
+    if np.any(counts > 2):
+        k = int(np.flatnonzero(counts > 2)[0])
+        raise ValueError(f"non-manifold edge between vertices {e[k, 0]} and {e[k, 1]} shared by "
+                         f"{counts[k]} triangles")
+    start = np.r_[0, np.cumsum(counts)[:-1]][counts == 2]
+    first, second = order[start], order[start + 1]         # flat (triangle, local edge) slots
+    tails = t.ravel()                                       # half-edge j of a triangle starts at vertex j
+    return np.column_stack([first // 3, second // 3]), tails[first] == tails[second]
+
+
+def orient_consistently(triangles):
+    """Turn triangles round so that neighbours agree on the orientation.
+
+    Each connected piece (triangles joined across edges) keeps the orientation
+    of its lowest-numbered triangle; every other triangle is turned round
+    (``(a, b, c) -> (a, c, b)``) where it would traverse a shared edge in the
+    same direction as the neighbour it is reached from (breadth first).
+
+    Returns ``(triangles (m, 3) int64, flipped (m,) bool)``.  Raises ValueError
+    for a non-manifold edge, or for a piece that no choice orients (a Möbius
+    strip), naming two triangles that still disagree.
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+    t = np.array(triangles, dtype=np.int64)
+    m = len(t)
+    pairs, same = _shared_edge_directions(t)
+    flipped = np.zeros(m, bool)
+    if len(pairs):
+        graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m)).tocsr()
+        n_pieces, piece = connected_components(graph, directed=False)
+        # parity of every neighbour pair, looked up by the key lo * m + hi
+        keys = np.minimum(pairs[:, 0], pairs[:, 1]) * m + np.maximum(pairs[:, 0], pairs[:, 1])
+        by_key = np.argsort(keys)
+        for p in range(n_pieces):
+            root = int(np.flatnonzero(piece == p)[0])
+            order, pred = breadth_first_order(graph, root, directed=False, return_predecessors=True)
+            child = order[1:]
+            parent = pred[child]
+            k = np.minimum(child, parent) * m + np.maximum(child, parent)
+            conflict = same[by_key[np.searchsorted(keys, k, sorter=by_key)]]
+            for c, q, x in zip(child.tolist(), parent.tolist(), conflict.tolist()):
+                flipped[c] = flipped[q] ^ x
+        t[flipped] = t[flipped][:, [0, 2, 1]]
+        pairs, same = _shared_edge_directions(t)
+        if same.any():
+            a, b = pairs[np.flatnonzero(same)[0]]
+            raise ValueError(f"the surface cannot be oriented (a Möbius strip?): triangles {int(a)} and "
+                             f"{int(b)} disagree whichever way the piece is turned")
+    return t, flipped

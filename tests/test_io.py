@@ -474,3 +474,54 @@ def test_read_surface_names_what_is_wrong(tmp_path):
     junk.write_text("this is not a mesh\n")
     with pytest.raises(ValueError, match="junk.obj"):
         read_surface(junk)
+
+
+def test_read_surface_orients_a_file_whose_triangles_disagree(tmp_path):
+    # oracle: the cap's own orientation (normals up); a third of its triangles turned
+    # round in the file, orient=True must turn exactly those back
+    from skfgrow.io import read_surface
+    from skfgrow.mesh import triangle_normals
+    p, t = _cap()
+    turned = np.zeros(len(t), bool)
+    turned[1::3] = True
+    mixed = t.copy()
+    mixed[turned] = mixed[turned][:, ::-1]
+    f = tmp_path / "mixed.obj"
+    meshio.write(f, meshio.Mesh(p, [("triangle", mixed)]))
+    with pytest.raises(ValueError, match=r"inconsistent orientation.*orient=True"):
+        read_surface(f)
+    q, s = read_surface(f, orient=True)
+    assert np.all(triangle_normals(q, s)[:, 2] > 0)
+    np.testing.assert_array_equal(np.sort(s, axis=1), np.sort(t, axis=1))
+
+
+def test_a_moebius_strip_cannot_be_oriented():
+    from skfgrow.mesh import orient_consistently
+    n = 12
+    top, bottom = np.arange(n), n + np.arange(n)
+    # column n is column 0 upside down: the half twist
+    nxt_top, nxt_bottom = np.r_[top[1:], bottom[0]], np.r_[bottom[1:], top[0]]
+    t = np.concatenate([np.column_stack([top, bottom, nxt_bottom]),
+                        np.column_stack([top, nxt_bottom, nxt_top])])
+    with pytest.raises(ValueError, match="cannot be oriented"):
+        orient_consistently(t)
+    # the same strip without the twist (a cylinder) can
+    nxt_top, nxt_bottom = np.r_[top[1:], top[0]], np.r_[bottom[1:], bottom[0]]
+    band = np.concatenate([np.column_stack([top, bottom, nxt_bottom]),
+                           np.column_stack([top, nxt_bottom, nxt_top])])
+    band[::2] = band[::2][:, ::-1]
+    fixed, flipped = orient_consistently(band)
+    assert flipped.sum() in (len(band) // 2, len(band) - len(band) // 2)
+    from skfgrow.mesh import _shared_edge_directions
+    assert not _shared_edge_directions(fixed)[1].any()
+
+
+def test_read_surface_with_orient_still_names_a_non_manifold_edge(tmp_path):
+    from skfgrow.io import read_surface
+    p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], float)
+    t = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])          # edge (0, 1) in three triangles
+    f = tmp_path / "fin.vtu"
+    meshio.write(f, meshio.Mesh(p, [("triangle", t)]))
+    for orient in (False, True):
+        with pytest.raises(ValueError, match=r"fin.vtu.*non-manifold edge between vertices 0 and 1"):
+            read_surface(f, orient=orient)
