@@ -258,7 +258,9 @@ def region_coverage(region, template, triangles, name="source") -> np.ndarray:
     of corner ``a`` and ``chi`` the region's indicator, evaluated at the
     centroids of the 64 sub-triangles of each triangle (equal weights; exact
     where a triangle is wholly inside or outside), and of 4096 on the triangles
-    whose 64 samples are not all inside or all outside (the rim's): a straight
+    whose 64 samples are not all inside or all outside, or disagree with one of
+    its corners (the rim's; a band narrower than the samples' spacing along an
+    outline of vertices is found by its corners): a straight
     rim parallel to the grid lines, where the errors of the triangles it cuts
     add up, then stays within ~0.1 % of its band's area (measured: a band
     0.05 wide along a 28-square sheet's edge, -1.7 % with 64 points alone).
@@ -267,9 +269,14 @@ def region_coverage(region, template, triangles, name="source") -> np.ndarray:
     (:meth:`skfgrow.diffusion.Diffusion.production`).  Dimensionless.
     """
     X = np.asarray(template, dtype=float)
-    corners = X[np.asarray(triangles, dtype=np.int64)]               # (m, 3, 3)
+    t = np.asarray(triangles, dtype=np.int64)
+    corners = X[t]                                                    # (m, 3, 3)
     out, uniform = _sampled_coverage(region, corners, COVERAGE_SUBDIVISIONS, name)
-    rim = np.flatnonzero(~uniform)
+    # a triangle whose samples agree but whose corners do not is cut by a sliver
+    # of the region (or of its outside) thinner than the samples' spacing
+    inside = out.sum(axis=1) > 0
+    at_corners = region_mask(region, X, name)[t]
+    rim = np.flatnonzero(~uniform | np.any(at_corners != inside[:, None], axis=1))
     if rim.size:
         out[rim] = _sampled_coverage(region, corners[rim], RIM_SUBDIVISIONS, name)[0]
     return out
@@ -343,7 +350,15 @@ def diffusion_sources(masks, specs, production, regions, template, triangles, no
     def coverage(k, region, t_end):
         if t_end <= now:
             return np.zeros((len(triangles), 3))
-        return region_coverage(region, template, triangles, f"sources[{k}]")
+        c = region_coverage(region, template, triangles, f"sources[{k}]")
+        if not c.any():
+            # it would produce nothing, silently
+            raise ValueError(
+                f"sources[{k}]: its region has no area on the surface that the coverage's samples "
+                f"find ({RIM_SUBDIVISIONS ** 2} per triangle it crosses): it is empty, or a line or "
+                f"a point; give it a width (a production rate is per unit area) or hold its vertices "
+                f"instead (production=False)")
+        return c
     return [Source(mask, vals, t0, t1, coverage=coverage(k, region, t1) if prod else None)
             for k, (mask, (vals, t0, t1), prod, region) in enumerate(zip(masks, specs, production, regions))]
 

@@ -249,3 +249,23 @@ def test_a_scene_refuses_a_vertex_no_triangle_uses():
     shell = Shell.from_surface(p, t, 0.01)
     with pytest.raises(ValueError, match=r"shell vertex 16 is used by no triangle.*read_surface"):
         Scene(shell, LinearElastic(1e5, 0.3), [Species("g", 1e-3)])
+
+
+def test_a_band_thinner_than_the_samples_is_found_by_its_corners_and_a_point_is_refused():
+    # oracle: the offset 180-gon's area, as above.  A band 0.0005 wide along the outline
+    # of vertices passes between the 64 samples of its triangles (spacing ~h/8): without
+    # the corners' vote it got no area at all (measured -100 % for w <= 0.001); with it
+    # the triangles go to the 4096-sample pass, whose rows quantise the band: measured
+    # +3.9 % (the same at w = 0.001 and 0.003, where the 64 already saw it; +30 % at 0.0002)
+    from skfgrow.mesh import disk as disk_mesh
+    from skfgrow.scene import boundary_band
+    p, t = disk_mesh(1.0, 30)
+    N, apothem, w = 180, np.cos(np.pi / 180), 0.0005
+    exact = N * (apothem ** 2 - (apothem - w) ** 2) * np.tan(np.pi / N)
+    assert produced_area(p, p, t, boundary_band(p, t, w)) == pytest.approx(exact, rel=0.05)
+    # a production source on a point (the centre vertex) would release nothing: refused
+    shell = Shell.from_surface(p, t, 0.01)
+    centre = lambda X: np.linalg.norm(X[:, :2], axis=1) < 1e-9      # noqa: E731
+    with pytest.raises(ValueError, match=r"sources\[0\]: its region has no area.*a line or a point"):
+        Scene(shell, LinearElastic(1e5, 0.3), [Species("g", 1e-3)],
+              sources=[MorphogenSource(centre(shell.front), {"g": 1.0}, region=centre, production=True)])
