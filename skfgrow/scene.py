@@ -390,7 +390,11 @@ class MorphogenSource:
         :func:`region_coverage`), so the released dose does not depend on the
         mesh or on the diffusion, which a hold's does (the bulge's: +12.3 % on
         one refinement, ``skfgrow.dose``).  Needs ``region``; ``nodes`` must still
-        equal it on the template (the mask is carried as for a hold).
+        equal it on the template (the mask is carried as for a hold).  The rate
+        is per unit of *current* area because a concentration is not diluted
+        when the sheet grows (the thesis's model): every point of the region
+        raises its concentration at the rate given, however far it has grown.
+        A rate per template area would dilute the new morphogen and not the old.
     """
 
     nodes: np.ndarray
