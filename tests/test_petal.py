@@ -13,6 +13,9 @@ Oracles:
   the recurrence of :func:`skfgrow.verification.produced_dose` exactly, the
   area being the region's coverage of the template (tests/test_production.py);
 - pinned vertices do not move;
+- dimensional analysis: with every length scaled with the mesh, the
+  equilibrium shape is the same at any size (the corrections reach it; the
+  thesis's damped step, whose density and damping have units, does not);
 - Gauss: a margin that grows more than the blade inside it leaves the blade
   with negative Gaussian curvature (the thesis's saddle, on a curved outline).
 """
@@ -94,7 +97,31 @@ def test_the_produced_dose_on_the_read_mesh_follows_the_recurrence_and_pins_hold
 def test_the_ruffled_margin_leaves_the_blade_a_saddle(tmp_path):
     summary = run(build(), tmp_path / "petal", progress=False, checkpoint_interval=0)
     m = summary["measures"]
-    # measured on 864 elements at 5 s: centre Gaussian curvature -0.235 rad, height / size 0.411
+    # measured on 864 elements at 5 s: centre Gaussian curvature -0.251 rad, height / size 0.744
     assert summary["status"] == "finished" and summary["warnings"] == []
     assert m["gaussian_curvature_centre"] < -0.05
     assert m["height_ratio"] > 0.2
+
+
+@pytest.mark.slow
+def test_with_corrections_the_shape_does_not_depend_on_the_unit_of_the_mesh():
+    # oracle: dimensional analysis.  Every length of the scene scales with the mesh
+    # (thickness, bands, pins, imperfection; D with its square) and the rates are per
+    # unit area, so the equilibrium of a given growth is the same shape at any size.
+    # The corrections reach it (measured after 150 steps: the 3-cm petal's shape, scaled
+    # back, within 1.1e-3 L of the 1-m one's, height 0.176 L); the thesis's damped step
+    # does not, and its lag depends on the size through the density and the damping,
+    # which have units (negative control, measured: 0.082 L apart, heights 0.067 L and
+    # 0.095 L)
+    shapes = {}
+    for corrections in (2, 0):
+        for scale in (1.0, 0.03):
+            scene = build(scale=scale, equilibrium_iterations=corrections)
+            for _ in range(150):
+                scene.step()
+            shapes[corrections, scale] = scene.state.world_mid / scale
+    apart = {k: np.abs(shapes[k, 0.03] - shapes[k, 1.0]).max() for k in (2, 0)}
+    height = np.ptp(shapes[2, 1.0][:, 2])
+    assert height > 0.1
+    assert apart[2] <= 3e-3 and apart[2] <= 0.02 * height
+    assert apart[0] >= 3e-2
