@@ -209,6 +209,34 @@ def _cmd_run(args) -> int:
     return EXIT_OK
 
 
+def _cmd_mesh(args) -> int:
+    from .io import read_surface
+    from .mesh import SLIVER_QUALITY, surface_report
+    try:
+        points, triangles = read_surface(args.file, scale=args.scale, orient=args.orient)
+    except ValueError as exc:
+        raise _UsageError(str(exc)) from None
+    r = surface_report(points, triangles)
+    size = max(r["extent"])
+    ex = " x ".join(f"{v:.4g}" for v in r["extent"])
+    lines = [
+        f"{args.file}: {r['vertices']} vertices, {r['triangles']} triangles, {r['pieces']} piece"
+        f"{'s' * (r['pieces'] != 1)}, {r['boundary_loops']} boundary loop{'s' * (r['boundary_loops'] != 1)} "
+        f"({r['boundary_edges']} edges), Euler characteristic {r['euler_characteristic']}",
+        f"  extent {ex} m (scale {args.scale:g}), area {r['area']:.4g} m^2",
+        f"  edges: shortest {r['edge_min']:.3g}, median {r['edge_median']:.3g}, longest "
+        f"{r['edge_max']:.3g} m",
+        f"  triangle quality (1 = equilateral): lowest {r['quality_min']:.3f}, {r['slivers']} below "
+        f"{SLIVER_QUALITY:g} (slivers: a needle's apex under about 5 deg)",
+        f"  thickness at L/t = 100: {size / 100:.3g} m (thickness / median edge "
+        f"{size / 100 / r['edge_median']:.2f}); "
+        f"at L/t = 1000: {size / 1000:.3g} m",
+        "  valid: consistently oriented, manifold, no degenerate triangles"
+        + (" (after --orient)" if args.orient else "")]
+    print("\n".join(lines))
+    return EXIT_OK
+
+
 def _cmd_render(args) -> int:
     from .render import render_series
 
@@ -281,6 +309,17 @@ def _parser() -> argparse.ArgumentParser:
     o.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="as for run: see the values a change would give")
     o.set_defaults(func=_cmd_options)
+
+    m = sub.add_parser("mesh", help="check a mesh file and describe it",
+                       description="Read a surface mesh file (any format meshio reads) as a "
+                       "scene would (skfgrow.io.read_surface) and describe it: size, pieces, "
+                       "boundary, edge lengths, triangle quality; or say what is wrong with it.")
+    m.add_argument("file", help="mesh file, e.g. cases/data/petal.obj")
+    m.add_argument("--scale", type=_positive_float, default=1.0,
+                   help="factor from the file's length unit to metres (default 1)")
+    m.add_argument("--orient", action="store_true",
+                   help="turn triangles round where they disagree with their neighbours")
+    m.set_defaults(func=_cmd_mesh)
 
     g = sub.add_parser("render", help="render a run's frames to PNGs and a GIF")
     g.add_argument("run_dir", help="run directory holding frame.pvd")

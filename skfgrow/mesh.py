@@ -50,6 +50,7 @@ __all__ = [
     "edge_lengths",
     "validate_surface",
     "orient_consistently",
+    "surface_report",
 ]
 
 _PATTERNS = ("right", "left", "alternate", "crossed")
@@ -902,3 +903,46 @@ def orient_consistently(triangles):
             raise ValueError(f"the surface cannot be oriented (a Möbius strip?): triangles {int(a)} and "
                              f"{int(b)} disagree whichever way the piece is turned")
     return t, flipped
+
+
+#: triangle quality (:func:`triangle_quality`) below which :func:`surface_report`
+#: counts a triangle as a sliver (an isosceles needle's apex is then about 5 deg)
+SLIVER_QUALITY = 0.2
+
+
+def surface_report(points, triangles) -> dict:
+    """What a surface mesh is made of, before a run on it (``skfgrow mesh FILE``).
+
+    Parameters: ``points`` (n, 3) [m] and ``triangles`` (m, 3) of a valid
+    surface (:func:`validate_surface`).
+
+    Returns a dict of plain values: ``vertices``, ``triangles``, ``pieces``
+    (connected components), ``boundary_loops`` and ``boundary_edges``,
+    ``euler_characteristic`` (1 for a disk, 0 for an annulus or an open
+    cylinder, 2 for a sphere), ``extent`` (3,) of the bounding box [m],
+    ``area`` [m^2], ``edge_min``, ``edge_median``, ``edge_max`` [m],
+    ``quality_min`` and ``slivers`` (triangles below :data:`SLIVER_QUALITY`),
+    ``unused_vertices`` (vertices no triangle uses, which a scene refuses).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(triangles, dtype=np.int64)
+    validate_surface(p, t)
+    used = np.unique(t)
+    e = edges(t)[0]
+    n = len(p)
+    graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
+    labels = connected_components(graph, directed=False)[1]
+    length = np.linalg.norm(p[e[:, 0]] - p[e[:, 1]], axis=1)
+    quality = triangle_quality(p, t)
+    return {"vertices": int(n), "triangles": int(len(t)),
+            "pieces": int(len(np.unique(labels[used]))),
+            "boundary_loops": len(boundary_loops(t)), "boundary_edges": int(len(boundary_edges(t))),
+            "euler_characteristic": int(euler_characteristic(t)),
+            "extent": np.ptp(p[used], axis=0).tolist(), "area": float(triangle_areas(p, t).sum()),
+            "edge_min": float(length.min()), "edge_median": float(np.median(length)),
+            "edge_max": float(length.max()), "quality_min": float(quality.min()),
+            "slivers": int(np.sum(quality < SLIVER_QUALITY)),
+            "unused_vertices": int(n - len(used))}

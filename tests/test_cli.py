@@ -288,3 +288,35 @@ def test_verify_quick(capsys):
     from skfgrow.verification import square_plate
     r = square_plate(8, 1000, "simply_supported", formulation="ans").ratio
     assert rows[("simply_supported", "ans", 1000)][1] == pytest.approx(r, rel=1e-3)
+
+
+def test_mesh_describes_a_file_and_names_what_is_wrong_with_one(tmp_path, capsys):
+    # oracle: the shipped petal mesh, a disk (skfgrow.mesh.disk, 12 rings) mapped onto
+    # the petal: 469 = 1 + 3 * 12 * 13 vertices, 864 = 6 * 12**2 triangles, one piece,
+    # one boundary loop of 6 * 12 edges, Euler characteristic 1; its area the mesh's own
+    from pathlib import Path
+    from skfgrow.io import read_surface
+    from skfgrow.mesh import surface_report, triangle_areas
+    petal = Path(__file__).resolve().parents[1] / "cases" / "data" / "petal.obj"
+    assert main(["mesh", str(petal)]) == 0
+    out = capsys.readouterr().out
+    assert "469 vertices, 864 triangles, 1 piece, 1 boundary loop (72 edges), Euler characteristic 1" in out
+    assert "0 below 0.2" in out and "thickness at L/t = 100: 0.01 m" in out
+    p, t = read_surface(petal)
+    r = surface_report(p, t)
+    assert r["area"] == pytest.approx(triangle_areas(p, t).sum(), rel=1e-15)
+    assert r["extent"][0] == pytest.approx(1.0, rel=1e-12) and r["unused_vertices"] == 0
+    # an annulus: Euler characteristic 0, two loops; a sliver counted
+    from skfgrow.mesh import open_cylinder
+    q, s = open_cylinder(1.0, 1.0, 12, 3)
+    annulus = surface_report(q, s)
+    assert (annulus["euler_characteristic"], annulus["boundary_loops"], annulus["pieces"]) == (0, 2, 1)
+    sliver = np.array([[0, 0, 0], [1, 0, 0], [0.5, 0.02, 0]], float)
+    assert surface_report(sliver, np.array([[0, 1, 2]]))["slivers"] == 1
+    # two triangles that disagree: refused, named, and accepted with --orient
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 3 4\n")
+    assert main(["mesh", str(bad)]) == 2
+    assert "triangles 0 and 1 both traverse edge (1, 2) in the same direction" in capsys.readouterr().err
+    assert main(["mesh", str(bad), "--orient"]) == 0
+    assert "2 triangles" in capsys.readouterr().out
