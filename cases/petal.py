@@ -3,7 +3,7 @@
 Not a thesis demo: this script shows how to build a scene from your own
 surface mesh and your own morphogen pattern with the public API, and it is
 the tutorial's worked example.  The petal (cases/data/petal.obj, 1 m long
-along x from its base at x = 0, 0.6 m wide; any mesh file meshio reads will
+along x from its base at x = 0, 0.55 m wide; any mesh file meshio reads will
 do: ``--set mesh=my_leaf.ply``, its axis along x, its base at the smallest x)
 is held at its base and grows by two morphogens.  Every length defaults to
 a fraction of the sheet's extent L along x (thickness L/100, the basal

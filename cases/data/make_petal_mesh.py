@@ -2,9 +2,11 @@
 
 It stands in for a mesh of your own (drawn in gmsh, Blender or from a traced
 outline): a disk mesh (skfgrow.mesh.disk, 12 rings, 864 triangles) mapped onto
-an obovate petal 1 m long along x (base at x = 0, tip at x = 1) whose width
-grows from 0.18 m at the base to 0.6 m.  The map is smooth with a positive
-Jacobian, so every triangle keeps its orientation (normal +z).
+an obovate petal 1 m long along x (base at x = 0, tip at x = 1): a disk point
+(X, Y) goes to x = (X + 1) / 2, y = Y w(x) / 2 with w rising from 0.18 m at
+x = 0 to 0.6 m at x = 1, so the outline is at most 0.55 m wide (at x = 0.59, on the mesh).
+The map is smooth with a positive Jacobian, so every triangle keeps its
+orientation (normal +z).
 
     python cases/data/make_petal_mesh.py
 """
