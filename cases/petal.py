@@ -19,11 +19,13 @@ per second), so a mesh of another size gets the same scene:
   farther than ``margin_from`` = 0.4 L from the base) at ``margin_rate``:
   the rim grows (by up to 24 % at 5 s) more than the blade inside it, which
   can only follow by curving with negative Gaussian curvature -- the distal
-  half buckles into a saddle whose margin
-  waves up and down, as the thesis's saddle does on a square (-0.251 rad in
-  the centre, height / size 0.74 at 5 s on 864 elements, 37-46 s of wall
-  time on 2 cores; half the thickness, ``--set thickness=0.005``, gives the same
-  saddle, 0.74 and -0.228 rad).
+  half buckles into a saddle whose margin waves up and down, as the thesis's
+  saddle does on a square (-0.251 rad in the centre, height / size 0.74 at
+  5 s on 864 elements, 37-46 s of wall time on 2 cores; half the thickness,
+  ``--set thickness=0.005``, gives the same saddle, 0.74 and -0.228 rad).
+  Not mesh-converged: the same map with 24 rings (3456 elements) gives 0.7815
+  and -0.2249 rad, 4.8 % taller (docs/your_scene.md, "Is the mesh fine
+  enough?").
 
 Each step makes two Newton corrections (``equilibrium_iterations=2``), so the
 shape at each time is the equilibrium of the growth so far (four change the

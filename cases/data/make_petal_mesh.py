@@ -8,8 +8,10 @@ x = 0 to 0.6 m at x = 1, so the outline is at most 0.55 m wide (at x = 0.59, on 
 The map is smooth with a positive Jacobian, so every triangle keeps its
 orientation (normal +z).
 
-    python cases/data/make_petal_mesh.py
+    python cases/data/make_petal_mesh.py                          # cases/data/petal.obj
+    python cases/data/make_petal_mesh.py --rings 24 --out petal24.obj   # 3456 triangles
 """
+import argparse
 from pathlib import Path
 
 import meshio
@@ -29,7 +31,11 @@ def petal_points(p):
 
 
 if __name__ == "__main__":
-    p, t = disk(1.0, 12)
-    out = Path(__file__).with_name("petal.obj")
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rings", type=int, default=12, help="rings of the disk mesh (6 rings^2 triangles)")
+    parser.add_argument("--out", default=str(Path(__file__).with_name("petal.obj")), help="file to write")
+    args = parser.parse_args()
+    p, t = disk(1.0, args.rings)
+    out = Path(args.out)
     meshio.write(out, meshio.Mesh(petal_points(p), [("triangle", t)]))
     print(f"{out}: {len(p)} vertices, {len(t)} triangles")
