@@ -34,8 +34,7 @@ from .shell.material import LinearElastic
 from .state import State
 
 __all__ = ["SceneConfig", "Scene", "MorphogenSource", "region_mask", "region_coverage", "boundary_band",
-           "Incision",
-           "GrowthError", "STAGES"]
+           "Incision", "GrowthError", "STAGES"]
 
 #: Step length [s] at which :attr:`Species.absorption` is the absorbed fraction.
 #: The thesis absorbs 0.001 of the morphogen per 0.01-s step; another step h
