@@ -18,7 +18,8 @@ Two equilibrium corrections per step (Newton steps with a line search,
 growth") keep the sheet near its grown shape; under the thesis's single damped
 step (``--set equilibrium_iterations=0``) it lags far behind its growth: at
 1 s 0.0546 high (height / size) against 0.1218 with two corrections.  At 5 s
-with the corrections: 0.294 high, centre Gaussian curvature 3.76 rad, 12769
+with the corrections: 0.294 high, centre Gaussian curvature 3.70 rad (3.76 with
+the vertex mean as the centre, before 2026-12-24: docs/method.md), 12769
 elements, rest directors tilted by a median 10.2 deg (298 past 60 deg: the
 folds of the crater wall are still sharper than its mesh, see the warning
 below); 480 s on 2 shared cores.  Measured before the held region (with the

@@ -31,8 +31,10 @@ thesis's fig. 4.3 B.  summary.json["history"] records the element density
 (elements per unit template area) of the centre (r < 0.25) and of the
 boundary band (within 0.1 of the edge) and their ratio.  Measured on
 2026-12-24 (2-core machine, CHOLMOD): 200 -> 46 617 elements at 3 s, density
-ratio 230 (centre 200 322, boundary 872 per unit area), height / size 0.041,
-246 s wall (SOLV 47 %, MTXF 29 %, MESH 5 %).  **It needs CHOLMOD** (the
+ratio 228 (centre 198 484, boundary 872 per unit area; the centre taken about
+the layout's area centroid since that evening, about the vertices' mean 230
+and 200 322 before), height / size 0.041, 246 s wall (SOLV 47 %, MTXF 29 %,
+MESH 5 %; 322 s in the evening's re-run, beside another run).  **It needs CHOLMOD** (the
 ``cholmod`` extra, README) to finish in that time: with SciPy's SuperLU a
 solve takes about 7 s at 47k elements instead of 1 and the run 730 s
 (SOLV 595 s; 46 686 elements, height / size 0.0409, measured 2026-12-24).
@@ -133,8 +135,8 @@ def build(**overrides):
     # (within 0.1 of the edge), regions on the template layout as in
     # shape_summary; recorded in summary.json["history"] at every frame
     scene.probes.update({
-        "element_density_centre": lambda sc: element_density(sc.state.triangles, sc.origin,
-                                                             centre_region(sc.origin, 0.5)),
+        "element_density_centre": lambda sc: element_density(
+            sc.state.triangles, sc.origin, centre_region(sc.origin, 0.5, triangles=sc.state.triangles)),
         "element_density_boundary": lambda sc: element_density(
             sc.state.triangles, sc.origin, boundary_region(sc.origin, sc.state.triangles, 0.2)),
         "element_density_ratio": lambda sc: element_density_ratio(sc.state.triangles, sc.origin),

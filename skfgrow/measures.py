@@ -306,24 +306,39 @@ def integrated_gaussian_curvature(points, triangles, region_mask=None, *, valida
     return float(defect[keep].sum())
 
 
-def centre_region(rest_points, fraction, *, centre=None, size=None):
+def centre_region(rest_points, fraction, *, centre=None, size=None, triangles=None):
     """Vertices near the centre of the rest layout: ``(n,) bool``.
 
-    Selects the vertices whose rest distance from ``centre`` (default: the
-    mean of ``rest_points``) is at most ``fraction * size / 2``; ``size``
-    defaults to :func:`sheet_size` of the rest points (the side of a square
-    sheet, the width of a strip), so ``fraction = 1`` is the inscribed disk
-    of a square and ``0.5`` the disk of half its radius.
+    Selects the vertices whose rest distance from ``centre`` is at most
+    ``fraction * size / 2``; ``size`` defaults to :func:`sheet_size` of the
+    rest points (the side of a square sheet, the width of a strip), so
+    ``fraction = 1`` is the inscribed disk of a square and ``0.5`` the disk of
+    half its radius.  ``centre`` defaults to the mean of the points, or, where
+    ``triangles`` (m, 3) are given and the rest surface's area centroid lies
+    farther than 1e-9 of the size from that mean, to the area centroid.  Pass
+    the triangles for a mesh that is finer in some places than in others (a
+    remeshed one): there the mean of the vertices moves towards the refined
+    places (the ripple cascade's 11 630 vertices at 20 s: by 0.39 of the
+    sheet's width, towards its rippled edge) and the area centroid does not.
+    On a symmetric grid the two agree but for round-off, and the mean is kept
+    so that the grid's vertices on the circle (the bulge's 20 squares: 12 at
+    r = 0.25 exactly) fall in or out as they always have.
     """
     r = _rest(rest_points, None, "centre_region")
     fraction = _fraction(fraction, "centre_region", "fraction")
+    half = 0.5 * (sheet_size(r) if size is None else _fraction(size, "centre_region", "size"))
     if centre is None:
         c = r.mean(axis=0)
+        if triangles is not None:
+            t = np.asarray(triangles, dtype=np.int64)
+            area = _mesh.triangle_areas(r, t)
+            by_area = (area[:, None] * r[t].mean(axis=1)).sum(axis=0) / area.sum()
+            if np.linalg.norm(by_area - c) > 1e-9 * 2.0 * half:
+                c = by_area
     else:
         c = np.asarray(centre, dtype=float)
         if c.shape != (3,) or not np.isfinite(c).all():
             raise ValueError(f"centre_region: centre must be a finite (3,) array, got {centre!r}")
-    half = 0.5 * (sheet_size(r) if size is None else _fraction(size, "centre_region", "size"))
     return np.linalg.norm(r - c, axis=1) <= fraction * half
 
 
@@ -876,7 +891,7 @@ def shape_summary(points, triangles, rest_points, kind="sheet", *, centre_fracti
 
     size = sheet_size(p, t, validate=False)
     ratio = height_ratio(p, t, validate=False) if size > 0 else math.nan
-    centre = centre_region(rest, centre_fraction)
+    centre = centre_region(rest, centre_fraction, triangles=t)
     band = boundary_region(rest, t, boundary_fraction)
     out.update({
         "size": size,
@@ -1019,7 +1034,7 @@ def element_density_ratio(triangles, rest_points, *, centre_fraction=0.5, bounda
     a uniform mesh. ``nan`` if either region is empty.
     """
     r = _rest(rest_points, None, "element_density_ratio")
-    centre = centre_region(r, centre_fraction)
+    centre = centre_region(r, centre_fraction, triangles=triangles)
     band = boundary_region(r, triangles, boundary_fraction)
     return element_density(triangles, r, centre) / element_density(triangles, r, band)
 

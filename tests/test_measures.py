@@ -391,3 +391,31 @@ def test_mesh_resolution_reads_a_leaning_director_and_a_crumpled_sheet():
     c = mesh_resolution(q + 0.5 * nrm, q - 0.5 * nrm, t)
     assert c["bend_angle_median_deg"] > UNRESOLVED_BEND_DEG
     assert any(w.startswith("under-resolved") for w in resolution_warnings(c))
+
+
+def test_the_centre_region_stays_put_on_a_mesh_refined_on_one_side():
+    # oracle: the unit square's area centroid is its centre however it is meshed.  Its
+    # right half split in four twice (16x the triangles there) pulls the mean of the
+    # vertices 0.13 to the right; with the triangles the region is the disk about the
+    # centre, without them it is not (negative control).  On a symmetric grid, where
+    # the two centres agree but for round-off, the region is the mean's as before
+    # (the 20-square grid has 12 vertices on the circle r = 0.25 exactly).
+    p, t = M.rectangle(8, 8, 1.0, 1.0)
+    right = p[t].mean(axis=1)[:, 0] > 0
+    fine_p, fine_t = p, t[right]
+    for _ in range(2):
+        fine_p, fine_t = M.refine_uniform(fine_p, fine_t)[:2]
+    # the coarse left half and the refined right half meet at x = 0 in hanging
+    # nodes: enough for a centroid (nothing is solved on it)
+    q = np.vstack([p, fine_p])
+    tri = np.vstack([t[~right], fine_t + len(p)])
+    used = np.unique(tri)
+    q, tri = q[used], np.searchsorted(used, tri)
+    assert q.mean(axis=0)[0] > 0.1
+    disk = np.linalg.norm(q[:, :2], axis=1) <= 0.25
+    np.testing.assert_array_equal(S.centre_region(q, 0.5, triangles=tri), disk)
+    assert np.sum(S.centre_region(q, 0.5) != disk) > 10
+
+    g, gt = M.rectangle(20, 20, 1.0, 1.0)
+    assert np.isclose(np.linalg.norm(g[:, :2], axis=1), 0.25, rtol=0, atol=1e-12).sum() == 12
+    np.testing.assert_array_equal(S.centre_region(g, 0.5, triangles=gt), S.centre_region(g, 0.5))
