@@ -20,11 +20,11 @@ per second), so a mesh of another size gets the same scene:
   the rim grows (by up to 24 % at 5 s) more than the blade inside it, which
   can only follow by curving with negative Gaussian curvature -- the distal
   half buckles into a saddle whose margin waves up and down, as the thesis's
-  saddle does on a square (-0.251 rad in the centre, height / size 0.74 at
+  saddle does on a square (-0.267 rad in the centre, height / size 0.74 at
   5 s on 864 elements, 37-46 s of wall time on 2 cores; half the thickness,
-  ``--set thickness=0.005``, gives the same saddle, 0.74 and -0.228 rad).
+  ``--set thickness=0.005``, gives the same saddle, 0.74 and -0.220 rad).
   Not mesh-converged: the same map with 24 rings (3456 elements) gives 0.7815
-  and -0.2249 rad, 4.8 % taller (docs/your_scene.md, "Is the mesh fine
+  and -0.245 rad, 4.8 % taller (docs/your_scene.md, "Is the mesh fine
   enough?").
 
 Each step makes two Newton corrections (``equilibrium_iterations=2``), so the
@@ -45,6 +45,11 @@ the petal must stretch along x by exactly ``prod_k (1 + gain a (1 - a)**k
 bath)``; tests/test_petal.py checks it to 1e-9 with equilibrium corrections
 (``--set bath=5 --set equilibrium_iterations=3``), a check to run on a mesh
 of your own.
+
+``--set size_min=0.01`` remeshes adaptively every 0.25 s (edges 0.01 to
+``size_max`` = 0.035 L, about the shipped mesh's median edge), refining where
+the sheet bends: 1876 elements at 5 s, height / size 0.7703 and -0.266 rad,
+125 s (docs/your_scene.md).
 
 Run it:  skfgrow run cases/petal.py --out runs/petal
 Options: ``skfgrow options cases/petal.py``.
@@ -95,6 +100,12 @@ def build(**overrides):
     pin_length = o.pop("pin_length", 0.02 * length)
     pinned = None if bath else points[:, 0] - base_x < pin_length
     imperfection = o.pop("imperfection", 0.01 * thickness)
+    # adaptive remeshing (thesis 3.8) when size_min > 0: edges between size_min
+    # and size_max [m], refined where the sheet bends and strains
+    size_min, size_max = o.pop("size_min", 0.0), o.pop("size_max", 0.035 * length)
+    if size_min > 0:
+        from skfgrow.remesh import RemeshConfig
+        o.setdefault("remesh", RemeshConfig(size_min=size_min, size_max=size_max))
     # two Newton corrections per step: the shape at each time is the equilibrium of
     # the growth so far, and does not depend on the unit the mesh was drawn in (the
     # thesis's damped step, equilibrium_iterations=0, lags, by how much depends on it)

@@ -97,7 +97,7 @@ def test_the_produced_dose_on_the_read_mesh_follows_the_recurrence_and_pins_hold
 def test_the_ruffled_margin_leaves_the_blade_a_saddle(tmp_path):
     summary = run(build(), tmp_path / "petal", progress=False, checkpoint_interval=0)
     m = summary["measures"]
-    # measured on 864 elements at 5 s: centre Gaussian curvature -0.251 rad, height / size 0.744
+    # measured on 864 elements at 5 s: centre Gaussian curvature -0.267 rad, height / size 0.744
     assert summary["status"] == "finished" and summary["warnings"] == []
     assert m["gaussian_curvature_centre"] < -0.05
     assert m["height_ratio"] > 0.2
@@ -125,3 +125,10 @@ def test_with_corrections_the_shape_does_not_depend_on_the_unit_of_the_mesh():
     assert height > 0.1
     assert apart[2] <= 3e-3 and apart[2] <= 0.02 * height
     assert apart[0] >= 3e-2
+
+
+def test_size_min_switches_remeshing_on_with_lengths_from_the_mesh():
+    # the option builds the remesher's sizes (the run: docs/your_scene.md, 1876 elements)
+    assert build().config.remesh is None
+    remesh = build(size_min=0.01, scale=2.0).config.remesh
+    assert (remesh.size_min, remesh.size_max) == (0.01, pytest.approx(0.07, rel=1e-12))
