@@ -38,7 +38,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError, cKDTree
+from scipy.spatial import ConvexHull, QhullError
 
 from . import mesh as _mesh
 from .mesh import corner_angles
@@ -342,31 +342,6 @@ def centre_region(rest_points, fraction, *, centre=None, size=None, triangles=No
     return np.linalg.norm(r - c, axis=1) <= fraction * half
 
 
-def _near_segments(x, a, b, radius):
-    """``(k,) bool``: points ``x (k, 3)`` within ``radius`` of some segment ``a-b (s, 3)``.
-
-    Every point of a segment is within half its length of its midpoint, so
-    only segments whose midpoint is within ``radius + max half length`` of a
-    point can be that close; a k-d tree of the midpoints finds them, and the
-    exact point-segment distance is evaluated for those pairs only.
-    """
-    ab = b - a
-    ab2 = np.sum(ab * ab, axis=1)
-    reach = radius + 0.5 * math.sqrt(float(ab2.max()))
-    pairs = cKDTree(0.5 * (a + b)).query_ball_point(x, reach)
-    counts = np.fromiter((len(q) for q in pairs), dtype=np.int64, count=len(x))
-    if counts.sum() == 0:
-        return np.zeros(len(x), bool)
-    pt = np.repeat(np.arange(len(x)), counts)
-    sg = np.fromiter((j for q in pairs for j in q), dtype=np.int64, count=int(counts.sum()))
-    ax = x[pt] - a[sg]
-    u = np.clip(np.sum(ax * ab[sg], axis=1) / np.maximum(ab2[sg], 1e-300), 0.0, 1.0)
-    d2 = np.sum((ax - u[:, None] * ab[sg]) ** 2, axis=1)
-    out = np.zeros(len(x), bool)
-    out[pt[d2 <= radius * radius]] = True
-    return out
-
-
 def boundary_region(rest_points, triangles, fraction, *, size=None):
     """Vertices in a band along the boundary of the rest layout: ``(n,) bool``.
 
@@ -382,7 +357,7 @@ def boundary_region(rest_points, triangles, fraction, *, size=None):
     if len(be) == 0:
         return np.zeros(len(r), bool)
     half = 0.5 * (sheet_size(r) if size is None else _fraction(size, "boundary_region", "size"))
-    return _near_segments(r, r[be[:, 0]], r[be[:, 1]], fraction * half)
+    return _mesh.points_near_segments(r, r[be[:, 0]], r[be[:, 1]], fraction * half)
 
 
 # --------------------------------------------------------------------------

@@ -49,6 +49,7 @@ __all__ = [
     "triangle_quality",
     "edge_lengths",
     "validate_surface",
+    "points_near_segments",
     "orient_consistently",
     "surface_report",
 ]
@@ -760,6 +761,34 @@ def triangle_quality(points, triangles):
     return 12.0 * np.sqrt(3.0) * area / perimeter ** 2
 
 
+def points_near_segments(x, a, b, radius):
+    """``(k,) bool``: points ``x (k, 3)`` within ``radius`` (<=) of some segment ``a-b (s, 3)``.
+
+    Every point of a segment is within half its length of its midpoint, so
+    only segments whose midpoint is within ``radius + max half length`` of a
+    point can be that close; a k-d tree of the midpoints finds them, and the
+    exact point-segment distance is evaluated for those pairs only.
+    """
+    import math
+    from scipy.spatial import cKDTree
+
+    ab = b - a
+    ab2 = np.sum(ab * ab, axis=1)
+    reach = radius + 0.5 * math.sqrt(float(ab2.max()))
+    pairs = cKDTree(0.5 * (a + b)).query_ball_point(x, reach)
+    counts = np.fromiter((len(q) for q in pairs), dtype=np.int64, count=len(x))
+    if counts.sum() == 0:
+        return np.zeros(len(x), bool)
+    pt = np.repeat(np.arange(len(x)), counts)
+    sg = np.fromiter((j for q in pairs for j in q), dtype=np.int64, count=int(counts.sum()))
+    ax = x[pt] - a[sg]
+    u = np.clip(np.sum(ax * ab[sg], axis=1) / np.maximum(ab2[sg], 1e-300), 0.0, 1.0)
+    d2 = np.sum((ax - u[:, None] * ab[sg]) ** 2, axis=1)
+    out = np.zeros(len(x), bool)
+    out[pt[d2 <= radius * radius]] = True
+    return out
+
+
 # --------------------------------------------------------------------------
 # validation
 # --------------------------------------------------------------------------
@@ -847,19 +876,20 @@ def validate_surface(points, triangles, *, name="mesh"):
 
 def _shared_edge_directions(t):
     """For every interior edge: its two triangles (k, 2) and whether both
-    traverse it in the same direction (k,) -- an orientation conflict."""
-    e, te = edges(t)
-    flat = te.ravel()
-    order = np.argsort(flat, kind="stable")
-    counts = np.bincount(flat)
-    if np.any(counts > 2):
-        k = int(np.flatnonzero(counts > 2)[0])
-        raise ValueError(f"non-manifold edge between vertices {e[k, 0]} and {e[k, 1]} shared by "
-                         f"{counts[k]} triangles")
-    start = np.r_[0, np.cumsum(counts)[:-1]][counts == 2]
-    first, second = order[start], order[start + 1]         # flat (triangle, local edge) slots
-    tails = t.ravel()                                       # half-edge j of a triangle starts at vertex j
-    return np.column_stack([first // 3, second // 3]), tails[first] == tails[second]
+    traverse it in the same direction (k,) -- an orientation conflict.
+    Raises :func:`edge_triangles`'s ValueError for a non-manifold edge."""
+    e = edges(t)[0]
+    pairs = edge_triangles(t)
+    inner = pairs[:, 1] >= 0
+    a, b = e[inner, 0], e[inner, 1]
+    pairs = pairs[inner]
+
+    def forward(tri):
+        # does the triangle run a -> b (rather than b -> a)?
+        nxt = np.roll(tri, -1, axis=1)
+        return np.any((tri == a[:, None]) & (nxt == b[:, None]), axis=1)
+
+    return pairs, forward(t[pairs[:, 0]]) == forward(t[pairs[:, 1]])
 
 
 def orient_consistently(triangles):

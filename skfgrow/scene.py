@@ -281,15 +281,6 @@ def region_coverage(region, template, triangles, name="source") -> np.ndarray:
     return out
 
 
-def _segment_distance(X, a, b):
-    """Distances [m] from the points X (k, 3) to segments a -> b, each (k, j, 3)
-    (j segments per point) or (j, 3) (the same j for every point): (k, j)."""
-    ab = b - a
-    ax = X[:, None, :] - a
-    r = np.clip(np.sum(ax * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
-    return np.linalg.norm(ax - r[..., None] * ab, axis=-1)
-
-
 def boundary_band(template, triangles, width: float):
     """Region of the points within ``width`` [m] of the boundary of a surface.
 
@@ -298,15 +289,12 @@ def boundary_band(template, triangles, width: float):
     in template coordinates (a scene's initial front, :attr:`Scene.origin`).
     Returns ``region(points (k, 3)) -> (k,) bool`` for
     :class:`MorphogenSource` ``region``: True where the Euclidean distance to
-    the nearest boundary edge is ``< width``, so a band along the margin of any
-    mesh, e.g. one read with :func:`skfgrow.io.read_surface`.  The test is
-    exact, not sampled: no edge is nearer than its midpoint's distance less half
-    the longest edge, so a point whose nearest midpoint is farther than that
-    from ``width`` is outside, one whose 16th nearest is is decided by those 16
-    edges, and the rest (bands wider than about 8 edges) by all of them.
+    the nearest boundary edge is at most ``width``, so a band along the margin
+    of any mesh, e.g. one read with :func:`skfgrow.io.read_surface`.  The test
+    is exact, not sampled (:func:`skfgrow.mesh.points_near_segments`, the
+    measures' boundary band).
     """
-    from scipy.spatial import cKDTree
-    from .mesh import boundary_edges
+    from .mesh import boundary_edges, points_near_segments
 
     X = np.asarray(template, dtype=float)
     if not (np.isfinite(width) and width > 0):
@@ -315,25 +303,9 @@ def boundary_band(template, triangles, width: float):
     if len(e) == 0:
         raise ValueError("boundary_band: the surface is closed (it has no boundary edges)")
     a, b = X[e[:, 0]], X[e[:, 1]]
-    tree = cKDTree(0.5 * (a + b))
-    half_longest = 0.5 * float(np.max(np.linalg.norm(b - a, axis=1)))
-    k = min(16, len(e))
 
     def band(points):
-        P = np.asarray(points, dtype=float)
-        out = np.zeros(len(P), bool)
-        for lo in range(0, len(P), 100_000):           # (100k, 16, 3) temporaries: ~40 MB
-            Q = P[lo:lo + 100_000]
-            near, idx = tree.query(Q, k=k)
-            near, idx = near.reshape(len(Q), k), idx.reshape(len(Q), k)
-            maybe = np.flatnonzero(near[:, 0] - half_longest < width)
-            d = _segment_distance(Q[maybe], a[idx[maybe]], b[idx[maybe]]).min(axis=1)
-            if k < len(e):
-                unsure = near[maybe, -1] - half_longest < width
-                if unsure.any():
-                    d[unsure] = _segment_distance(Q[maybe[unsure]], a, b).min(axis=1)
-            out[lo + maybe] = d < width
-        return out
+        return points_near_segments(np.asarray(points, dtype=float), a, b, float(width))
 
     return band
 

@@ -522,6 +522,7 @@ def test_read_surface_with_orient_still_names_a_non_manifold_edge(tmp_path):
     t = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])          # edge (0, 1) in three triangles
     f = tmp_path / "fin.vtu"
     meshio.write(f, meshio.Mesh(p, [("triangle", t)]))
-    for orient in (False, True):
-        with pytest.raises(ValueError, match=r"fin.vtu.*non-manifold edge between vertices 0 and 1"):
-            read_surface(f, orient=orient)
+    with pytest.raises(ValueError, match=r"fin.vtu: non-manifold edge between vertices 0 and 1"):
+        read_surface(f)
+    with pytest.raises(ValueError, match=r"fin.vtu.*non-manifold edge \(0, 1\) shared by 3 triangles"):
+        read_surface(f, orient=True)

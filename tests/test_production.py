@@ -222,16 +222,19 @@ def test_boundary_band_is_exact_against_all_edges_and_integrates_the_offset_poly
     # apothem (a - w), area N (a^2 - (a - w)^2) tan(pi / N); the coverage's rim
     # sampling keeps it to ~1e-4 (measured 5.9e-5 and 7.8e-5 for w = 0.1, 0.3)
     from skfgrow.mesh import boundary_edges, disk as disk_mesh
-    from skfgrow.scene import _segment_distance, boundary_band
+    from skfgrow.scene import boundary_band
     p, t = disk_mesh(1.0, 30)
     e = boundary_edges(t)
     rng = np.random.default_rng(0)
     X = np.column_stack([rng.uniform(-1.1, 1.1, (20000, 2)), np.zeros(20000)])
-    d = _segment_distance(X, p[e[:, 0]], p[e[:, 1]]).min(axis=1)
+    a, ab = p[e[:, 0]], p[e[:, 1]] - p[e[:, 0]]
+    ax = X[:, None, :] - a[None]
+    s = np.clip(np.einsum("kjd,jd->kj", ax, ab) / np.einsum("jd,jd->j", ab, ab), 0.0, 1.0)
+    d = np.linalg.norm(ax - s[..., None] * ab[None], axis=2).min(axis=1)       # to every edge
     N, apothem = 180, np.cos(np.pi / 180)
     for w in (0.01, 0.1, 0.3, 1.5):
         band = boundary_band(p, t, w)
-        np.testing.assert_array_equal(band(X), d < w)
+        np.testing.assert_array_equal(band(X), d <= w)
         if w in (0.1, 0.3):
             exact = N * (apothem ** 2 - (apothem - w) ** 2) * np.tan(np.pi / N)
             assert produced_area(p, p, t, band) == pytest.approx(exact, rel=2e-4)
