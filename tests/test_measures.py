@@ -396,7 +396,7 @@ def test_mesh_resolution_reads_a_leaning_director_and_a_crumpled_sheet():
 def test_the_centre_region_stays_put_on_a_mesh_refined_on_one_side():
     # oracle: the unit square's area centroid is its centre however it is meshed.  Its
     # right half split in four twice (16x the triangles there) pulls the mean of the
-    # vertices 0.13 to the right; with the triangles the region is the disk about the
+    # vertices 0.21 to the right; with the triangles the region is the disk about the
     # centre, without them it is not (negative control).  On a symmetric grid, where
     # the two centres agree but for round-off, the region is the mean's as before
     # (the 20-square grid has 12 vertices on the circle r = 0.25 exactly).
