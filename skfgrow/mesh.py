@@ -873,7 +873,6 @@ def validate_surface(points, triangles, *, name="mesh"):
             f"traverse edge ({a}, {b}) in the same direction")
 
 
-
 def _shared_edge_directions(t):
     """For every interior edge: its two triangles (k, 2) and whether both
     traverse it in the same direction (k,) -- an orientation conflict.
@@ -913,12 +912,13 @@ def orient_consistently(triangles):
     flipped = np.zeros(m, bool)
     if len(pairs):
         graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m)).tocsr()
-        n_pieces, piece = connected_components(graph, directed=False)
+        piece = connected_components(graph, directed=False)[1]
         # parity of every neighbour pair, looked up by the key lo * m + hi
         keys = np.minimum(pairs[:, 0], pairs[:, 1]) * m + np.maximum(pairs[:, 0], pairs[:, 1])
         by_key = np.argsort(keys)
-        for p in range(n_pieces):
-            root = int(np.flatnonzero(piece == p)[0])
+        # the lowest-numbered triangle of every piece of more than one triangle
+        _, roots, sizes = np.unique(piece, return_index=True, return_counts=True)
+        for root in roots[sizes > 1].tolist():
             order, pred = breadth_first_order(graph, root, directed=False, return_predecessors=True)
             child = order[1:]
             parent = pred[child]
