@@ -291,9 +291,12 @@ def ripple_cascade(**overrides) -> Scene:
     0.01-1.0, every 0.25 s) refines where the sheet bends and strains.
 
     overrides : ``nx``, ``ny`` (squares, default 16 x 8), ``thickness``,
-        ``E``, ``diffusion``, ``source_value``, ``imperfection``, ``remesh``
-        (a :class:`skfgrow.remesh.RemeshConfig`, None = fixed mesh) and any
-        :class:`SceneConfig` field.
+        ``E``, ``diffusion``, ``source_value``, ``imperfection``,
+        ``size_min`` (0.01), ``keep_integral`` (False: flips and collapses
+        may move the morphogen; True: the remesher's default, which they may
+        not, :attr:`skfgrow.remesh.RemeshConfig.keep_integral`), ``remesh``
+        (a :class:`skfgrow.remesh.RemeshConfig` instead, None = fixed mesh)
+        and any :class:`SceneConfig` field.
     """
     overrides = CaseOptions(overrides, "ripple_cascade")
     from .remesh import RemeshConfig
@@ -307,7 +310,13 @@ def ripple_cascade(**overrides) -> Scene:
     edge = np.isclose(p[:, 1], -0.5)
     value = overrides.pop("source_value", 1.0)
     imperfection = overrides.pop("imperfection", 1e-3 * thickness)
-    overrides.setdefault("remesh", RemeshConfig(size_min=0.01, size_max=1.0))
+    # keep_integral False: flips and collapses may move the morphogen (the remesher
+    # before 2026-12-24): with them kept (True) its first refinement no longer adds
+    # 7 % to it, and the thinner, truer edge folds past the mesh at 18.2 s
+    # (cases/ripple_cascade.py)
+    keep = ("morphogen",) if overrides.pop("keep_integral", False) else ()
+    overrides.setdefault("remesh", RemeshConfig(size_min=float(overrides.pop("size_min", 0.01)), size_max=1.0,
+                                                keep_integral=keep))
     # dt = 0.04 s (the thesis: 0.01 s) keeps the 20-s run within 15 minutes here;
     # absorption is converted per step, so the growth per second is the thesis's.
     # Measured at t = 5 s, dt 0.01 vs 0.04: edge height 0.220 vs 0.239 (9 %), 19 vs

@@ -127,6 +127,8 @@ def _counters(scene) -> dict:
     out["equilibrium"] = {k: np.int64(v) for k, v in scene.equilibrium_counts.items()}
     out["remesh_rejected"] = np.int64(scene.remesh_rejected)
     out["remesh_held"] = np.int64(scene.remesh_held)
+    out["remesh_amounts"] = np.array(scene.remesh_amounts, dtype=float).reshape(
+        len(scene.remesh_amounts), 1 + 2 * len(scene.species))
     return out
 
 
@@ -144,6 +146,10 @@ def _restore_counters(scene, counters: dict) -> None:
         scene.equilibrium_counts[k] = int(counters["equilibrium"].get(k, 0))
     scene.remesh_rejected = int(counters["remesh_rejected"])
     scene.remesh_held = int(counters["remesh_held"])
+    # a checkpoint written before they were recorded has none: the summary says
+    # how many of the changed calls it measured
+    scene.remesh_amounts = list(np.asarray(counters.get("remesh_amounts",
+                                                        np.zeros((0, 1 + 2 * len(scene.species)))), dtype=float))
 
 
 def _save(scene, path: Path, extra: dict) -> None:
@@ -308,6 +314,7 @@ def _summary(scene, status, message, wall, step_wall, measures, extra, source_do
                               **{k: int(v) for k, v in scene.equilibrium_counts.items()}}
     if scene.remesh_reports:
         out["remesh"] = _remesh_totals(scene)
+        out["warnings"] += remesh_warnings(out["remesh"])
     if getattr(scene, "contact_reports", None):
         out["contact"] = _contact_totals(scene)
     out.update(extra)
@@ -356,7 +363,70 @@ def _remesh_totals(scene) -> dict:
         "analysis_s": float(sum(r.analysis_time for r in reports)),
         "operations_s": float(sum(r.operations_time for r in reports)),
         "transfer_s": float(sum(r.transfer_time for r in reports)),
+        "morphogen": remesh_morphogen(scene),
     }
+
+
+#: relative change of a species' amount on the sheet in one remesh above which
+#: the run warns [-] (the remesher's own test holds a full remesh of a smooth
+#: field to 1 %: tests/test_remesh.py)
+REMESH_AMOUNT_TOLERANCE = 0.01
+
+
+def remesh_morphogen(scene) -> dict:
+    """What the remeshes did to each species' amount on the sheet
+    (:meth:`skfgrow.scene.Scene.morphogen_amount`, measured just before and
+    just after every remesh that changed the mesh): ``{"measured": the number
+    of remeshes measured, "largest_change": {species: the largest relative
+    change in one remesh, signed}, "largest_change_time": {species: when [s]},
+    "net_factor": {species: the product of the remeshes' after / before
+    ratios, what they alone would make of a conserved amount}}``.
+
+    A run resumed from a checkpoint written before the amounts were recorded
+    measures fewer remeshes than it made.  Only remeshes of a species present
+    (amount above 1e-300) count.  Splits keep the amount exactly (a midpoint
+    takes the linear interpolant: tests/test_remesh.py); flips and collapses
+    change it where the field is sharper than the elements, as it is next to
+    a source that holds a flag or a line of vertices (a step from the held
+    value to nothing across one element), by at most a bound per operation
+    with ``RemeshConfig.keep_integral`` (the default).  With
+    ``SceneConfig.diffusion_refinement`` the measured field is the refined
+    one, which each remesh interpolates onto the new refined mesh (not
+    bounded).  Where a source holds its vertices
+    the next diffusion step resets them, so the figure is what the transfer
+    made of the field, which the run then grows from, not a loss it keeps
+    (measured figures: docs/method.md, "Morphogen through remeshing").
+    """
+    k = len(scene.species)
+    rows = np.asarray(scene.remesh_amounts, dtype=float).reshape(-1, 1 + 2 * k)
+    out = {"measured": len(rows), "largest_change": {}, "largest_change_time": {}, "net_factor": {}}
+    for i, species in enumerate(scene.species):
+        time, before, after = rows[:, 0], rows[:, 1 + i], rows[:, 1 + k + i]
+        present = np.abs(before) > 1e-300
+        rel = (after[present] - before[present]) / before[present]
+        worst = int(np.argmax(np.abs(rel))) if len(rel) else None
+        out["largest_change"][species.name] = 0.0 if worst is None else float(rel[worst])
+        out["largest_change_time"][species.name] = None if worst is None else float(time[present][worst])
+        out["net_factor"][species.name] = float(np.prod(1.0 + rel))
+    return out
+
+
+def remesh_warnings(totals) -> list:
+    """A warning per species whose amount one remesh changed by more than
+    :data:`REMESH_AMOUNT_TOLERANCE` (``totals``: the summary's ``"remesh"``)."""
+    morphogen = totals.get("morphogen", {})
+    out = []
+    for name, change in morphogen.get("largest_change", {}).items():
+        if abs(change) > REMESH_AMOUNT_TOLERANCE:
+            out.append(f"remeshing changed the amount of morphogen {name!r} on the sheet by "
+                       f"{100 * change:+.2f} % in one remesh (t = {morphogen['largest_change_time'][name]:.4g} s; "
+                       f"net factor over the run {morphogen['net_factor'][name]:.4f}; tolerance "
+                       f"{100 * REMESH_AMOUNT_TOLERANCE:.0f} %): the field is sharper than the elements where "
+                       f"the mesh changed, as next to a source that holds a line or a flag of vertices, and "
+                       f"flips and collapses moved it; RemeshConfig.keep_integral=('morphogen',) (the "
+                       f"default) bounds each of them, a smaller keep_integral_tolerance bounds them more "
+                       f"(docs/method.md, \"Morphogen through remeshing\")")
+    return out
 
 
 # ---------------------------------------------------------------------------

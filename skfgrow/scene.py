@@ -23,7 +23,7 @@ import numpy as np
 
 from . import growth as _growth
 from .checks import is_count, is_real
-from .diffusion import MASS_KINDS, Diffusion, Source
+from .diffusion import MASS_KINDS, Diffusion, Source, lumped_mass
 from .corotation import CorotatedWorld
 from .embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
                         rest_geometry)
@@ -566,6 +566,9 @@ class Scene:
         self.measure_options = {"kind": "sheet"}
         #: :class:`skfgrow.remesh.RemeshReport` of every remesh call
         self.remesh_reports = []
+        #: ``(1 + 2 k,)`` per remesh that changed the mesh: its time [s] and
+        #: :meth:`morphogen_amount` just before and just after it [concentration x m^2]
+        self.remesh_amounts = []
         #: name -> ``probe(scene) -> float``: scalar measures that
         #: :func:`skfgrow.runner.run` records at every frame time into
         #: ``summary.json["history"]`` (e.g. the ripple count of a growing edge)
@@ -655,6 +658,16 @@ class Scene:
         front = self.state.rest[0]
         return front if self._refined is None else self._refined[0] @ front
 
+    def morphogen_amount(self) -> np.ndarray:
+        """Amount of each species on the sheet now, ``sum_i A_i u_i`` over the
+        diffusion mesh's vertices with its lumped masses on the rest front
+        surface, (k,) [concentration x m^2]: what the diffusion conserves
+        without sources (:class:`skfgrow.diffusion.Diffusion`), and with the
+        barycentric mass the integral of the P1 field."""
+        triangles = self.state.triangles if self._refined is None else self._refined[1]
+        mass = lumped_mass(self._diffusion_points(), triangles, self.config.diffusion_mass)
+        return mass @ self._diffusion_field()
+
     def _diffusion_field(self):
         """Concentrations on the diffusion mesh's vertices (n_d, k)."""
         s = self.state
@@ -686,6 +699,7 @@ class Scene:
         """
         s = self.state
         good, good_origin = s.copy(), self.origin
+        counted = self._counts()
         try:
             self._incise()
             self._remesh()
@@ -702,6 +716,8 @@ class Scene:
                 self.state.triangles.shape != good.triangles.shape
                 or not np.array_equal(self.state.triangles, good.triangles))
             self.state, self.origin = good, good_origin
+            # and counts what was done only (a resumed run repeats the step)
+            self._restore_counts(counted)
             if topology_changed:
                 self._rebuild_topology()
             else:
@@ -710,6 +726,16 @@ class Scene:
         s = self.state
         s.step += 1
         s.time = s.step * self.config.dt
+
+    def _counts(self):
+        """What :meth:`step` counts (wall times aside), to undo a failed step's share."""
+        return (len(self.remesh_reports), len(self.remesh_amounts), len(self.contact_reports),
+                self.remesh_rejected, self.remesh_held, dict(self.equilibrium_counts))
+
+    def _restore_counts(self, counted):
+        n_remesh, n_amounts, n_contact, self.remesh_rejected, self.remesh_held, counts = counted
+        del self.remesh_reports[n_remesh:], self.remesh_amounts[n_amounts:], self.contact_reports[n_contact:]
+        self.equilibrium_counts.update(counts)
 
     def _timed(self, stage, t0):
         self.timings[stage] += _time.perf_counter() - t0
@@ -811,6 +837,7 @@ class Scene:
             self.remesh_held += int(report.changed)
         self.remesh_reports.append(report)
         if report.changed:
+            before = self.morphogen_amount()
             v = new.vertex
             rest = np.stack([v["rest_front"], v["rest_back"]])
             try:
@@ -851,6 +878,8 @@ class Scene:
             if refined is not None:
                 self._refined, self._refined_of = refined, self.state.triangles
             self._rebuild_topology(rg_new, remeshed=True)
+            # what the transfer made of the morphogen (the run's summary reports it)
+            self.remesh_amounts.append(np.concatenate([[s.time], before, self.morphogen_amount()]))
         self._timed("MESH", t0)
 
     def _remesh_fine(self, triangles, origin):

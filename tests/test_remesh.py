@@ -6,6 +6,7 @@ symmetry, and the sizing field of the analysis itself.
 """
 
 import copy
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -375,6 +376,43 @@ def test_flips_repair_sheared_grid_exactly_once_per_cell():
     assert rep.flips == n * n
     assert delaunay_excess(new.vertex["rest_front"], new.triangles) <= 0.0
     M.validate_surface(new.vertex["rest_front"], new.triangles)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_flips_keep_the_integral_of_the_fields_named_in_keep_integral(seed):
+    # A flip keeps the vertex values and re-triangulates its quad: a field linear
+    # across the quad keeps its P1 integral exactly, a step or a narrow bump does
+    # not.  With keep_integral a flip may change no component's integral by more
+    # than keep_integral_tolerance x its quad's area x the component's largest
+    # magnitude, so the total changes by at most that sum over the flips made.
+    # Oracle: the lumped total (= the P1 integral) computed from the triangles.
+    p, t = sheet(12, "alternate", 0.035, seed)
+    linear = 2.0 + p[:, 0] - 3.0 * p[:, 1]
+    step = (p[:, 0] > 0.3 * p[:, 1] + 0.05).astype(float)
+    bump = np.exp(-np.sum((p[:, :2] - [0.1, 0.05]) ** 2, axis=1) / 0.1 ** 2)
+    f = make_fields(p, t, morphogen=np.c_[linear, step, bump])
+    cfg = RemeshConfig(size_min=1.0, size_max=1.0, split=False, collapse="none", refine_angle=None)
+    assert cfg.keep_integral == ("morphogen",)                 # the default
+    kept, rep_kept = remesh(f, cfg)
+    free, rep_free = remesh(f, replace(cfg, keep_integral=()))
+    before = lumped_total(f)
+    change_free = np.abs(lumped_total(free) - before) / before
+    change_kept = np.abs(lumped_total(kept) - before) / before
+    # negative control (measured: the step and the bump move by 0.07-0.8 % and
+    # 0.5-2.1 %; the linear field to rounding)
+    assert rep_free.flips > 60 and change_free[0] < 1e-12
+    assert change_free[1:].max() > 4e-3, change_free
+    # with the guard: fewer flips (57-60), the bound holds, the linear field is exact
+    assert 0 < rep_kept.flips < rep_free.flips and change_kept[0] < 1e-12
+    quad = 2.0 * M.triangle_areas(p, t).max() * 1.5        # a flipped quad's area, with slack
+    bound = 0.01 * quad * rep_kept.flips * np.abs(f.vertex["morphogen"]).max(axis=0)
+    assert np.all(np.abs(lumped_total(kept) - before) <= bound)
+    assert change_kept[1:].max() < 0.25 * change_free[1:].max(), (change_kept, change_free)
+    # a name that is not a vertex field changes nothing
+    other, rep_other = remesh(f, replace(cfg, keep_integral=("absent",)))
+    assert rep_other.flips == rep_free.flips and np.array_equal(other.triangles, free.triangles)
+    with pytest.raises(ValueError, match="keep_integral"):
+        RemeshConfig(size_min=0.1, size_max=0.2, keep_integral="morphogen")
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -134,6 +134,86 @@ def test_summary_counts_the_remesh_calls(tmp_path):
     assert r["passes_mean"] == pytest.approx(np.mean([x.passes for x in reps]))
     assert r["calls_not_converged"] == sum(not x.converged for x in reps)
     assert r["analysis_s"] > 0
+    # every call that changed the mesh measured the morphogen
+    assert r["morphogen"]["measured"] == sum(x.changed for x in reps) == len(scene.remesh_amounts) > 0
+
+
+def _p1_integral(points, triangles, u):
+    """Integral of the P1 field u (n, k) over the triangles: area x corner mean
+    (exact for a linear function on each triangle), the oracle of the lumped sum."""
+    a, b, c = (points[triangles[:, i]] for i in range(3))
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    return area @ u[triangles].mean(axis=1)
+
+
+def test_summary_reports_what_each_remesh_did_to_the_morphogen():
+    # the scene measures the amount sum A u just before and after a remesh that
+    # changes the mesh; oracle: the P1 integral of the field on the rest front
+    # surface, computed here from the triangles' areas
+    from skfgrow.runner import remesh_morphogen, remesh_warnings
+    scene = _grown_scene()
+    s = scene.state
+    before = _p1_integral(s.rest[0], s.triangles, s.morphogen)
+    assert before[0] > 0
+    scene._remesh()
+    s = scene.state
+    after = _p1_integral(s.rest[0], s.triangles, s.morphogen)
+    assert scene.remesh_reports[-1].changed and len(scene.remesh_amounts) == 1
+    np.testing.assert_allclose(scene.remesh_amounts[0], np.concatenate([[0.06], before, after]), rtol=1e-12)
+    totals = remesh_morphogen(scene)
+    change = (after[0] - before[0]) / before[0]
+    assert totals["measured"] == 1
+    assert totals["largest_change"]["growth"] == pytest.approx(change, rel=1e-9)
+    assert totals["net_factor"]["growth"] == pytest.approx(1 + change, rel=1e-12)
+    assert totals["largest_change_time"]["growth"] == pytest.approx(0.06)
+    # the smooth grown field is carried within the 1 % tolerance: no warning
+    assert 0 < abs(change) < 0.01 and remesh_warnings({"morphogen": totals}) == []
+
+
+@pytest.mark.parametrize("collapse, sign", [("endpoint", -1), ("midpoint", +1)])
+def test_a_peak_the_remesh_coarsens_away_is_reported(collapse, sign):
+    # morphogen on one vertex of a 16-square grid, away from the held disk, and
+    # a remesh to edges of 0.2-0.4 (512 -> ~60 faces).  Negative control, with
+    # RemeshConfig(keep_integral=()): an endpoint collapse removes the vertex
+    # (measured: -100 %), a midpoint collapse spreads it over elements 4-8 times
+    # longer (+92 %), both far past the 1 % tolerance, and the run's warning
+    # names the species.  With the default keep_integral=("morphogen",) the
+    # collapses that would change its integral are refused:
+    from skfgrow.runner import REMESH_AMOUNT_TOLERANCE, remesh_morphogen, remesh_warnings
+
+    def coarsened(**keep):
+        scene = basic_shape("centre", n=16, end_time=0.3)
+        scene.config = replace(scene.config, remesh=RemeshConfig(size_min=0.2, size_max=0.4, collapse=collapse,
+                                                                 **keep), remesh_interval=0.01)
+        s = scene.state
+        peak = np.argmin(np.linalg.norm(s.rest[0][:, :2] - [0.3, 0.2], axis=1))
+        s.morphogen = np.zeros_like(s.morphogen)
+        s.morphogen[peak] = 1.0
+        scene._remesh()
+        return scene
+
+    free = coarsened(keep_integral=())
+    assert free.state.n_elements < 100
+    free_change = change = remesh_morphogen(free)["largest_change"]["growth"]
+    assert sign * change > 0.5, change
+    (warning,) = remesh_warnings({"morphogen": remesh_morphogen(free)})
+    assert "'growth'" in warning and f"{100 * change:+.2f} %" in warning and "keep_integral" in warning
+    # The bound is per operation (1 % of the faces' area times the field's
+    # largest value): with endpoint collapses the peak is kept (measured
+    # -3e-7); the ~250 midpoint collapses around it each move it by less, but
+    # together by +14 % at the default tolerance (the run warns), and a tighter
+    # tolerance keeps it (measured 0 at 0.003)
+    kept = coarsened()
+    change = remesh_morphogen(kept)["largest_change"]["growth"]
+    if collapse == "endpoint":
+        assert abs(change) <= REMESH_AMOUNT_TOLERANCE, change
+        assert remesh_warnings({"morphogen": remesh_morphogen(kept)}) == []
+    else:
+        assert 0.05 < change < 0.5 * free_change, change
+        assert len(remesh_warnings({"morphogen": remesh_morphogen(kept)})) == 1
+        kept = coarsened(keep_integral_tolerance=0.003)
+        assert abs(remesh_morphogen(kept)["largest_change"]["growth"]) <= REMESH_AMOUNT_TOLERANCE
+    assert kept.state.n_elements < 100                          # and the sheet still coarsens
 
 
 @pytest.mark.parametrize("by_region", [True, False])
@@ -175,3 +255,27 @@ def test_a_region_must_match_the_nodes_and_return_a_mask():
               sources=[MorphogenSource(inside, {"g": 1.0}, region=lambda X: X[:, 0])])
     with pytest.raises(ValueError, match="source_region takes True or False"):
         basic_shape("centre", thin=True, source_region=1)
+
+
+def test_a_failed_step_does_not_count_its_remesh(monkeypatch):
+    # a step interrupted after its remesh restores the last complete state, and
+    # with it the counts: the resumed run repeats the remesh, which must not be
+    # counted twice in its summary
+    scene = _scene(0.03)
+    scene.step()                                  # step 0 remeshes
+    counted = (len(scene.remesh_reports), len(scene.remesh_amounts))
+    for _ in range(2):
+        scene.step()
+    assert scene.state.step == 3                  # the next step remeshes
+
+    def interrupt():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(scene, "_diffuse", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        scene.step()
+    assert (len(scene.remesh_reports), len(scene.remesh_amounts)) == counted
+    assert scene.state.step == 3
+    monkeypatch.undo()
+    scene.step()
+    assert len(scene.remesh_reports) == counted[0] + 1

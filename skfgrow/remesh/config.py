@@ -77,6 +77,27 @@ class RemeshConfig:
         opposite the edge is below ``-flip_tolerance`` (Bossen-Heckbert
         criterion of the thesis, normalised to be scale free), i.e. the
         angles sum to more than about ``pi + flip_tolerance``.
+    keep_integral : tuple of str
+        Vertex fields (names in :attr:`MeshFields.vertex`; absent ones are
+        skipped) whose P1 integral flips and collapses must keep.  A flip
+        keeps the vertex values and re-triangulates its quad, a collapse
+        moves a vertex and its value, and both change the integral of a field
+        that is not linear across the faces they change (next to a source
+        that holds a line of vertices: measured up to 10 % of a morphogen's
+        amount in one remesh, docs/verification.md section 11).  Refused where,
+        in any component, ``|change| > keep_integral_tolerance * area *
+        max |field|`` (the faces' area before, the field's largest magnitude on
+        the whole mesh, so that where a field is absent nothing is refused).
+        Splits keep every integral exactly.  Default ``("morphogen",)``, the
+        scene's concentrations; ``()`` switches it off.
+    keep_integral_tolerance : float
+        See ``keep_integral``.  Default 0.01.  A tighter tolerance refuses
+        the flips of smooth fields too: on a perturbed 12 x 12 grid a
+        Gaussian bump 3.6 elements wide (1/e radius) keeps 92-96 % of its
+        flips at 0.01 and about half at 0.003, one 6 elements wide all of
+        them at 0.01.  A looser one lets sharp fields move: the bound holds
+        per operation, and ~250 midpoint collapses around a one-vertex peak
+        move it by +14 % at 0.01 (0 at 0.003; tests/test_scene_remesh.py).
     flip_max_dihedral : float
         Only quads whose two faces' normals differ by at most this angle
         (radians, in rest and in world space) may flip: flipping a non-planar
@@ -142,6 +163,8 @@ class RemeshConfig:
     split: bool = True
     flip: bool = True
     flip_tolerance: float = 0.01
+    keep_integral: tuple = ("morphogen",)
+    keep_integral_tolerance: float = 0.01
     flip_max_dihedral: float = 0.05
     area_min_factor: float = 0.01
     corner_angle: float = float(np.radians(10.0))
@@ -179,7 +202,12 @@ class RemeshConfig:
             v = getattr(self, name)
             if int(v) != v or v < 1:
                 raise ValueError(f"RemeshConfig.{name} must be a positive integer, got {v!r}")
-        for name in ("flip_tolerance", "flip_max_dihedral", "area_min_factor", "corner_angle"):
+        if isinstance(self.keep_integral, str) or not all(isinstance(k, str) for k in self.keep_integral):
+            raise ValueError(f"RemeshConfig.keep_integral must be a tuple of vertex field names, "
+                             f"got {self.keep_integral!r}")
+        object.__setattr__(self, "keep_integral", tuple(self.keep_integral))
+        for name in ("flip_tolerance", "keep_integral_tolerance", "flip_max_dihedral", "area_min_factor",
+                     "corner_angle"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"RemeshConfig.{name} must be >= 0, got {v!r}")
@@ -298,7 +326,7 @@ class RemeshReport:
         with the same state is a no-op); False if ``max_passes`` ran out.
     rejected : dict[str, int]
         Collapse candidates refused, per test (valence, size, link,
-        rest_geometry, world_geometry, quality): diagnostics of coarsening.
+        rest_geometry, world_geometry, integral, quality): diagnostics of coarsening.
     vertex_origin : (n_new,) int
         Index of the input vertex each output vertex is (bit-identical state),
         ``-1`` for vertices created by splits or midpoint collapses.

@@ -126,6 +126,17 @@ _XW = np.array([[1 - xi - eta for xi, eta in _XI], [xi for xi, _ in _XI],
 _HZ = np.array([0.5 * z for z in _ZETA])[:, None]
 
 
+def _field_change(before, after, area_before, area_after):
+    """Change of a field's integral over a patch, ``before`` -> ``after`` (r, C),
+    beyond what the change of the patch's area carries at the field's mean: a
+    collapse on a curved boundary shortcuts the polyline and loses area, which
+    the boundary tests bound, not the field's transfer (a constant field has no
+    change)."""
+    area_before = np.asarray(area_before, dtype=float)      # (an empty bincount is integer)
+    scale = np.divide(area_after, area_before, out=np.ones_like(area_before), where=area_before > 0)
+    return after - before * scale[:, None]
+
+
 def wedge_cosine(front, back):
     """Smallest cosine, over the 9 integration points, between the level-surface
     normal ``G0 x G1`` and the thickness direction ``G2`` of linear wedges.
@@ -225,6 +236,9 @@ class WorkMesh:
         self.straight = np.zeros(n, dtype=bool)
         # column of ``flags`` that holds faces (HOLD_FLAG), set by the driver
         self.hold = None
+        # ``(columns of V, allowed change per area)`` of the fields whose integral
+        # flips and collapses keep (RemeshConfig.keep_integral), set by the driver; None: off
+        self.keep = None
 
     # ---------------------------------------------------------------- state
     @property
@@ -745,6 +759,8 @@ class WorkMesh:
         s_old = edge_sizes(X, np.c_[x, z], T)
         s_new = edge_sizes(X, np.c_[w, y], T)
         ok &= s_new <= np.maximum(1.0, s_old) * (1 + _EPS)
+        if self.keep is not None and ok.any():
+            ok &= self._flip_keeps_integrals(f0, f1, x, z, w, y)
         if not ok.any():
             return 0
         keep = np.flatnonzero(ok)
@@ -779,6 +795,21 @@ class WorkMesh:
         self.rounds += 1
         self._geometry(old_faces)
         return k
+
+    def _flip_keeps_integrals(self, f0, f1, x, z, w, y):
+        """(k,) bool: flipping edge x-z of faces f0 = (x, z, w) and f1 = (z, x, y)
+        into (w, x, y), (y, z, w) keeps the P1 integral over the quad of every
+        field of :attr:`keep` within its allowed change per unit of quad area
+        (rest front surface)."""
+        cols, allowed = self.keep
+        X, U = self.rest, self.V[:, cols]
+        a_old = self.area[f0], self.area[f1]
+        a_new = [0.5 * np.linalg.norm(_cross_tri(X[u], X[v], X[q]), axis=1) for u, v, q in ((w, x, y), (y, z, w))]
+        before = (a_old[0][:, None] * (U[x] + U[z] + U[w]) + a_old[1][:, None] * (U[z] + U[x] + U[y])) / 3.0
+        after = (a_new[0][:, None] * (U[w] + U[x] + U[y]) + a_new[1][:, None] * (U[y] + U[z] + U[w])) / 3.0
+        area = a_old[0] + a_old[1]
+        return np.all(np.abs(_field_change(before, after, area, a_new[0] + a_new[1]))
+                      <= allowed * area[:, None], axis=1)
 
     # ------------------------------------------------------------ collapse
     def collapse_round(self, config: RemeshConfig):
@@ -958,6 +989,12 @@ class WorkMesh:
             fail |= ar < np.minimum(config.area_min, area[f]) * (1.0 - 1e-9)
             self._count(name + "_geometry", fail, o, c)
             bad[o[fail]] = True
+        if self.keep is not None:
+            rows_ok = ~bad[o]
+            fail = self._collapse_changes_integrals(ci, cj, cmid, o[rows_ok], tk[rows_ok], moved[rows_ok],
+                                                    Xt, bad)
+            self._count("integral", fail)
+            bad |= fail
         # -- wedges of the new faces (front and back, rest and world): valid at
         # the element's integration points, unless the patch was worse before.
         keep_rows = ~bad[o]
@@ -993,6 +1030,30 @@ class WorkMesh:
         bad |= fail
         valid_rows = ~bad[oa]
         return ~bad, quality, oa[valid_rows], fa[valid_rows]
+
+    def _collapse_changes_integrals(self, ci, cj, cmid, o, tk, moved, Xt, bad):
+        """(c,) bool: the candidates not yet ``bad`` whose collapse changes the
+        P1 integral over their patch (rest front surface) of a field of
+        :attr:`keep` by more than its allowed change per unit of patch area.
+        ``(o, tk, moved)``: the patch faces that remain (owner, vertices, which
+        corners move to the target ``Xt``)."""
+        cols, allowed = self.keep
+        c = len(ci)
+        U = self.V[:, cols]
+        Ut = np.where(cmid[:, None], 0.5 * (U[ci] + U[cj]), U[cj])
+        idx = np.flatnonzero(~bad)
+        po, pf = self._patch_faces(ci[idx], cj[idx], cmid[idx])
+        po = idx[po]
+        before = np.zeros((c, len(cols)))
+        np.add.at(before, po, self.area[pf][:, None] * U[self.tris[pf]].sum(axis=1) / 3.0)
+        patch_area = np.bincount(po, weights=self.area[pf], minlength=c)
+        q = np.where(moved[:, :, None], Xt[o][:, None, :], self.rest[tk])
+        area_new = 0.5 * np.linalg.norm(_cross_tri(q[:, 0], q[:, 1], q[:, 2]), axis=1)
+        Uq = np.where(moved[:, :, None], Ut[o][:, None, :], U[tk])
+        after = np.zeros((c, len(cols)))
+        np.add.at(after, o, area_new[:, None] * Uq.sum(axis=1) / 3.0)
+        change = _field_change(before, after, patch_area, np.bincount(o, weights=area_new, minlength=c))
+        return ~bad & np.any(np.abs(change) > allowed * patch_area[:, None], axis=1)
 
     def _count(self, name, fail, owner=None, c=None):
         """Accumulate the number of candidates a test rejected (diagnostics)."""

@@ -64,6 +64,16 @@ def _resized_faces(fields: MeshFields, previous):
     return np.flatnonzero(new_face | dirty[t].any(axis=1))
 
 
+def _kept_integrals(V, vlayout, config):
+    """``(columns of V, allowed change per unit area)`` of the fields whose
+    integral flips and collapses must keep (``config.keep_integral``), or None."""
+    cols = [np.arange(a, b) for name, _, a, b in vlayout if name in config.keep_integral]
+    if not cols:
+        return None
+    cols = np.concatenate(cols)
+    return cols, config.keep_integral_tolerance * np.abs(V[:, cols]).max(axis=0, initial=0.0)
+
+
 class _TransferSource:
     """The face fields at the start of a remesh call, from which every pass
     resamples the faces it changed (IDW): each face is interpolated once from
@@ -118,6 +128,7 @@ def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, 
     # the work mesh computes the rest of the analysis: vertex sizing, edge sizes
     work = WorkMesh(fields.triangles, V, flags, S, D, previous, resized)
     work.hold = flag_names.index(HOLD_FLAG) if HOLD_FLAG in flag_names else None
+    work.keep = _kept_integrals(V, vlayout, config)
     work._S0 = S
     work._valence0 = np.bincount(work.tris.ravel(), minlength=work.n)
     work.mark_corners(config.corner_angle)
