@@ -242,6 +242,27 @@ def dose_section(summary) -> str:
             + _dose_remedy(report) + "\n")
 
 
+def remesh_section(summary) -> str:
+    """What the run's remeshes did (summary.json's ``remesh``), if it remeshed."""
+    r = summary.get("remesh")
+    if not r:
+        return ""
+    text = (f"\n## Remeshing (summary.json)\n\n{r['calls']} calls, {r['changed']} changed the mesh: "
+            f"{r['splits']} splits, {r['flips']} flips, {r['collapses']} collapses "
+            f"({r['calls_not_converged']} calls stopped at max_passes).")
+    m = r.get("morphogen")
+    if not m:
+        return text + "  The morphogen through them was not measured: the run predates the record.\n"
+    when = {name: "" if t is None else f"{t:g}" for name, t in m["largest_change_time"].items()}
+    rows = "\n".join(f"| {name} | {100 * change:+.3f} % | {when[name]} | {m['net_factor'][name]:.5f} |"
+                      for name, change in m["largest_change"].items())
+    return (text + f"  The amount of each morphogen on the sheet just before and after each of the "
+            f"{m['measured']} remeshes that changed the mesh (docs/method.md, \"Morphogen through "
+            "remeshing\"; a change above 1 % in one remesh is a warning):\n\n"
+            "| species | largest change in one remesh | at t (s) | product of all |\n|---|---|---|---|\n"
+            + rows + "\n")
+
+
 def _solver(summary) -> str:
     name = summary.get("solver")
     return f"linear solver {name}" if name else "linear solver not recorded: the run predates the record"
@@ -310,7 +331,7 @@ machine shared while measured; {_solver(summary)}).
 | measure | value |
 |---|---|
 {rows}
-{resolution_section(case, summary)}{dose_section(summary)}
+{resolution_section(case, summary)}{dose_section(summary)}{remesh_section(summary)}
 ## Time per step by stage (ms, thesis Table 4.1 columns)
 
 | {' | '.join(STAGES)} |

@@ -8,8 +8,9 @@ test_variants.py); this script tabulates them over more meshes and
 thicknesses and pulls in the plate speed/accuracy fragment written by
 benchmarks/plate_speed_accuracy.py (docs/verification_plate.md), of
 benchmarks/verification_cuts_contact.py (docs/verification_cuts_contact.md) and of
-benchmarks/buckling.py (docs/verification_buckling.md) and of
-benchmarks/postbuckling.py (docs/verification_postbuckling.md).
+benchmarks/buckling.py (docs/verification_buckling.md), of
+benchmarks/postbuckling.py (docs/verification_postbuckling.md) and of
+benchmarks/remesh_morphogen.py (docs/verification_remesh_morphogen.md).
 """
 from __future__ import annotations
 
@@ -395,11 +396,12 @@ def main():
     (ROOT / "docs" / "verification.md").write_text("\n".join(out + fragments()) + "\n")
 
 
-#: sections 7-10: (heading, fragment written by another benchmark script)
+#: sections 7-11: (heading, fragment written by another benchmark script)
 FRAGMENTS = (("## 7. Plate speed against accuracy", "verification_plate.md"),
              ("## 8. Incisions and contact", "verification_cuts_contact.md"),
              ("## 9. Grown shapes against their buckling modes", "verification_buckling.md"),
-             ("## 10. Past the onset: post-buckling", "verification_postbuckling.md"))
+             ("## 10. Past the onset: post-buckling", "verification_postbuckling.md"),
+             ("## 11. Morphogen through remeshing", "verification_remesh_morphogen.md"))
 
 
 def fragments() -> list[str]:

@@ -18,11 +18,15 @@ Two equilibrium corrections per step (Newton steps with a line search,
 growth") keep the sheet near its grown shape; under the thesis's single damped
 step (``--set equilibrium_iterations=0``) it lags far behind its growth: at
 1 s 0.0546 high (height / size) against 0.1218 with two corrections.  At 5 s
-with the corrections: 0.294 high, centre Gaussian curvature 3.70 rad (3.76 with
-the vertex mean as the centre, before 2026-12-24: docs/method.md), 12769
-elements, rest directors tilted by a median 10.2 deg (298 past 60 deg: the
+with the corrections: 0.278 high, centre Gaussian curvature 3.68 rad, 13 925
+elements, rest directors tilted by a median 9.9 deg (308 past 60 deg: the
 folds of the crater wall are still sharper than its mesh, see the warning
-below); 480 s on 2 shared cores.  Measured before the held region (with the
+below); 517 s on 2 shared cores; remeshing changed its morphogen by at most
++0.12 % in one remesh.  Before flips and collapses kept the morphogen's
+integral (``RemeshConfig.keep_integral``, 2026-12-24; docs/method.md,
+"Morphogen through remeshing"): 0.294 high, 3.70 rad (3.76 with the vertex
+mean as the centre), 12 769 elements, 10.2 deg (298): the remesher's choices
+alone move this unconverged crater by 5 % in height.  Measured before the held region (with the
 flag, ``--set source_region=False``): at 1 s 0.0609 / 0.1095 without / with
 the corrections (0.1051 / 0.1056 with up to four / eight); at 5 s the
 thesis's dynamics 0.169 high, 1.58 rad, 18270 elements, 20.7 deg (386 past

@@ -67,6 +67,16 @@ inverts a wedge at t = 2.06 s (47 926 elements, a director 106 deg past its
 normal; 174 s with CHOLMOD; with SuperLU 2.1 s), so this case keeps the flag
 until its folds are resolved.
 
+It keeps the remesher as it was before 2026-12-24, whose flips and
+collapses may move the morphogen (``RemeshConfig(keep_integral=())``; docs/
+method.md, "Morphogen through remeshing"): at its first refinement around
+the held flag (0.25 s) they take 10.5 % of it, which the run's warning
+reports.  With them kept (``--set keep_integral=True``, the remesher's
+default) no remesh moves it by more than 0.19 %, and at 2.81 s a fold turns
+a director 108 deg past its normal (GrowthError, the last good state kept;
+51 333 elements, density ratio 238, 7373 elements past 60 deg): the fold
+this case already finishes only narrowly.
+
 Run it:  skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle
 """
 import numpy as np
@@ -114,7 +124,11 @@ def build(**overrides):
     mat = LinearElastic(E, THESIS_DEFAULTS["nu"], density=THESIS_DEFAULTS["density"])
     species = [Species("growth", D, growth="ISO", subtype="stretch",
                        absorption=THESIS_DEFAULTS["absorption"])]
-    remesh = RemeshConfig(size_min=size_min, size_max=size_max, refine_plastic=refine_plastic)
+    # flips and collapses may move the morphogen (the remesher before 2026-12-24; see
+    # the docstring): with keep_integral=True its fold inverts a wedge at 2.81 s
+    keep = ("morphogen",) if overrides.pop("keep_integral", False) else ()
+    remesh = RemeshConfig(size_min=size_min, size_max=size_max, refine_plastic=refine_plastic,
+                          keep_integral=keep)
     cfg = dict(dt=THESIS_DEFAULTS["dt"], end_time=3.0, damping_alpha=THESIS_DEFAULTS["damping_alpha"],
                damping_beta=THESIS_DEFAULTS["damping_beta"], remesh=remesh, remesh_interval=0.25)
     # source_region: the held disk re-evaluated on every new mesh (MorphogenSource.region);

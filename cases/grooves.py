@@ -18,8 +18,12 @@ line; re-evaluated, it is the band (template area 0.1996 of 0.2 at 1 s).
 Two equilibrium corrections per step (``equilibrium_iterations=2``; docs/
 method.md, "Thin sheets lag behind their growth") keep the sheet near its
 grown shape.  At 5 s: 7 turning points along the band (three to four longer
-grooves), height / size 0.162, 17713 elements, median director tilt 8.6 deg
-(192 past 60 deg); 440 s on 2 shared cores.  Measured before the held region
+grooves), height / size 0.163, 17713 elements, median director tilt 8.6 deg
+(261 past 60 deg); 490 s on 2 shared cores; remeshing changed its morphogen
+by at most -0.07 % in one remesh.  Before flips and collapses kept the
+morphogen's integral (``RemeshConfig.keep_integral``, 2026-12-24; docs/
+method.md, "Morphogen through remeshing"; -0.27 % then): 7, 0.162, 17713
+elements, 8.6 deg (192).  Measured before the held region
 (the row as a flag, ``--set source_region=False``): 7 turning points, 0.149,
 13123 elements, 7.2 deg; under the thesis's single damped step (``--set
 equilibrium_iterations=0``) the lagging band showed 20 turning points (short

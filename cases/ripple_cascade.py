@@ -15,6 +15,21 @@ folds invert (directors at 109-140 deg, 20 368 elements, 643 s), so the
 case keeps the thesis's dynamics (docs/method.md, "Thin sheets lag behind
 their growth").
 
+It also keeps the remesher as it was before 2026-12-24, whose flips and
+collapses may move the morphogen (``RemeshConfig(keep_integral=())``; docs/
+method.md, "Morphogen through remeshing"): its first refinement along the
+held edge adds 7.3 % to the morphogen on the sheet, which the run's warning
+reports.  With them kept (``--set keep_integral=True``, the remesher's
+default) no remesh moves it by more than 0.16 %, the edge grows 11 % less
+high (edge height 0.389 against 0.435 at 17.28 s) with more turning points
+(31 against 27), and at 18.2 s a fold turns a director 108 deg past its normal
+(GrowthError, the last good state kept; 19 885 elements, 31 turning points,
+height / size 0.392).  With smaller elements there too (``--set
+keep_integral=True --set size_min=0.007``) it finishes: 40 turning points at
+20 s, height / size 0.405, 33 825 elements, 660 s beside two other runs on
+the 2 cores.  The fine folds of the last seconds need that mesh; the
+thesis's 0.01 is kept until its cost is measured alone.
+
 Run it:  skfgrow run cases/ripple_cascade.py --out runs/ripple_cascade
 Parameters: skfgrow/demos.py (ripple_cascade); override with ``--set key=value``.
 """

@@ -10,10 +10,16 @@ and ``edge_height``, their height range.
 
 Two equilibrium corrections per step (``equilibrium_iterations=2``; docs/
 method.md, "Thin sheets lag behind their growth") keep the sheet near its
-grown shape.  At 5 s: 8 turning points along the edge, height / size 0.154,
-9302 elements, median director tilt 7.1 deg; under the thesis's single damped
-step (``--set equilibrium_iterations=0``) the lagging sheet has 11, 0.096,
-16391 elements and 13.6 deg.
+grown shape.  At 5 s: 7 turning points along the edge, height / size 0.152,
+9360 elements, median director tilt 7.1 deg (3 elements past 60 deg, up to
+63); remeshing changed its morphogen by at most +0.42 % in one remesh.
+Before flips and collapses kept the morphogen's integral
+(``RemeshConfig.keep_integral``, 2026-12-24; docs/method.md, "Morphogen
+through remeshing"), the first refinement along the held boundary added
+3.8 % to it, and the run had 8 turning points, 0.154, 9302 elements and
+none past 60 deg.  Under the thesis's single damped step (``--set
+equilibrium_iterations=0``, measured before that change) the lagging sheet
+has 11, 0.096, 16391 elements and 13.6 deg.
 
 Run it:  skfgrow run cases/ripples.py --out runs/ripples
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);
