@@ -23,6 +23,7 @@ Run: ``python benchmarks/remesh.py [--quick]``.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import os
 import statistics
 import sys
@@ -161,6 +162,25 @@ def checkpoint_input(path):
     return captured["input"]
 
 
+def keep_integral_cost(f, drift, scale, cfg, repeats=5):
+    """Medians [s] of the frame and idle remesh of the adapted state ``f`` with
+    ``RemeshConfig.keep_integral`` on and off, calls interleaved, on a morphogen
+    front across the sheet (the benchmark's own morphogen is constant, which
+    the guard never refuses): ``{"on frame": ..., "off frame": ..., ...}``."""
+    frame = restrain(f, drift, scale)
+    for g in (frame, f):
+        x = g.vertex["rest_front"][:, 0]
+        g.vertex = dict(g.vertex, morphogen=np.c_[1.0 / (1.0 + np.exp((x - 0.2) / 0.02))])
+    times = {}
+    for _ in range(repeats):
+        for key, c in (("on", cfg), ("off", replace(cfg, keep_integral=()))):
+            for state, g in (("frame", frame), ("idle", f)):
+                t0 = time.perf_counter()
+                remesh(g, c)
+                times.setdefault(f"{key} {state}", []).append(time.perf_counter() - t0)
+    return {k: statistics.median(v) for k, v in times.items()}
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="10k only, 1 repeat")
@@ -181,7 +201,8 @@ def main():
         idle = timed(f, cfg, repeats)
         p, t = M.rectangle(40, 20, 2.0, 1.0, pattern="alternate")
         cold = timed(fields_for(p, t, 0.0, scale), cfg, repeats)
-        results.append((label, f.n_faces, frame, idle, cold))
+        guard = keep_integral_cost(f, drift, scale, cfg, max(repeats, 3) + 2 * (not args.quick))
+        results.append((label, f.n_faces, frame, idle, cold, guard))
         r = frame["report"]
         print(f"{label}: {f.n_faces} faces; frame {frame['total']:.2f} s "
               f"(analysis {frame['analysis']:.2f}, operations {frame['operations']:.2f}, "
@@ -211,13 +232,22 @@ def main():
         "| faces (adapted) | case | total s | analysis s | operations s | transfer s | splits | flips | collapses | passes |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for label, n, frame, idle, cold in results:
+    for label, n, frame, idle, cold, _ in results:
         for case, d in (("frame", frame), ("idle", idle), ("cold", cold)):
             r = d["report"]
             lines.append(f"| {n} | {case} | {d['total']:.2f} | {d['analysis']:.2f} | "
                          f"{d['operations']:.2f} | {d['transfer']:.2f} | {r.splits} | {r.flips} | "
                          f"{r.collapses} | {r.passes} |")
     lines += ["", "Target: <= 3 s per remesh at 50k faces (the thesis's Java remesher: ~29 s at 51k).", ""]
+    lines += ["### Cost of `RemeshConfig.keep_integral` (flips and collapses keep the morphogen's integral)", "",
+              "The same adapted states with a morphogen front across the sheet (a logistic step 0.02 wide at "
+              "x = 0.2), remeshed with the guard on (the default) and off, calls interleaved; medians of "
+              f"{max(repeats, 3) + 2 * (not args.quick)}, seconds per call.", "",
+              "| faces | frame, on | frame, off | ratio | idle, on | idle, off | ratio |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| {n} | {g['on frame']:.3f} | {g['off frame']:.3f} | {g['on frame'] / g['off frame']:.2f} | "
+              f"{g['on idle']:.3f} | {g['off idle']:.3f} | {g['on idle'] / g['off idle']:.2f} |"
+              for _, n, *_, g in results]
+    lines.append("")
     if in_loop:
         lines += ["### In-loop remesh of ripple-cascade states (`--checkpoint`, median of 3)", "",
                   "| checkpoint | faces | total s | analysis s | operations s | transfer s | rounds | passes |",

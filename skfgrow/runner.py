@@ -314,7 +314,9 @@ def _summary(scene, status, message, wall, step_wall, measures, extra, source_do
                               **{k: int(v) for k, v in scene.equilibrium_counts.items()}}
     if scene.remesh_reports:
         out["remesh"] = _remesh_totals(scene)
-        out["warnings"] += remesh_warnings(out["remesh"])
+        remesh = scene.config.remesh
+        out["warnings"] += remesh_warnings(out["remesh"],
+                                           kept=remesh is None or "morphogen" in remesh.keep_integral)
     if getattr(scene, "contact_reports", None):
         out["contact"] = _contact_totals(scene)
     out.update(extra)
@@ -411,10 +413,14 @@ def remesh_morphogen(scene) -> dict:
     return out
 
 
-def remesh_warnings(totals) -> list:
+def remesh_warnings(totals, kept=True) -> list:
     """A warning per species whose amount one remesh changed by more than
-    :data:`REMESH_AMOUNT_TOLERANCE` (``totals``: the summary's ``"remesh"``)."""
+    :data:`REMESH_AMOUNT_TOLERANCE` (``totals``: the summary's ``"remesh"``;
+    ``kept``: whether the run's ``RemeshConfig.keep_integral`` names the morphogen)."""
     morphogen = totals.get("morphogen", {})
+    remedy = ("RemeshConfig.keep_integral=('morphogen',) (the default) bounds each of them, a smaller "
+              "keep_integral_tolerance bounds them more" if kept else
+              "this run has RemeshConfig.keep_integral off, which would bound each of them")
     out = []
     for name, change in morphogen.get("largest_change", {}).items():
         if abs(change) > REMESH_AMOUNT_TOLERANCE:
@@ -423,9 +429,8 @@ def remesh_warnings(totals) -> list:
                        f"net factor over the run {morphogen['net_factor'][name]:.4f}; tolerance "
                        f"{100 * REMESH_AMOUNT_TOLERANCE:.0f} %): the field is sharper than the elements where "
                        f"the mesh changed, as next to a source that holds a line or a flag of vertices, and "
-                       f"flips and collapses moved it; RemeshConfig.keep_integral=('morphogen',) (the "
-                       f"default) bounds each of them, a smaller keep_integral_tolerance bounds them more "
-                       f"(docs/method.md, \"Morphogen through remeshing\")")
+                       f"flips and collapses moved it; {remedy} (docs/method.md, \"Morphogen through "
+                       f"remeshing\")")
     return out
 
 

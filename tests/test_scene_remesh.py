@@ -196,8 +196,10 @@ def test_a_peak_the_remesh_coarsens_away_is_reported(collapse, sign):
     assert free.state.n_elements < 100
     free_change = change = remesh_morphogen(free)["largest_change"]["growth"]
     assert sign * change > 0.5, change
-    (warning,) = remesh_warnings({"morphogen": remesh_morphogen(free)})
-    assert "'growth'" in warning and f"{100 * change:+.2f} %" in warning and "keep_integral" in warning
+    (warning,) = remesh_warnings({"morphogen": remesh_morphogen(free)}, kept=False)
+    assert "'growth'" in warning and f"{100 * change:+.2f} %" in warning and "keep_integral off" in warning
+    # the run with the guard on is told to tighten it instead
+    assert "keep_integral_tolerance" in remesh_warnings({"morphogen": remesh_morphogen(free)}, kept=True)[0]
     # The bound is per operation (1 % of the faces' area times the field's
     # largest value): with endpoint collapses the peak is kept (measured
     # -3e-7); the ~250 midpoint collapses around it each move it by less, but
