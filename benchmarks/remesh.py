@@ -167,10 +167,12 @@ def keep_integral_cost(f, drift, scale, cfg, repeats=5):
     ``RemeshConfig.keep_integral`` on and off, calls interleaved, on a morphogen
     front across the sheet (the benchmark's own morphogen is constant, which
     the guard never refuses): ``{"on frame": ..., "off frame": ..., ...}``."""
-    frame = restrain(f, drift, scale)
-    for g in (frame, f):
+    def with_front(g):
         x = g.vertex["rest_front"][:, 0]
-        g.vertex = dict(g.vertex, morphogen=np.c_[1.0 / (1.0 + np.exp((x - 0.2) / 0.02))])
+        return replace(g, vertex=dict(g.vertex, morphogen=np.c_[1.0 / (1.0 + np.exp((x - 0.2) / 0.02))]))
+
+    # copies: the caller's states keep the benchmark's constant morphogen
+    frame, f = with_front(restrain(f, drift, scale)), with_front(f)
     times = {}
     for _ in range(repeats):
         for key, c in (("on", cfg), ("off", replace(cfg, keep_integral=()))):
