@@ -96,12 +96,42 @@ def _check_interval(value, name):
 def _config_json(config) -> dict:
     # in the form the checkpoint's JSON gives back (tuples and arrays as lists),
     # so that a resumed scene compares equal to the one that wrote it
-    from .io import _to_json
-    return json.loads(json.dumps(_to_json(dataclasses.asdict(config), "config"), allow_nan=True))
+    return _config_json_value(dataclasses.asdict(config))
 
 
 def _config_dict(scene) -> dict:
     return _config_json(scene.config)
+
+
+#: What a nested configuration field was, in effect, in checkpoints written
+#: before it existed, where that is not its default.  RemeshConfig.keep_integral
+#: came on 2026-12-24 with the default ("morphogen",); before it no flip or
+#: collapse was refused for the morphogen, which is keep_integral=().
+_BEFORE_FIELD = {"remesh": {"keep_integral": []}}
+
+
+def _config_with_missing_fields(theirs: dict, config) -> dict:
+    """A checkpoint's configuration with the fields added after it was written
+    filled in: a top-level field as its default (each was added with a default
+    that reproduces the runs before it), a field of a nested configuration
+    (``remesh``, ``collisions``) as :data:`_BEFORE_FIELD` says or as its default."""
+    from .scene import SceneConfig
+    out = {**_config_json(SceneConfig()), **theirs}
+    for name in (f.name for f in dataclasses.fields(config)):
+        nested, saved = getattr(config, name), out.get(name)
+        if not (dataclasses.is_dataclass(nested) and isinstance(saved, dict)):
+            continue
+        defaults = {f.name: f.default for f in dataclasses.fields(nested)
+                    if f.name not in saved and f.default is not dataclasses.MISSING}
+        filled = {**_config_json_value(defaults),
+                  **{k: v for k, v in _BEFORE_FIELD.get(name, {}).items() if k not in saved}}
+        out[name] = {**saved, **filled}
+    return out
+
+
+def _config_json_value(value):
+    from .io import _to_json
+    return json.loads(json.dumps(_to_json(value, "config"), allow_nan=True))
 
 
 #: the scalar fields of the per-call reports a checkpoint keeps (the summary's
@@ -196,9 +226,7 @@ def _restore(scene, path: Path) -> dict:
         raise RunSetupError(f"cannot resume: checkpoint {str(path)!r} belongs to case {meta['case']!r}, "
                          f"not {scene.name!r}")
     mine = _config_dict(scene)
-    # a field added after the checkpoint was written counts as its default there
-    from .scene import SceneConfig
-    theirs = {**_config_json(SceneConfig()), **meta["config"]}
+    theirs = _config_with_missing_fields(meta["config"], scene.config)
     differ = sorted(k for k in mine if k not in _SCHEDULE_FIELDS and theirs.get(k) != mine[k])
     if differ:
         pairs = ", ".join(f"{k}: checkpoint {theirs.get(k)!r} vs scene {mine[k]!r}" for k in differ)

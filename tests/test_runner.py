@@ -189,6 +189,37 @@ def test_resume_from_a_checkpoint_older_than_a_config_field(tmp_path, reference,
         run(other, tmp_path, resume=True, progress=False)
 
 
+def test_resume_from_a_checkpoint_older_than_a_remesh_field(tmp_path, monkeypatch):
+    # A checkpoint written before RemeshConfig.keep_integral existed (2026-12-24) had no
+    # guard: it resumes into a scene with keep_integral=() (the cases that opt out), and is
+    # refused, naming the field, by one with the default ("morphogen",).  A nested field
+    # added with a default that reproduces the old runs (keep_integral_tolerance) counts
+    # as its default.
+    from skfgrow.remesh import RemeshConfig
+    kw = dict(remesh_interval=0.03, end_time=0.1)
+    original = runner._config_dict
+
+    def before_the_guard(scene):
+        d = original(scene)
+        for key in ("keep_integral", "keep_integral_tolerance"):
+            d["remesh"].pop(key)
+        return d
+
+    monkeypatch.setattr(runner, "_config_dict", before_the_guard)
+    off = RemeshConfig(size_min=0.1, size_max=0.4, keep_integral=())
+    run(_scene(remesh=off, **kw), tmp_path, end_time=0.05, progress=False)
+    monkeypatch.setattr(runner, "_config_dict", original)
+    whole = _scene(remesh=off, **kw)
+    run(whole, tmp_path / "whole", progress=False)
+    resumed = _scene(remesh=off, **kw)
+    assert run(resumed, tmp_path, resume=True, progress=False)["resumed_from_step"] == 5
+    _assert_same_state(whole, resumed)
+    kept = _scene(remesh=RemeshConfig(size_min=0.1, size_max=0.4), **kw)
+    with pytest.raises(runner.RunSetupError,
+                       match=r"remesh: checkpoint .*'keep_integral': \[\].* vs scene .*'keep_integral': \['morphogen'\]"):
+        run(kept, tmp_path, resume=True, progress=False)
+
+
 def test_summary_counts_the_equilibrium_corrections(tmp_path):
     # 20 steps, at most 8 corrections each, stopped by the tolerance: the summary gives the
     # scene's counts, and the corrections stop early (measured: 68 corrections, 19 of the
