@@ -106,8 +106,21 @@ def _config_dict(scene) -> dict:
 #: What a nested configuration field was, in effect, in checkpoints written
 #: before it existed, where that is not its default.  RemeshConfig.keep_integral
 #: came on 2026-12-24 with the default ("morphogen",); before it no flip or
-#: collapse was refused for the morphogen, which is keep_integral=().
-_BEFORE_FIELD = {"remesh": {"keep_integral": []}}
+#: collapse was refused for the morphogen, which is keep_integral=().  Its
+#: keep_integral_budget came on 2026-12-25 with the default 0.01; before it
+#: there was none.
+_BEFORE_FIELD = {"remesh": {"keep_integral": [], "keep_integral_budget": None}}
+
+
+def _without_inert_fields(config: dict) -> dict:
+    """A configuration (JSON form) without the fields that cannot act in it:
+    without a kept integral (``remesh.keep_integral`` empty) its tolerance and
+    budget, so that a run which keeps none resumes whatever they were."""
+    remesh = config.get("remesh")
+    if isinstance(remesh, dict) and not remesh.get("keep_integral"):
+        inert = ("keep_integral_tolerance", "keep_integral_budget")
+        config = {**config, "remesh": {k: v for k, v in remesh.items() if k not in inert}}
+    return config
 
 
 def _config_with_missing_fields(theirs: dict, config) -> dict:
@@ -225,8 +238,8 @@ def _restore(scene, path: Path) -> dict:
     if meta["case"] != scene.name:
         raise RunSetupError(f"cannot resume: checkpoint {str(path)!r} belongs to case {meta['case']!r}, "
                          f"not {scene.name!r}")
-    mine = _config_dict(scene)
-    theirs = _config_with_missing_fields(meta["config"], scene.config)
+    mine = _without_inert_fields(_config_dict(scene))
+    theirs = _without_inert_fields(_config_with_missing_fields(meta["config"], scene.config))
     differ = sorted(k for k in mine if k not in _SCHEDULE_FIELDS and theirs.get(k) != mine[k])
     if differ:
         pairs = ", ".join(f"{k}: checkpoint {theirs.get(k)!r} vs scene {mine[k]!r}" for k in differ)

@@ -408,11 +408,24 @@ def test_flips_keep_the_integral_of_the_fields_named_in_keep_integral(seed):
     bound = 0.01 * quad * rep_kept.flips * np.abs(f.vertex["morphogen"]).max(axis=0)
     assert np.all(np.abs(lumped_total(kept) - before) <= bound)
     assert change_kept[1:].max() < 0.25 * change_free[1:].max(), (change_kept, change_free)
+    # and all flips of the call together change each integral by at most
+    # keep_integral_budget x the integral of |u| (here u >= 0): a budget that
+    # binds refuses flips (measured: 15-27 of 57-60 at 1e-4), one that does
+    # not changes nothing (the default 0.01 here)
+    assert np.all(change_kept <= cfg.keep_integral_budget)
+    unbudgeted, _ = remesh(f, replace(cfg, keep_integral_budget=None))
+    assert np.array_equal(unbudgeted.triangles, kept.triangles)
+    tight, rep_tight = remesh(f, replace(cfg, keep_integral_budget=1e-4))
+    assert np.all(np.abs(lumped_total(tight) - before) <= 1e-4 * before + 1e-14)
+    assert rep_tight.rejected["integral_budget"] > 0
     # a name that is not a vertex field changes nothing
     other, rep_other = remesh(f, replace(cfg, keep_integral=("absent",)))
     assert rep_other.flips == rep_free.flips and np.array_equal(other.triangles, free.triangles)
     with pytest.raises(ValueError, match="keep_integral"):
         RemeshConfig(size_min=0.1, size_max=0.2, keep_integral="morphogen")
+    for bad in (-0.01, float("nan")):
+        with pytest.raises(ValueError, match="keep_integral_budget must be >= 0 or None"):
+            RemeshConfig(size_min=0.1, size_max=0.2, keep_integral_budget=bad)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -727,10 +740,10 @@ def test_later_passes_reuse_the_analysis_bit_for_bit(monkeypatch):
     passes = {"fast": [], "slow": []}
 
     def recorded(run, scratch):
-        def remesh_pass(fields, config, report, previous=None, source=None):
+        def remesh_pass(fields, config, report, previous=None, source=None, budget=None):
             if previous is not None and scratch:
                 previous._points = previous._S0 = None      # no reused points, full analysis
-            new, work = original(fields, config, report, previous, source)
+            new, work = original(fields, config, report, previous, source, budget)
             # the analysis each pass starts from, and its final sizing
             passes[run].append((work._S0, work.Tflip, work.T, work.size))
             return new, work

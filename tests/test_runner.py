@@ -192,16 +192,15 @@ def test_resume_from_a_checkpoint_older_than_a_config_field(tmp_path, reference,
 def test_resume_from_a_checkpoint_older_than_a_remesh_field(tmp_path, monkeypatch):
     # A checkpoint written before RemeshConfig.keep_integral existed (2026-12-24) had no
     # guard: it resumes into a scene with keep_integral=() (the cases that opt out), and is
-    # refused, naming the field, by one with the default ("morphogen",).  A nested field
-    # added with a default that reproduces the old runs (keep_integral_tolerance) counts
-    # as its default.
+    # refused, naming the field, by one with the default ("morphogen",).  Without a kept
+    # integral its tolerance and budget (2026-12-25) cannot act and are not compared.
     from skfgrow.remesh import RemeshConfig
     kw = dict(remesh_interval=0.03, end_time=0.1)
     original = runner._config_dict
 
     def before_the_guard(scene):
         d = original(scene)
-        for key in ("keep_integral", "keep_integral_tolerance"):
+        for key in ("keep_integral", "keep_integral_tolerance", "keep_integral_budget"):
             d["remesh"].pop(key)
         return d
 
@@ -218,6 +217,33 @@ def test_resume_from_a_checkpoint_older_than_a_remesh_field(tmp_path, monkeypatc
     with pytest.raises(runner.RunSetupError,
                        match=r"remesh: checkpoint .*'keep_integral': \[\].* vs scene .*'keep_integral': \['morphogen'\]"):
         run(kept, tmp_path, resume=True, progress=False)
+
+
+def test_resume_from_a_checkpoint_older_than_the_integral_budget(tmp_path, monkeypatch):
+    # A checkpoint written with the guard on, before keep_integral_budget existed
+    # (2026-12-25), had no budget: it is refused by a scene with the default budget,
+    # naming the field, and resumes into one without (keep_integral_budget=None)
+    from skfgrow.remesh import RemeshConfig
+    kw = dict(remesh_interval=0.03, end_time=0.1)
+    original = runner._config_dict
+
+    def before_the_budget(scene):
+        d = original(scene)
+        d["remesh"].pop("keep_integral_budget")
+        return d
+
+    monkeypatch.setattr(runner, "_config_dict", before_the_budget)
+    run(_scene(remesh=RemeshConfig(size_min=0.1, size_max=0.4), **kw), tmp_path, end_time=0.05,
+        progress=False)
+    monkeypatch.setattr(runner, "_config_dict", original)
+    with pytest.raises(runner.RunSetupError,
+                       match=r"remesh: checkpoint .*'keep_integral_budget': None.* vs scene "
+                             r".*'keep_integral_budget': 0.01"):
+        run(_scene(remesh=RemeshConfig(size_min=0.1, size_max=0.4), **kw), tmp_path, resume=True,
+            progress=False)
+    unbudgeted = RemeshConfig(size_min=0.1, size_max=0.4, keep_integral_budget=None)
+    resumed = _scene(remesh=unbudgeted, **kw)
+    assert run(resumed, tmp_path, resume=True, progress=False)["resumed_from_step"] == 5
 
 
 def test_summary_counts_the_equilibrium_corrections(tmp_path):

@@ -178,7 +178,7 @@ def test_a_peak_the_remesh_coarsens_away_is_reported(collapse, sign):
     # (measured: -100 %), a midpoint collapse spreads it over elements 4-8 times
     # longer (+92 %), both far past the 1 % tolerance, and the run's warning
     # names the species.  With the default keep_integral=("morphogen",) the
-    # collapses that would change its integral are refused:
+    # collapses that would change its integral are refused, each and together:
     from skfgrow.runner import REMESH_AMOUNT_TOLERANCE, remesh_morphogen, remesh_warnings
 
     def coarsened(**keep):
@@ -200,21 +200,26 @@ def test_a_peak_the_remesh_coarsens_away_is_reported(collapse, sign):
     assert "'growth'" in warning and f"{100 * change:+.2f} %" in warning and "keep_integral off" in warning
     # the run with the guard on is told to tighten it instead
     assert "keep_integral_tolerance" in remesh_warnings({"morphogen": remesh_morphogen(free)}, kept=True)[0]
-    # The bound is per operation (1 % of the faces' area times the field's
-    # largest value): with endpoint collapses the peak is kept (measured
-    # -3e-7); the ~250 midpoint collapses around it each move it by less, but
-    # together by +14 % at the default tolerance (the run warns), and a tighter
-    # tolerance keeps it (measured 0 at 0.003)
+    # Per operation the bound is 1 % of the faces' area times the field's
+    # largest value: with endpoint collapses the peak is kept (measured -3e-7).
+    # The ~250 midpoint collapses around it each move it by less, but without
+    # the call's budget (keep_integral_budget=None, as before 2026-12-25)
+    # together by +14 % (the run warns; a tighter tolerance keeps it, measured
+    # 0 at 0.003).  With the default budget (1 % of the integral of |u| per
+    # call) the collapses that would spend more are refused (measured: 0.0,
+    # 19 refused, 97 faces against 66 without it).
     kept = coarsened()
     change = remesh_morphogen(kept)["largest_change"]["growth"]
-    if collapse == "endpoint":
-        assert abs(change) <= REMESH_AMOUNT_TOLERANCE, change
-        assert remesh_warnings({"morphogen": remesh_morphogen(kept)}) == []
-    else:
+    assert abs(change) <= REMESH_AMOUNT_TOLERANCE, change
+    assert remesh_warnings({"morphogen": remesh_morphogen(kept)}) == []
+    if collapse == "midpoint":
+        assert kept.remesh_reports[-1].rejected["integral_budget"] > 0
+        unbudgeted = coarsened(keep_integral_budget=None)
+        change = remesh_morphogen(unbudgeted)["largest_change"]["growth"]
         assert 0.05 < change < 0.5 * free_change, change
-        assert len(remesh_warnings({"morphogen": remesh_morphogen(kept)})) == 1
-        kept = coarsened(keep_integral_tolerance=0.003)
-        assert abs(remesh_morphogen(kept)["largest_change"]["growth"]) <= REMESH_AMOUNT_TOLERANCE
+        assert len(remesh_warnings({"morphogen": remesh_morphogen(unbudgeted)})) == 1
+        tighter = coarsened(keep_integral_tolerance=0.003, keep_integral_budget=None)
+        assert abs(remesh_morphogen(tighter)["largest_change"]["growth"]) <= REMESH_AMOUNT_TOLERANCE
     assert kept.state.n_elements < 100                          # and the sheet still coarsens
 
 

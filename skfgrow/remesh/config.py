@@ -95,9 +95,20 @@ class RemeshConfig:
         the flips of smooth fields too: on a perturbed 12 x 12 grid a
         Gaussian bump 3.6 elements wide (1/e radius) keeps 92-96 % of its
         flips at 0.01 and about half at 0.003, one 6 elements wide all of
-        them at 0.01.  A looser one lets sharp fields move: the bound holds
-        per operation, and ~250 midpoint collapses around a one-vertex peak
-        move it by +14 % at 0.01 (0 at 0.003; tests/test_scene_remesh.py).
+        them at 0.01.  A looser one lets sharp fields move.
+    keep_integral_budget : float or None
+        The bound on the operations of one remesh call together: their net
+        change of a field's integral stays within ``keep_integral_budget *
+        integral of |field|`` (at the call's start, rest front surface; each
+        component).  Per operation the bound above holds, but many small
+        changes of one sign add up: about 250 midpoint collapses around a
+        one-vertex peak, each within it, moved the peak's integral by +14 %
+        at keep_integral_tolerance 0.01 (tests/test_scene_remesh.py).  Once
+        the budget is spent, the operations that would spend more are
+        refused (smallest changes first admitted; counted as
+        ``"integral_budget"`` in :attr:`RemeshReport.rejected`).  Default 0.01,
+        the run's warning threshold (skfgrow.runner.REMESH_AMOUNT_TOLERANCE);
+        None: no budget (as before 2026-12-25).
     flip_max_dihedral : float
         Only quads whose two faces' normals differ by at most this angle
         (radians, in rest and in world space) may flip: flipping a non-planar
@@ -165,6 +176,7 @@ class RemeshConfig:
     flip_tolerance: float = 0.01
     keep_integral: tuple = ("morphogen",)
     keep_integral_tolerance: float = 0.01
+    keep_integral_budget: float | None = 0.01
     flip_max_dihedral: float = 0.05
     area_min_factor: float = 0.01
     corner_angle: float = float(np.radians(10.0))
@@ -211,6 +223,10 @@ class RemeshConfig:
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"RemeshConfig.{name} must be >= 0, got {v!r}")
+        if self.keep_integral_budget is not None and not (np.isfinite(self.keep_integral_budget)
+                                                          and self.keep_integral_budget >= 0):
+            raise ValueError(f"RemeshConfig.keep_integral_budget must be >= 0 or None, "
+                             f"got {self.keep_integral_budget!r}")
         if not (0.0 <= self.wedge_min < 1.0):
             raise ValueError(f"RemeshConfig.wedge_min must lie in [0, 1), got {self.wedge_min!r}")
         if not (-1.0 <= self.normal_dot_min < 1.0):
@@ -326,7 +342,9 @@ class RemeshReport:
         with the same state is a no-op); False if ``max_passes`` ran out.
     rejected : dict[str, int]
         Collapse candidates refused, per test (valence, size, link,
-        rest_geometry, world_geometry, integral, quality): diagnostics of coarsening.
+        rest_geometry, world_geometry, integral, quality): diagnostics of
+        coarsening; and ``integral_budget``, the flips and collapses refused
+        because the call's ``keep_integral_budget`` was spent.
     vertex_origin : (n_new,) int
         Index of the input vertex each output vertex is (bit-identical state),
         ``-1`` for vertices created by splits or midpoint collapses.

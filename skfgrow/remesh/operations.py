@@ -239,6 +239,8 @@ class WorkMesh:
         # ``(columns of V, allowed change per area)`` of the fields whose integral
         # flips and collapses keep (RemeshConfig.keep_integral), set by the driver; None: off
         self.keep = None
+        # the remesh call's IntegralBudget for those fields (shared by its passes); None: none
+        self.keep_budget = None
 
     # ---------------------------------------------------------------- state
     @property
@@ -759,8 +761,10 @@ class WorkMesh:
         s_old = edge_sizes(X, np.c_[x, z], T)
         s_new = edge_sizes(X, np.c_[w, y], T)
         ok &= s_new <= np.maximum(1.0, s_old) * (1 + _EPS)
+        change = None
         if self.keep is not None and ok.any():
-            ok &= self._flip_keeps_integrals(f0, f1, x, z, w, y)
+            within, change = self._flip_integral_changes(f0, f1, x, z, w, y)
+            ok &= within
         if not ok.any():
             return 0
         keep = np.flatnonzero(ok)
@@ -769,6 +773,8 @@ class WorkMesh:
         sel = select_independent(sine, item, np.r_[f0, f1], self.m)
         # valid flips that lost to a neighbour are retried next round
         self.dirty[np.r_[x[~sel], z[~sel]], 1] = True
+        if change is not None and self.keep_budget is not None:
+            sel[sel] = self._within_budget(change[keep[sel]])
         if not sel.any():
             return 0
         f0, f1, x, z, w, y = (v[sel] for v in (f0, f1, x, z, w, y))
@@ -796,11 +802,12 @@ class WorkMesh:
         self._geometry(old_faces)
         return k
 
-    def _flip_keeps_integrals(self, f0, f1, x, z, w, y):
-        """(k,) bool: flipping edge x-z of faces f0 = (x, z, w) and f1 = (z, x, y)
-        into (w, x, y), (y, z, w) keeps the P1 integral over the quad of every
-        field of :attr:`keep` within its allowed change per unit of quad area
-        (rest front surface)."""
+    def _flip_integral_changes(self, f0, f1, x, z, w, y):
+        """``(within (k,) bool, change (k, C))``: flipping edge x-z of faces
+        f0 = (x, z, w) and f1 = (z, x, y) into (w, x, y), (y, z, w) changes the
+        P1 integral over the quad (rest front surface) of the fields of
+        :attr:`keep` by ``change`` (:func:`_field_change`), within their
+        allowed change per unit of quad area or not."""
         cols, allowed = self.keep
         X, U = self.rest, self.V[:, cols]
         a_old = self.area[f0], self.area[f1]
@@ -808,8 +815,28 @@ class WorkMesh:
         before = (a_old[0][:, None] * (U[x] + U[z] + U[w]) + a_old[1][:, None] * (U[z] + U[x] + U[y])) / 3.0
         after = (a_new[0][:, None] * (U[w] + U[x] + U[y]) + a_new[1][:, None] * (U[y] + U[z] + U[w])) / 3.0
         area = a_old[0] + a_old[1]
-        return np.all(np.abs(_field_change(before, after, area, a_new[0] + a_new[1]))
-                      <= allowed * area[:, None], axis=1)
+        change = _field_change(before, after, area, a_new[0] + a_new[1])
+        return np.all(np.abs(change) <= allowed * area[:, None], axis=1), change
+
+    def _within_budget(self, change):
+        """(k,) bool: which of k independent operations, changing the kept
+        integrals by ``change (k, C)``, the call's :attr:`keep_budget` admits;
+        spends what they change.  Smallest changes (relative to the budget)
+        first, so that a spent budget refuses the largest ones."""
+        b = self.keep_budget
+        if np.all(np.abs(b.spent) + np.abs(change).sum(axis=0) <= b.allowed):
+            b.spent += change.sum(axis=0)
+            return np.ones(len(change), dtype=bool)
+        # (a field with no budget, identically zero, has no change either)
+        rel = np.abs(change) / np.where(b.allowed > 0, b.allowed, np.inf)
+        admit = np.zeros(len(change), dtype=bool)
+        for r in np.argsort(rel.max(axis=1), kind="stable"):
+            trial = b.spent + change[r]
+            if np.all(np.abs(trial) <= b.allowed):
+                b.spent = trial
+                admit[r] = True
+        self._count("integral_budget", ~admit)
+        return admit
 
     # ------------------------------------------------------------ collapse
     def collapse_round(self, config: RemeshConfig):
@@ -850,7 +877,7 @@ class WorkMesh:
         ci, cj, cedge, cmid = (np.concatenate(v) for v in (ci, cj, cedge, cmid))
         if len(ci) == 0:
             return 0
-        valid, quality, owner, faces = self._evaluate_collapses(ci, cj, cedge, cmid, config)
+        valid, quality, owner, faces, change = self._evaluate_collapses(ci, cj, cedge, cmid, config)
         if not valid.any():
             return 0
         # One candidate per edge: the direction giving the better worst face.
@@ -884,6 +911,10 @@ class WorkMesh:
         lost = vi[~sel]
         self.dirty[ci[lost], 0] = True
         self.dirty[cj[lost], 0] = True
+        if change is not None and self.keep_budget is not None:
+            sel[sel] = self._within_budget(change[vi[sel]])
+            if not sel.any():
+                return 0
         chosen = vi[sel]
         changes = self._apply_collapses(ci[chosen], cj[chosen], cmid[chosen], c_owner, c_faces, sel)
         self.collapses += len(chosen)
@@ -910,8 +941,10 @@ class WorkMesh:
     def _evaluate_collapses(self, ci, cj, cedge, cmid, config):
         """Admissibility of collapse candidates, cheapest tests first.
 
-        Returns ``(valid (c,), worst new-face quality (c,), owner (r,), face (r,))``
-        where ``(owner, face)`` lists the patch faces of the valid candidates.
+        Returns ``(valid (c,), worst new-face quality (c,), owner (r,), face (r,),
+        change)`` where ``(owner, face)`` lists the patch faces of the valid
+        candidates and ``change (c, C)`` their changes of the kept integrals
+        (None without :attr:`keep`).
         Rejection counts per test accumulate in ``self.rejected``.
         """
         topo, t = self.topo, self.tris
@@ -989,10 +1022,11 @@ class WorkMesh:
             fail |= ar < np.minimum(config.area_min, area[f]) * (1.0 - 1e-9)
             self._count(name + "_geometry", fail, o, c)
             bad[o[fail]] = True
+        change = None
         if self.keep is not None:
             rows_ok = ~bad[o]
-            fail = self._collapse_changes_integrals(ci, cj, cmid, o[rows_ok], tk[rows_ok], moved[rows_ok],
-                                                    Xt, bad)
+            fail, change = self._collapse_integral_changes(ci, cj, cmid, o[rows_ok], tk[rows_ok],
+                                                           moved[rows_ok], Xt, bad)
             self._count("integral", fail)
             bad |= fail
         # -- wedges of the new faces (front and back, rest and world): valid at
@@ -1029,14 +1063,16 @@ class WorkMesh:
         self._count("quality", fail)
         bad |= fail
         valid_rows = ~bad[oa]
-        return ~bad, quality, oa[valid_rows], fa[valid_rows]
+        return ~bad, quality, oa[valid_rows], fa[valid_rows], change
 
-    def _collapse_changes_integrals(self, ci, cj, cmid, o, tk, moved, Xt, bad):
-        """(c,) bool: the candidates not yet ``bad`` whose collapse changes the
-        P1 integral over their patch (rest front surface) of a field of
-        :attr:`keep` by more than its allowed change per unit of patch area.
-        ``(o, tk, moved)``: the patch faces that remain (owner, vertices, which
-        corners move to the target ``Xt``)."""
+    def _collapse_integral_changes(self, ci, cj, cmid, o, tk, moved, Xt, bad):
+        """``(fail (c,) bool, change (c, C))``: the change of the P1 integral
+        over each candidate's patch (rest front surface) of the fields of
+        :attr:`keep` (:func:`_field_change`; 0 for candidates already
+        ``bad``), and the candidates not yet ``bad`` whose change exceeds
+        their allowed change per unit of patch area.  ``(o, tk, moved)``: the
+        patch faces that remain (owner, vertices, which corners move to the
+        target ``Xt``)."""
         cols, allowed = self.keep
         c = len(ci)
         U = self.V[:, cols]
@@ -1053,7 +1089,8 @@ class WorkMesh:
         after = np.zeros((c, len(cols)))
         np.add.at(after, o, area_new[:, None] * Uq.sum(axis=1) / 3.0)
         change = _field_change(before, after, patch_area, np.bincount(o, weights=area_new, minlength=c))
-        return ~bad & np.any(np.abs(change) > allowed * patch_area[:, None], axis=1)
+        change[bad] = 0.0
+        return ~bad & np.any(np.abs(change) > allowed * patch_area[:, None], axis=1), change
 
     def _count(self, name, fail, owner=None, c=None):
         """Accumulate the number of candidates a test rejected (diagnostics)."""

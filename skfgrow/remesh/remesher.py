@@ -74,6 +74,28 @@ def _kept_integrals(V, vlayout, config):
     return cols, config.keep_integral_tolerance * np.abs(V[:, cols]).max(axis=0, initial=0.0)
 
 
+class IntegralBudget:
+    """What the operations of one remesh call may change, together, of the
+    integrals they keep (``RemeshConfig.keep_integral_budget``), and what they
+    changed so far: ``allowed (C,)``, ``spent (C,)`` (signed), in the units of
+    field x area, per column of the kept fields."""
+
+    def __init__(self, allowed):
+        self.allowed = np.asarray(allowed, dtype=float)
+        self.spent = np.zeros_like(self.allowed)
+
+
+def _integral_budget(work, config):
+    """The call's :class:`IntegralBudget` from its first pass's work mesh
+    (``keep_integral_budget`` times the P1 integral of |field| over the rest
+    front surface), or None."""
+    if work.keep is None or config.keep_integral_budget is None:
+        return None
+    U = np.abs(work.V[:, work.keep[0]])
+    total = (work.area[:, None] * U[work.tris].sum(axis=1)).sum(axis=0) / 3.0
+    return IntegralBudget(config.keep_integral_budget * total)
+
+
 class _TransferSource:
     """The face fields at the start of a remesh call, from which every pass
     resamples the faces it changed (IDW): each face is interpolated once from
@@ -100,7 +122,7 @@ class _TransferSource:
 
 
 def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, previous=None,
-                source=None):
+                source=None, budget=None):
     """One analysis + operations + transfer pass; returns ``(new_fields, work)``.
 
     ``new_fields`` is None when the pass changed nothing. ``previous`` is the
@@ -111,7 +133,8 @@ def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, 
     are then only recomputed near the faces that pass changed (bit for bit
     what a full recomputation gives). ``source``: the call's
     :class:`_TransferSource` (IDW resamples the changed faces from the call's
-    input); without it, from this pass's input.
+    input); without it, from this pass's input. ``budget``: the call's
+    :class:`IntegralBudget` (the first pass makes it; ``work.keep_budget``).
     """
     t0 = time.perf_counter()
     fields.validate()
@@ -129,6 +152,7 @@ def remesh_pass(fields: MeshFields, config: RemeshConfig, report: RemeshReport, 
     work = WorkMesh(fields.triangles, V, flags, S, D, previous, resized)
     work.hold = flag_names.index(HOLD_FLAG) if HOLD_FLAG in flag_names else None
     work.keep = _kept_integrals(V, vlayout, config)
+    work.keep_budget = budget if budget is not None else _integral_budget(work, config)
     work._S0 = S
     work._valence0 = np.bincount(work.tris.ravel(), minlength=work.n)
     work.mark_corners(config.corner_angle)
@@ -209,10 +233,11 @@ def remesh(fields: MeshFields, config: RemeshConfig):
     current = fields
     vorig = np.arange(fields.n_vertices)
     forig = np.arange(fields.n_faces)
-    work = None
+    work = budget = None
     source = _TransferSource(fields)
     for _ in range(config.max_passes):
-        new, work = remesh_pass(current, config, report, work, source)
+        new, work = remesh_pass(current, config, report, work, source, budget)
+        budget = work.keep_budget
         if new is None:
             report.converged = True
             break
