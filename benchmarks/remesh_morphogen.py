@@ -14,7 +14,7 @@ without flips (``flip=False``) separates their share: splits keep the amount
 exactly (tests/test_remesh.py).
 
 Run: ``python benchmarks/remesh_morphogen.py [--end-time 1.5]`` (about 15
-minutes on 2 cores).
+minutes on 2 cores); ``--page-only`` rewrites the page from its JSON.
 """
 from __future__ import annotations
 
@@ -98,14 +98,22 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--end-time", type=float, default=1.5)
     ap.add_argument("--flip-off-time", type=float, default=0.3)
+    ap.add_argument("--page-only", action="store_true",
+                    help="rewrite the page from docs/verification_remesh_morphogen.json")
     args = ap.parse_args()
+    json_path = os.path.join(DOCS, "verification_remesh_morphogen.json")
+    if args.page_only:
+        with open(json_path) as fh:
+            data = json.load(fh)
+        write_page(data["rows"], data["end_time"], data["flip_off_time"])
+        return
     rows = []
     for label, case, overrides, held in CASES:
         free = dict(keep_integral=())
         run_free = measure(case, overrides, args.end_time, **free)
         first_free = measure(case, overrides, args.flip_off_time, **free)
         no_flips = measure(case, overrides, args.flip_off_time, flip=False, **free)
-        kept = dict(keep_integral=("morphogen",))       # the remesher's default; two cases opt out
+        kept = dict(keep_integral=("morphogen",))       # the remesher's default; one case opts out
         first_kept = measure(case, overrides, args.flip_off_time, **kept)
         run_kept = measure(case, overrides, args.end_time, **kept)
         rows.append({"label": label, "case": case, "overrides": overrides, "held": held,
@@ -113,24 +121,32 @@ def main():
                      "first_kept": first_kept, "run_kept": run_kept})
         print(label, *(pct(m["largest_change"]) for m in (run_free, first_free, no_flips, first_kept, run_kept)),
               flush=True)
-    with open(os.path.join(DOCS, "verification_remesh_morphogen.json"), "w") as fh:
+    with open(json_path, "w") as fh:
         json.dump({"end_time": args.end_time, "flip_off_time": args.flip_off_time, "rows": rows}, fh, indent=1)
+    write_page(rows, args.end_time, args.flip_off_time)
+
+
+def write_page(rows, end_time, flip_off_time):
+    """docs/verification_remesh_morphogen.md from the measured rows."""
     lines = [
         f"Computed by `python benchmarks/remesh_morphogen.py` ({describe()}); the figures' own checks are",
         "asserted in tests/test_scene_remesh.py and tests/test_remesh.py.  Each case at its default",
-        f"settings to {args.end_time:g} s.  The amount of morphogen on the sheet (`Scene.morphogen_amount`:",
+        "settings (the ripple cascade's elements down to 0.007 since 2026-12-25) to "
+        f"{end_time:g} s.  The amount of morphogen on the sheet (`Scene.morphogen_amount`:",
         "lumped masses on the rest front surface) is measured just before and after every remesh that",
         "changed the mesh (`summary.json[\"remesh\"][\"morphogen\"]`); a run warns above "
         f"{100 * REMESH_AMOUNT_TOLERANCE:.0f} % in one remesh.",
         "\"Free\": flips and collapses free to change the morphogen's integral",
         "(`RemeshConfig(keep_integral=())`, the remesher before 2026-12-24); \"kept\": the default",
         "`keep_integral=(\"morphogen\",)`, which refuses a flip or collapse that changes it by more than 1 %",
-        "of the faces' area times the field's largest value.  \"Later\": the largest change of the",
-        f"remeshes after the largest one.  Over the first {args.flip_off_time:g} s: free, without flips",
+        "of the faces' area times the field's largest value, and (since 2026-12-25,",
+        "`keep_integral_budget`) those that would take the net change of one remesh call beyond 1 % of",
+        "the integral of |u|.  \"Later\": the largest change of the",
+        f"remeshes after the largest one.  Over the first {flip_off_time:g} s: free, without flips",
         "(`flip=False`; splits alone keep the amount exactly) and kept.",
         "",
         "| case | held set | remeshes | free: largest change (when) | net factor | later | kept: largest change "
-        f"| net factor | to {args.flip_off_time:g} s: free | no flips | kept |",
+        f"| net factor | to {flip_off_time:g} s: free | no flips | kept |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -140,9 +156,9 @@ def main():
         lines.append(f"| {r['label']} | {r['held']} | {w['measured']} | {pct(w['largest_change'])}{when} | "
                      f"{w['net_factor']:.4f} | {later} | {pct(k['largest_change'])} | {k['net_factor']:.4f} | "
                      f"{pct(a['largest_change'])} | {pct(b['largest_change'])} | {pct(c['largest_change'])} |")
-    lines += ["", f"The remesh with the largest change over the first {args.flip_off_time:g} s, as splits / flips / "
+    lines += ["", f"The remesh with the largest change over the first {flip_off_time:g} s, as splits / flips / "
               "collapses (free, no flips, kept), and the elements and wall time at "
-              f"{args.end_time:g} s (free, kept):", ""]
+              f"{end_time:g} s (free, kept):", ""]
     for r in rows:
         a, b, c = r["first_free"], r["first_no_flips"], r["first_kept"]
 

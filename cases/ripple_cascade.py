@@ -1,34 +1,39 @@
 """Ripple cascade (thesis 4.2): growth along one edge of a thin sheet ripples, then ripples again.
 
 Starts from 256 elements; the adaptive remesher refines the rippling edge.
-Default run (20 s, dt = 0.04 s): 256 -> ~22k elements; the edge first buckles
-into 4 ripples (8 turning points at 10 sheet thicknesses, t = 0.48 s), which
-ripple again and again: 48 turning points at the end on the front face
-(the history's probe; 50 on the mid-surface, the summary's measure; 6x,
-issue 4 asks >= 2x).  The rest mesh (second picture) is finest along the rippling edge.
+Default run (20 s, dt = 0.04 s): 256 -> 33 825 elements; the edge first
+buckles into 4 ripples (8 turning points at 10 sheet thicknesses,
+t = 0.48 s), which ripple again and again: 40 turning points at the end
+(5x, issue 4 asks >= 2x), height / size 0.405.  The rest mesh (second
+picture) is finest along the rippling edge.  515 s wall on the 2 cores
+alone (measured 2026-12-25, CHOLMOD; SOLV 33 %, MTXF 32 %, MESH 13 %).
+
+One deliberate change: elements down to 0.007 instead of the thesis's 0.01
+(changed 2026-12-25).  The remesher keeps the morphogen's integral through
+its flips and collapses (``RemeshConfig.keep_integral``, the default since
+2026-12-24; docs/method.md, "Morphogen through remeshing"): no remesh moves
+it by more than 0.10 % (net factor over the run 1.005).  Without that
+(``--set keep_integral=False``, the remesher before) the first refinement
+along the held edge adds 7.3 % to the morphogen (net factor 1.106), the
+edge grows higher with more turning points (height / size 0.445, 50
+turning points, 22 039 elements, 334 s alone on 2026-12-25 with
+``--set size_min=0.01``), and the run warns.  With the morphogen kept and
+the thesis's 0.01 (``--set size_min=0.01``) the thinner, truer edge folds
+past the mesh: at 18.2 s a director turns 108 deg past its normal
+(GrowthError, the last good state kept; 19 885 elements, 31 turning
+points, height / size 0.392).  0.007 resolves that fold at 1.54 times the
+wall time of the old default; its last folds still lean (directors up to
+107 deg from their normals at the end, 123 elements past 60 deg, as the
+old default's 107 deg and 155), so the run finishes, but not with a margin.
 
 It runs the thesis's single damped step, and at L/t = 1000 the edge lags
 behind its growth: with two equilibrium corrections per step (``--set
-equilibrium_iterations=2``) it is 0.657 high at 19.2 s (0.446 at 18.72 s
-here) with 43 turning points (32 here), but at 19.2 s three wedges on its
-folds invert (directors at 109-140 deg, 20 368 elements, 643 s), so the
+equilibrium_iterations=2``; measured with the old default, the morphogen
+free and elements of 0.01) it is 0.657 high at 19.2 s (0.446 at 18.72 s
+without) with 43 turning points (32 without), but at 19.2 s three wedges on
+its folds invert (directors at 109-140 deg, 20 368 elements, 643 s), so the
 case keeps the thesis's dynamics (docs/method.md, "Thin sheets lag behind
 their growth").
-
-It also keeps the remesher as it was before 2026-12-24, whose flips and
-collapses may move the morphogen (``RemeshConfig(keep_integral=())``; docs/
-method.md, "Morphogen through remeshing"): its first refinement along the
-held edge adds 7.3 % to the morphogen on the sheet, which the run's warning
-reports.  With them kept (``--set keep_integral=True``, the remesher's
-default) no remesh moves it by more than 0.16 %, the edge grows 11 % less
-high (edge height 0.389 against 0.435 at 17.28 s) with more turning points
-(31 against 27), and at 18.2 s a fold turns a director 108 deg past its normal
-(GrowthError, the last good state kept; 19 885 elements, 31 turning points,
-height / size 0.392).  With smaller elements there too (``--set
-keep_integral=True --set size_min=0.007``) it finishes: 40 turning points at
-20 s, height / size 0.405, 33 825 elements, 660 s beside two other runs on
-the 2 cores.  The fine folds of the last seconds need that mesh; the
-thesis's 0.01 is kept until its cost is measured alone.
 
 Run it:  skfgrow run cases/ripple_cascade.py --out runs/ripple_cascade
 Parameters: skfgrow/demos.py (ripple_cascade); override with ``--set key=value``.

@@ -288,15 +288,17 @@ def ripple_cascade(**overrides) -> Scene:
     (D = 1e-5); it grows the sheet along that edge only (type PER with the
     default polarity y, i.e. along x), so the edge lengthens, buckles into
     ripples, and the ripples ripple again.  Adaptive remeshing (sizes
-    0.01-1.0, every 0.25 s) refines where the sheet bends and strains.
+    0.007-1.0, every 0.25 s; the thesis: 0.01-1.0) refines where the sheet
+    bends and strains.
 
     overrides : ``nx``, ``ny`` (squares, default 16 x 8), ``thickness``,
         ``E``, ``diffusion``, ``source_value``, ``imperfection``,
-        ``size_min`` (0.01), ``keep_integral`` (False: flips and collapses
-        may move the morphogen; True: the remesher's default, which they may
-        not, :attr:`skfgrow.remesh.RemeshConfig.keep_integral`), ``remesh``
-        (a :class:`skfgrow.remesh.RemeshConfig` instead, None = fixed mesh)
-        and any :class:`SceneConfig` field.
+        ``size_min`` (0.007; the thesis: 0.01), ``keep_integral`` (True:
+        the remesher's default, flips and collapses may not move the
+        morphogen, :attr:`skfgrow.remesh.RemeshConfig.keep_integral`; False:
+        they may, the remesher before 2026-12-24), ``remesh`` (a
+        :class:`skfgrow.remesh.RemeshConfig` instead, None = fixed mesh) and
+        any :class:`SceneConfig` field.
     """
     overrides = CaseOptions(overrides, "ripple_cascade")
     from .remesh import RemeshConfig
@@ -310,12 +312,11 @@ def ripple_cascade(**overrides) -> Scene:
     edge = np.isclose(p[:, 1], -0.5)
     value = overrides.pop("source_value", 1.0)
     imperfection = overrides.pop("imperfection", 1e-3 * thickness)
-    # keep_integral False: flips and collapses may move the morphogen (the remesher
-    # before 2026-12-24): with them kept (True) its first refinement no longer adds
-    # 7 % to it, and the thinner, truer edge folds past the mesh at 18.2 s
-    # (cases/ripple_cascade.py)
-    keep = ("morphogen",) if overrides.pop("keep_integral", False) else ()
-    overrides.setdefault("remesh", RemeshConfig(size_min=float(overrides.pop("size_min", 0.01)), size_max=1.0,
+    # With the morphogen kept through remeshing its first refinement no longer adds
+    # 7 % to it, and the thinner, truer edge folds past elements of the thesis's
+    # 0.01 at 18.2 s; 0.007 resolves it (cases/ripple_cascade.py)
+    keep = ("morphogen",) if overrides.pop("keep_integral", True) else ()
+    overrides.setdefault("remesh", RemeshConfig(size_min=float(overrides.pop("size_min", 0.007)), size_max=1.0,
                                                 keep_integral=keep))
     # dt = 0.04 s (the thesis: 0.01 s) keeps the 20-s run within 15 minutes here;
     # absorption is converted per step, so the growth per second is the thesis's.

@@ -5,7 +5,7 @@ profile with a hysteresis of 10 sheet thicknesses, skfgrow.measures.edge_ripples
 and the element count.  A generation of ripples shows as a multiplication of
 the turning points after the first buckling (issue 4: >= 2x by the end).
 
-The default-settings runs (20 s, ~22k elements, ~15 minutes) are marked
+The default-settings runs (20 s, ~34k elements, ~9 minutes) are marked
 ``full`` and run with SKFGROW_FULL=1; the default suite runs the first
 seconds of the same case, where refinement and the first ripples appear.
 """
@@ -32,7 +32,7 @@ def test_cascade_refines_the_edge_and_ripples(tmp_path):
     s = _run(tmp_path, end_time=2.4)
     m = s["measures"]
     assert s["status"] == "finished"
-    # 256 elements at the start; the rippling edge refines (measured 3259 at 1 s, ~4k at 2.4 s)
+    # 256 elements at the start; the rippling edge refines (measured 4062 at 0.96 s, 6042 at 2.4 s)
     assert s["elements"] >= 2000
     # the edge has buckled (>= 10 thicknesses tall) into at least 4 waves (8 turning points)
     assert m["edge_height"] >= 10 * THICKNESS
@@ -47,15 +47,15 @@ def test_cascade_default_run_grows_generations_of_ripples(tmp_path):
     assert s["status"] == "finished"
     assert s["elements"] >= 10_000                     # issue 4: 256 -> >= 10k
     g = ripple_generations(s["history"], buckle_height=10 * THICKNESS)
-    assert g["ratio"] >= 2.0, g                         # measured 8 -> 48 (6x)
+    assert g["ratio"] >= 2.0, g                         # measured 8 -> 40 (5x)
 
 
 @pytest.mark.slow
 def test_ablation_embedding_and_remeshing_give_the_most_ripples(tmp_path):
-    # the four runs of thesis 4.6 at their default settings (about 2 minutes in all);
-    # measured: A 7, B 12, C 8, D 17 turning points with CHOLMOD and with SuperLU (A gave 6
-    # with the diffusion's earlier SuperLU ordering: round-off decides how it crumples);
-    # D also refines (~7k elements)
+    # the four runs of thesis 4.6 at their default settings (about 1 minute in all);
+    # measured: A 7, B 12, C 5, D 17 turning points with CHOLMOD (2026-12-25; C 8 with the
+    # cascade's earlier remesher; A gave 6 with the diffusion's earlier SuperLU ordering:
+    # round-off decides how it crumples); D also refines (9820 elements)
     module = load_case("cases/ablation.py")
     figure = tmp_path / "ablation.png"
     runs = module.run_all(tmp_path, figure=figure)

@@ -189,6 +189,22 @@ def test_resume_from_a_checkpoint_older_than_a_config_field(tmp_path, reference,
         run(other, tmp_path, resume=True, progress=False)
 
 
+def _old_remesh_checkpoint(monkeypatch, out, remesh, missing, **kw):
+    """Run a remeshed scene for 5 steps into ``out``, its checkpoint written
+    without the RemeshConfig fields ``missing`` (as before they existed)."""
+    original = runner._config_dict
+
+    def before(scene):
+        d = original(scene)
+        for key in missing:
+            d["remesh"].pop(key)
+        return d
+
+    monkeypatch.setattr(runner, "_config_dict", before)
+    run(_scene(remesh=remesh, **kw), out, end_time=0.05, progress=False)
+    monkeypatch.setattr(runner, "_config_dict", original)
+
+
 def test_resume_from_a_checkpoint_older_than_a_remesh_field(tmp_path, monkeypatch):
     # A checkpoint written before RemeshConfig.keep_integral existed (2026-12-24) had no
     # guard: it resumes into a scene with keep_integral=() (the cases that opt out), and is
@@ -196,18 +212,9 @@ def test_resume_from_a_checkpoint_older_than_a_remesh_field(tmp_path, monkeypatc
     # integral its tolerance and budget (2026-12-25) cannot act and are not compared.
     from skfgrow.remesh import RemeshConfig
     kw = dict(remesh_interval=0.03, end_time=0.1)
-    original = runner._config_dict
-
-    def before_the_guard(scene):
-        d = original(scene)
-        for key in ("keep_integral", "keep_integral_tolerance", "keep_integral_budget"):
-            d["remesh"].pop(key)
-        return d
-
-    monkeypatch.setattr(runner, "_config_dict", before_the_guard)
     off = RemeshConfig(size_min=0.1, size_max=0.4, keep_integral=())
-    run(_scene(remesh=off, **kw), tmp_path, end_time=0.05, progress=False)
-    monkeypatch.setattr(runner, "_config_dict", original)
+    _old_remesh_checkpoint(monkeypatch, tmp_path, off,
+                           ("keep_integral", "keep_integral_tolerance", "keep_integral_budget"), **kw)
     whole = _scene(remesh=off, **kw)
     run(whole, tmp_path / "whole", progress=False)
     resumed = _scene(remesh=off, **kw)
@@ -225,24 +232,13 @@ def test_resume_from_a_checkpoint_older_than_the_integral_budget(tmp_path, monke
     # naming the field, and resumes into one without (keep_integral_budget=None)
     from skfgrow.remesh import RemeshConfig
     kw = dict(remesh_interval=0.03, end_time=0.1)
-    original = runner._config_dict
-
-    def before_the_budget(scene):
-        d = original(scene)
-        d["remesh"].pop("keep_integral_budget")
-        return d
-
-    monkeypatch.setattr(runner, "_config_dict", before_the_budget)
-    run(_scene(remesh=RemeshConfig(size_min=0.1, size_max=0.4), **kw), tmp_path, end_time=0.05,
-        progress=False)
-    monkeypatch.setattr(runner, "_config_dict", original)
+    kept = RemeshConfig(size_min=0.1, size_max=0.4)
+    _old_remesh_checkpoint(monkeypatch, tmp_path, kept, ("keep_integral_budget",), **kw)
     with pytest.raises(runner.RunSetupError,
                        match=r"remesh: checkpoint .*'keep_integral_budget': None.* vs scene "
                              r".*'keep_integral_budget': 0.01"):
-        run(_scene(remesh=RemeshConfig(size_min=0.1, size_max=0.4), **kw), tmp_path, resume=True,
-            progress=False)
-    unbudgeted = RemeshConfig(size_min=0.1, size_max=0.4, keep_integral_budget=None)
-    resumed = _scene(remesh=unbudgeted, **kw)
+        run(_scene(remesh=kept, **kw), tmp_path, resume=True, progress=False)
+    resumed = _scene(remesh=dataclasses.replace(kept, keep_integral_budget=None), **kw)
     assert run(resumed, tmp_path, resume=True, progress=False)["resumed_from_step"] == 5
 
 
