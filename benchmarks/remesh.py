@@ -164,9 +164,11 @@ def checkpoint_input(path):
 
 def keep_integral_cost(f, drift, scale, cfg, repeats=5):
     """Medians [s] of the frame and idle remesh of the adapted state ``f`` with
-    ``RemeshConfig.keep_integral`` on and off, calls interleaved, on a morphogen
-    front across the sheet (the benchmark's own morphogen is constant, which
-    the guard never refuses): ``{"on frame": ..., "off frame": ..., ...}``."""
+    ``RemeshConfig.keep_integral`` on (the default, with its budget), on
+    without the budget (``keep_integral_budget=None``) and off, calls
+    interleaved, on a morphogen front across the sheet (the benchmark's own
+    morphogen is constant, which the guard never refuses):
+    ``{"on frame": ..., "nobudget frame": ..., "off frame": ..., ...}``."""
     def with_front(g):
         x = g.vertex["rest_front"][:, 0]
         return replace(g, vertex=dict(g.vertex, morphogen=np.c_[1.0 / (1.0 + np.exp((x - 0.2) / 0.02))]))
@@ -175,7 +177,8 @@ def keep_integral_cost(f, drift, scale, cfg, repeats=5):
     frame, f = with_front(restrain(f, drift, scale)), with_front(f)
     times = {}
     for _ in range(repeats):
-        for key, c in (("on", cfg), ("off", replace(cfg, keep_integral=()))):
+        for key, c in (("on", cfg), ("nobudget", replace(cfg, keep_integral_budget=None)),
+                       ("off", replace(cfg, keep_integral=()))):
             for state, g in (("frame", frame), ("idle", f)):
                 t0 = time.perf_counter()
                 remesh(g, c)
@@ -243,12 +246,16 @@ def main():
     lines += ["", "Target: <= 3 s per remesh at 50k faces (the thesis's Java remesher: ~29 s at 51k).", ""]
     lines += ["### Cost of `RemeshConfig.keep_integral` (flips and collapses keep the morphogen's integral)", "",
               "The same adapted states with a morphogen front across the sheet (a logistic step 0.02 wide at "
-              "x = 0.2), remeshed with the guard on (the default) and off, calls interleaved; medians of "
-              f"{max(repeats, 3) + 2 * (not args.quick)}, seconds per call.", "",
-              "| faces | frame, on | frame, off | ratio | idle, on | idle, off | ratio |", "|---|---|---|---|---|---|---|"]
-    lines += [f"| {n} | {g['on frame']:.3f} | {g['off frame']:.3f} | {g['on frame'] / g['off frame']:.2f} | "
-              f"{g['on idle']:.3f} | {g['off idle']:.3f} | {g['on idle'] / g['off idle']:.2f} |"
-              for _, n, *_, g in results]
+              "x = 0.2), remeshed with the guard on (the default, with its budget per call), on without "
+              "the budget (`keep_integral_budget=None`) and off, calls interleaved; medians of "
+              f"{max(repeats, 3) + 2 * (not args.quick)}, seconds per call; ratios to off.  On this shared "
+              "machine ratios within about 0.75-1.25 are noise (docs/method.md, \"Morphogen through "
+              "remeshing\").", "",
+              "| faces | state | on | without budget | off | on / off | without budget / off |",
+              "|---|---|---|---|---|---|---|"]
+    lines += [f"| {n} | {st} | {g['on ' + st]:.3f} | {g['nobudget ' + st]:.3f} | {g['off ' + st]:.3f} | "
+              f"{g['on ' + st] / g['off ' + st]:.2f} | {g['nobudget ' + st] / g['off ' + st]:.2f} |"
+              for _, n, *_, g in results for st in ("frame", "idle")]
     lines.append("")
     if in_loop:
         lines += ["### In-loop remesh of ripple-cascade states (`--checkpoint`, median of 3)", "",
