@@ -75,7 +75,12 @@ reports.  With them kept (``--set keep_integral=True``, the remesher's
 default) no remesh moves it by more than 0.19 %, and at 2.81 s a fold turns
 a director 108 deg past its normal (GrowthError, the last good state kept;
 51 333 elements, density ratio 238, 7373 elements past 60 deg): the fold
-this case already finishes only narrowly.
+this case already finishes only narrowly.  Smaller elements do not save it,
+unlike the ripple cascade's fold: with the morphogen kept and elements
+down to 0.004 (``--set keep_integral=True --set size_min=0.004``) a wedge
+inverts earlier, at 1.99 s (48 379 elements, a director 96 deg past its
+normal, 3341 elements past 60 deg; measured 2026-12-25, 287 s): here
+refining alone does not resolve the fold.
 
 Run it:  skfgrow run cases/delicate_wrinkle.py --out runs/delicate_wrinkle
 """
