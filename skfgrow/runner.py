@@ -459,9 +459,11 @@ def remesh_warnings(totals, kept=True) -> list:
     :data:`REMESH_AMOUNT_TOLERANCE` (``totals``: the summary's ``"remesh"``;
     ``kept``: whether the run's ``RemeshConfig.keep_integral`` names the morphogen)."""
     morphogen = totals.get("morphogen", {})
-    remedy = ("RemeshConfig.keep_integral=('morphogen',) (the default) bounds each of them, a smaller "
+    remedy = ("RemeshConfig.keep_integral=('morphogen',) (the default) bounds each of them and, with "
+              "keep_integral_budget (unless None), all of one remesh together; a smaller "
               "keep_integral_tolerance bounds them more" if kept else
-              "this run has RemeshConfig.keep_integral off, which would bound each of them")
+              "this run has RemeshConfig.keep_integral off, which would bound each of them and all of "
+              "one remesh together")
     out = []
     for name, change in morphogen.get("largest_change", {}).items():
         if abs(change) > REMESH_AMOUNT_TOLERANCE:
