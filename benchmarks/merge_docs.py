@@ -3,7 +3,7 @@
     python benchmarks/merge_docs.py
 
 Fragments (each written by its script): benchmarks_element.md (assembly.py),
-benchmarks_solvers.md (solvers.py), step_cost.md (step_cost.py),
+benchmarks_solvers.md (solvers.py), step_cost.md (step_cost.py), benchmarks_blocking.md (blocking.py),
 growth_speed_accuracy.md (growth_speed_accuracy.py), diffusion_refinement.md
 (diffusion_refinement.py), source_speed_accuracy.md (source_speed_accuracy.py),
 benchmarks_diffusion.md
@@ -17,6 +17,7 @@ DOCS = Path(__file__).resolve().parents[1] / "docs"
 FRAGMENTS = [("benchmarks_element.md", "benchmarks/assembly.py"),
              ("benchmarks_solvers.md", "benchmarks/solvers.py"),
              ("step_cost.md", "benchmarks/step_cost.py"),
+             ("benchmarks_blocking.md", "benchmarks/blocking.py"),
              ("growth_speed_accuracy.md", "benchmarks/growth_speed_accuracy.py"),
              ("diffusion_refinement.md", "benchmarks/diffusion_refinement.py"),
              ("source_speed_accuracy.md", "benchmarks/source_speed_accuracy.py"),

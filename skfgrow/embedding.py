@@ -35,6 +35,7 @@ from .shell.kernels import (_cross, _dot, _level_basis, _norm, _psi, _pull_back,
                             element_stiffness_and_forces, get_formulation, strain_displacement,
                             voigt_to_tensor)
 from .shell.material import LinearElastic
+from .shell import metric as _shell_metric
 from .shell.metric import element_frame, level_metric, point_rotations
 from .shell.quadrature import shell_quadrature
 from .solvers import SolverError
@@ -152,7 +153,15 @@ def _push_forward(rotation, e):
 
 def residual_voigt(rg: RestGeometry, target) -> np.ndarray:
     """Residual plastic strain (m, 9, 6), engineering Voigt in the lamina frames of the points."""
-    return _push_forward(rg.rotation, 0.5 * (target - rg.metric))
+    rotation, metric = rg.rotation, rg.metric
+    m = metric.shape[0]
+    out = np.empty(metric.shape[:2] + (6,))
+    # in blocks of elements whose arrays stay in cache (the same values as one pass)
+    block = _shell_metric.METRIC_BLOCK
+    for s0 in range(0, m, block):
+        s1 = min(m, s0 + block)
+        out[s0:s1] = _push_forward([t[s0:s1] for t in rotation], 0.5 * (target[s0:s1] - metric[s0:s1]))
+    return out
 
 
 def residual_strain(rg: RestGeometry, target) -> np.ndarray:
@@ -262,10 +271,25 @@ def _tension_part(sig):
     eigenvalue), and P = w v v^T (one positive) or S - w v v^T (two).  Both
     are accurate to round-off times |S| / gap, where gap separates the odd
     eigenvalue from the others; tensors with a gap below ``_TENSION_GAP`` |S|
-    go to ``eigh``.
+    go to ``eigh``.  Evaluated in blocks of :data:`_TENSION_BLOCK` tensors, whose
+    component arrays stay in cache (the same values as one whole-array pass).
     """
     shape = sig.shape
     s = np.asarray(sig, dtype=float).reshape(-1, 6)
+    out = np.empty_like(s)
+    for s0 in range(0, len(s), _TENSION_BLOCK):
+        out[s0:s0 + _TENSION_BLOCK] = _tension_part_block(s[s0:s0 + _TENSION_BLOCK])
+    return out.reshape(shape)
+
+
+#: Tensors per block of :func:`_tension_part` (8192 keep its component arrays in
+#: cache: 1.9-3x faster than one pass over the 300k points of a 34k-element mesh;
+#: docs/benchmarks.md, "Blocked component arithmetic").
+_TENSION_BLOCK = 8192
+
+
+def _tension_part_block(s):
+    """:func:`_tension_part` of ``s`` (k, 6)."""
     scale = np.abs(s).max(axis=1)
     scale[scale == 0] = 1.0                         # zero tensors: all eigenvalues 0, P = 0
     a00, a11, a22, a01, a12, a02 = (s / scale[:, None]).T.copy()     # contiguous components
@@ -315,7 +339,7 @@ def _tension_part(sig):
         P = (V * np.maximum(ev, 0.0)[..., None, :]) @ np.swapaxes(V, -1, -2)
         out[lapack] = np.stack([P[:, 0, 0], P[:, 1, 1], P[:, 2, 2], P[:, 0, 1], P[:, 1, 2], P[:, 0, 2]],
                                axis=-1)
-    return out.reshape(shape)
+    return out
 
 
 def _tension_part_eigh(sig):

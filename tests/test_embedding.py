@@ -662,11 +662,20 @@ def _direct_residual(rg, target):
 
 
 def test_residual_strain_equals_full_rotation():
-    from skfgrow.embedding import residual_strain
+    from skfgrow.embedding import residual_strain, residual_voigt
+    from skfgrow.shell import metric
     _, _, rg, target = _grown_geometry()
     ref = _direct_residual(rg, target)
     assert np.abs(ref).max() > 1e-3
     assert np.abs(residual_strain(rg, target) - ref).max() <= 1e-12 * np.abs(ref).max()
+    # blocks of any size give the same values as one pass (a call on other values first,
+    # so that a row no block wrote would not hold these values by chance)
+    from skfgrow.embedding import _push_forward
+    whole = _push_forward(rg.rotation, 0.5 * (target - rg.metric))
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(metric, "METRIC_BLOCK", 7)
+        residual_voigt(rg, target + 1.0)
+        assert len(rg.M) > 7 and np.array_equal(residual_voigt(rg, target), whole)
 
 
 def test_add_growth_equals_direct_formula():
@@ -700,6 +709,12 @@ def test_tension_part_equals_lapack():
         scale = np.maximum(np.abs(sig).max(axis=-1, keepdims=True), 1e-300)
         err = np.abs(_tension_part(sig) - _tension_part_eigh(sig)) / scale
         assert err.max() <= 1e-13, err.max()
+    # blocks of any size give the same values as one pass
+    from skfgrow import embedding
+    whole = _tension_part(cases[0])
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(embedding, "_TENSION_BLOCK", 301)
+        assert np.array_equal(_tension_part(cases[0]), whole)
 
 
 def test_geometric_stiffness_equals_direct_formula():

@@ -366,6 +366,13 @@ def test_level_metric_equals_point_by_point_metric(formulation):
     g_ref = assumed_metric(M, D, f)
     assert np.abs(G - G_ref).max() <= 1e-15 * np.abs(G_ref).max()
     assert np.abs(g - g_ref).max() <= 1e-14 * np.abs(g_ref).max()
+    # blocks of any size give the same values as one pass
+    from skfgrow.shell import metric
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(metric, "METRIC_BLOCK", 3)
+        assert len(M) > 3
+        G3, g3 = level_metric(M, D, f)
+    assert np.array_equal(G3, G) and np.array_equal(g3, g)
 
 
 # ---------------------------------------------------------------- inverted wedges: what the error says

@@ -86,13 +86,31 @@ def level_metric(M, D, formulation="ans"):
     round-off), built from what they depend on: G_1, G_2 on the Gauss level
     only, G_3 on the in-plane point only (dN is constant), so each dot
     product is taken once per level or point and the MITC3 tying values once
-    per level.
+    per level.  Evaluated in blocks of :data:`METRIC_BLOCK` elements, whose
+    arrays stay in cache (the same values as one whole-mesh pass).
     """
     f = get_formulation(formulation)
-    rule = f.rule
-    zl, xi = _rule_structure(rule)
     M = np.asarray(M, dtype=float)
     D = np.asarray(D, dtype=float)
+    m = M.shape[0]
+    G = np.empty((m, 9, 3, 3))
+    g = np.empty((m, 9, 3, 3))
+    for s0 in range(0, m, METRIC_BLOCK):
+        s1 = min(m, s0 + METRIC_BLOCK)
+        G[s0:s1], g[s0:s1] = _level_metric_block(M[s0:s1], D[s0:s1], f)
+    return G, g
+
+
+#: Elements per block of :func:`level_metric` (and of
+#: :func:`skfgrow.embedding.residual_voigt`): 2048 elements keep the component
+#: arrays in cache, 1.2-2x faster than one whole-mesh pass at 34k elements
+#: (docs/benchmarks.md, "Blocked component arithmetic").
+METRIC_BLOCK = 2048
+
+
+def _level_metric_block(M, D, f):
+    """:func:`level_metric` of one block of elements (``f`` a Formulation)."""
+    zl, xi = _rule_structure(f.rule)
     m = M.shape[0]
     G0, G1, G2 = _level_basis(M, D, zl, xi)                  # (m, 3 l, 3), (m, 3 j, 3)
     G = np.empty((m, 3, 3, 3, 3))
