@@ -119,7 +119,7 @@ def main():
             if not same:
                 raise SystemExit(f"{name}: blocks and one pass differ")
     lines = ["## Blocked component arithmetic (residual strain, metric, tensile stress)", "",
-             f"Machine: {describe('numpy')}; load average {start} at the start, {loadavg()} at "
+             f"Machine: {describe()}; load average {start} at the start, {loadavg()} at "
              "the end.  Median of 7 runs per column, the two settings alternating in one "
              "process; blocks of "
              f"{metric_block} elements (`skfgrow.shell.metric.METRIC_BLOCK`) and {tension_block} "
