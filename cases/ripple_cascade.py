@@ -6,7 +6,11 @@ buckles into 4 ripples (8 turning points at 10 sheet thicknesses,
 t = 0.48 s), which ripple again and again: 40 turning points at the end
 (5x, issue 4 asks >= 2x), height / size 0.405.  The rest mesh (second
 picture) is finest along the rippling edge.  515 s wall on the 2 cores
-alone (measured 2026-12-25, CHOLMOD; SOLV 33 %, MTXF 32 %, MESH 13 %).
+alone (measured 2026-12-25, CHOLMOD; SOLV 33 %, MTXF 32 %, MESH 13 %);
+later that day, on a slower machine, 581 s, and 559 s with the residual
+strain, metric and tensile stress computed in cache-sized blocks (the same
+end state bit for bit; docs/benchmarks.md, "Blocked component
+arithmetic"): within issue 3's 10 minutes by 7 %.
 
 One deliberate change: elements down to 0.007 instead of the thesis's 0.01
 (changed 2026-12-25).  The remesher keeps the morphogen's integral through

@@ -154,6 +154,7 @@ def _push_forward(rotation, e):
 def residual_voigt(rg: RestGeometry, target) -> np.ndarray:
     """Residual plastic strain (m, 9, 6), engineering Voigt in the lamina frames of the points."""
     rotation, metric = rg.rotation, rg.metric
+    target = np.asarray(target, dtype=float)
     m = metric.shape[0]
     out = np.empty(metric.shape[:2] + (6,))
     # in blocks of elements whose arrays stay in cache (the same values as one pass)
