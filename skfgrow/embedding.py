@@ -27,6 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .blocks import block_ranges
 from .dynamics import TopologySolver
 from .shell.geometry import front_back_to_mid_dir, nodal_volume_shares
 from .shell.inversion import InvertedWedgeError
@@ -158,9 +159,7 @@ def residual_voigt(rg: RestGeometry, target) -> np.ndarray:
     m = metric.shape[0]
     out = np.empty(metric.shape[:2] + (6,))
     # in blocks of elements whose arrays stay in cache (the same values as one pass)
-    block = _shell_metric.METRIC_BLOCK
-    for s0 in range(0, m, block):
-        s1 = min(m, s0 + block)
+    for s0, s1 in block_ranges(m, _shell_metric.METRIC_BLOCK):
         out[s0:s1] = _push_forward([t[s0:s1] for t in rotation], 0.5 * (target[s0:s1] - metric[s0:s1]))
     return out
 
@@ -278,8 +277,8 @@ def _tension_part(sig):
     shape = sig.shape
     s = np.asarray(sig, dtype=float).reshape(-1, 6)
     out = np.empty_like(s)
-    for s0 in range(0, len(s), _TENSION_BLOCK):
-        out[s0:s0 + _TENSION_BLOCK] = _tension_part_block(s[s0:s0 + _TENSION_BLOCK])
+    for s0, s1 in block_ranges(len(s), _TENSION_BLOCK):
+        out[s0:s1] = _tension_part_block(s[s0:s1])
     return out.reshape(shape)
 
 

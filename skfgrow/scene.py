@@ -22,6 +22,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from . import growth as _growth
+from .blocks import block_ranges
 from .checks import is_count, is_real
 from .diffusion import MASS_KINDS, Diffusion, Source, lumped_mass
 from .corotation import CorotatedWorld
@@ -238,13 +239,13 @@ def _sampled_coverage(region, corners, k, name):
     out = np.empty((len(corners), 3))
     uniform = np.empty(len(corners), bool)
     chunk = max(1, 2_000_000 // len(bary))     # about 2M points per call of region
-    for a in range(0, len(corners), chunk):
-        c = corners[a:a + chunk]
+    for a, b in block_ranges(len(corners), chunk):
+        c = corners[a:b]
         points = np.einsum("qa,cak->cqk", bary, c).reshape(-1, 3)
         inside = region_mask(region, points, name).reshape(len(c), len(bary))
-        out[a:a + chunk] = inside @ bary / len(bary)
+        out[a:b] = inside @ bary / len(bary)
         count = inside.sum(axis=1)
-        uniform[a:a + chunk] = (count == 0) | (count == len(bary))
+        uniform[a:b] = (count == 0) | (count == len(bary))
     return out, uniform
 
 

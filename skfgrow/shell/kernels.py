@@ -49,6 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..blocks import block_ranges
 from .inversion import InvertedWedgeError
 from .material import LinearElastic
 from .quadrature import SHAPE_DERIVATIVES, ShellQuadrature, shape_functions, shell_quadrature
@@ -178,14 +179,13 @@ class ElementGeometry:
         size = BATCH if size is None else int(size)
         m = self.n_elements
         if self._B is not None:
-            for s0 in range(0, m, size):
-                yield s0, min(m, s0 + size), self._B[s0:s0 + size]
+            for s0, s1 in block_ranges(m, size):
+                yield s0, s1, self._B[s0:s1]
             return
         f = self._formulation
         zl, xi = _rule_structure(f.rule)
         buf = np.empty((min(size, m), 9, 6, 18))
-        for s0 in range(0, m, size):
-            s1 = min(m, s0 + size)
+        for s0, s1 in block_ranges(m, size):
             Bb = buf[:s1 - s0]
             _batch_B(self._M[s0:s1], self._D[s0:s1], f, zl, xi, Bb)
             yield s0, s1, Bb
@@ -696,8 +696,7 @@ def element_stiffness(geom: ElementGeometry, material: LinearElastic, formulatio
         zl, xi = _rule_structure(fg.rule)
         X = np.empty((min(BATCH, m), 36, 18))
         rows = _batch_level_rows if _level_rows_apply(fg, C) else _batch_weighted_rows
-        for s0 in range(0, m, BATCH):
-            s1 = min(m, s0 + BATCH)
+        for s0, s1 in block_ranges(m, BATCH):
             Xb = X[:s1 - s0]
             rows(geom._M[s0:s1], geom._D[s0:s1], fg, zl, xi, geom.dV[s0:s1],
                  geom.shear_factor[s0:s1], C, Xb)
@@ -880,8 +879,7 @@ def element_stiffness_and_forces(geom: ElementGeometry, material: LinearElastic,
     fe = np.empty((m, 18))
     X = np.empty((min(BATCH, m), 36, 18))
     level = _level_rows_apply(fg, C)
-    for s0 in range(0, m, BATCH):
-        s1 = min(m, s0 + BATCH)
+    for s0, s1 in block_ranges(m, BATCH):
         Xb = X[:s1 - s0]
         if level:
             _batch_level_rows(geom._M[s0:s1], geom._D[s0:s1], fg, zl, xi, geom.dV[s0:s1],

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..blocks import block_ranges
 from .kernels import _level_basis, _rule_structure, get_formulation
 from .quadrature import SHAPE_DERIVATIVES, shape_functions
 
@@ -95,8 +96,7 @@ def level_metric(M, D, formulation="ans"):
     m = M.shape[0]
     G = np.empty((m, 9, 3, 3))
     g = np.empty((m, 9, 3, 3))
-    for s0 in range(0, m, METRIC_BLOCK):
-        s1 = min(m, s0 + METRIC_BLOCK)
+    for s0, s1 in block_ranges(m, METRIC_BLOCK):
         G[s0:s1], g[s0:s1] = _level_metric_block(M[s0:s1], D[s0:s1], f)
     return G, g
 
