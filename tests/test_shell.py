@@ -340,6 +340,11 @@ def test_stiffness_and_forces_equal_the_separate_kernels(formulation):
     assert np.abs(f - f_ref).max() <= 1e-12 * np.abs(f_ref).max()
     with pytest.raises(ValueError, match="strain must have shape"):
         kernels.element_stiffness_and_forces(geom, mat, strain[:, :3], formulation)
+    with pytest.raises(ValueError, match="strain must have shape"):
+        kernels.element_forces(geom, mat, strain[:, :3], formulation)
+    # (m, 9, 3, 3) local-frame tensors are the same strain as their Voigt form
+    f_tensor = kernels.element_forces(geom, mat, kernels.voigt_to_tensor(strain), formulation)
+    assert np.abs(f_tensor - f_ref).max() <= 1e-14 * np.abs(f_ref).max()
 
 
 def test_lamina_rotation_is_frame_times_inverse_basis():

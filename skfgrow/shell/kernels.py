@@ -792,6 +792,18 @@ def _batch_level_rows(M, D, f: Formulation, zl, xi, dV, sf, C, out, stress=None,
         np.matmul(phi.reshape(mb, 1, 27), Q.reshape(mb, 27, 18), out=forces[:, None])
 
 
+def _voigt_strain(geom: ElementGeometry, strain) -> np.ndarray:
+    """``strain`` as (m, nq, 6) engineering Voigt: given so, or as (m, nq, 3, 3)
+    tensors in the local frames; ValueError naming both accepted shapes otherwise."""
+    strain = np.asarray(strain, dtype=float)
+    if strain.ndim == 4:
+        strain = tensor_to_voigt(strain)
+    m, nq = geom.dV.shape
+    if strain.shape != (m, nq, 6):
+        raise ValueError(f"strain must have shape ({m}, {nq}, 6) or ({m}, {nq}, 3, 3), got {strain.shape}")
+    return strain
+
+
 def _weighted_stress(geom: ElementGeometry, C, strain):
     """C strain dV (m, 9, 6) with the shear scaling on the transverse-shear rows.
 
@@ -864,12 +876,8 @@ def element_stiffness_and_forces(geom: ElementGeometry, material: LinearElastic,
     """
     f = get_formulation(formulation)
     C = material.voigt_shell() if f.constitutive == "shell" else material.voigt_3d()
-    strain = np.asarray(strain, dtype=float)
-    if strain.ndim == 4:
-        strain = tensor_to_voigt(strain)
+    strain = _voigt_strain(geom, strain)
     m, nq = geom.dV.shape
-    if strain.shape != (m, nq, 6):
-        raise ValueError(f"strain must have shape ({m}, {nq}, 6) or ({m}, {nq}, 3, 3), got {strain.shape}")
     if geom._M is None or not _splits_by_rows(C):
         return element_stiffness(geom, material, f), element_forces(geom, material, strain, f)
     fg = geom._formulation
@@ -899,12 +907,8 @@ def element_forces(geom: ElementGeometry, material: LinearElastic, strain, formu
     when ``strain`` is the plastic strain.  ``strain`` is (m, 9, 6) local-frame
     engineering Voigt, or (m, 9, 3, 3) tensors in the local frames.
     """
-    strain = np.asarray(strain, dtype=float)
-    if strain.ndim == 4:
-        strain = tensor_to_voigt(strain)
+    strain = _voigt_strain(geom, strain)
     m, nq = geom.dV.shape
-    if strain.shape != (m, nq, 6):
-        raise ValueError(f"strain must have shape ({m}, {nq}, 6) or ({m}, {nq}, 3, 3), got {strain.shape}")
     Ce = _material_matrices(geom, material, formulation)
     stress = np.matmul(Ce[:, None], strain[..., None])[..., 0] * geom.dV[:, :, None]   # (m, 9, 6)
     out = np.empty((m, 18))
