@@ -32,6 +32,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import time as _time
 from collections.abc import Mapping
 from pathlib import Path
@@ -44,7 +45,7 @@ from .scene import STAGES, GrowthError
 from .state import State
 from .solvers import LinearSolver
 
-__all__ = ["run", "source_dose_report", "solver_warnings", "RunSetupError", "CHECKPOINT_NAME", "SUMMARY_NAME", "FRAME_NAME",
+__all__ = ["run", "source_dose_report", "solver_warnings", "thread_environment", "RunSetupError", "CHECKPOINT_NAME", "SUMMARY_NAME", "FRAME_NAME",
            "SUMMARY_KEYS", "load_run_checkpoint"]
 
 CHECKPOINT_NAME = "checkpoint.npz"
@@ -54,7 +55,43 @@ FRAME_NAME = "frame"
 #: Keys every summary.json has.
 SUMMARY_KEYS = ("case", "status", "message", "steps", "time", "elements", "nodes", "wall_time_s",
                 "seconds_per_step", "timings_s", "timings_per_step_s", "measures", "resolution",
-                "warnings", "source_dose", "config", "case_options", "solver")
+                "warnings", "source_dose", "config", "case_options", "solver", "threads")
+
+#: Environment variables that set the BLAS / OpenMP thread counts (the libraries
+#: read them when they load).
+THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def thread_environment() -> dict:
+    """The CPUs this process may use and the thread variables of its environment
+    (None where unset: the library's default, one thread per CPU).
+
+    Recorded in every summary.json and checkpoint because the chaotic cases
+    depend on it in their round-off: a direct solver's supernodal
+    factorisation (CHOLMOD) sums through multithreaded BLAS in an order that
+    depends on the thread count.  Measured 2026-12-25, the delicate wrinkle at
+    its defaults, the same code: 46 705 elements at 3 s with
+    OPENBLAS_NUM_THREADS=1, 46 644 with the default two threads on 2 CPUs.
+    Runs with the same setting are bit-identical, resumed ones included.
+    """
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):        # not on every platform
+        cpus = os.cpu_count()
+    return {"cpus": cpus, **{v: os.environ.get(v) for v in THREAD_VARIABLES}}
+
+
+def resume_thread_warnings(written: dict | None, now: dict) -> list:
+    """A warning when a run resumes under other threads than its checkpoint was
+    written with (``written``: the checkpoint's :func:`thread_environment`, None
+    for checkpoints older than the record); empty otherwise."""
+    if written is None or written == now:
+        return []
+    differ = ", ".join(f"{k} {written.get(k)!r} -> {now.get(k)!r}" for k in now if written.get(k) != now.get(k))
+    return [f"resumed under other threads than the checkpoint was written with ({differ}): the "
+            f"continuation need not be bit-identical to an uninterrupted run (a multithreaded "
+            f"factorisation sums in another order); set them as they were for that"]
+
 
 class RunSetupError(ValueError):
     """A run could not start: bad schedule, or nothing valid to resume from."""
@@ -341,6 +378,7 @@ def _summary(scene, status, message, wall, step_wall, measures, extra, source_do
         "measures": _measures(scene, measures),
         # the backend "auto" resolved to (CHOLMOD or SuperLU: wall times differ 2-7x)
         "solver": LinearSolver(scene.config.solver).method,
+        "threads": thread_environment(),             # round-off of the chaotic cases depends on it
         "config": _config_dict(scene),                 # what ran, every field
         "case_options": recordable(scene.options),    # and the case's own options
     }
@@ -582,7 +620,8 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
     -------
     dict : the summary (also written to ``out_dir/summary.json``), with keys
         :data:`SUMMARY_KEYS` (``config``: every SceneConfig field as run;
-        ``case_options``: :attr:`Scene.options`, the case's own) plus
+        ``case_options``: :attr:`Scene.options`, the case's own; ``threads``:
+        :func:`thread_environment`, which a bit-identical rerun needs) plus
         ``dt``, ``end_time``, ``frames``, ``resumed_from_step``, ``out_dir``
         and those of ``record``.
 
@@ -615,6 +654,7 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         prior_wall = float(meta.get("wall_time_s", 0.0))
         prior_step_wall = float(meta.get("step_wall_s", 0.0))
         resumed_from = int(scene.state.step)
+    thread_note = resume_thread_warnings(meta.get("threads"), thread_environment()) if resume else []
     if resume:        # the report of the run's start travels in its checkpoints
         dose_report = meta.get("source_dose", {"checked": False, "reason": "resumed from a checkpoint "
                                                "written before the source-dose check existed"})
@@ -671,7 +711,7 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         if out is not None:
             _save(scene, out / CHECKPOINT_NAME,
                   {"wall_time_s": wall(), "step_wall_s": prior_step_wall + step_wall,
-                   "history": history, "source_dose": dose_report})
+                   "history": history, "source_dose": dose_report, "threads": thread_environment()})
 
     def finish(status, message):
         extra = {"dt": dt, "end_time": n_end * dt, "frames": 0 if writer is None else len(writer),
@@ -679,6 +719,7 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
                  "history": history, **entries}
         summary = _summary(scene, status, message, wall(), prior_step_wall + step_wall, measures, extra,
                            dose_report)
+        summary["warnings"] = summary["warnings"] + thread_note
         if out is not None:
             write_summary(out / SUMMARY_NAME, summary)
         return summary

@@ -145,6 +145,26 @@ def test_resume_is_bit_identical(tmp_path, reference):
     assert times == pytest.approx([0.0, 0.05, 0.07, 0.1, 0.15, 0.2], abs=1e-12)
 
 
+def test_summary_records_the_threads_and_a_resume_under_others_warns(tmp_path, monkeypatch):
+    # The chaotic cases depend on the BLAS thread count in their round-off (the
+    # delicate wrinkle: 46 705 against 46 644 elements at 3 s for 1 and 2 threads,
+    # skfgrow.runner.thread_environment), so every run says what it ran with, and a
+    # resume under another setting says it need not be bit-identical.
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "1")
+    monkeypatch.delenv("MKL_NUM_THREADS", raising=False)
+    first = run(_scene(), tmp_path, end_time=0.05, progress=False)
+    assert first["threads"]["OPENBLAS_NUM_THREADS"] == "1"
+    assert first["threads"]["MKL_NUM_THREADS"] is None and first["threads"]["cpus"] >= 1
+    assert load_run_checkpoint(tmp_path / "checkpoint.npz")[3]["threads"] == first["threads"]
+    same = run(_scene(), tmp_path, end_time=0.1, resume=True, progress=False)
+    assert not [w for w in same["warnings"] if "other threads" in w]
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    other = run(_scene(), tmp_path, end_time=0.15, resume=True, progress=False)
+    note = [w for w in other["warnings"] if "other threads" in w]
+    assert len(note) == 1 and "OPENBLAS_NUM_THREADS '1' -> '2'" in note[0], other["warnings"]
+    assert other["threads"]["OPENBLAS_NUM_THREADS"] == "2"
+
+
 def test_a_resumed_run_counts_the_whole_run(tmp_path):
     # The summary's remesh and equilibrium totals of a run resumed from a checkpoint
     # equal an uninterrupted run's (the checkpoint carries the reports), not only
