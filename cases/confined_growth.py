@@ -17,8 +17,8 @@ until a wedge inverts at 23.34 s (reported, last good state kept; the
 error reads a director leaning 99 deg from its element's normal: the
 leaflet creases across one 0.3 m element, its neighbours turned by up to
 120 deg).  In
-contact the steps keep their motion (37 of 2111 contact steps shortened, the
-shortest to 0.15).  Until the barrier stiffness had its pressing-force floor
+contact the steps keep their motion (40 of 2076 contact steps shortened, the
+shortest to 0.046; run of 2026-12-25).  Until the barrier stiffness had its pressing-force floor
 (skfgrow/collisions.py) the run went on to 28.9 s, but only because the
 leaflets had frozen against their contacts from about 19 s on (steps kept
 1e-4 of their motion while the growth went on).  The thesis remeshed this

@@ -30,11 +30,15 @@ strain 0.05-0.09 at 1 s) asks for 0.01-0.02 before it buckles, as in the
 thesis's fig. 4.3 B.  summary.json["history"] records the element density
 (elements per unit template area) of the centre (r < 0.25) and of the
 boundary band (within 0.1 of the edge) and their ratio.  Measured on
-2026-12-24 (2-core machine, CHOLMOD): 200 -> 46 617 elements at 3 s, density
-ratio 228 (centre 198 484, boundary 872 per unit area; the centre taken about
-the layout's area centroid since that evening, about the vertices' mean 230
-and 200 322 before), height / size 0.041, 246 s wall (SOLV 47 %, MTXF 29 %,
-MESH 5 %; 322 s in the evening's re-run, beside another run).  **It needs CHOLMOD** (the
+2026-12-25 (2-core machine, CHOLMOD, the default two BLAS threads): 200 ->
+46 644 elements at 3 s, density ratio 227 (centre 197 954, boundary 871 per
+unit area; the centre taken about the layout's area centroid since
+2026-12-24, about the vertices' mean 230 and 200 322 before), height / size
+0.040, 415 s wall on a slower day (SOLV 42 %, MTXF 33 %, MESH 5 %; 246 s on
+2026-12-24).  The wrinkles are chaotic in round-off: the same code under
+OPENBLAS_NUM_THREADS=1 ends with 46 705 elements (docs/method.md,
+"Reproducing a run bit for bit"; until 2026-12-25 the page showed a run of
+2026-12-24's code with 46 617).  **It needs CHOLMOD** (the
 ``cholmod`` extra, README) to finish in that time: with SciPy's SuperLU a
 solve takes about 7 s at 47k elements instead of 1 and the run 730 s
 (SOLV 595 s; 46 686 elements, height / size 0.0409, measured 2026-12-24).

@@ -12,14 +12,20 @@ the over-long equator snaps through, the mesh grows from 4k to 17k
 elements and the shell folds onto itself, so the case has contact on (the
 thesis's collision pass, 3.9): the fold becomes a deep navel whose walls
 touch as solids instead of passing through each other (on the world
-mid-surface, as summary and history measure it: navel depth 0.010 at
-16.5 s, 0.14 at 18 s, 0.35 at 19 s; axes ratio 2.05, 1.77, 0.90; 200 steps
-in contact, none cut short by the CCD; 16 880 elements, 347 s wall, shared;
-run of 2026-12-24).  The fold after the snap-through has no oracle and its
-path moves with small changes of the code: the run of 2026-12-18 agreed
-with this one to three digits up to 16.5 s but reached a front-face navel
+mid-surface, as summary and history measure it; run of 2026-12-25 with the
+default two BLAS threads on 2 CPUs: navel depth 0.0093 at 16.5 s, 0.30 at
+18 s, 0.42 at 19 s; axes ratio 2.05, 1.61, 1.20; 200 steps in contact, one
+cut short by the CCD, to 0.98 of its motion; 17 092 elements, 24 of them
+with a director more than 60 deg from their normal, up to 89; 526 s wall).
+The fold after the snap-through has no oracle and its path moves with
+round-off: the same code under OPENBLAS_NUM_THREADS=1 (docs/method.md,
+"Reproducing a run bit for bit") gives navel depth 0.010, 0.14, 0.35 and
+axes ratio 2.05, 1.77, 0.90 (16 880 elements, none past 60 deg; the run
+this page showed before, 347 s wall on 2026-12-24), identical before the
+snap-through to three digits; the run of 2026-12-18 agreed
+with that one to three digits up to 16.5 s but reached a front-face navel
 depth of 0.42 at 18 s and 0.52 at 19 s (axes ratio 0.416; 17 306
-elements), where this one has 0.14 and 0.35 on its front face.  Once the
+elements), where the one-thread run has 0.14 and 0.35 on its front face.  Once the
 walls touch, each remesh holds the faces around the contact pairs as they
 are and adapts the rest (4 such remeshes).  Before it could, the remesher's
 first attempt brought elements too close and the whole remesh was undone,
