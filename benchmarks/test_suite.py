@@ -25,6 +25,7 @@ import numpy as np
 
 from machine import describe, loadavg
 
+from skfgrow.runner import THREAD_VARIABLES
 from skfgrow.solvers import available_methods
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,10 +40,15 @@ BY_HAND = ("By hand: on 2026-12-23 (408 tests) one process 1020 s (user time 16.
            "the diffusion's SuperLU ordering was preceded by reverse Cuthill-McKee (467-468 tests; "
            "the ablation test fell from 203 s to 50 s in one process); the machine's speed varied "
            "over the day, so the rounds above are the paired figures."
-           " Later fresh-clone runs (one BLAS thread per worker): 11.7 and 13.2 minutes at 20:19 and 20:56 UTC on 2026-12-24 with the tutorial's tests added (tests/test_petal.py, about 2 minutes of one worker), 12.6 on 2026-12-25 at 00:05 UTC (509 tests), 15.4 at 02:23 UTC beside a case run (511 tests), 17.3 and 18.8 at 03:51 and 05:24 UTC on a slower machine (511 tests; the dev venv's `-n 2` 14.2 between them).")
+           " Later fresh-clone runs (one BLAS thread per worker): 11.7 and 13.2 minutes at 20:19 and"
+           " 20:56 UTC on 2026-12-24 with the tutorial's tests added (tests/test_petal.py, about 2 "
+           "minutes of one worker), 12.6 on 2026-12-25 at 00:05 UTC (509 tests), 15.4 at 02:23 UTC "
+           "beside a case run (511 tests), 17.3 and 18.8 at 03:51 and 05:24 UTC on a slower machine "
+           "(511 tests; the dev venv's `-n 2` 14.2 between them).")
 
-#: BLAS thread variables that tests/conftest.py sets to 1 unless the environment sets them.
-BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+#: BLAS thread variables that tests/conftest.py sets to 1 unless the environment sets them
+#: (the runner records the same ones in every summary.json).
+BLAS_THREADS = THREAD_VARIABLES
 
 
 def run_suite(workers: str, blas_threads: int | None = None) -> tuple[float, str, str]:

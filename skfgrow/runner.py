@@ -649,12 +649,13 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
     t_start = _time.perf_counter()
     prior_wall = prior_step_wall = 0.0
     resumed_from = None
+    thread_note = []
     if resume:
         meta = _restore(scene, out / CHECKPOINT_NAME)
         prior_wall = float(meta.get("wall_time_s", 0.0))
         prior_step_wall = float(meta.get("step_wall_s", 0.0))
         resumed_from = int(scene.state.step)
-    thread_note = resume_thread_warnings(meta.get("threads"), thread_environment()) if resume else []
+        thread_note = resume_thread_warnings(meta.get("threads"), thread_environment())
     if resume:        # the report of the run's start travels in its checkpoints
         dose_report = meta.get("source_dose", {"checked": False, "reason": "resumed from a checkpoint "
                                                "written before the source-dose check existed"})
