@@ -13,10 +13,12 @@ and through the sphere.
 The run ends at 23 s instead of the thesis's 40 s: on this fixed mesh (8
 segments per leaflet side, 512 elements) the leaflets reach the sphere at
 about 18 s and, jammed against it and against each other, keep growing
-until a wedge inverts at 23.34 s (reported, last good state kept; the
-error reads a director leaning 99 deg from its element's normal: the
-leaflet creases across one 0.3 m element, its neighbours turned by up to
-120 deg).  In
+until a wedge inverts at 23.32 s (reported, last good state kept; the
+error reads a director leaning 104 deg from its element's normal, element
+55; run of 2026-12-25 with the default two BLAS threads; 23.34 s and 99 deg
+on 2026-12-24 morning's code, the same element; in both its neighbours'
+normals are turned by up to 120 deg: the leaflet creases across one 0.3 m
+element).  In
 contact the steps keep their motion (40 of 2076 contact steps shortened, the
 shortest to 0.046; run of 2026-12-25).  Until the barrier stiffness had its pressing-force floor
 (skfgrow/collisions.py) the run went on to 28.9 s, but only because the

@@ -512,7 +512,7 @@ def confined_growth(**overrides) -> Scene:
                                                     size_max=float(overrides.pop("size_max", 0.35))))
     imperfection = overrides.pop("imperfection", 0.1 * thickness)
     # 23 s instead of the thesis's 40 s: on this fixed mesh the leaflets jammed
-    # against the sphere keep growing until a wedge inverts at 23.34 s (the thesis
+    # against the sphere keep growing until a wedge inverts at 23.32 s (the thesis
     # remeshed; ``adaptive=True`` remeshes here too, at several times the cost)
     defaults = dict(dt=THESIS_DEFAULTS["dt"], end_time=23.0, output_interval=0.5, checkpoint_interval=200,
                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
