@@ -11,10 +11,11 @@ bottom row, where they pass through each other.
 
 The run ends at 22 s instead of the thesis's 25 s: on this fixed mesh (8
 rings per cap, 1650 elements) a wedge of the inner layer, halfway between
-its rims (polar angle 35 deg), inverts at 22.24 s, when the rims' edges
-have grown 2.3-fold (median): the error reads its director leaning 93 deg
+its rims (polar angle 35 deg), inverts at 22.27 s, when the rims' edges
+have grown 2.3-fold (median): the error reads its director leaning 101 deg
 from its normal, a ripple creased across one element (reported, last good
-state kept).  The thesis remeshed this scene.  (An earlier contact pass,
+state kept; run of 2026-12-25 to 23 s, element 78; with the code of
+2026-12-24 morning 22.24 s and 93 deg).  The thesis remeshed this scene.  (An earlier contact pass,
 without the barrier stiffness's pressing-force floor and the re-solve of
 steps the CCD cuts, saw a rim wedge invert at 21.34 s; the run ended at
 21 s.)

@@ -585,7 +585,7 @@ def ripple_bouquet(**overrides) -> Scene:
     contact = overrides.pop("contact", True)
     imperfection = overrides.pop("imperfection", 0.1 * thickness)
     # 22 s instead of the thesis's 25 s: on this fixed mesh a wedge of the inner
-    # layer creases and inverts at 22.24 s (the rims' edges have grown 2.3-fold;
+    # layer creases and inverts at 22.27 s (the rims' edges have grown 2.3-fold;
     # the thesis remeshed this scene); the layers' ripples touch from about 15 s on
     defaults = dict(dt=THESIS_DEFAULTS["dt"], end_time=22.0, output_interval=0.5, checkpoint_interval=200,
                     damping_alpha=THESIS_DEFAULTS["damping_alpha"],
