@@ -43,7 +43,7 @@ from .checks import is_count
 from .io import SeriesWriter, load_checkpoint, save_checkpoint, write_summary
 from .scene import STAGES, GrowthError
 from .state import State
-from .solvers import LinearSolver
+from .solvers import THREAD_INDEPENDENT, LinearSolver
 
 __all__ = ["run", "source_dose_report", "solver_warnings", "thread_environment", "RunSetupError", "CHECKPOINT_NAME", "SUMMARY_NAME", "FRAME_NAME",
            "SUMMARY_KEYS", "load_run_checkpoint"]
@@ -72,7 +72,8 @@ def thread_environment() -> dict:
     depends on the thread count.  Measured 2026-12-25, the delicate wrinkle at
     its defaults, the same code: 46 705 elements at 3 s with
     OPENBLAS_NUM_THREADS=1, 46 644 with the default two threads on 2 CPUs.
-    Runs with the same setting are bit-identical, resumed ones included.
+    Runs with the same setting are bit-identical, resumed ones included; with
+    the ``"cholmod-simplicial"`` solver they are under any setting.
     """
     try:
         cpus = len(os.sched_getaffinity(0))
@@ -81,16 +82,19 @@ def thread_environment() -> dict:
     return {"cpus": cpus, **{v: os.environ.get(v) for v in THREAD_VARIABLES}}
 
 
-def resume_thread_warnings(written: dict | None, now: dict) -> list:
+def resume_thread_warnings(written: dict | None, now: dict, solver: str = "cholmod") -> list:
     """A warning when a run resumes under other threads than its checkpoint was
     written with (``written``: the checkpoint's :func:`thread_environment`, None
-    for checkpoints older than the record); empty otherwise."""
-    if written is None or written == now:
+    for checkpoints older than the record); empty otherwise, and empty where the
+    backend in use (``solver``, a name of :data:`skfgrow.solvers.METHODS`) gives
+    the same bits under any thread count (:data:`skfgrow.solvers.THREAD_INDEPENDENT`)."""
+    if written is None or written == now or solver in THREAD_INDEPENDENT:
         return []
     differ = ", ".join(f"{k} {written.get(k)!r} -> {now.get(k)!r}" for k in now if written.get(k) != now.get(k))
     return [f"resumed under other threads than the checkpoint was written with ({differ}): the "
             f"continuation need not be bit-identical to an uninterrupted run (a multithreaded "
-            f"factorisation sums in another order); set them as they were for that"]
+            f"factorisation sums in another order); set them as they were for that, or run with "
+            f"--set solver='cholmod-simplicial', whose bits do not depend on them"]
 
 
 class RunSetupError(ValueError):
@@ -655,7 +659,8 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         prior_wall = float(meta.get("wall_time_s", 0.0))
         prior_step_wall = float(meta.get("step_wall_s", 0.0))
         resumed_from = int(scene.state.step)
-        thread_note = resume_thread_warnings(meta.get("threads"), thread_environment())
+        thread_note = resume_thread_warnings(meta.get("threads"), thread_environment(),
+                                             LinearSolver(scene.config.solver).method)
     if resume:        # the report of the run's start travels in its checkpoints
         dose_report = meta.get("source_dose", {"checked": False, "reason": "resumed from a checkpoint "
                                                "written before the source-dose check existed"})

@@ -96,7 +96,10 @@ class SceneConfig:
     output_interval : simulated time between written frames [s].
     checkpoint_interval : steps between checkpoints (0 = only at the end).
     solver : sparse solver backend (:class:`skfgrow.solvers.LinearSolver`) of
-        the element solves and of diffusion ("auto": CHOLMOD when installed).
+        the element solves and of diffusion ("auto": CHOLMOD when installed;
+        "cholmod-simplicial": the same bits under any BLAS thread count, at
+        about 3 times the shell factorisation's cost; docs/method.md,
+        "Reproducing a run bit for bit").
     embedding : ``"embed"`` (plastic embedding: growth moves the rest
         configuration, the thesis's method) or ``"multiplicative"`` (F = Fe Fp:
         the rest configuration stays the template and the world is solved with

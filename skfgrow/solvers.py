@@ -22,6 +22,13 @@ Backends (``LinearSolver(method=...)``):
   ``apt-get install -y libsuitesparse-dev libopenblas0-pthread`` then
   ``pip install "scikit-sparse<0.5"`` (0.5 does not build against
   SuiteSparse 5.12). Symbolic analysis reused; pivots checked.
+- "cholmod-simplicial": the same library forced to its simplicial LDL^T
+  factorisation, which does not go through BLAS: its bits do not depend on
+  the thread count (the supernodal one's do), at several times the cost of a
+  shell factorisation (per step of the cases: docs/benchmarks.md, "Bit-for-bit
+  runs under any thread count", benchmarks/reproducible_solver.py).  Never
+  chosen by "auto"; for runs that must repeat bit for bit under any thread
+  setting (docs/method.md, "Reproducing a run bit for bit").
 - "pardiso": pypardiso (MKL, ~0.9 GB), optional. Symbolic analysis reused;
   failures reported by PARDISO's error codes (no pivot access).
 - "splu": SuperLU, symmetric mode; ordering reused (optionally after a
@@ -51,6 +58,8 @@ __all__ = [
     "LinearSolver",
     "available_methods",
     "PREFERENCE",
+    "METHODS",
+    "THREAD_INDEPENDENT",
     "PREORDERS",
 ]
 
@@ -61,6 +70,13 @@ _I32_MAX = np.iinfo(np.int32).max
 #: measured by benchmarks/solvers.py (docs/benchmarks_solvers.md).
 #: splu and spsolve (scipy) always work.
 PREFERENCE = ("pardiso", "cholmod", "splu", "spsolve")
+
+#: Every backend name: :data:`PREFERENCE` and those only chosen by name.
+METHODS = PREFERENCE + ("cholmod-simplicial",)
+
+#: Backends whose results are the same bits under any BLAS thread count
+#: (tests/test_solvers.py measures it on a case against "cholmod").
+THREAD_INDEPENDENT = ("cholmod-simplicial",)
 
 #: Pre-orderings splu can apply before SuperLU's own MMD ordering (SolverOptions.preorder).
 PREORDERS = ("none", "rcm")
@@ -500,7 +516,7 @@ class SolverOptions:
     ----------
     method : str
         "auto" (first available of :data:`PREFERENCE`), "pardiso", "cholmod",
-        "splu" or "spsolve".
+        "splu", "spsolve" or "cholmod-simplicial" (:data:`METHODS`).
     reuse_symbolic : bool
         Repeat only the numeric factorisation while the CSR pattern is
         unchanged (cholmod, pardiso; splu keeps its fill-reducing ordering).
@@ -531,8 +547,8 @@ class SolverOptions:
     preorder: str = "none"
 
     def __post_init__(self):
-        if self.method not in ("auto",) + PREFERENCE:
-            raise ValueError(f"method must be one of {('auto',) + PREFERENCE}, got {self.method!r}")
+        if self.method not in ("auto",) + METHODS:
+            raise ValueError(f"method must be one of {('auto',) + METHODS}, got {self.method!r}")
         if self.preorder not in PREORDERS:
             raise ValueError(f"preorder must be one of {PREORDERS}, got {self.preorder!r}")
         if not self.singular_tol >= 0:
@@ -690,8 +706,12 @@ class _CholmodBackend(_Backend):
         # a symmetric CSR matrix is its own CSC transpose: no copy
         return A.T
 
+    #: CHOLMOD's choice between its factorisations ("auto": supernodal
+    #: where the fill is dense enough, as for every shell system here)
+    mode = "auto"
+
     def analyze(self, A):
-        self._factor = self._cholmod.analyze(self._csc(A))
+        self._factor = self._cholmod.analyze(self._csc(A), mode=self.mode)
 
     def factor(self, A):
         err = self._cholmod.CholmodError
@@ -707,6 +727,13 @@ class _CholmodBackend(_Backend):
 
     def solve(self, b):
         return self._factor(b)
+
+
+class _CholmodSimplicialBackend(_CholmodBackend):
+    """CHOLMOD's simplicial LDL^T: no BLAS, so the same bits under any thread count."""
+
+    name = "cholmod-simplicial"
+    mode = "simplicial"
 
 
 class _PardisoBackend(_Backend):
@@ -790,13 +817,15 @@ _BACKENDS = {
     "cholmod": _CholmodBackend,
     "splu": _SpluBackend,
     "spsolve": _SpsolveBackend,
+    "cholmod-simplicial": _CholmodSimplicialBackend,
 }
 
 
 def available_methods() -> tuple[str, ...]:
-    """Backends that can be used on this machine, in :data:`PREFERENCE` order."""
+    """Backends that can be used on this machine, in :data:`METHODS` order
+    (those of :data:`PREFERENCE` first, so the first one is what "auto" uses)."""
     found = []
-    for name in PREFERENCE:
+    for name in METHODS:
         try:
             _BACKENDS[name](SolverOptions(method=name))
         except (ImportError, OSError):

@@ -21,6 +21,7 @@ from skfgrow.growth import Species
 from skfgrow.io import read_pvd
 from skfgrow.runner import SUMMARY_KEYS, load_run_checkpoint, run
 from skfgrow.scene import STAGES, GrowthError, MorphogenSource, Scene, SceneConfig
+from skfgrow.solvers import available_methods
 
 
 def _scene(name="tiny", dt=0.01, absorption=0.05, **config):
@@ -162,7 +163,16 @@ def test_summary_records_the_threads_and_a_resume_under_others_warns(tmp_path, m
     other = run(_scene(), tmp_path, end_time=0.15, resume=True, progress=False)
     note = [w for w in other["warnings"] if "other threads" in w]
     assert len(note) == 1 and "OPENBLAS_NUM_THREADS '1' -> '2'" in note[0], other["warnings"]
+    assert "cholmod-simplicial" in note[0]           # the way out it names
     assert other["threads"]["OPENBLAS_NUM_THREADS"] == "2"
+    if "cholmod-simplicial" in available_methods():
+        # a thread-independent backend resumes under any threads without the warning
+        run(_scene(solver="cholmod-simplicial"), tmp_path / "s", end_time=0.05, progress=False)
+        monkeypatch.setenv("OPENBLAS_NUM_THREADS", "1")
+        same_bits = run(_scene(solver="cholmod-simplicial"), tmp_path / "s", end_time=0.1, resume=True,
+                        progress=False)
+        assert same_bits["solver"] == "cholmod-simplicial"
+        assert not [w for w in same_bits["warnings"] if "other threads" in w]
 
 
 def test_a_resumed_run_counts_the_whole_run(tmp_path):
@@ -497,3 +507,39 @@ def test_shape_measures_do_not_depend_on_which_way_a_thick_sheet_buckled():
     assert down["height_ratio"] == pytest.approx(up["height_ratio"], rel=1e-9)
     assert down["size"] == pytest.approx(up["size"], rel=1e-9)
     assert abs(down_front["height_ratio"] / up_front["height_ratio"] - 1) > 0.02
+
+
+_STATE_BITS = """
+import hashlib, sys
+from skfgrow.cli import load_case
+scene = load_case("cases/bulge.py").build(solver=sys.argv[1])
+for _ in range(40):
+    scene.step()
+arrays = scene.state.to_arrays()[0]
+print(hashlib.sha1(b"".join(arrays[k].tobytes() for k in sorted(arrays))).hexdigest())
+"""
+
+
+@pytest.mark.skipif("cholmod-simplicial" not in available_methods(), reason="needs scikit-sparse (CHOLMOD)")
+def test_cholmod_simplicial_gives_the_same_bits_under_any_thread_count(monkeypatch):
+    # CHOLMOD's supernodal factorisation sums through multithreaded BLAS in an
+    # order set by the thread count; its simplicial one does not call BLAS
+    # (skfgrow.solvers.THREAD_INDEPENDENT).  40 steps of the bulge (800
+    # elements) in fresh processes under one and two OpenBLAS threads: the
+    # simplicial backend's state arrays are the same bits.  Negative control,
+    # where the process may use two CPUs: the supernodal backend's differ
+    # (measured 2026-12-25 on 2 CPUs: the bulge, crater and fruit alike).
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    def bits(solver, threads):
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads)}
+        done = subprocess.run([sys.executable, "-c", _STATE_BITS, solver], env=env, check=True,
+                              capture_output=True, text=True, cwd=Path(__file__).resolve().parents[1])
+        return done.stdout.split()[-1]
+
+    assert bits("cholmod-simplicial", 1) == bits("cholmod-simplicial", 2)
+    if runner.thread_environment()["cpus"] >= 2:
+        assert bits("cholmod", 1) != bits("cholmod", 2)

@@ -12,6 +12,7 @@ import pytest
 import scipy.sparse as sp
 
 from skfgrow.solvers import (
+    METHODS as ALL_METHODS,
     PREFERENCE,
     DirichletReduction,
     LinearSolver,
@@ -154,9 +155,12 @@ def test_bad_input_names_the_culprit(shell_system):
 
 
 def test_available_and_auto():
-    assert METHODS[-2:] == ("splu", "spsolve")  # scipy backends always work
+    ranked = tuple(m for m in METHODS if m in PREFERENCE)
+    assert ranked[-2:] == ("splu", "spsolve")  # scipy backends always work
     assert LinearSolver().method == METHODS[0]  # auto = first available in PREFERENCE
-    assert set(METHODS) <= set(PREFERENCE)
+    assert set(METHODS) <= set(ALL_METHODS) and METHODS[:len(ranked)] == ranked
+    with pytest.raises(ValueError, match="cholmod-simplicial"):  # the error lists every name
+        LinearSolver("umfpack")
 
 
 @pytest.mark.parametrize("method", METHODS)
