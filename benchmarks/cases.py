@@ -189,6 +189,12 @@ def resolution_section(case, summary) -> str:
         state = load_run_checkpoint(ROOT / "runs" / case / "checkpoint.npz")[0]
         res = mesh_resolution(state.rest[0], state.rest[1], state.triangles)
         warnings = resolution_warnings(res)
+    elif "inside_out_elements" not in res:
+        # a summary written before the count existed: the same state's count and its warning
+        state = load_run_checkpoint(ROOT / "runs" / case / "checkpoint.npz")[0]
+        full = mesh_resolution(state.rest[0], state.rest[1], state.triangles)
+        res = dict(res, inside_out_elements=full["inside_out_elements"])
+        warnings = list(warnings or []) + [w for w in resolution_warnings(full) if "past 90 deg" in w]
     # median, p99, max of each measure, whether the summary was just computed or read
     # back from summary.json (whose keys are sorted)
     suffixes = ("_median_deg", "_p99_deg", "_max_deg")
@@ -204,7 +210,9 @@ def resolution_section(case, summary) -> str:
     said = "".join(f"\n- {w}" for w in warnings) if warnings else "\n- none"
     return (f"\n## Resolution of the final rest mesh (summary.json)\n\n"
             f"Bend angle: how far the mid-surface turns across an edge; director tilt: how far a "
-            f"wedge's director leans from its element's normal (a wedge inverts near 90 deg).  "
+            f"wedge's director leans from its element's normal (past 90 deg the wedge is inside out "
+            f"at that corner: inside_out_elements; the run stops only where the Jacobian turns at "
+            f"an integration point).  "
             f"See docs/method.md, \"Does the mesh resolve the shape?\".\n\n"
             f"| measure | value |\n|---|---|\n{rows}\n\nWarnings:{said}\n")
 

@@ -42,8 +42,10 @@ OPENBLAS_NUM_THREADS=1 ends with 46 705 elements (docs/method.md,
 ``cholmod`` extra, README) to finish in that time: with SciPy's SuperLU a
 solve takes about 7 s at 47k elements instead of 1 and the run 730 s
 (SOLV 595 s; 46 686 elements, height / size 0.0409, measured 2026-12-24).
-Its last fold sits at the edge of inverting (directors up to 115 deg from
-their normals at the end, 6926 elements past 60 deg), so the solver's
+Its last fold sits at the edge of inverting (directors up to 117 deg from
+their normals at the end, 6737 elements past 60 deg, in the run above; one
+step more, resumed from its checkpoint, inverts a wedge: element 4904, a
+director 121 deg past its normal), so the solver's
 round-off decides whether it finishes: with SuperLU it did not before the
 diffusion's SuperLU ordering was preceded by reverse Cuthill-McKee (a wedge
 inverted at step 299 of 300, t = 2.99 s, element 23583, a director 109 deg

@@ -746,7 +746,11 @@ def mesh_resolution(front, back, triangles) -> dict:
     vertex's director (back to front) and the normal of each element at that
     vertex (:func:`skfgrow.shell.inversion.director_tilt`); a wedge turns
     inside out near 90.  ``tilted_elements``: elements with a director past
-    :data:`skfgrow.shell.inversion.TILT_LIMIT_DEG`.
+    :data:`skfgrow.shell.inversion.TILT_LIMIT_DEG`.  ``inside_out_elements``:
+    those with a director past 90 deg, whose wedge is inside out at that corner
+    (the Jacobian's sign there is the sign of director . normal) although the
+    run's inversion check, which evaluates the Jacobian at the element's
+    integration points, can still pass.
     """
     from .shell.inversion import TILT_LIMIT_DEG
     t = np.asarray(triangles, dtype=np.int64)
@@ -759,6 +763,7 @@ def mesh_resolution(front, back, triangles) -> dict:
         out.update({f"{name}_median_deg": float(q[0]), f"{name}_p99_deg": float(q[1]),
                     f"{name}_max_deg": float(a.max()) if a.size else 0.0})
     out["tilted_elements"] = int(np.count_nonzero(tilt.max(axis=1) > TILT_LIMIT_DEG))
+    out["inside_out_elements"] = int(np.count_nonzero(tilt.max(axis=1) > 90.0))
     return out
 
 
@@ -784,6 +789,12 @@ def resolution_warnings(resolution: dict) -> list:
                    f"{TILT_LIMIT_DEG:.0f} deg from their normal (up to {resolution['director_tilt_max_deg']:.0f}; "
                    f"a wedge inverts near 90): there the shape bends faster than the mesh resolves or "
                    f"the transverse shear is extreme")
+    inside_out = resolution.get("inside_out_elements", 0)     # absent from older summaries
+    if inside_out:
+        out.append(f"{inside_out} element(s) have a director past 90 deg from their normal: each of "
+                   f"those wedges is inside out at that corner, although its Jacobian is still positive "
+                   f"at the integration points, where the run checks for inversion; the shape there is "
+                   f"beyond what the element represents, so do not read stresses or strains there")
     return out
 
 

@@ -364,8 +364,9 @@ def test_bend_angles_of_a_faceted_cylinder_are_its_facet_angle():
 
 
 def test_mesh_resolution_reads_a_leaning_director_and_a_crumpled_sheet():
+    from skfgrow.embedding import rest_geometry
     from skfgrow.measures import UNRESOLVED_BEND_DEG, mesh_resolution, resolution_warnings
-    from skfgrow.shell.inversion import TILT_LIMIT_DEG
+    from skfgrow.shell.inversion import TILT_LIMIT_DEG, InvertedWedgeError
     p, t = M.rectangle(8, 8, 1.0, 1.0)
     d = np.tile([0.0, 0.0, 0.01], (len(p), 1))
     flat = mesh_resolution(p + 0.5 * d, p - 0.5 * d, t)
@@ -383,6 +384,24 @@ def test_mesh_resolution_reads_a_leaning_director_and_a_crumpled_sheet():
     assert 70.0 > TILT_LIMIT_DEG
     (warning,) = resolution_warnings(r)
     assert "6 element(s)" in warning and "up to 70" in warning
+    assert r["inside_out_elements"] == 0
+    # past 90 deg the wedge is inside out at that corner (director . normal < 0), yet its
+    # Jacobian is still positive at the integration points where the element and the run's
+    # inversion check evaluate it (for 100 deg: 2/3 cos 100 + 1/3 > 0 at the worst point):
+    # the check passes and the resolution says so instead
+    theta = np.radians(100.0)
+    d2[v] = 0.01 * np.array([0.0, np.sin(theta), np.cos(theta)])
+    front, back = p + 0.5 * d2, p - 0.5 * d2
+    rest_geometry(np.stack([front, back]), t)                 # no InvertedWedgeError
+    r = mesh_resolution(front, back, t)
+    assert r["inside_out_elements"] == r["tilted_elements"] == 6
+    tilted, inside_out = resolution_warnings(r)
+    assert "6 element(s) have a director past 90 deg" in inside_out and "integration points" in inside_out
+    # at 150 deg the integration points see it too: the check raises
+    theta = np.radians(150.0)
+    d2[v] = 0.01 * np.array([0.0, np.sin(theta), np.cos(theta)])
+    with pytest.raises(InvertedWedgeError):
+        rest_geometry(np.stack([p + 0.5 * d2, p - 0.5 * d2]), t)
     # a sheet crumpled at the element scale (vertices raised at random by up to half an
     # edge): most edges bend by far more than the limit -> "under-resolved"
     q = p.copy()
