@@ -9,7 +9,8 @@ growth_speed_accuracy.md (growth_speed_accuracy.py), diffusion_refinement.md
 benchmarks_diffusion.md
 (diffusion.py), benchmarks_remesh.md
 (remesh.py), benchmarks_contact.md (contact.py), benchmarks_equilibrium.md
-(equilibrium.py), benchmarks_suite.md (test_suite.py).  A missing fragment is listed as not yet measured.
+(equilibrium.py), benchmarks_reproducible.md (reproducible_solver.py),
+benchmarks_suite.md (test_suite.py).  A missing fragment is listed as not yet measured.
 """
 from pathlib import Path
 
@@ -25,6 +26,7 @@ FRAGMENTS = [("benchmarks_element.md", "benchmarks/assembly.py"),
              ("benchmarks_remesh.md", "benchmarks/remesh.py"),
              ("benchmarks_contact.md", "benchmarks/contact.py"),
              ("benchmarks_equilibrium.md", "benchmarks/equilibrium.py"),
+             ("benchmarks_reproducible.md", "benchmarks/reproducible_solver.py"),
              ("benchmarks_suite.md", "benchmarks/test_suite.py")]
 
 parts = ["# Benchmarks", "",

@@ -98,8 +98,8 @@ class SceneConfig:
     solver : sparse solver backend (:class:`skfgrow.solvers.LinearSolver`) of
         the element solves and of diffusion ("auto": CHOLMOD when installed;
         "cholmod-simplicial": the same bits under any BLAS thread count, at
-        about 3 times the shell factorisation's cost; docs/method.md,
-        "Reproducing a run bit for bit").
+        up to 1.8 times the cost per step; docs/method.md, "Reproducing a run
+        bit for bit").
     embedding : ``"embed"`` (plastic embedding: growth moves the rest
         configuration, the thesis's method) or ``"multiplicative"`` (F = Fe Fp:
         the rest configuration stays the template and the world is solved with
