@@ -789,7 +789,7 @@ def resolution_warnings(resolution: dict) -> list:
                    f"{TILT_LIMIT_DEG:.0f} deg from their normal (up to {resolution['director_tilt_max_deg']:.0f}; "
                    f"a wedge inverts near 90): there the shape bends faster than the mesh resolves or "
                    f"the transverse shear is extreme")
-    inside_out = resolution.get("inside_out_elements", 0)     # absent from older summaries
+    inside_out = resolution["inside_out_elements"]
     if inside_out:
         out.append(f"{inside_out} element(s) have a director past 90 deg from their normal: each of "
                    f"those wedges is inside out at that corner, although its Jacobian is still positive "

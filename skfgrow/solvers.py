@@ -77,7 +77,7 @@ PREFERENCE = ("pardiso", "cholmod", "splu", "spsolve")
 METHODS = PREFERENCE + ("cholmod-simplicial",)
 
 #: Backends whose results are the same bits under any BLAS thread count
-#: (tests/test_solvers.py measures it on a case against "cholmod").
+#: (tests/test_runner.py measures it on a case against "cholmod").
 THREAD_INDEPENDENT = ("cholmod-simplicial",)
 
 #: Pre-orderings splu can apply before SuperLU's own MMD ordering (SolverOptions.preorder).
@@ -708,8 +708,8 @@ class _CholmodBackend(_Backend):
         # a symmetric CSR matrix is its own CSC transpose: no copy
         return A.T
 
-    #: CHOLMOD's choice between its factorisations ("auto": supernodal
-    #: where the fill is dense enough, as for every shell system here)
+    #: CHOLMOD's choice between its factorisations ("auto": its own, supernodal
+    #: where the factor's work per nonzero is large enough)
     mode = "auto"
 
     def analyze(self, A):
