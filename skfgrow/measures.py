@@ -787,8 +787,8 @@ def resolution_warnings(resolution: dict) -> list:
     if resolution["tilted_elements"]:
         out.append(f"{resolution['tilted_elements']} element(s) have a director leaning more than "
                    f"{TILT_LIMIT_DEG:.0f} deg from their normal (up to {resolution['director_tilt_max_deg']:.0f}; "
-                   f"a wedge inverts near 90): there the shape bends faster than the mesh resolves or "
-                   f"the transverse shear is extreme")
+                   f"past 90 a wedge is inside out at that corner): there the shape bends faster than "
+                   f"the mesh resolves or the transverse shear is extreme")
     inside_out = resolution["inside_out_elements"]
     if inside_out:
         out.append(f"{inside_out} element(s) have a director past 90 deg from their normal: each of "
