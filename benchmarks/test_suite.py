@@ -44,7 +44,8 @@ BY_HAND = ("By hand: on 2026-12-23 (408 tests) one process 1020 s (user time 16.
            " 20:56 UTC on 2026-12-24 with the tutorial's tests added (tests/test_petal.py, about 2 "
            "minutes of one worker), 12.6 on 2026-12-25 at 00:05 UTC (509 tests), 15.4 at 02:23 UTC "
            "beside a case run (511 tests), 17.3 and 18.8 at 03:51 and 05:24 UTC on a slower machine "
-           "(511 tests; the dev venv's `-n 2` 14.2 between them).")
+           "(511 tests; the dev venv's `-n 2` 14.2 between them).  20.6 and 20.5 at 10:20 and"
+           " 10:41 UTC on 2026-12-25 on a loaded machine (525 tests).")
 
 #: BLAS thread variables that tests/conftest.py sets to 1 unless the environment sets them
 #: (the runner records the same ones in every summary.json).
