@@ -93,8 +93,10 @@ def measure(repeat):
             for solver in SOLVERS:
                 times[solver].append(spawn(case, checkpoint, steps, solver))
         bits = {(s, t): spawn(case, checkpoint, steps, s, t)["hash"] for s in SOLVERS for t in (1, 2)}
-        row = {"label": label, "steps": steps, "elements": times[SOLVERS[0]][0]["elements"],
-               "status": {s: sorted({r["status"] for r in times[s]}) for s in SOLVERS}}
+        failed = [r["status"] for s in SOLVERS for r in times[s] if r["status"] != "finished"]
+        if failed:       # a per-step time of a run that stopped early would mislead
+            raise RuntimeError(f"{label}: a run did not finish ({failed})")
+        row = {"label": label, "steps": steps, "elements": times[SOLVERS[0]][0]["elements"]}
         for s in SOLVERS:
             row[s] = {"s_per_step": statistics.median(r["s_per_step"] for r in times[s]),
                       "solv_per_step": statistics.median(r["solv_per_step"] for r in times[s]),
