@@ -181,20 +181,16 @@ bends (the ripple cascade); timings not reported.
 
 
 def resolution_section(case, summary) -> str:
-    """The resolution table and warnings of the run's final rest state (summary.json, or for a
-    summary written before they existed, the same state from runs/<case>/checkpoint.npz)."""
-    from skfgrow.measures import mesh_resolution, resolution_warnings
-    res, warnings = summary.get("resolution"), summary.get("warnings")
-    if res is None:
-        state = load_run_checkpoint(ROOT / "runs" / case / "checkpoint.npz")[0]
-        res = mesh_resolution(state.rest[0], state.rest[1], state.triangles)
-        warnings = resolution_warnings(res)
-    elif "inside_out_elements" not in res:
-        # a summary written before the count existed: the same state's count and its warning
+    """The resolution table of the run's final rest state (summary.json, or for a summary
+    written before a measure existed, the same state from runs/<case>/checkpoint.npz), the
+    resolution check's warnings about it in the program's present words, and the run's other
+    warnings as it printed them."""
+    from skfgrow.measures import is_resolution_warning, mesh_resolution, resolution_warnings
+    res = summary.get("resolution")
+    if res is None or "inside_out_elements" not in res:
         state = load_run_checkpoint(ROOT / "runs" / case / "checkpoint.npz")[0]
         full = mesh_resolution(state.rest[0], state.rest[1], state.triangles)
-        res = dict(res, inside_out_elements=full["inside_out_elements"])
-        warnings = list(warnings or []) + [w for w in resolution_warnings(full) if "past 90 deg" in w]
+        res = full if res is None else dict(res, inside_out_elements=full["inside_out_elements"])
     # median, p99, max of each measure, whether the summary was just computed or read
     # back from summary.json (whose keys are sorted)
     suffixes = ("_median_deg", "_p99_deg", "_max_deg")
@@ -207,14 +203,17 @@ def resolution_section(case, summary) -> str:
 
     rows = "\n".join(f"| {k} | {v:.3g} |" if isinstance(v, float) else f"| {k} | {v} |"
                      for k, v in sorted(res.items(), key=lambda kv: rank(kv[0])))
-    said = "".join(f"\n- {w}" for w in warnings) if warnings else "\n- none"
+    said = "".join(f"\n- {w}" for w in resolution_warnings(res)) or "\n- none"
+    others = [w for w in summary.get("warnings") or [] if not is_resolution_warning(w)]
+    other = ("".join(f"\n- {w}" for w in others) if others else "\n- none")
     return (f"\n## Resolution of the final rest mesh (summary.json)\n\n"
             f"Bend angle: how far the mid-surface turns across an edge; director tilt: how far a "
             f"wedge's director leans from its element's normal (past 90 deg the wedge is inside out "
             f"at that corner: inside_out_elements; the run stops only where the Jacobian turns at "
             f"an integration point).  "
             f"See docs/method.md, \"Does the mesh resolve the shape?\".\n\n"
-            f"| measure | value |\n|---|---|\n{rows}\n\nWarnings:{said}\n")
+            f"| measure | value |\n|---|---|\n{rows}\n\nWarnings:{said}\n\n"
+            f"The run's other warnings (summary.json):{other}\n")
 
 
 def with_source_dose(module, summary) -> dict:

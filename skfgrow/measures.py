@@ -776,6 +776,16 @@ def wedge_director_tilts(front, back, triangles) -> np.ndarray:
     return director_tilt(M, D)
 
 
+#: How each warning of :func:`resolution_warnings` begins, in its present and its
+#: earlier wordings (summaries written by older runs keep theirs).
+RESOLUTION_WARNING_MARKS = ("under-resolved: the mid-surface turns", "element(s) have a director ")
+
+
+def is_resolution_warning(text: str) -> bool:
+    """Whether a warning of a run's summary came from :func:`resolution_warnings`."""
+    return any(mark in text for mark in RESOLUTION_WARNING_MARKS)
+
+
 def resolution_warnings(resolution: dict) -> list:
     """Plain-language warnings from a :func:`mesh_resolution` dict (empty when all is well)."""
     from .shell.inversion import TILT_LIMIT_DEG

@@ -82,7 +82,7 @@ def thread_environment() -> dict:
     return {"cpus": cpus, **{v: os.environ.get(v) for v in THREAD_VARIABLES}}
 
 
-def resume_thread_warnings(written: dict | None, now: dict, solver: str = "cholmod") -> list:
+def resume_thread_warnings(written: dict | None, now: dict, solver: str) -> list:
     """A warning when a run resumes under other threads than its checkpoint was
     written with (``written``: the checkpoint's :func:`thread_environment`, None
     for checkpoints older than the record); empty otherwise, and empty where the

@@ -412,6 +412,26 @@ def test_mesh_resolution_reads_a_leaning_director_and_a_crumpled_sheet():
     assert any(w.startswith("under-resolved") for w in resolution_warnings(c))
 
 
+def test_resolution_warnings_are_told_from_the_runs_other_warnings():
+    # the case pages list the resolution check's warnings in the present wording and
+    # the run's other warnings as printed; a warning sorted into the wrong list would
+    # vanish from its page or appear twice.  All three kinds, and the tilt warning's
+    # wording before 2026-12-25 (in summaries written then), against a warning of each
+    # other check a run prints
+    from skfgrow.measures import is_resolution_warning, resolution_warnings
+    crumpled = {"bend_angle_median_deg": 90.0, "tilted_elements": 3, "director_tilt_max_deg": 100.0,
+                "inside_out_elements": 1}
+    ours = resolution_warnings(crumpled)
+    assert len(ours) == 3 and all(is_resolution_warning(w) for w in ours)
+    assert is_resolution_warning("308 element(s) have a director leaning more than 60 deg from their "
+                                 "normal (up to 109; a wedge inverts near 90): there the shape bends")
+    others = ["under-resolved source: the dose of morphogen 'growth' changes by +12.3 % when every "
+              "triangle is split in four (more than 5 %)",
+              "remeshing changed the amount of morphogen 'growth' on the sheet by -10.45 % in one remesh",
+              "this case needs the cholmod solver to finish as documented"]
+    assert not any(is_resolution_warning(w) for w in others)
+
+
 def test_the_centre_region_stays_put_on_a_mesh_refined_on_one_side():
     # oracle: the unit square's area centroid is its centre however it is meshed.  Its
     # right half split in four twice (16x the triangles there) pulls the mean of the
