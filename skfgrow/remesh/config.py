@@ -151,8 +151,8 @@ class RemeshConfig:
         parents', and passes can enter a limit cycle.  Measured on the ripple
         cascade's last state (22k faces): after 3, 6 or 12 passes the mesh has
         the same 21 923 faces and one more pass would still do 3 splits,
-        5 flips and 2 collapses; at the default 6, 77 of its 84 remesh calls
-        ran all 6 passes.  :attr:`RemeshReport.converged` tells, and
+        5 flips and 2 collapses; with 6 passes (the default until 2026-12-18),
+        77 of its 84 remesh calls ran all 6.  :attr:`RemeshReport.converged` tells, and
         ``summary.json["remesh"]["calls_not_converged"]`` counts such calls.
     transfer : {"idw", "conservative"}
         Resampling of ``face_points`` (3.8.3).
