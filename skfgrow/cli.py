@@ -311,7 +311,7 @@ def _parser() -> argparse.ArgumentParser:
     o.set_defaults(func=_cmd_options)
 
     m = sub.add_parser("mesh", help="check a mesh file and describe it",
-                       description="Read a surface mesh file (any format meshio reads) as a "
+                       description="Read a surface mesh file (any format meshio reads, or VTK PolyData) as a "
                        "scene would (skfgrow.io.read_surface) and describe it: size, pieces, "
                        "boundary, edge lengths, triangle quality; or say what is wrong with it.")
     m.add_argument("file", help="mesh file, e.g. cases/data/petal.obj")

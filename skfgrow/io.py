@@ -34,6 +34,7 @@ import numpy as np
 
 __all__ = [
     "read_surface",
+    "read_mesh",
     "SeriesWriter",
     "read_pvd",
     "save_checkpoint",
@@ -149,13 +150,71 @@ def _check_field(name: str, kind: str, value, count: int) -> np.ndarray:
 IGNORED_CELLS = frozenset({"vertex", "line", "line3"})
 
 
+#: extensions of VTK's PolyData files, which meshio does not read (its .vtk
+#: reader takes unstructured grids only, and it has no .vtp reader) and
+#: pyvista does: the usual format of a surface exported from ParaView or VTK
+POLYDATA_SUFFIXES = (".vtk", ".vtp")
+
+
+def _heard(read, path):
+    """``read(path)`` with what it prints captured: ``(result, None)`` or, when it
+    raises, exits or (VTK, through pyvista's logging) reports an error,
+    ``(None, reason)``."""
+    import io as _io
+
+    heard = _io.StringIO()
+    try:
+        with contextlib.redirect_stdout(heard), contextlib.redirect_stderr(heard):
+            result = read(path)
+    except (Exception, SystemExit) as exc:    # ReadError, KeyError, ValueError, ... or an exit
+        said = " ".join(heard.getvalue().split())
+        return None, said if isinstance(exc, SystemExit) else " ".join(filter(None, (said, f"{exc}")))
+    said = " ".join(heard.getvalue().split())
+    return (None, said) if "ERROR" in said.upper() else (result, None)
+
+
+def _read_polydata(path):
+    import pyvista
+
+    with pyvista.vtk_verbosity("off"):
+        data = pyvista.read(path)
+    if data.n_points == 0:
+        raise ValueError("it holds no points (a truncated file?)")
+    return pyvista.to_meshio(data)
+
+
+def read_mesh(path):
+    """The :class:`meshio.Mesh` in a file, read by meshio or, for a VTK PolyData
+    file (.vtk, .vtp), by pyvista.
+
+    Raises ValueError with the readers' reasons when neither reads it.  meshio
+    reports some failures by printing and calling ``sys.exit`` (a file it
+    cannot parse as its format, e.g. a truncated .vtu): that is caught here
+    too, and what it printed goes into the message instead of onto the
+    terminal, so a script or the command line gets an error, not an exit.
+    """
+    import meshio
+
+    path = Path(path)
+    data, reason = _heard(meshio.read, path)
+    if data is not None:
+        return data
+    if path.suffix.lower() in POLYDATA_SUFFIXES:
+        data, why = _heard(_read_polydata, path)
+        if data is not None:
+            return data
+        reason += f"; pyvista cannot read it either: {why}"
+    raise ValueError(f"meshio cannot read it: {reason}")
+
+
 def read_surface(path, *, scale: float = 1.0, orient: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Triangle surface from a mesh file, ready for :meth:`skfgrow.Shell.from_surface`.
 
     Parameters
     ----------
     path : a file meshio reads, chosen by its extension (.obj, .ply, .stl,
-        .off, .vtk, .vtu, .msh, ...).
+        .off, .vtk, .vtu, .msh, ...), or a VTK PolyData file (.vtk, .vtp;
+        read by pyvista, :func:`read_mesh`).
     scale : factor from the file's length unit to metres (e.g. 1e-3 for a
         mesh drawn in millimetres), > 0.
     orient : turn triangles round where they disagree with their neighbours
@@ -183,7 +242,6 @@ def read_surface(path, *, scale: float = 1.0, orient: bool = False) -> tuple[np.
     triangle uses (a gmsh file's geometry points, an .obj's stray ones) are
     dropped: the shell would have no stiffness there.
     """
-    import meshio
     from .mesh import orient_consistently, validate_surface
 
     path = Path(path)
@@ -192,9 +250,9 @@ def read_surface(path, *, scale: float = 1.0, orient: bool = False) -> tuple[np.
     if not path.is_file():
         raise ValueError(f"read_surface: no file {str(path)!r}")
     try:
-        data = meshio.read(path)
-    except Exception as exc:  # meshio raises its own ReadError, KeyError, ValueError ...
-        raise ValueError(f"read_surface({str(path)!r}): meshio cannot read it: {exc}") from exc
+        data = read_mesh(path)
+    except ValueError as exc:
+        raise ValueError(f"read_surface({str(path)!r}): {exc}") from None
     blocks, other = [], {}
     for block in data.cells:
         if block.type == "triangle":

@@ -255,12 +255,12 @@ def _find_pvd(run_dir: Path, pvd) -> Path:
 
 def _read_frame(file: Path, scalars: str | None, k: int):
     """Return ``(points, triangles, (values, 'point'|'cell') or None)`` of frame ``k``."""
-    import meshio
+    from .io import read_mesh
 
     try:
-        mesh = meshio.read(file)
-    except Exception as e:  # meshio raises many types for a bad file
-        raise ValueError(f"frame {k} ({str(file)!r}) cannot be read: {e}") from e
+        mesh = read_mesh(file)
+    except ValueError as e:
+        raise ValueError(f"frame {k} ({str(file)!r}) cannot be read: {e}") from None
     is_tri = [c.type == "triangle" for c in mesh.cells]
     if not any(is_tri):
         raise ValueError(f"frame {k} ({str(file)!r}) has no triangle cells")
@@ -584,7 +584,7 @@ def render_frame_panels(run_dir, path, titles, *, times=None, scalars=None, keep
         ``displacement``), e.g. a half of the sheet.
     Other arguments as in :func:`render_panels` (one colour range for all panels).
     """
-    import meshio
+    from .io import read_mesh
 
     run_dir = Path(run_dir)
     frames = _read_pvd_frames(run_dir)
@@ -594,7 +594,10 @@ def render_frame_panels(run_dir, path, titles, *, times=None, scalars=None, keep
     panels = []
     for k, (title, want) in enumerate(zip(titles, times)):
         t, f = min(frames, key=lambda tf: abs(tf[0] - want))
-        m = meshio.read(f)
+        try:
+            m = read_mesh(f)
+        except ValueError as e:
+            raise ValueError(f"frame {str(f)!r} cannot be read: {e}") from None
         p, tri = m.points, m.cells_dict["triangle"]
         values = None
         if scalars == "height":

@@ -476,6 +476,45 @@ def test_read_surface_names_what_is_wrong(tmp_path):
         read_surface(junk)
 
 
+@pytest.mark.parametrize("name", ["cap.vtk", "cap.vtp"])
+def test_read_surface_reads_vtk_polydata_through_pyvista(tmp_path, name):
+    # the format ParaView and VTK export surfaces in; meshio reads neither (its
+    # .vtk reader takes unstructured grids only), so skfgrow.io.read_mesh falls
+    # back on pyvista.  Oracle: the cap written, exactly (VTK stores float64 here)
+    import pyvista
+    from skfgrow.io import read_surface
+    p, t = _cap()
+    f = tmp_path / name
+    pyvista.PolyData(p, np.column_stack([np.full(len(t), 3), t]).ravel()).save(f)
+    q, s = read_surface(f)
+    np.testing.assert_array_equal(q[s], p[t])
+    assert len(q) == len(p) and len(s) == len(t)
+
+
+def test_a_truncated_file_is_an_error_not_an_exit(tmp_path, capfd):
+    # meshio answers a file it cannot parse by printing and calling sys.exit(1),
+    # which no `except Exception` catches: a script would stop without a word of
+    # which file.  read_surface (and the renderer, which reads frames the same
+    # way) must raise ValueError naming the file, and keep meshio's and VTK's
+    # messages off the terminal
+    import pyvista
+    from skfgrow.io import read_surface
+    p, t = _cap()
+    vtu = tmp_path / "cut.vtu"
+    meshio.write(vtu, meshio.Mesh(p, [("triangle", t)]))
+    vtu.write_bytes(vtu.read_bytes()[:300])
+    poly = tmp_path / "cut.vtk"
+    pyvista.PolyData(p, np.column_stack([np.full(len(t), 3), t]).ravel()).save(poly, binary=False)
+    poly.write_text(poly.read_text()[:200])
+    capfd.readouterr()
+    with pytest.raises(ValueError, match=r"cut.vtu.*meshio cannot read it"):
+        read_surface(vtu)
+    # VTK reads the points before the cut and no cell
+    with pytest.raises(ValueError, match=r"cut.vtk.*(cannot read it|no triangle cells)"):
+        read_surface(poly)
+    assert capfd.readouterr().out == ""
+
+
 def test_read_surface_orients_a_file_whose_triangles_disagree(tmp_path):
     # oracle: the cap's own orientation (normals up); a third of its triangles turned
     # round in the file, orient=True must turn exactly those back

@@ -132,6 +132,19 @@ def test_render_series_fixed_camera_and_gif(tmp_path):
         render_series(tmp_path / "run", out_dir=tmp_path / "x", scalars="nope", gif=False)
 
 
+def test_render_series_names_a_truncated_frame(tmp_path):
+    # a frame cut short (a full disk, a copy interrupted) made meshio exit the
+    # process; the renderer must raise ValueError naming the frame
+    points, triangles = _square(4)
+    w = SeriesWriter(tmp_path / "run")
+    for k in range(2):
+        w.write(0.1 * k, points, triangles)
+    last = sorted((tmp_path / "run").glob("*.vtu"))[-1]
+    last.write_bytes(last.read_bytes()[:200])
+    with pytest.raises(ValueError, match=rf"frame 1 .*{last.name}.*cannot be read"):
+        render_series(tmp_path / "run", window_size=(64, 48), gif=False)
+
+
 def test_render_panels(tmp_path):
     dome, tri = _dome(6)
     meshes = [
