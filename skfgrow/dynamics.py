@@ -28,6 +28,9 @@ __all__ = ["TopologySolver", "implicit_velocity", "pinned_mask", "StaticResult",
 
 
 def _check_nodal(name, a, n, dtype=float):
+    if dtype is bool and np.asarray(a).dtype != bool:
+        # a float or integer array cast to bool would fix every nonzero entry
+        raise ValueError(f"{name} must be a bool array of shape (2, {n}, 3), got dtype {np.asarray(a).dtype}")
     a = np.asarray(a, dtype=dtype)
     if a.shape != (2, n, 3):
         raise ValueError(f"{name} must have shape (2, {n}, 3) (front/back, node, xyz), got {a.shape}")

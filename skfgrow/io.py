@@ -236,16 +236,18 @@ def read_surface(path, *, scale: float = 1.0, orient: bool = False) -> tuple[np.
     ValueError (naming the file) when there is no triangle, when the file
     holds cells of another kind ("quad", "polygon", "tetra", ...: triangulate
     the surface first; "vertex" and "line" cells, which gmsh writes for the
-    geometry, are ignored), or when the surface fails
+    geometry, are ignored), when the surface fails
     :func:`skfgrow.mesh.validate_surface` (non-finite coordinates, degenerate
-    triangles, non-manifold edges, inconsistent orientation).  Vertices no
+    or duplicate triangles, non-manifold edges, inconsistent orientation), or
+    when it is pinched at a vertex (:func:`skfgrow.mesh.pinched_vertices`).  Vertices no
     triangle uses (a gmsh file's geometry points, an .obj's stray ones) are
     dropped: the shell would have no stiffness there.
     """
-    from .mesh import orient_consistently, validate_surface
+    from .checks import is_real
+    from .mesh import orient_consistently, pinched_vertices, validate_surface
 
     path = Path(path)
-    if not (np.isfinite(scale) and scale > 0):
+    if not (is_real(scale) and np.isfinite(scale) and scale > 0):
         raise ValueError(f"read_surface({str(path)!r}): scale must be a finite number > 0, got {scale!r}")
     if not path.is_file():
         raise ValueError(f"read_surface: no file {str(path)!r}")
@@ -290,6 +292,13 @@ def read_surface(path, *, scale: float = 1.0, orient: bool = False) -> tuple[np.
         if orient or "inconsistent orientation" not in str(exc):
             raise
         raise ValueError(f"{exc}; read_surface(..., orient=True) turns such triangles round") from None
+    pinched = pinched_vertices(triangles)
+    if pinched.size:
+        v = int(pinched[0])
+        more = f" (and {pinched.size - 1} more)" if pinched.size > 1 else ""
+        raise ValueError(f"{path}: the surface is pinched at vertex {v}{more}: "
+                         f"its triangles there form separate fans that share no edge, two sheets "
+                         f"touching at a point; give each sheet its own copy of the vertex")
     return points, triangles
 
 

@@ -609,6 +609,38 @@ def boundary_vertices(triangles, n_points=None):
     return mask
 
 
+def pinched_vertices(triangles) -> np.ndarray:
+    """Vertices where the surface is pinched: their triangles form two or more
+    fans that share no edge at the vertex (two sheets touching at a point, a
+    "bowtie"), sorted.  The surface is not a manifold there: its boundary, its
+    normal and a remesher's edge operations are ambiguous.
+
+    Exact for any edge-manifold mesh: corners (triangle, vertex) are joined
+    across every interior edge at their vertex, and a vertex is pinched when its
+    corners form more than one group.  Raises ValueError for a non-manifold edge.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    t = np.asarray(triangles, dtype=np.int64)
+    e, _ = edges(t)
+    et = edge_triangles(t)
+    inner = et[:, 1] >= 0
+    e, f, g = e[inner], et[inner, 0], et[inner, 1]
+    rows, cols = [], []
+    for end in (0, 1):
+        v = e[:, end]
+        # corner index 3 * triangle + local position of v in it
+        rows.append(3 * f + np.argmax(t[f] == v[:, None], axis=1))
+        cols.append(3 * g + np.argmax(t[g] == v[:, None], axis=1))
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * len(t), 3 * len(t)))
+    _, label = connected_components(graph, directed=False)
+    fans = np.unique(np.c_[t.ravel(), label], axis=0)[:, 0]   # one row per (vertex, fan)
+    vertex, count = np.unique(fans, return_counts=True)
+    return vertex[count > 1]
+
+
 def boundary_loops(triangles):
     """Closed boundary loops as a list of ordered vertex index arrays.
 
@@ -805,6 +837,8 @@ def validate_surface(points, triangles, *, name="mesh"):
       (triangle index);
     - a degenerate triangle, area ``<= 1e-14 * (bounding box diagonal)**2``
       (triangle index);
+    - two triangles with the same three vertices, in either order (both
+      triangle indices);
     - a non-manifold edge, shared by more than two triangles (its vertices);
     - inconsistent orientation: an interior edge traversed in the same
       direction by both of its triangles (both triangle indices).
@@ -848,6 +882,18 @@ def validate_surface(points, triangles, *, name="mesh"):
     if degenerate.any():
         k = int(np.flatnonzero(degenerate)[0])
         raise ValueError(f"{name}: triangle {k} is degenerate (area {area[k]:.3e})")
+
+    # the same three vertices twice (either orientation): a doubled face, which the
+    # edge checks below would call a non-manifold edge, an orientation clash, or --
+    # for the two orientations of a lone triangle -- a closed surface
+    corners = np.sort(t, axis=1)
+    _, first, seen = np.unique(corners, axis=0, return_index=True, return_inverse=True)
+    seen = seen.reshape(-1)
+    twice = np.flatnonzero(first[seen] != np.arange(len(t)))
+    if twice.size:
+        k = int(twice[0])
+        raise ValueError(f"{name}: triangles {int(first[seen[k]])} and {k} have the same three "
+                         f"vertices {sorted(t[k].tolist())} (a duplicate face)")
 
     he = _half_edges(t).reshape(-1, 2)
     lo, hi = np.minimum(he[:, 0], he[:, 1]), np.maximum(he[:, 0], he[:, 1])

@@ -176,14 +176,22 @@ class SceneConfig:
             g = np.asarray(self.gravity, float)
             if g.shape != (3,) or not np.all(np.isfinite(g)):
                 raise ValueError(f"SceneConfig.gravity must be a finite 3-vector, got {self.gravity!r}")
-        for name in ("dt", "end_time", "output_interval"):
+        if self.remesh is not None:
+            from .remesh import RemeshConfig
+            if not isinstance(self.remesh, RemeshConfig):
+                raise ValueError(f"SceneConfig.remesh must be a RemeshConfig or None, "
+                                 f"got {type(self.remesh).__name__}")
+        for name in ("dt", "end_time", "output_interval", "remesh_interval"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"SceneConfig.{name} = {value!r} must be finite and > 0")
+            if not (is_real(value) and np.isfinite(value) and value > 0):
+                raise ValueError(f"SceneConfig.{name} = {value!r} must be a finite number > 0 [s]")
         for name in ("damping_alpha", "damping_beta"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"SceneConfig.{name} = {value!r} must be finite and >= 0")
+            if not (is_real(value) and np.isfinite(value) and value >= 0):
+                raise ValueError(f"SceneConfig.{name} = {value!r} must be a finite number >= 0")
+        if self.bend_profile not in _growth.BEND_PROFILES:
+            raise ValueError(f"SceneConfig.bend_profile must be one of {_growth.BEND_PROFILES}, "
+                             f"got {self.bend_profile!r}")
         k = self.equilibrium_iterations
         if not is_count(k) or k < 0:
             raise ValueError(f"SceneConfig.equilibrium_iterations must be an integer >= 0, got {k!r}")
@@ -193,8 +201,9 @@ class SceneConfig:
         tol = self.equilibrium_tolerance
         if not is_real(tol) or not (np.isfinite(tol) and 0 <= tol < 1):
             raise ValueError(f"SceneConfig.equilibrium_tolerance must be a number in [0, 1), got {tol!r}")
-        if int(self.diffusion_substeps) < 1:
-            raise ValueError("SceneConfig.diffusion_substeps must be >= 1")
+        if not is_count(self.diffusion_substeps) or self.diffusion_substeps < 1:
+            raise ValueError(f"SceneConfig.diffusion_substeps must be an integer >= 1, "
+                             f"got {self.diffusion_substeps!r}")
         r = self.diffusion_refinement
         if not is_count(r) or not 0 <= r <= MAX_DIFFUSION_REFINEMENT:
             raise ValueError(f"SceneConfig.diffusion_refinement must be an integer in "
@@ -202,8 +211,9 @@ class SceneConfig:
         if self.diffusion_mass not in MASS_KINDS:
             raise ValueError(f"SceneConfig.diffusion_mass must be one of {MASS_KINDS}, "
                              f"got {self.diffusion_mass!r}")
-        if int(self.checkpoint_interval) < 0:
-            raise ValueError("SceneConfig.checkpoint_interval must be >= 0")
+        if not is_count(self.checkpoint_interval) or self.checkpoint_interval < 0:
+            raise ValueError(f"SceneConfig.checkpoint_interval must be an integer number of steps "
+                             f">= 0, got {self.checkpoint_interval!r}")
         get_formulation(self.formulation)
 
 
@@ -301,8 +311,8 @@ def boundary_band(template, triangles, width: float):
     from .mesh import boundary_edges, points_near_segments
 
     X = np.asarray(template, dtype=float)
-    if not (np.isfinite(width) and width > 0):
-        raise ValueError(f"boundary_band: width must be a finite number > 0, got {width!r}")
+    if not (is_real(width) and np.isfinite(width) and width > 0):
+        raise ValueError(f"boundary_band: width must be a finite number > 0 [m], got {width!r}")
     e = boundary_edges(np.asarray(triangles, dtype=np.int64))
     if len(e) == 0:
         raise ValueError("boundary_band: the surface is closed (it has no boundary edges)")
@@ -420,6 +430,107 @@ def _same_interpolation(new, old, parent) -> np.ndarray:
                            "counterpart on the mesh before the cut") from None
 
 
+def bool_mask(value, n: int, name: str) -> np.ndarray:
+    """``value`` as an ``(n,)`` bool mask, or ValueError naming ``name``.  Integers
+    are refused rather than cast: an array of vertex ids of length n would
+    otherwise become a mask holding every vertex but those with id 0."""
+    mask = np.asarray(value)
+    if mask.dtype != bool:
+        raise ValueError(f"{name} must be a ({n},) bool mask, got dtype {mask.dtype}"
+                         + (f" (vertex ids? mask = np.zeros({n}, bool); mask[ids] = True)"
+                            if np.issubdtype(mask.dtype, np.integer) else ""))
+    if mask.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {mask.shape}")
+    return mask
+
+
+def _check_parts(shell, material, species, sources, config):
+    """The kinds of :class:`Scene`'s arguments, named where wrong."""
+    if not isinstance(shell, Shell):
+        raise ValueError(f"shell must be a skfgrow.Shell (Shell.from_surface), got {type(shell).__name__}")
+    if not isinstance(material, LinearElastic):
+        raise ValueError(f"material must be a skfgrow.LinearElastic, got {type(material).__name__}")
+    if not isinstance(config, SceneConfig):
+        raise ValueError(f"config must be a SceneConfig, got {type(config).__name__}")
+    species = tuple(species)
+    if not species:
+        raise ValueError("species: a scene needs at least one morphogen species (skfgrow.growth.Species)")
+    for k, sp in enumerate(species):
+        if not isinstance(sp, _growth.Species):
+            raise ValueError(f"species[{k}] must be a skfgrow.growth.Species, got {type(sp).__name__}")
+    for k, src in enumerate(sources):
+        if not isinstance(src, MorphogenSource):
+            raise ValueError(f"sources[{k}] must be a MorphogenSource, got {type(src).__name__}")
+
+
+def _check_source(k, src, mask):
+    """A :class:`MorphogenSource`'s values, window and kind (its mask is checked)."""
+    if not isinstance(src.production, (bool, np.bool_)):
+        raise ValueError(f"sources[{k}].production must be True or False, got {src.production!r}")
+    if not isinstance(src.values, dict) or not src.values:
+        raise ValueError(f"sources[{k}].values must be a non-empty dict species name -> "
+                         f"{'rate' if src.production else 'concentration'}, got {src.values!r}")
+    for key, v in src.values.items():
+        # NaN marks a species a source does not hold: a NaN given would switch it off
+        if not (is_real(v) and np.isfinite(v)):
+            raise ValueError(f"sources[{k}].values[{key!r}] must be a finite number, got {v!r}")
+    for name in ("t_start", "t_end"):
+        v = getattr(src, name)
+        if not is_real(v) or np.isnan(v):
+            raise ValueError(f"sources[{k}].{name} must be a number [s], got {v!r}")
+    if not src.t_start < src.t_end:
+        raise ValueError(f"sources[{k}]: t_start ({src.t_start}) must be before t_end ({src.t_end})")
+    if not src.production and not mask.any():
+        raise ValueError(f"sources[{k}] holds no vertex (its nodes mask is all False): it would "
+                         f"release nothing")
+
+
+def _initial_values(key, values, n) -> np.ndarray:
+    """``initial[key]`` of a :class:`Scene` as ``(n,)`` finite concentrations."""
+    try:
+        u = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"initial[{key!r}] must be a number or an ({n},) array, got {values!r}") from None
+    if u.shape not in ((), (n,)):
+        raise ValueError(f"initial[{key!r}] must be a number or an ({n},) array, got shape {u.shape}")
+    u = np.broadcast_to(u, (n,))
+    bad = np.flatnonzero(~np.isfinite(u))
+    if bad.size:
+        raise ValueError(f"initial[{key!r}] is not finite at vertex {int(bad[0])} ({bad.size} vertices)")
+    return u
+
+
+def _check_incision(k, cut):
+    """An :class:`Incision`'s time and plane (its edges are looked for on the mesh)."""
+    if not isinstance(cut, Incision):
+        raise ValueError(f"incisions[{k}] must be an Incision, got {type(cut).__name__}")
+    if not (is_real(cut.time) and np.isfinite(cut.time) and cut.time >= 0):
+        raise ValueError(f"incisions[{k}].time must be a finite time >= 0 [s], got {cut.time!r}")
+
+    def vector(value, what, finite=True):
+        try:
+            v = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            v = None
+        if v is None or v.shape != (3,) or np.isnan(v).any() or (finite and not np.isfinite(v).all()):
+            raise ValueError(f"incisions[{k}].{what} must be a {'finite ' if finite else ''}3-vector "
+                             f"[m], got {value!r}")
+        return v
+
+    vector(cut.point, "point")
+    if not np.linalg.norm(vector(cut.normal, "normal")) > 0:
+        raise ValueError(f"incisions[{k}].normal must not be zero")
+    if cut.box is not None:
+        if len(cut.box) != 2:
+            raise ValueError(f"incisions[{k}].box must be (lower (3,), upper (3,)), got {cut.box!r}")
+        # infinite bounds leave a side open (a half-space)
+        lower = vector(cut.box[0], "box lower corner", finite=False)
+        upper = vector(cut.box[1], "box upper corner", finite=False)
+        if np.any(lower > upper):
+            raise ValueError(f"incisions[{k}].box: lower corner {lower.tolist()} above upper "
+                             f"corner {upper.tolist()}")
+
+
 class Scene:
     """A growing sheet: geometry, material, morphogens and the time loop.
 
@@ -451,6 +562,7 @@ class Scene:
                  polarity=_growth.DEFAULT_POLARITY, config: SceneConfig = SceneConfig(),
                  incisions: Sequence[Incision] = (), imperfection: float = 0.0, seed: int = 0,
                  name: str = "scene", options=None):
+        _check_parts(shell, material, species, sources, config)
         self.material = material
         self.species = tuple(species)
         names = [s.name for s in self.species]
@@ -463,8 +575,7 @@ class Scene:
             raise ValueError("a scene with incisions cannot have collisions yet: the two lips of a "
                              "fresh cut touch (distance 0 < min_distance), so the barrier is infinite")
         for k, cut in enumerate(self.incisions):
-            if not isinstance(cut, Incision) or not (np.isfinite(cut.time) and cut.time >= 0):
-                raise ValueError(f"incisions[{k}] must be an Incision with a finite time >= 0, got {cut!r}")
+            _check_incision(k, cut)
         n = shell.n_nodes
         lonely = np.setdiff1d(np.arange(n), shell.triangles)
         if lonely.size:
@@ -473,7 +584,7 @@ class Scene:
                              f"vertices); drop them (skfgrow.io.read_surface does)")
         morph = np.zeros((n, len(self.species)))
         for key, values in (initial or {}).items():
-            morph[:, self._species_index(key)] = np.broadcast_to(np.asarray(values, float), (n,))
+            morph[:, self._species_index(key)] = _initial_values(key, values, n)
         self.source_specs = []
         #: ``MorphogenSource.production`` of each source
         self.source_production = []
@@ -481,9 +592,8 @@ class Scene:
         self.source_regions = [src.region for src in sources]
         masks = []
         for k, src in enumerate(sources):
-            mask = np.asarray(src.nodes, bool)
-            if mask.shape != (n,):
-                raise ValueError(f"sources[{k}].nodes must have shape ({n},), got {mask.shape}")
+            mask = bool_mask(src.nodes, n, f"sources[{k}].nodes")
+            _check_source(k, src, mask)
             vals = np.full(len(self.species), np.nan)
             for key, v in src.values.items():
                 vals[self._species_index(key)] = float(v)
@@ -503,16 +613,20 @@ class Scene:
                     raise ValueError(f"sources[{k}]: nodes differ from region(template points) at "
                                      f"{bad.size} vertices (first {bad[:5].tolist()})")
             masks.append(mask)
-        pinned = np.zeros(n, bool) if pinned is None else np.asarray(pinned, bool)
-        if pinned.shape != (n,):
-            raise ValueError(f"pinned must have shape ({n},), got {pinned.shape}")
+        pinned = np.zeros(n, bool) if pinned is None else bool_mask(pinned, n, "pinned")
         rest = np.stack([shell.front, shell.back])
+        if not (is_real(imperfection) and np.isfinite(imperfection) and imperfection >= 0):
+            raise ValueError(f"imperfection must be a finite amplitude >= 0 [m], got {imperfection!r}")
+        if not is_count(seed):
+            raise ValueError(f"seed must be an integer, got {seed!r}")
         if imperfection:
             from .mesh import vertex_normals
             rng = np.random.default_rng(seed)
             offset = imperfection * rng.uniform(-1.0, 1.0, n)[:, None] * vertex_normals(shell.mid, shell.triangles)
             rest = rest + offset[None]
         rg = rest_geometry(rest, shell.triangles, config.formulation)
+        # the growth frames are made at every step; a bad polarity fails here, before a run
+        _growth.growth_frames(rg.M, polarity)
         #: mean initial thickness [m]
         self.thickness = float(np.mean(np.linalg.norm(shell.front - shell.back, axis=1)))
         # non-adjacent elements of one sheet are about one altitude apart, and
@@ -559,6 +673,13 @@ class Scene:
                            triangles=shell.triangles.copy(), target=initial_target(rg),
                            plastic=np.zeros_like(rg.metric))
         self.origin = shell.front.copy()
+        if config.remesh is None and self.incisions:
+            from .incision import plane_cut_edges
+            for k, cut in enumerate(self.incisions):
+                try:
+                    plane_cut_edges(self.origin, shell.triangles, cut.point, cut.normal, box=cut.box)
+                except ValueError as exc:
+                    raise ValueError(f"incisions[{k}]: {exc}") from None
         #: ``(P (n_f, n) sparse, triangles (m_f, 3))`` of the refined diffusion mesh
         #: (:func:`skfgrow.mesh.uniform_prolongation`) of the triangles ``_refined_of``;
         #: None without refinement

@@ -468,8 +468,9 @@ def test_read_surface_names_what_is_wrong(tmp_path):
         read_surface(bad)
     with pytest.raises(ValueError, match="no file"):
         read_surface(tmp_path / "missing.obj")
-    with pytest.raises(ValueError, match="scale must be"):
-        read_surface(bad, scale=-1.0)
+    for scale in (-1.0, "abc", True):       # text failed inside numpy; True was 1
+        with pytest.raises(ValueError, match="scale must be a finite number"):
+            read_surface(bad, scale=scale)
     junk = tmp_path / "junk.obj"
     junk.write_text("this is not a mesh\n")
     with pytest.raises(ValueError, match="junk.obj"):
@@ -565,3 +566,23 @@ def test_read_surface_with_orient_still_names_a_non_manifold_edge(tmp_path):
         read_surface(f)
     with pytest.raises(ValueError, match=r"fin.vtu.*non-manifold edge \(0, 1\) shared by 3 triangles"):
         read_surface(f, orient=True)
+
+
+def test_read_surface_refuses_a_surface_pinched_at_a_vertex(tmp_path):
+    # two caps touching at one vertex: every edge has one or two triangles and the
+    # orientations agree, but the boundary and the normal there are ambiguous
+    # (skfgrow mesh raised from deep inside its boundary-loop report before)
+    from skfgrow.io import read_surface
+    p, t = _cap()
+    centre = int(np.argmin(np.linalg.norm(p[:, :2], axis=1)))
+    q = np.r_[p, p + [3.0, 0.0, 0.0]]
+    other = t + len(p)
+    other[other == centre + len(p)] = centre
+    q[centre + len(p)] = np.nan                       # the second cap's own centre, unused
+    keep = np.setdiff1d(np.arange(len(q)), [centre + len(p)])
+    remap = np.full(len(q), -1)
+    remap[keep] = np.arange(len(keep))
+    f = tmp_path / "pinched.obj"
+    meshio.write(f, meshio.Mesh(q[keep], [("triangle", remap[np.r_[t, other]])]))
+    with pytest.raises(ValueError, match=rf"pinched.obj: the surface is pinched at vertex {centre}:"):
+        read_surface(f)

@@ -330,6 +330,32 @@ def test_validate_orientation():
         M.validate_surface(p, t)
 
 
+def test_validate_duplicate_face_either_way_round():
+    # a face given twice: reversed, the pair passed every edge check (each edge
+    # has two triangles traversing it oppositely: a closed two-triangle surface)
+    # and the shell failed later with "front and back coincide"; the same way
+    # round it was called a non-manifold edge
+    p, t = _square()
+    for twin in (t[0, ::-1], t[0]):
+        with pytest.raises(ValueError, match=r"triangles 0 and 2 have the same three vertices"):
+            M.validate_surface(p, np.r_[t, [twin]])
+
+
+def test_pinched_vertices_finds_fans_that_share_no_edge():
+    # oracle: constructed meshes.  A bowtie (two triangles at one vertex), two
+    # closed tetrahedra sharing a vertex (two closed fans there: T == E_inner, so
+    # counting alone would miss it) and a fan wrapped round its vertex twice are
+    # pinched at that vertex only; a grid, a sphere and a disk are not
+    bow = np.array([[0, 1, 2], [0, 3, 4]])
+    assert M.pinched_vertices(bow).tolist() == [0]
+    tet = np.array([[0, 2, 1], [0, 3, 2], [0, 1, 3], [1, 2, 3]])
+    cones = np.r_[tet, np.where(tet == 0, 0, tet + 3)]
+    assert M.pinched_vertices(cones).tolist() == [0]
+    assert M.pinched_vertices(M.rectangle(6, 5)[1]).size == 0
+    assert M.pinched_vertices(M.icosphere(1.0, 2)[1]).size == 0
+    assert M.pinched_vertices(M.disk(1.0, 3)[1]).size == 0
+
+
 def test_validate_orientation_large_mesh_names_triangles():
     p, t = M.icosphere(1.0, 3)
     M.validate_surface(p, t)

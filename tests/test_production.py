@@ -249,7 +249,10 @@ def test_a_scene_refuses_a_vertex_no_triangle_uses():
     # it would have no stiffness, mass or diffusion: the first solve would be singular
     p, t = rectangle(3, 3)
     p = np.vstack([p, [[5.0, 5.0, 0.0]]])
-    shell = Shell.from_surface(p, t, 0.01)
+    with pytest.raises(ValueError, match=r"surface vertex 16 is used by no triangle.*read_surface"):
+        Shell.from_surface(p, t, 0.01)
+    # a Shell built from its layers allows one (Shell.__init__ validates the used part only)
+    shell = Shell(p + [0, 0, 0.005], p - [0, 0, 0.005], t)
     with pytest.raises(ValueError, match=r"shell vertex 16 is used by no triangle.*read_surface"):
         Scene(shell, LinearElastic(1e5, 0.3), [Species("g", 1e-3)])
 

@@ -233,6 +233,10 @@ def _square():
     ("orientation", "orient"),
     ("thickness", "thickness must be > 0; node 2"),
     ("surface", "surface must be"),
+    # these three were accepted or failed later, naming something else
+    ("complex", "points must be real"),
+    ("text thickness", r"thickness must be a number \[m\] or an \(9,\) array, got 'abc'"),
+    ("lonely vertex", "surface vertex 9 is used by no triangle"),
 ])
 def test_shell_validation(case, match):
     p, t = _square()
@@ -255,6 +259,12 @@ def test_shell_validation(case, match):
         th = np.full(len(p), 0.1); th[2] = -0.1
     elif case == "surface":
         kw["surface"] = "back"
+    elif case == "complex":
+        p = p + 1e-3j
+    elif case == "text thickness":
+        th = "abc"
+    elif case == "lonely vertex":
+        p = np.vstack([p, [[5.0, 5.0, 0.0]]])     # solve_static: "not positive definite"
     with pytest.raises(ValueError, match=match):
         Shell.from_surface(p, t, th, **kw)
 
@@ -287,6 +297,9 @@ def test_solve_static_validates_arrays():
     with pytest.raises(ValueError, match="unknown formulation"):
         solve_static(shell, mat, formulation="mitc9", fixed=np.ones((2, n, 3), bool),
                      forces=np.zeros((2, n, 3)))
+    # 0.5 everywhere was cast to True everywhere: every dof fixed, no error
+    with pytest.raises(ValueError, match="fixed must be a bool array .* got dtype float64"):
+        solve_static(shell, mat, fixed=np.full((2, n, 3), 0.5), forces=np.zeros((2, n, 3)))
 
 
 # ---------------------------------------------------------------- fast kernel against the direct construction

@@ -44,7 +44,12 @@ def forces_to_mid_dir(f):
 
 
 def _check_array(name, a, shape):
-    a = np.asarray(a, dtype=float)
+    if np.iscomplexobj(a):
+        raise ValueError(f"{name} must be real, got complex values")
+    try:
+        a = np.asarray(a, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be numbers of shape {shape}, got {a!r:.60}") from None
     if a.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {a.shape}")
     bad = np.argwhere(~np.isfinite(a))
@@ -93,15 +98,26 @@ class Shell:
             back = p - d/2); ``"front"`` -- the points are the front surface
             (thesis convention, back = front - d).
         """
-        points = np.asarray(points, dtype=float)
-        if points.ndim != 2 or points.shape[1] != 3:
-            raise ValueError(f"points must have shape (n, 3), got {points.shape}")
-        n = points.shape[0]
+        shape = np.shape(points)
+        if len(shape) != 2 or shape[1] != 3:
+            raise ValueError(f"points must have shape (n, 3), got {shape}")
+        n = shape[0]
         points = _check_array("points", points, (n, 3))
         triangles = np.asarray(triangles)
         validate_surface(points, triangles, name="surface")
+        lonely = np.setdiff1d(np.arange(n), triangles)
+        if lonely.size:
+            # no stiffness or mass there: a solve would be singular
+            raise ValueError(f"surface vertex {int(lonely[0])} is used by no triangle ({lonely.size} "
+                             f"such vertices); drop them (skfgrow.io.read_surface does)")
         if directors is None:
-            t = np.asarray(thickness, dtype=float)
+            if np.iscomplexobj(thickness) or isinstance(thickness, (str, bytes, bool)):
+                raise ValueError(f"thickness must be a number [m] or an ({n},) array, got {thickness!r}")
+            try:
+                t = np.asarray(thickness, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"thickness must be a number [m] or an ({n},) array, "
+                                 f"got {thickness!r:.60}") from None
             if t.ndim == 0:
                 t = np.full(n, float(t))
             t = _check_array("thickness", t.reshape(-1), (n,)) if t.shape == (n,) else None
