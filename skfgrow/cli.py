@@ -16,9 +16,11 @@ loaded by path, so cases need not be importable.  ``--set key=value`` passes
 :func:`skfgrow.measures.shape_summary` for its summary (e.g.
 ``{"kind": "curl"}``).
 
-Exit codes: 0 success, 1 the simulation failed (:class:`GrowthError` or a
-solver failure; the message goes to stderr), 2 bad arguments or input files,
-130 interrupted (a checkpoint was written; continue with ``--resume``).
+Exit codes: 0 success, 1 the simulation failed (:class:`GrowthError`, a
+solver failure, a non-finite result, or its output could not be written; the
+message goes to stderr), 2 bad arguments or input files, 130 interrupted (a
+checkpoint was written, unless the message says otherwise; continue with
+``--resume``).
 Expected errors print one line, never a traceback.
 """
 from __future__ import annotations
@@ -148,6 +150,13 @@ def _cmd_options(args) -> int:
     return EXIT_OK
 
 
+def _unsaved(exc) -> str:
+    """The runner's note that the last state could not be written, or ''."""
+    from .runner import UNSAVED_NOTE
+    notes = [n for n in getattr(exc, "__notes__", ()) if n.startswith(UNSAVED_NOTE)]
+    return notes[0].removeprefix("skfgrow: ") if notes else ""
+
+
 def _cmd_run(args) -> int:
     from .runner import (CHECKPOINT_NAME, SUMMARY_NAME, RunSetupError, recordable, run, solver_warnings,
                          source_dose_report)
@@ -174,13 +183,22 @@ def _cmd_run(args) -> int:
     except RunSetupError as exc:
         # raised before the first step: bad schedule or no checkpoint to resume
         raise _UsageError(str(exc)) from None
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        unsaved = _unsaved(exc)
+        if not unsaved and not (out / CHECKPOINT_NAME).is_file():     # before the first step
+            unsaved = "nothing was saved"
         print(f"{scene.name}: interrupted at step {scene.state.step} (t = {scene.state.time:.6g} s); "
-              f"checkpoint {out / CHECKPOINT_NAME}; continue with --resume", file=sys.stderr)
+              + (unsaved if unsaved else f"checkpoint {out / CHECKPOINT_NAME}; continue with --resume"),
+              file=sys.stderr)
         return EXIT_INTERRUPTED
-    except (GrowthError, SolverError) as exc:
-        print(f"{scene.name}: failed: {exc}; last good state (step {scene.state.step}) in "
-              f"{out / CHECKPOINT_NAME}, summary {out / SUMMARY_NAME}", file=sys.stderr)
+    except (GrowthError, SolverError, FloatingPointError, OSError) as exc:
+        # the failures of a simulation or of its output (a full disk, a path that
+        # became unwritable); anything else is a defect and keeps its traceback
+        what = str(exc) if isinstance(exc, (GrowthError, SolverError)) else f"{type(exc).__name__}: {exc}"
+        unsaved = _unsaved(exc)
+        print(f"{scene.name}: failed: {what}; "
+              + (unsaved if unsaved else f"last good state (step {scene.state.step}) in "
+                 f"{out / CHECKPOINT_NAME}, summary {out / SUMMARY_NAME}"), file=sys.stderr)
         return EXIT_FAILED
     m = summary.get("measures") or {}
     shape = ""
@@ -342,5 +360,8 @@ def main(argv=None) -> int:
     except _UsageError as exc:
         print(f"skfgrow: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except KeyboardInterrupt:        # before a run started (building the scene, its checks)
+        print("skfgrow: interrupted before the first step; nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except SystemExit as exc:        # --help
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE

@@ -77,6 +77,13 @@ def _atomic_target(path: Path, suffix: str = ".tmp") -> Iterator[Path]:
     fd, tmp_name = tempfile.mkstemp(dir=directory, prefix=f".{path.name}.", suffix=suffix)
     os.close(fd)
     tmp = Path(tmp_name)
+    # mkstemp makes the file owner-only (0600), and the rename would give the
+    # output that mode: the mode an ordinary open() gives instead (0666 less the
+    # umask), so that ParaView run by a colleague can read the frames
+    umask = os.umask(0)
+    os.umask(umask)
+    with contextlib.suppress(OSError):
+        os.chmod(tmp, 0o666 & ~umask)
     try:
         yield tmp
         # Writers that only take a file name (meshio) cannot fsync for us.
@@ -352,7 +359,8 @@ class SeriesWriter:
         the later frame files and continue the numbering.  Without an
         existing index this starts an empty series.  With ``resume=False`` the
         frames listed by an existing index are deleted and the series starts
-        over.
+        over.  Either way, frame files of this name that the index does not
+        keep are deleted (left by a run whose index was lost).
     after_time
         Only with ``resume=True``: the time of the checkpoint the run restarts
         from (same units as the frame times).
@@ -392,6 +400,14 @@ class SeriesWriter:
             if m:
                 self._next_index = max(self._next_index, int(m.group(1)) + 1)
             self._frames.append((t, os.path.relpath(file, self.out_dir.resolve())))
+        # frames of this series' name that no index lists (the index was deleted,
+        # or a run was killed between a frame and its index): a ParaView glob of
+        # the directory would show them with the new run's
+        kept = {file.resolve() for _, file in keep}
+        for file in self.out_dir.glob(f"{name}_*.vtu"):
+            if self._pattern.fullmatch(file.name) and file.resolve() not in kept:
+                with contextlib.suppress(FileNotFoundError):
+                    file.unlink()
         if old or resume:
             self._write_pvd()
 

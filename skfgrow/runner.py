@@ -29,10 +29,13 @@ Files in ``out_dir``::
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
 import os
+import signal
+import threading
 import time as _time
 from collections.abc import Mapping
 from pathlib import Path
@@ -236,13 +239,45 @@ def _restore_counters(scene, counters: dict) -> None:
                                                         np.zeros((0, 1 + 2 * len(scene.species)))), dtype=float))
 
 
+def _scene_record(scene) -> dict:
+    """What a checkpoint records of the scene beyond its config, for a resume to
+    compare: the case's own options (:attr:`Scene.options`, e.g. the mesh size
+    ``n`` or ``E``), the material and the species, as JSON values."""
+    return {"case_options": recordable(scene.options),
+            "material": recordable(dataclasses.asdict(scene.material)),
+            "species": [recordable(dataclasses.asdict(sp)) for sp in scene.species]}
+
+
+def _scene_differences(theirs: dict, mine: dict) -> list:
+    """The entries of two :func:`_scene_record` dicts that differ, as text; an
+    entry the checkpoint lacks (written before it was recorded) is not compared,
+    nor an option recorded as the repr of an object (a function's names its
+    address, which differs between processes)."""
+    def text(value):
+        return json.dumps(value, sort_keys=True)
+
+    def opaque(value):
+        return isinstance(value, str) and value.startswith("<") and " at 0x" in value
+
+    out = []
+    if "case_options" in theirs:
+        a, b = theirs["case_options"], mine["case_options"]
+        for key in sorted(set(a) | set(b)):
+            if not (opaque(a.get(key)) or opaque(b.get(key))) and text(a.get(key)) != text(b.get(key)):
+                out.append(f"option {key}: checkpoint {a.get(key)!r} vs scene {b.get(key)!r}")
+    for key in ("material", "species"):
+        if key in theirs and text(theirs[key]) != text(mine[key]):
+            out.append(f"{key}: checkpoint {theirs[key]!r} vs scene {mine[key]!r}")
+    return out
+
+
 def _save(scene, path: Path, extra: dict) -> None:
     arrays, meta = scene.state.to_arrays()
     arrays = {"state": arrays,
               "origin": np.asarray(scene.origin),
               "timings": {s: np.float64(scene.timings.get(s, 0.0)) for s in STAGES},
               "counters": _counters(scene)}
-    meta = dict(meta, case=scene.name, config=_config_dict(scene), **extra)
+    meta = dict(meta, case=scene.name, config=_config_dict(scene), scene=_scene_record(scene), **extra)
     save_checkpoint(path, arrays, meta)
 
 
@@ -285,6 +320,11 @@ def _restore(scene, path: Path) -> dict:
     if differ:
         pairs = ", ".join(f"{k}: checkpoint {theirs.get(k)!r} vs scene {mine[k]!r}" for k in differ)
         raise RunSetupError(f"cannot resume from {str(path)!r}: the scene's configuration differs ({pairs})")
+    differ = _scene_differences(meta.get("scene", {}), _scene_record(scene))
+    if differ:
+        # the checkpoint's state would run on under another scene's parameters
+        raise RunSetupError(f"cannot resume from {str(path)!r}: the scene is built differently "
+                            f"({'; '.join(differ)}); build it as for the checkpoint (the same --set)")
     scene.state = state
     scene.origin = origin
     scene.timings = timings
@@ -523,6 +563,26 @@ def remesh_warnings(totals, kept=True) -> list:
 # the driver
 # ---------------------------------------------------------------------------
 
+@contextlib.contextmanager
+def _interrupts_held():
+    """Hold Ctrl-C (SIGINT) back while the last state is written: a second
+    Ctrl-C while the first one's checkpoint and summary are written would stop
+    the writing half-way (the checkpoint's own write is atomic, so it would
+    leave the previous one, and no summary).  Re-raised once the block is
+    done.  Only in the main thread, where Python handles signals."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held = []
+    previous = signal.signal(signal.SIGINT, lambda *_: held.append(True))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if held:
+        raise KeyboardInterrupt
+
+
 def _try(write) -> str:
     """Run an output function while reporting a failure; return a note for the summary."""
     try:
@@ -530,6 +590,17 @@ def _try(write) -> str:
     except Exception as exc:      # the summary must still be written
         return f" (writing {write.__name__} failed: {type(exc).__name__}: {exc})"
     return ""
+
+
+#: the start of the note :func:`run` adds to the exception it re-raises when the
+#: last state could not be written (``skfgrow run`` then says so instead of
+#: pointing at the checkpoint)
+UNSAVED_NOTE = "skfgrow: the last state was not saved"
+
+
+def _note_unsaved(exc, notes):
+    if notes:
+        exc.add_note(f"{UNSAVED_NOTE}:{notes}")
 
 
 def _bar(progress, total, initial, name):
@@ -592,8 +663,12 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
     resume : continue from ``out_dir/checkpoint.npz`` (state, origin and stage
         timings restored, topology caches rebuilt, frames after the
         checkpoint's time dropped).  The scene must be built as for the
-        original run; its name and every non-schedule config field must match
-        the checkpoint (ValueError otherwise).
+        original run; its name, every non-schedule config field, its case
+        options (:attr:`Scene.options`), material and species must match the
+        checkpoint, and ``end_time`` must not be before the checkpoint's time
+        (:class:`RunSetupError`, a ValueError, otherwise).  A run without
+        ``resume`` removes an earlier run's checkpoint and summary from
+        ``out_dir`` (and its frames) before its first step.
     progress : None/True = tqdm bar on a terminal, False = no bar.
     measures : arguments of :func:`skfgrow.measures.shape_summary` for the
         summary: a ``kind`` string, a dict of keyword arguments, None
@@ -661,6 +736,10 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         resumed_from = int(scene.state.step)
         thread_note = resume_thread_warnings(meta.get("threads"), thread_environment(),
                                              LinearSolver(scene.config.solver).method)
+        if n_end < resumed_from:
+            raise RunSetupError(f"cannot resume to end_time = {n_end * dt:.6g} s: the checkpoint is at "
+                                f"t = {scene.state.time:.6g} s (step {resumed_from}), and a resumed run "
+                                f"only goes on; run from the start for an earlier end")
     if resume:        # the report of the run's start travels in its checkpoints
         dose_report = meta.get("source_dose", {"checked": False, "reason": "resumed from a checkpoint "
                                                "written before the source-dose check existed"})
@@ -677,8 +756,12 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
             out.mkdir(parents=True, exist_ok=True)
             writer = (SeriesWriter(out, FRAME_NAME, resume=True, after_time=float(scene.state.time))
                       if resume else SeriesWriter(out, FRAME_NAME))
+            if not resume:
+                # an earlier run's: a resume would continue it past this run's frames
+                for name in (CHECKPOINT_NAME, SUMMARY_NAME):
+                    (out / name).unlink(missing_ok=True)
         except (OSError, ValueError) as exc:
-            raise RunSetupError(f"cannot write the frame series in {str(out)!r}: {exc}") from None
+            raise RunSetupError(f"cannot write the run's output in {str(out)!r}: {exc}") from None
     last_frame_time = writer.times[-1] if writer is not None and len(writer) else None
     step_wall = 0.0
     # probe series (Scene.probes) at every frame time; a resumed run keeps the
@@ -758,23 +841,29 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         frame()
         checkpoint()
         return finish("finished", "")
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         bar.close()
-        notes = _try(checkpoint)
-        finish("interrupted", f"interrupted by the user at step {scene.state.step} "
-                              f"(t = {scene.state.time:.6g} s); continue with resume" + notes)
+        with _interrupts_held():
+            notes = _try(checkpoint)
+            finish("interrupted", f"interrupted by the user at step {scene.state.step} "
+                                  f"(t = {scene.state.time:.6g} s); continue with resume" + notes)
+        _note_unsaved(exc, notes)
         raise
     except GrowthError as exc:
         # Scene.step has already restored the last good state.
         bar.close()
-        notes = _try(frame) + _try(checkpoint)
-        finish("failed", str(exc) + notes)
+        with _interrupts_held():
+            notes = _try(frame) + _try(checkpoint)
+            finish("failed", str(exc) + notes)
+        _note_unsaved(exc, notes)
         raise
     except Exception as exc:
         bar.close()
-        notes = _try(frame) + _try(checkpoint)
-        where = f"step {scene.state.step + 1}" if in_step else f"after step {scene.state.step}"
-        finish("failed", f"{where}: {type(exc).__name__}: {exc}" + notes)
+        with _interrupts_held():
+            notes = _try(frame) + _try(checkpoint)
+            where = f"step {scene.state.step + 1}" if in_step else f"after step {scene.state.step}"
+            finish("failed", f"{where}: {type(exc).__name__}: {exc}" + notes)
+        _note_unsaved(exc, notes)
         raise
     finally:
         bar.close()

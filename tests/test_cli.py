@@ -166,6 +166,49 @@ def test_run_interrupt_exit_130(case, tmp_path, capsys):
     assert load_run_checkpoint(out / "checkpoint.npz")[0].step == 4
 
 
+def test_other_failures_of_a_run_are_one_line_too(case, tmp_path, capsys, monkeypatch):
+    # A non-finite result (FloatingPointError) and an output that cannot be
+    # written (OSError) are failures of the run, not defects of the program: one
+    # line and exit 1, not a traceback; the runner has written what it could.
+    # A defect (here a TypeError) keeps its traceback.
+    from skfgrow.scene import Scene
+    step = Scene.step
+
+    def failing(kind):
+        def broken(self):
+            if self.state.step == 3:
+                raise kind("made to fail")
+            step(self)
+        return broken
+
+    for kind in (FloatingPointError, OSError):
+        monkeypatch.setattr(Scene, "step", failing(kind))
+        out = tmp_path / kind.__name__
+        assert main(["run", str(case), "--out", str(out), "--no-progress"]) == 1
+        err = capsys.readouterr().err
+        assert f"failed: {kind.__name__}: made to fail" in err and "Traceback" not in err
+        assert _summary(out)["status"] == "failed"
+        assert load_run_checkpoint(out / "checkpoint.npz")[0].step == 3
+    monkeypatch.setattr(Scene, "step", failing(TypeError))
+    with pytest.raises(TypeError):
+        main(["run", str(case), "--out", str(tmp_path / "bug"), "--no-progress"])
+
+
+def test_ctrl_c_before_the_first_step_says_nothing_was_saved(case, tmp_path, capsys, monkeypatch):
+    # Ctrl-C during the source-dose check (seconds on the incision) gave a
+    # KeyboardInterrupt traceback
+    import skfgrow.runner
+
+    def slow(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(skfgrow.runner, "source_dose_report", slow)
+    assert main(["run", str(case), "--out", str(tmp_path / "x"), "--no-progress"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted before the first step; nothing was written" in err and "Traceback" not in err
+    assert not (tmp_path / "x").exists()
+
+
 @pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs POSIX signals")
 def test_killed_process_resumes_bit_identically(case, tmp_path):
     """python -m skfgrow killed with SIGKILL mid-step 8; resume from the step-5 checkpoint."""

@@ -161,6 +161,37 @@ def test_fresh_writer_replaces_old_series(tmp_path):
     assert (tmp_path / "other_00000.vtu").exists()
 
 
+def test_frames_no_index_lists_are_removed(tmp_path):
+    # the index of a longer run deleted (or lost when the run was killed between a
+    # frame and its index): its frames stayed beside the new run's
+    _write_series(tmp_path, [0.0, 1.0, 2.0])
+    (tmp_path / "frame.pvd").unlink()
+    w = SeriesWriter(tmp_path)
+    assert not any(tmp_path.glob("frame_*.vtu")) and len(w) == 0
+    # a resume keeps what its index lists up to the checkpoint and nothing else
+    _write_series(tmp_path, [0.0, 1.0])
+    (tmp_path / "frame_00007.vtu").write_bytes(b"stray")
+    w = SeriesWriter(tmp_path, resume=True, after_time=1.0)
+    assert sorted(f.name for f in tmp_path.glob("frame_*.vtu")) == ["frame_00000.vtu", "frame_00001.vtu"]
+    assert w.times == [0.0, 1.0]
+
+
+def test_outputs_get_the_mode_of_an_ordinary_file(tmp_path):
+    # the atomic writes went through mkstemp, whose 0600 the rename kept: a
+    # colleague's ParaView could not read a run's frames
+    import os
+    import stat
+    old = os.umask(0o022)
+    try:
+        _write_series(tmp_path, [0.0])
+        write_summary(tmp_path / "summary.json", {"a": 1})
+        save_checkpoint(tmp_path / "c.npz", {"x": np.zeros(2)}, {})
+    finally:
+        os.umask(old)
+    for name in ("frame_00000.vtu", "frame.pvd", "summary.json", "c.npz"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644, name
+
+
 def test_series_rejects_bad_input(tmp_path):
     points, triangles = _surface()
     w = SeriesWriter(tmp_path)

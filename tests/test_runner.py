@@ -24,17 +24,23 @@ from skfgrow.scene import STAGES, GrowthError, MorphogenSource, Scene, SceneConf
 from skfgrow.solvers import available_methods
 
 
-def _scene(name="tiny", dt=0.01, absorption=0.05, **config):
-    """A 4x4 sheet growing isotropically from a held source in its centre (32 elements)."""
+def _parts(material=None, absorption=0.05):
+    """Shell, material and species of :func:`_scene`."""
     p, t = mesh.rectangle(4, 4)
-    shell = Shell.from_surface(p, t, 0.05)
+    return (Shell.from_surface(p, t, 0.05), material or LinearElastic(1e4, 0.3, density=100),
+            [Species("g", diffusion=0.01, growth="ISO", absorption=absorption)])
+
+
+def _scene(name="tiny", dt=0.01, absorption=0.05, options=None, material=None, **config):
+    """A 4x4 sheet growing isotropically from a held source in its centre (32 elements)."""
+    shell, material, species = _parts(material, absorption)
+    p, _ = mesh.rectangle(4, 4)
     source = np.linalg.norm(p[:, :2], axis=1) < 0.3
     cfg = dict(dt=dt, end_time=0.2, output_interval=0.05, checkpoint_interval=5)
     cfg.update(config)
-    return Scene(shell, LinearElastic(1e4, 0.3, density=100),
-                 [Species("g", diffusion=0.01, growth="ISO", absorption=absorption)],
+    return Scene(shell, material, species,
                  sources=[MorphogenSource(source, {"g": 1.0})], imperfection=1e-3,
-                 config=SceneConfig(**cfg), name=name)
+                 config=SceneConfig(**cfg), name=name, options=options)
 
 
 def _arrays(scene):
@@ -144,6 +150,79 @@ def test_resume_is_bit_identical(tmp_path, reference):
     assert (summary["resumed_from_step"], summary["steps"], summary["status"]) == (7, 20, "finished")
     times = [t for t, _ in read_pvd(tmp_path / "frame.pvd")]
     assert times == pytest.approx([0.0, 0.05, 0.07, 0.1, 0.15, 0.2], abs=1e-12)
+
+
+def test_resume_refuses_a_scene_built_differently_or_an_earlier_end(tmp_path):
+    # The checkpoint's state would run on under the new scene's parameters: a
+    # changed --set E=..., a species' absorption, or a case option such as the mesh
+    # size n (its state replaced the new mesh, and the summary recorded the new n
+    # beside the old element count).  All resumed silently before 2026-12-25, as
+    # did an end time before the checkpoint's (it "finished" at the later time).
+    run(_scene(), tmp_path, end_time=0.05, progress=False)
+    changed = {
+        "material": _scene(material=LinearElastic(2e4, 0.3, density=100)),
+        "species": _scene(absorption=0.1),
+    }
+    for what, scene in changed.items():
+        with pytest.raises(runner.RunSetupError, match=rf"built differently \({what}: checkpoint"):
+            run(scene, tmp_path, end_time=0.1, resume=True, progress=False)
+    optioned = run(_scene(options={"n": 4}), tmp_path / "o", end_time=0.05, progress=False)
+    assert optioned["case_options"] == {"n": 4}
+    with pytest.raises(runner.RunSetupError, match=r"option n: checkpoint 4 vs scene 5"):
+        run(_scene(options={"n": 5}), tmp_path / "o", end_time=0.1, resume=True, progress=False)
+    with pytest.raises(runner.RunSetupError, match=r"end_time = 0.03 s: the checkpoint is at t = 0.05 s"):
+        run(_scene(), tmp_path, end_time=0.03, resume=True, progress=False)
+    # the same scene resumes (to its own time: no step)
+    assert run(_scene(), tmp_path, end_time=0.05, resume=True, progress=False)["steps"] == 5
+
+
+def test_a_fresh_run_leaves_no_checkpoint_of_an_earlier_run(tmp_path):
+    # A fresh run into a directory of a longer run deleted its frames but kept its
+    # checkpoint (step 20): killed before its own first checkpoint, a --resume
+    # went on from the old run's state behind the new run's frames.  Killed here
+    # as by SIGKILL: an exception no handler of the runner catches.
+    run(_scene(), tmp_path, end_time=0.2, progress=False)
+    assert load_run_checkpoint(tmp_path / "checkpoint.npz")[0].step == 20
+
+    def kill(scene):
+        if scene.state.step == 3:
+            raise SystemExit("killed")
+
+    with pytest.raises(SystemExit):
+        run(_scene(), tmp_path, end_time=0.1, checkpoint_interval=0, callback=kill, progress=False)
+    assert not (tmp_path / "checkpoint.npz").exists() and not (tmp_path / "summary.json").exists()
+    with pytest.raises(runner.RunSetupError, match="no checkpoint"):
+        run(_scene(), tmp_path, end_time=0.1, resume=True, progress=False)
+
+
+def test_a_second_ctrl_c_does_not_cut_the_last_save_short(tmp_path, monkeypatch):
+    # The first Ctrl-C makes the runner save the last complete step; a second one
+    # while it saves (an impatient user) stopped the saving: the checkpoint stayed
+    # the previous one and no summary was written, while the command line said
+    # "checkpoint ...".  Here the second SIGINT arrives inside the checkpoint write.
+    import os
+    import signal
+    save = runner._save
+    sent = []
+
+    def impatient(scene, path, extra):
+        if not sent:
+            sent.append(True)
+            os.kill(os.getpid(), signal.SIGINT)
+        save(scene, path, extra)
+
+    def stop(scene):
+        if scene.state.step == 7:
+            monkeypatch.setattr(runner, "_save", impatient)
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run(_scene(), tmp_path, end_time=0.2, checkpoint_interval=5, callback=stop, progress=False)
+    assert sent
+    assert load_run_checkpoint(tmp_path / "checkpoint.npz")[0].step == 7
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert (summary["status"], summary["steps"]) == ("interrupted", 7)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
 def test_summary_records_the_threads_and_a_resume_under_others_warns(tmp_path, monkeypatch):
