@@ -81,7 +81,10 @@ def load_case(path):
     if spec is None or spec.loader is None:
         raise ValueError(f"case file {str(path)!r} cannot be loaded as a Python module")
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    try:
+        spec.loader.exec_module(module)
+    except SyntaxError as exc:        # the script's own text: name the line, no traceback
+        raise ValueError(f"case file {str(path)!r}, line {exc.lineno}: {exc.msg}") from None
     if not callable(getattr(module, "build", None)):
         raise ValueError(f"case file {str(path)!r} defines no build(**overrides) function")
     return module

@@ -246,6 +246,7 @@ def test_killed_process_resumes_bit_identically(case, tmp_path):
     (["run", "{case}", "--checkpoint-every", "x"], "integer"),
     (["run", "{case}", "--out", "{tmp}/empty", "--resume"], "no checkpoint"),
     (["run", "{tmp}/nobuild.py"], "build"),
+    (["run", "{tmp}/typo.py"], "typo.py', line 2: "),
     # the real cases reject options they do not know instead of running another scene
     # and name the nearest option, the case's own and SceneConfig's
     (["run", "cases/bulge.py", "--set", "nn=3"], "bulge: unknown option 'nn' (did you mean 'n'?)"),
@@ -274,6 +275,7 @@ def test_killed_process_resumes_bit_identically(case, tmp_path):
 ])
 def test_bad_arguments_exit_2(argv, needle, case, tmp_path, capsys):
     (tmp_path / "nobuild.py").write_text("X = 1\n")
+    (tmp_path / "typo.py").write_text("def build(**kw):\n    return (\n")
     argv = [a.format(case=case, tmp=tmp_path) for a in argv]
     assert main(argv) == 2
     err = capsys.readouterr().err
