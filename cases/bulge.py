@@ -38,7 +38,7 @@ second instead of holding it at 1 (skfgrow.scene.MorphogenSource
 to 80 squares), close to the hold's converged one, and the height ratio is
 0.282 on 20 squares, 0.290 on 28, 0.297 on 40 and 56 and 0.298 on 80: what is
 left is the mechanics mesh's error, 5.6 % on the default grid
-(docs/method.md, "Production sources").
+(docs/method.md, "Does the mesh resolve the source?", production sources).
 
 Run it:  skfgrow run cases/bulge.py --out runs/bulge
 Parameters: skfgrow/demos.py (thesis values from original-code-notes.md);

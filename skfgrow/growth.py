@@ -102,8 +102,10 @@ class Species:
     absorption : float
         Fraction in [0, 1] of the node's morphogen converted into growth per
         step [-]. Default 0.001, the thesis code's value (with its 0.01 s step).
-        It is a per-step fraction: keep it with the step size it was tuned
-        for, or rescale it as ``1 - (1 - a)**(dt / dt0)``.
+        It is a fraction per step of 0.01 s: a :class:`skfgrow.scene.Scene`
+        converts it to its own ``dt`` as ``1 - (1 - a)**(dt / 0.01)``
+        (``Scene.step_species``), so the same value means the same rate at any
+        step; called directly, :func:`absorb` takes it per call as given.
     gain : float
         Plastic strain per unit of absorbed morphogen [-/concentration];
         default 1 (the thesis).  Negative values shrink.
