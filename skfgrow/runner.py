@@ -578,7 +578,8 @@ def _interrupts_held():
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        # None: a handler not set from Python (an embedding program's); the default then
+        signal.signal(signal.SIGINT, signal.SIG_DFL if previous is None else previous)
     if held:
         raise KeyboardInterrupt
 

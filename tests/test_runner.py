@@ -216,13 +216,14 @@ def test_a_second_ctrl_c_does_not_cut_the_last_save_short(tmp_path, monkeypatch)
             monkeypatch.setattr(runner, "_save", impatient)
             raise KeyboardInterrupt
 
+    before = signal.getsignal(signal.SIGINT)      # SIG_IGN under nohup, as the suite may run
     with pytest.raises(KeyboardInterrupt):
         run(_scene(), tmp_path, end_time=0.2, checkpoint_interval=5, callback=stop, progress=False)
     assert sent
     assert load_run_checkpoint(tmp_path / "checkpoint.npz")[0].step == 7
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert (summary["status"], summary["steps"]) == ("interrupted", 7)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) == before       # the handler is given back
 
 
 def test_summary_records_the_threads_and_a_resume_under_others_warns(tmp_path, monkeypatch):
