@@ -1,6 +1,6 @@
 """What bit-for-bit runs under any thread count cost: CHOLMOD supernodal against simplicial.
 
-    python benchmarks/reproducible_solver.py            # about 10 minutes on 2 cores
+    python benchmarks/reproducible_solver.py            # about 12 minutes on 2 cores
 
 CHOLMOD's supernodal factorisation ("cholmod", what "auto" picks) sums
 through multithreaded BLAS, so a chaotic case's path depends on the thread
@@ -11,9 +11,11 @@ the libraries load) through the public API, ``skfgrow.runner.run`` (a fresh
 run, or a resume from a case page's checkpoint in runs/<case>/, which the
 scene then lacks if it is not there):
 
-- time: seconds per step (the run's ``seconds_per_step``, its SOLV stage
-  apart) with the default threads, median of ``--repeat`` runs per solver,
-  the two solvers alternating so that both see the same load;
+- time: seconds per step of the steps this process made (for a resume, the
+  summary's whole-run figures less the checkpoint's: before 2026-12-25 the
+  table gave the ripple cascade's whole-run averages, 1.00x), its SOLV stage
+  apart, with the default threads, median of ``--repeat`` runs per solver
+  (default 5), the two solvers alternating so that both see the same load;
 - bits: a hash of every state array after the steps, under
   ``OPENBLAS_NUM_THREADS=1`` and ``=2``.
 
@@ -56,18 +58,23 @@ def child(case, checkpoint, steps, solver):
     scene = load_case(ROOT / case).build(solver=solver)
     with tempfile.TemporaryDirectory() as tmp:
         kw = dict(progress=False, source_check=False)
+        # a resumed run's summary counts the whole run, the checkpoint's part
+        # included: subtract that part, or the figures are the whole run's averages
+        prior_wall, prior_solv = 0.0, 0.0
         if checkpoint:
             shutil.copy(ROOT / checkpoint, Path(tmp) / "checkpoint.npz")
-            t0 = load_run_checkpoint(Path(tmp) / "checkpoint.npz")[0].time
-            summary = run(scene, tmp, end_time=t0 + steps * scene.config.dt, resume=True, **kw)
+            state, _, timings, meta = load_run_checkpoint(Path(tmp) / "checkpoint.npz")
+            prior_wall, prior_solv = float(meta.get("step_wall_s", 0.0)), timings["SOLV"]
+            summary = run(scene, tmp, end_time=state.time + steps * scene.config.dt, resume=True, **kw)
         else:
             summary = run(scene, tmp, end_time=steps * scene.config.dt, **kw)
         arrays = load_run_checkpoint(Path(tmp) / "checkpoint.npz")[0].to_arrays()[0]
     digest = hashlib.sha1(b"".join(np.ascontiguousarray(arrays[k]).tobytes() for k in sorted(arrays)))
-    print(json.dumps({"status": summary["status"], "elements": summary["elements"],
-                      "steps": summary["steps"] - (summary["resumed_from_step"] or 0),
-                      "s_per_step": summary["seconds_per_step"],
-                      "solv_per_step": summary["timings_per_step_s"]["SOLV"],
+    done = summary["steps"] - (summary["resumed_from_step"] or 0)
+    wall = summary["seconds_per_step"] * summary["steps"] - prior_wall
+    print(json.dumps({"status": summary["status"], "elements": summary["elements"], "steps": done,
+                      "s_per_step": wall / done,
+                      "solv_per_step": (summary["timings_s"]["SOLV"] - prior_solv) / done,
                       "hash": digest.hexdigest()[:16]}))
 
 
@@ -139,7 +146,7 @@ def render(rows, repeat, machine):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--child", nargs=4, metavar=("CASE", "CHECKPOINT", "STEPS", "SOLVER"))
     ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks_reproducible.md"))
     args = ap.parse_args()

@@ -98,7 +98,7 @@ class SceneConfig:
     solver : sparse solver backend (:class:`skfgrow.solvers.LinearSolver`) of
         the element solves and of diffusion ("auto": CHOLMOD when installed;
         "cholmod-simplicial": the same bits under any BLAS thread count, at
-        up to 1.8 times the cost per step; docs/method.md, "Reproducing a run
+        up to 1.9 times the cost per step; docs/method.md, "Reproducing a run
         bit for bit").
     embedding : ``"embed"`` (plastic embedding: growth moves the rest
         configuration, the thesis's method) or ``"multiplicative"`` (F = Fe Fp:

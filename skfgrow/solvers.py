@@ -24,11 +24,11 @@ Backends (``LinearSolver(method=...)``):
   SuiteSparse 5.12). Symbolic analysis reused; pivots checked.
 - "cholmod-simplicial": the same library forced to its simplicial LDL^T
   factorisation, which does not go through BLAS: its bits do not depend on
-  the thread count (the supernodal one's do), at up to 3.3 times the solve
-  time and 1.8 times the whole step in the scenes measured (the crater at 6k
-  elements; the bulge's and the 34k-element ripple cascade's steps cost the
-  same either way: docs/benchmarks.md, "Bit-for-bit runs under any thread
-  count", benchmarks/reproducible_solver.py).  Never
+  the thread count (the supernodal one's do), at up to 3.4 times the solve
+  time and 1.9 times the whole step in the scenes measured (the crater at 6k
+  elements; the 34k-element ripple cascade 1.24 times, the 800-element bulge
+  0.9: docs/benchmarks.md, "Bit-for-bit runs under any thread count",
+  benchmarks/reproducible_solver.py).  Never
   chosen by "auto"; for runs that must repeat bit for bit under any thread
   setting (docs/method.md, "Reproducing a run bit for bit").
 - "pardiso": pypardiso (MKL, ~0.9 GB), optional. Symbolic analysis reused;
