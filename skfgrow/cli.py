@@ -153,11 +153,17 @@ def _cmd_options(args) -> int:
     return EXIT_OK
 
 
+def _note(exc, start) -> str:
+    """The runner's note on ``exc`` that begins with ``start``, without the
+    "skfgrow: " prefix, or ''."""
+    notes = [n for n in getattr(exc, "__notes__", ()) if n.startswith(start)]
+    return notes[0].removeprefix("skfgrow: ") if notes else ""
+
+
 def _unsaved(exc) -> str:
     """The runner's note that the last state could not be written, or ''."""
     from .runner import UNSAVED_NOTE
-    notes = [n for n in getattr(exc, "__notes__", ()) if n.startswith(UNSAVED_NOTE)]
-    return notes[0].removeprefix("skfgrow: ") if notes else ""
+    return _note(exc, UNSAVED_NOTE)
 
 
 def _cmd_run(args) -> int:
@@ -197,9 +203,11 @@ def _cmd_run(args) -> int:
     except (GrowthError, SolverError, FloatingPointError, OSError) as exc:
         # the failures of a simulation or of its output (a full disk, a path that
         # became unwritable); anything else is a defect and keeps its traceback
+        from .runner import WHERE_NOTE
         what = str(exc) if isinstance(exc, (GrowthError, SolverError)) else f"{type(exc).__name__}: {exc}"
+        where = _note(exc, WHERE_NOTE)            # a GrowthError names its step itself
         unsaved = _unsaved(exc)
-        print(f"{scene.name}: failed: {what}; "
+        print(f"{scene.name}: {where or 'failed'}: {what}; "
               + (unsaved if unsaved else f"last good state (step {scene.state.step}) in "
                  f"{out / CHECKPOINT_NAME}, summary {out / SUMMARY_NAME}"), file=sys.stderr)
         return EXIT_FAILED

@@ -599,6 +599,11 @@ def _try(write) -> str:
 UNSAVED_NOTE = "skfgrow: the last state was not saved"
 
 
+#: the start of the note saying where a failure other than a GrowthError (which
+#: names its step itself) happened: "step k" (the step being made) or "after step k"
+WHERE_NOTE = "skfgrow: failed at"
+
+
 def _note_unsaved(exc, notes):
     if notes:
         exc.add_note(f"{UNSAVED_NOTE}:{notes}")
@@ -865,6 +870,7 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
             where = f"step {scene.state.step + 1}" if in_step else f"after step {scene.state.step}"
             finish("failed", f"{where}: {type(exc).__name__}: {exc}" + notes)
         _note_unsaved(exc, notes)
+        exc.add_note(f"{WHERE_NOTE} {where} (t = {scene.state.time:.6g} s)")
         raise
     finally:
         bar.close()

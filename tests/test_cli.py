@@ -186,7 +186,9 @@ def test_other_failures_of_a_run_are_one_line_too(case, tmp_path, capsys, monkey
         out = tmp_path / kind.__name__
         assert main(["run", str(case), "--out", str(out), "--no-progress"]) == 1
         err = capsys.readouterr().err
-        assert f"failed: {kind.__name__}: made to fail" in err and "Traceback" not in err
+        # where, as a GrowthError's message says itself: the step being made
+        assert f"failed at step 4 (t = 0.03 s): {kind.__name__}: made to fail" in err
+        assert "Traceback" not in err
         assert _summary(out)["status"] == "failed"
         assert load_run_checkpoint(out / "checkpoint.npz")[0].step == 3
     monkeypatch.setattr(Scene, "step", failing(TypeError))
