@@ -64,7 +64,10 @@ def child(case, checkpoint, steps, solver):
         if checkpoint:
             shutil.copy(ROOT / checkpoint, Path(tmp) / "checkpoint.npz")
             state, _, timings, meta = load_run_checkpoint(Path(tmp) / "checkpoint.npz")
-            prior_wall, prior_solv = float(meta.get("step_wall_s", 0.0)), timings["SOLV"]
+            if "step_wall_s" not in meta:
+                raise RuntimeError(f"{checkpoint} predates step_wall_s: its whole-run figures "
+                                   f"cannot be told from this process's")
+            prior_wall, prior_solv = float(meta["step_wall_s"]), timings["SOLV"]
             summary = run(scene, tmp, end_time=state.time + steps * scene.config.dt, resume=True, **kw)
         else:
             summary = run(scene, tmp, end_time=steps * scene.config.dt, **kw)
@@ -119,7 +122,7 @@ def render(rows, repeat, machine):
            machine, "",
            f"Produced by `benchmarks/reproducible_solver.py`: each scene stepped through "
            f"`skfgrow.runner.run` in fresh processes; time = seconds per step with the default "
-           f"threads (SOLV = the linear solves of the shell and of the diffusion), median of "
+           f"threads (SOLV = the shell's linear solves; the diffusion's, on the same backend, are in the step's DIFF stage), median of "
            f"{repeat} runs per solver, alternating; \"same bits, 1 vs 2 threads\" compares a hash "
            f"of every state array after the same steps under OPENBLAS_NUM_THREADS=1 and =2.", "",
            f"| scene | elements | steps | {a} s/step (SOLV) | {b} s/step (SOLV) | ratio | "

@@ -24,8 +24,8 @@ Backends (``LinearSolver(method=...)``):
   SuiteSparse 5.12). Symbolic analysis reused; pivots checked.
 - "cholmod-simplicial": the same library forced to its simplicial LDL^T
   factorisation, which does not go through BLAS: its bits do not depend on
-  the thread count (the supernodal one's do), at up to 3.4 times the solve
-  time and 1.9 times the whole step in the scenes measured (the crater at 6k
+  the thread count (the supernodal one's do), at up to 3.4 times the shell's
+  solve time and 1.9 times the whole step in the scenes measured (the crater at 6k
   elements; the 34k-element ripple cascade 1.24 times, the 800-element bulge
   0.9: docs/benchmarks.md, "Bit-for-bit runs under any thread count",
   benchmarks/reproducible_solver.py).  Never

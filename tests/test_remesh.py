@@ -515,7 +515,12 @@ def test_full_remesh_conserves_morphogen_within_one_percent(name):
     old, kw, _ = SCENARIOS[name]()
     new, rep = remesh(old, RemeshConfig(**kw))
     assert rep.flips + rep.collapses > 0
+    # the contract: RemeshConfig.keep_integral_tolerance / _budget, 1 % per remesh
     np.testing.assert_allclose(lumped_total(new), lumped_total(old), rtol=1e-2)
+    # and what it does (measured 2026-12-25: 3.8e-6, 5.2e-5, 7.9e-5 relative): a
+    # transfer leaking 0.5 % per remesh would meet the contract, and over the
+    # hundreds of remeshes of a run it compounds
+    np.testing.assert_allclose(lumped_total(new), lumped_total(old), rtol=1e-3)
 
 
 @pytest.mark.parametrize("name", ["crossed_gauss", "random_bent", "random_coarsen"])

@@ -245,14 +245,23 @@ def test_summary_records_the_threads_and_a_resume_under_others_warns(tmp_path, m
     assert len(note) == 1 and "OPENBLAS_NUM_THREADS '1' -> '2'" in note[0], other["warnings"]
     assert "cholmod-simplicial" in note[0]           # the way out it names
     assert other["threads"]["OPENBLAS_NUM_THREADS"] == "2"
-    if "cholmod-simplicial" in available_methods():
-        # a thread-independent backend resumes under any threads without the warning
-        run(_scene(solver="cholmod-simplicial"), tmp_path / "s", end_time=0.05, progress=False)
-        monkeypatch.setenv("OPENBLAS_NUM_THREADS", "1")
-        same_bits = run(_scene(solver="cholmod-simplicial"), tmp_path / "s", end_time=0.1, resume=True,
-                        progress=False)
-        assert same_bits["solver"] == "cholmod-simplicial"
-        assert not [w for w in same_bits["warnings"] if "other threads" in w]
+
+
+@pytest.mark.skipif("cholmod-simplicial" not in available_methods(), reason="needs scikit-sparse")
+def test_a_thread_independent_backend_resumes_under_other_threads_without_the_warning(tmp_path, monkeypatch):
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    monkeypatch.delenv("MKL_NUM_THREADS", raising=False)
+    run(_scene(solver="cholmod-simplicial"), tmp_path, end_time=0.05, progress=False)
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "1")
+    same_bits = run(_scene(solver="cholmod-simplicial"), tmp_path, end_time=0.1, resume=True,
+                    progress=False)
+    assert same_bits["solver"] == "cholmod-simplicial"
+    assert not [w for w in same_bits["warnings"] if "other threads" in w]
+    # the supernodal one under the same change warns (negative control)
+    run(_scene(solver="cholmod"), tmp_path / "c", end_time=0.05, progress=False)
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    warned = run(_scene(solver="cholmod"), tmp_path / "c", end_time=0.1, resume=True, progress=False)
+    assert [w for w in warned["warnings"] if "other threads" in w]
 
 
 def test_a_resumed_run_counts_the_whole_run(tmp_path):

@@ -61,10 +61,13 @@ def test_remesh_in_the_loop_carries_every_field():
     assert s.target.shape == s.plastic.shape == (m, 9, 3, 3)
     assert scene.origin.shape == (n, 3)
     after_total = (lumped_mass(s.rest[0], s.triangles)[:, None] * s.morphogen).sum(axis=0)
-    assert np.allclose(after_total, before_total, rtol=0.01)
+    # kept to round-off here (measured -3e-16 and 0 on 2026-12-25), not merely to the
+    # 1 % the remesher allows itself; atol=0, or the default 1e-8 would be 0.01 % of
+    # the absorbed total (1.3e-4)
+    np.testing.assert_allclose(after_total, before_total, rtol=1e-9, atol=0)
     # the record of absorbed morphogen is carried like the morphogen
     after_absorbed = (lumped_mass(s.rest[0], s.triangles)[:, None] * s.absorbed).sum(axis=0)
-    assert np.allclose(after_absorbed, before_absorbed, rtol=0.01)
+    np.testing.assert_allclose(after_absorbed, before_absorbed, rtol=1e-9, atol=0)
     rg = scene._rest_geometry()
     eps = residual_strain(rg, s.target)
     after_plastic = np.einsum("eq,eqij->ij", rg.geom.dV,

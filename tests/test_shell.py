@@ -336,6 +336,28 @@ def test_numba_kernel_equals_numpy(formulation):
     assert np.abs(nb.element_stiffness(M, D, mat, formulation) - K).max() <= 1e-12 * np.abs(K).max()
 
 
+@pytest.mark.parametrize("formulation", ["plain", "ans"])
+@pytest.mark.parametrize("write_B", [False, True])
+def test_the_kernel_numba_compiles_equals_numpy_as_plain_python(formulation, write_B):
+    # numba is optional and neither the dev venv nor CI installs it, so the test
+    # above skips everywhere: the same source, run as plain Python on a few
+    # wedges, is checked here (both branches: K with the split lamina law, and B)
+    from skfgrow.shell import _numba_kernels as nb
+    M, D = _curved_wedges()
+    M, D = M[:3], D[:3]
+    mat = LinearElastic(1e4, 0.3)
+    f = kernels.get_formulation(formulation)
+    ops = kernels.strain_displacement(M, D, formulation)
+    if write_B:
+        B = nb._run(M, D, f, np.eye(6), True, kernel=nb._kernel)[1]
+        assert np.abs(B - ops.B).max() <= 1e-12 * np.abs(ops.B).max()
+    else:
+        C = mat.voigt_shell() if f.constitutive == "shell" else mat.voigt_3d()
+        K = nb._run(M, D, f, C, False, kernel=nb._kernel)[0]
+        K_ref = kernels.element_stiffness(ops, mat, formulation)
+        assert np.abs(K - K_ref).max() <= 1e-12 * np.abs(K_ref).max()
+
+
 # ---------------------------------------------------------------- fused stiffness + forces, rotation, metric
 @pytest.mark.parametrize("formulation", ["plain", "ans"])
 def test_stiffness_and_forces_equal_the_separate_kernels(formulation):

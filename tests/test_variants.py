@@ -22,9 +22,11 @@ def _roll(method, turns, **kwargs):
     return bend_roll(turns, method=method, **kwargs)
 
 
-def test_embedding_rolls_a_full_turn_exactly():
-    # one full turn of the strip, 20 elements along it: within 1 % of the predicted curvature
-    assert abs(_roll("embed", 1.0) - 1) <= 0.01
+def test_embedding_rolls_a_full_turn_to_the_predicted_curvature():
+    # one full turn of the strip, 20 elements along it: the fitted curvature over the
+    # analytic one of its growth profile (skfgrow.growth.bend_curvature, in
+    # skfgrow.verification.bend_roll); measured 0.99687 on 2026-12-25, within 0.5 %
+    assert abs(_roll("embed", 1.0) - 1) <= 0.005
 
 
 @pytest.mark.slow

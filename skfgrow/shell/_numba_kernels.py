@@ -212,9 +212,13 @@ def _kernel(M, D, zl, xi, weight, Nj, Nt, dN, Lt, Lt3, cdiag, split, sf, mitc3, 
 _compiled = numba.njit(cache=True)(_kernel) if AVAILABLE else None
 
 
-def _run(M, D, formulation, C, write_B):
-    if not AVAILABLE:
-        raise ImportError("numba is not installed: use skfgrow.shell.kernels instead")
+def _run(M, D, formulation, C, write_B, kernel=None):
+    """K and B by ``kernel`` (default the compiled one; the tests pass the plain
+    Python :func:`_kernel`, which numba compiles, to check it without numba)."""
+    if kernel is None:
+        if not AVAILABLE:
+            raise ImportError("numba is not installed: use skfgrow.shell.kernels instead")
+        kernel = _compiled
     f = get_formulation(formulation)
     rule = f.rule
     zl, xi = _rule_structure(rule)
@@ -228,7 +232,7 @@ def _run(M, D, formulation, C, write_B):
     Lt = np.ascontiguousarray(np.linalg.cholesky(C).T)
     split = (not write_B) and _splits_by_rows(C)
     Lt3 = np.ascontiguousarray(np.linalg.cholesky(C[np.ix_(_IN_PLANE, _IN_PLANE)]).T)
-    _compiled(M, D, zl, xi, np.ascontiguousarray(rule.weight), shape_functions(xi),
+    kernel(M, D, zl, xi, np.ascontiguousarray(rule.weight), shape_functions(xi),
               shape_functions(_TYING), SHAPE_DERIVATIVES, Lt, Lt3, np.ascontiguousarray(np.diag(C)), split, sf,
               f.shear == "mitc3", f.thickness == "ans", K, B, write_B)
     return K, (B if write_B else None)
