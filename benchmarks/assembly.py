@@ -175,13 +175,26 @@ def bench(n_target, repeat, skfem_max, rng):
         # before this work: direct B (materialised) and unbatched B^T C B
         r["ref_B"], gref = median_time(lambda: kernels._strain_displacement_reference(M, D, f), repeat)
         r["ref_K"], Kref = median_time(lambda: reference_stiffness(gref, MATERIAL, f), repeat)
-        r["ref_total"] = r["ref_B"] + r["ref_K"] + r["Ku"] + r["asm"]
+
+        def reference_pipeline():
+            g = kernels._strain_displacement_reference(M, D, f)
+            Kr = reference_stiffness(g, MATERIAL, f)
+            return internal_force(Kr, u, pattern), pattern.assemble(Kr)
+
+        # timed as one call sequence, as "total" is: the sum of the stages' medians
+        # was not (on the new path the two differ by 16-24 %), and the ratio mixed them
+        r["ref_total"], _ = median_time(reference_pipeline, repeat)
         r["err_ref"] = float(np.abs(K - Kref).max() / np.abs(Kref).max())
         gref = Kref = None   # free the arrays (the lambdas above close over them)
         if HAVE_NUMBA:
             nbk.element_stiffness(M[:4], D[:4], MATERIAL, f)          # compile outside the timing
             r["nb_K"], Knb = median_time(lambda: nbk.element_stiffness(M, D, MATERIAL, f), repeat, (m, name, "nb"))
-            r["nb_total"] = r["nb_K"] + r["Ku"] + r["asm"]
+
+            def numba_pipeline():
+                Kn = nbk.element_stiffness(M, D, MATERIAL, f)
+                return internal_force(Kn, u, pattern), pattern.assemble(Kn)
+
+            r["nb_total"], _ = median_time(numba_pipeline, repeat)
             r["err_nb"] = float(np.abs(Knb - K).max() / np.abs(K).max())
             Knb = None   # free the arrays (the lambdas above close over them)
         if name == "plain" and m <= skfem_max:
@@ -209,11 +222,13 @@ def us(seconds, m):
 
 def render(rows, repeat, skfem_max, load0, load1):
     o = ["## Element kernels: stiffness + internal force (skfgrow.shell.kernels)", ""]
+    walls = [r["total_wall"] / r["total"] for r in rows]
     o.append(f"Machine: {describe('scikit-fem', 'numba')}. Load average (1 min) {load0} at the start and {load1} at the end "
-             "of the run: the 2 cores were shared with other jobs throughout. Every figure is the median of "
+             f"of the run. Every figure is the median of "
              f"{repeat} runs of **process CPU time** in µs per element (wall-clock medians, in brackets for "
-             "the totals, were 1–3× larger because of the other jobs; CPU time is still inflated by the "
-             "shared caches and memory bandwidth). Produced by `benchmarks/assembly.py`.")
+             f"the totals, were {min(walls):.2f}–{max(walls):.2f}× the CPU times: where the cores are shared "
+             "with other jobs the wall clock grows first, and CPU time is still inflated by the shared caches "
+             "and memory bandwidth). Produced by `benchmarks/assembly.py`.")
     o.append("")
     o.append("Mesh: curved, perturbed sheet (alternate diagonals), L/t = 100. **B** = `strain_displacement` "
              "(lazy since this work: rest vectors, dV, frames; B itself is built when read), **K** = "
@@ -222,7 +237,9 @@ def render(rows, repeat, skfem_max, load0, load1):
              "B^T (C B)), **Ku** = gather u_e, batched K_e u_e, `assemble_vector`, **asm** = "
              "`SparsePattern.assemble` of K. **total** = the four in one call sequence. **before** = the same "
              "pipeline with the direct construction that this work replaced "
-             "(`kernels._strain_displacement_reference` and the unbatched B^T C B). Target: ≤ 5 µs per element "
+             "(`kernels._strain_displacement_reference` and the unbatched B^T C B), timed as one call "
+             "sequence like total (until 2026-12-25 it was the sum of its stages' medians, which "
+             "overstated the speed-up by 1.2-1.3x). Target: ≤ 5 µs per element "
              "at 50k (the thesis's Java: 17 µs).")
     o.append("")
     o.append("| elements | dofs | formulation | B | K | Ku | asm | **total** (wall) | before | speed-up | "

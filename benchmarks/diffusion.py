@@ -83,13 +83,23 @@ def solve_table(checkpoint):
     rows = []
     for method in [m for m in ("splu", "cholmod") if m in available_methods()]:
         d = Diffusion(p, t, [D], h, solver=method)
-
-        def fresh_step():
-            d.update_mesh(p * (1.0 + 1e-9 * np.random.rand()))   # new values, same pattern
-            return d.step(u0, 0.0)
-        fresh_step()                          # the ordering / analysis, once per topology
+        d.update_mesh(p)
+        d.step(u0, 0.0)                       # the ordering / analysis, once per topology
+        steps, updates = [], []
+        for _ in range(5):
+            # new values, same pattern: the step factorises afresh.  The operators'
+            # rebuild (update_mesh, which the time loop makes every step too) is timed
+            # apart, so that the row is a factorisation + solve like scipy's below
+            t0 = time.perf_counter()
+            d.update_mesh(p * (1.0 + 1e-9 * np.random.rand()))
+            t1 = time.perf_counter()
+            d.step(u0, 0.0)
+            steps.append(time.perf_counter() - t1)
+            updates.append(t1 - t0)
         kept = "reverse Cuthill-McKee then MMD, kept" if method == "splu" else "ordering kept"
-        rows.append((f"`Diffusion`, {method} ({kept})", median_time(fresh_step)[0]))
+        rows.append((f"`Diffusion`, {method} ({kept})", float(np.median(steps))))
+    rows.append(("(`Diffusion.update_mesh`: the operators on the new surface, each step before it)",
+                 float(np.median(updates))))
     mine = d.step(u0, 0.0)                    # on the surface of the last update
     S = (sp.diags(d.mass) - h * D * d.laplacian).tocsc()
     b = d.mass * u0[:, 0]
