@@ -163,10 +163,10 @@ IGNORED_CELLS = frozenset({"vertex", "line", "line3"})
 POLYDATA_SUFFIXES = (".vtk", ".vtp")
 
 
-def _heard(read, path):
+def _heard(read, path, printed_errors=False):
     """``read(path)`` with what it prints captured: ``(result, None)`` or, when it
-    raises, exits or (VTK, through pyvista's logging) reports an error,
-    ``(None, reason)``."""
+    raises, exits or (with ``printed_errors``: VTK, which reports through
+    pyvista's logging and returns what it read) prints an error, ``(None, reason)``."""
     import io as _io
 
     heard = _io.StringIO()
@@ -177,7 +177,7 @@ def _heard(read, path):
         said = " ".join(heard.getvalue().split())
         return None, said if isinstance(exc, SystemExit) else " ".join(filter(None, (said, f"{exc}")))
     said = " ".join(heard.getvalue().split())
-    return (None, said) if "ERROR" in said.upper() else (result, None)
+    return (None, said) if printed_errors and "ERROR" in said.upper() else (result, None)
 
 
 def _read_polydata(path):
@@ -207,7 +207,7 @@ def read_mesh(path):
     if data is not None:
         return data
     if path.suffix.lower() in POLYDATA_SUFFIXES:
-        data, why = _heard(_read_polydata, path)
+        data, why = _heard(_read_polydata, path, printed_errors=True)
         if data is not None:
             return data
         reason += f"; pyvista cannot read it either: {why}"

@@ -481,8 +481,9 @@ def _check_source(k, src, mask):
     if not src.t_start < src.t_end:
         raise ValueError(f"sources[{k}]: t_start ({src.t_start}) must be before t_end ({src.t_end})")
     if not src.production and not mask.any():
-        raise ValueError(f"sources[{k}] holds no vertex (its nodes mask is all False): it would "
-                         f"release nothing")
+        raise ValueError(f"sources[{k}] holds no vertex (its nodes mask is all False on the initial "
+                         f"mesh): it would release nothing; a held region needs vertices in it "
+                         f"(refine the mesh there or widen the region)")
 
 
 def _initial_values(key, values, n) -> np.ndarray:
