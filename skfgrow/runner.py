@@ -820,6 +820,16 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         return summary
 
     bar = _bar(progress, n_end, min(scene.state.step, n_end), scene.name)
+
+    def close(exc, status, message, writes):
+        """After ``exc``: the last state (``writes``) and the summary, with Ctrl-C
+        held back until they are written; a note on ``exc`` of what was not."""
+        bar.close()
+        with _interrupts_held():
+            notes = "".join(_try(write) for write in writes)
+            finish(status, message + notes)
+        _note_unsaved(exc, notes)
+
     in_step = False
     try:
         if scene.state.step % every == 0:
@@ -848,28 +858,16 @@ def run(scene, out_dir=None, *, end_time=None, output_interval=None, checkpoint_
         checkpoint()
         return finish("finished", "")
     except KeyboardInterrupt as exc:
-        bar.close()
-        with _interrupts_held():
-            notes = _try(checkpoint)
-            finish("interrupted", f"interrupted by the user at step {scene.state.step} "
-                                  f"(t = {scene.state.time:.6g} s); continue with resume" + notes)
-        _note_unsaved(exc, notes)
+        close(exc, "interrupted", f"interrupted by the user at step {scene.state.step} "
+                                  f"(t = {scene.state.time:.6g} s); continue with resume", (checkpoint,))
         raise
     except GrowthError as exc:
         # Scene.step has already restored the last good state.
-        bar.close()
-        with _interrupts_held():
-            notes = _try(frame) + _try(checkpoint)
-            finish("failed", str(exc) + notes)
-        _note_unsaved(exc, notes)
+        close(exc, "failed", str(exc), (frame, checkpoint))
         raise
     except Exception as exc:
-        bar.close()
-        with _interrupts_held():
-            notes = _try(frame) + _try(checkpoint)
-            where = f"step {scene.state.step + 1}" if in_step else f"after step {scene.state.step}"
-            finish("failed", f"{where}: {type(exc).__name__}: {exc}" + notes)
-        _note_unsaved(exc, notes)
+        where = f"step {scene.state.step + 1}" if in_step else f"after step {scene.state.step}"
+        close(exc, "failed", f"{where}: {type(exc).__name__}: {exc}", (frame, checkpoint))
         exc.add_note(f"{WHERE_NOTE} {where} (t = {scene.state.time:.6g} s)")
         raise
     finally:

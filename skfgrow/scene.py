@@ -28,7 +28,7 @@ from .diffusion import MASS_KINDS, Diffusion, Source, lumped_mass
 from .corotation import CorotatedWorld
 from .embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
                         rest_geometry)
-from .shell.geometry import Shell, front_back_to_mid_dir
+from .shell.geometry import Shell, check_every_vertex_used, front_back_to_mid_dir
 from .shell.inversion import InvertedWedgeError, describe_wedges
 from .shell.kernels import get_formulation
 from .shell.material import LinearElastic
@@ -578,11 +578,8 @@ class Scene:
         for k, cut in enumerate(self.incisions):
             _check_incision(k, cut)
         n = shell.n_nodes
-        lonely = np.setdiff1d(np.arange(n), shell.triangles)
-        if lonely.size:
-            # no stiffness, mass or diffusion there: the first solve would be singular
-            raise ValueError(f"shell vertex {int(lonely[0])} is used by no triangle ({lonely.size} such "
-                             f"vertices); drop them (skfgrow.io.read_surface does)")
+        # a Shell built from its layers may have them (Shell.from_surface refuses them)
+        check_every_vertex_used(n, shell.triangles, "shell")
         morph = np.zeros((n, len(self.species)))
         for key, values in (initial or {}).items():
             morph[:, self._species_index(key)] = _initial_values(key, values, n)

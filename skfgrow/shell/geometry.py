@@ -59,6 +59,16 @@ def _check_array(name, a, shape):
     return a
 
 
+def check_every_vertex_used(n: int, triangles, what: str) -> None:
+    """ValueError naming the first of the ``n`` vertices no triangle uses (``what``
+    names the mesh): it has no stiffness, mass or diffusion, so the first solve
+    would be singular."""
+    lonely = np.setdiff1d(np.arange(n), triangles)
+    if lonely.size:
+        raise ValueError(f"{what} vertex {int(lonely[0])} is used by no triangle ({lonely.size} such "
+                         f"vertices); drop them (skfgrow.io.read_surface does)")
+
+
 class Shell:
     """A sheet of triangular solid-shell elements in its rest configuration.
 
@@ -105,11 +115,7 @@ class Shell:
         points = _check_array("points", points, (n, 3))
         triangles = np.asarray(triangles)
         validate_surface(points, triangles, name="surface")
-        lonely = np.setdiff1d(np.arange(n), triangles)
-        if lonely.size:
-            # no stiffness or mass there: a solve would be singular
-            raise ValueError(f"surface vertex {int(lonely[0])} is used by no triangle ({lonely.size} "
-                             f"such vertices); drop them (skfgrow.io.read_surface does)")
+        check_every_vertex_used(n, triangles, "surface")
         if directors is None:
             if np.iscomplexobj(thickness) or isinstance(thickness, (str, bytes, bool)):
                 raise ValueError(f"thickness must be a number [m] or an ({n},) array, got {thickness!r}")
