@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from growth_speed_accuracy import REFERENCE, bulge, save_chart  # noqa: E402
+from growth_speed_accuracy import REFERENCE, same_height, save_chart, sweep  # noqa: E402
 
 #: squares per side -> refinement levels run (the diffusion mesh kept <= ~50k triangles)
 PLAN = {20: (0, 1, 2, 3), 28: (0, 1, 2), 40: (0, 1, 2), 56: (0, 1)}
@@ -82,12 +82,10 @@ def main(render=False):
         stored = json.loads(data.read_text())
         rows, smooth = stored["rows"], stored["smooth"]
     else:
-        rows = []
-        for n, levels in PLAN.items():
-            for r in levels:
-                row = bulge(n, DT, repeats=REPEATS, refinement=r)
-                rows.append(row)
-                print({k: v for k, v in row.items() if k != "walls"}, flush=True)
+        rows = sweep([dict(n=n, dt=DT, refinement=r) for n, levels in PLAN.items() for r in levels],
+                     REPEATS)
+        for row in rows:
+            print({k: v for k, v in row.items() if k not in ("walls", "diffs")}, flush=True)
         smooth = [smooth_bulge(n) for n in SMOOTH["meshes"]] + [smooth_bulge(40, 2)]
         print(smooth, flush=True)
         data.write_text(json.dumps({"rows": rows, "smooth": smooth}, indent=1) + "\n")
@@ -133,7 +131,8 @@ def main(render=False):
         "its mesh and receives each step's absorbed morphogen projected onto its vertices, the "
         f"dose kept exactly), against the reference of the growth-loop table ({REFERENCE[0]} "
         f"squares, dt {REFERENCE[1]} s, plain diffusion: height {ref['height']:.4f}, dose "
-        f"{ref['dose']:.4f}).  Medians of {REPEATS} runs on a shared 2-core machine.  On the "
+        f"{ref['dose']:.4f}).  Wall and DIFF times are medians of {REPEATS} runs on a shared 2-core machine, every "
+        "configuration once per round (" + same_height(rows) + ").  On the "
         f"default 20 squares the dose goes from {default[0]['dose_err']:+.0%} of the reference's "
         f"to {default[2]['dose_err']:+.1%} with r = 2 and {default[3]['dose_err']:+.1%} with "
         f"r = 3, and the height error from {default[0]['err']:.0%} to {default[2]['err']:.0%} "

@@ -8,8 +8,9 @@ the mixed Voronoi one (``SceneConfig.diffusion_mass``), compares its final
 height ratio and centre Gaussian curvature with a reference run on a finer
 mesh and step than any of them, and writes docs/img/growth_speed_accuracy.png
 and the table docs/growth_speed_accuracy.md (merged into docs/benchmarks.md).
-Wall times are medians of ``REPEATS`` runs (the shapes are deterministic:
-every repeat gives the same numbers); the reference runs once.  About 45
+Wall times are medians of ``REPEATS`` runs, every configuration once per
+round (:func:`sweep`; the shapes are deterministic: every repeat gives the same
+numbers); the reference runs once.  About 45
 minutes on 2 cores.
 """
 from __future__ import annotations
@@ -37,19 +38,19 @@ REFERENCE = (112, 0.005)
 REPEATS = 3
 
 
-def bulge(n, dt, mass="barycentric", repeats=REPEATS, refinement=0, **overrides):
-    """The bulge on ``n`` squares per side, its diffusion on the mesh refined
-    ``refinement`` times (``SceneConfig.diffusion_refinement``); ``overrides``
-    go to :func:`skfgrow.demos.basic_shape` (e.g. ``source_rate``)."""
-    walls = []
-    for _ in range(repeats):
-        scene = basic_shape("centre", n=n, dt=dt, diffusion_mass=mass, diffusion_refinement=refinement,
-                            **overrides)
-        steps = int(round(scene.config.end_time / dt))
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            scene.step()
-        walls.append(time.perf_counter() - t0)
+def run_bulge(n, dt, mass="barycentric", refinement=0, **overrides):
+    """One run of the bulge on ``n`` squares per side, its diffusion on the mesh
+    refined ``refinement`` times (``SceneConfig.diffusion_refinement``);
+    ``overrides`` go to :func:`skfgrow.demos.basic_shape` (e.g. ``source_rate``).
+    Returns its shape measures, its wall time [s] (the steps only, not the set-up)
+    and its DIFF stage time [s]."""
+    scene = basic_shape("centre", n=n, dt=dt, diffusion_mass=mass, diffusion_refinement=refinement,
+                        **overrides)
+    steps = int(round(scene.config.end_time / dt))
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        scene.step()
+    wall = time.perf_counter() - t0
     s = scene.state
     m = shape_summary(s.world_mid, s.triangles, scene.origin, kind="sheet")
     # the area the held source nodes stand for (the thesis holds the vertices
@@ -61,9 +62,50 @@ def bulge(n, dt, mass="barycentric", repeats=REPEATS, refinement=0, **overrides)
     # over the sheet as the elements integrate it (template areas)
     dose = float(areas @ s.absorbed[:, 0])
     return {"n": n, "dt": dt, "mass": mass, "refinement": refinement, "elements": s.n_elements,
-            "wall": statistics.median(walls), "diff": scene.timings["DIFF"],
-            "walls": walls, "height": m["height_ratio"], "K": m["gaussian_curvature_centre"],
-            "held": area, "dose": dose}
+            "wall": wall, "diff": scene.timings["DIFF"], "height": m["height_ratio"],
+            "K": m["gaussian_curvature_centre"], "held": area, "dose": dose}
+
+
+def sweep(configs, repeats=REPEATS):
+    """Run every configuration (a dict of :func:`run_bulge`'s arguments)
+    ``repeats`` times, one round over all of them after another, forwards in even
+    rounds and backwards in odd ones, so that a shared machine's drift falls on
+    every configuration alike (run back to back, the same run differed by 17-30 %
+    between the first and the second half of a sweep).  Returns one row per
+    configuration: round one's shape measures, the medians of the wall and DIFF
+    times (``walls``, ``diffs``: every round's), and ``height_spread``, the largest
+    difference of a repeat's height ratio from round one's (the runs are
+    deterministic on one machine: expected 0)."""
+    runs = [[] for _ in configs]
+    for k in range(repeats):
+        order = range(len(configs)) if k % 2 == 0 else reversed(range(len(configs)))
+        for i in order:
+            runs[i].append(run_bulge(**configs[i]))
+            r = runs[i][-1]
+            print(f"round {k + 1}/{repeats}: n {r['n']} dt {r['dt']} {r['mass']} refinement "
+                  f"{r['refinement']}: {r['wall']:.1f} s, height {r['height']:.4f}", flush=True)
+    rows = []
+    for done in runs:
+        row = dict(done[0])
+        row["walls"] = [r["wall"] for r in done]
+        row["diffs"] = [r["diff"] for r in done]
+        row["wall"] = statistics.median(row["walls"])
+        row["diff"] = statistics.median(row["diffs"])
+        row["height_spread"] = max(abs(r["height"] - done[0]["height"]) for r in done)
+        rows.append(row)
+    return rows
+
+
+def bulge(n, dt, mass="barycentric", repeats=REPEATS, refinement=0, **overrides):
+    """:func:`sweep` of one configuration: its row."""
+    return sweep([dict(n=n, dt=dt, mass=mass, refinement=refinement, **overrides)], repeats)[0]
+
+
+def same_height(rows):
+    """'every repeat gave the same height', or how far one repeat's was from its first."""
+    spread = max(r["height_spread"] for r in rows)
+    return ("every repeat gave the same height" if spread == 0 else
+            f"the repeats' heights differed by up to {spread:.2g}")
 
 
 def save_chart(fig, ax, title, name, repeats):
@@ -83,15 +125,13 @@ def save_chart(fig, ax, title, name, repeats):
 def main():
     ref = bulge(*REFERENCE, repeats=1)
     print(ref, flush=True)
-    rows = []
-    for mass in MASSES:
-        for n in MESHES:
-            for dt in STEPS if mass == "barycentric" else STEPS[1:]:
-                r = bulge(n, dt, mass)
-                r["err"] = abs(r["height"] / ref["height"] - 1)
-                r["errK"] = abs(r["K"] / ref["K"] - 1)
-                rows.append(r)
-                print(r, flush=True)
+    configs = [dict(n=n, dt=dt, mass=mass) for mass in MASSES for n in MESHES
+               for dt in (STEPS if mass == "barycentric" else STEPS[1:])]
+    rows = sweep(configs)
+    for r in rows:
+        r["err"] = abs(r["height"] / ref["height"] - 1)
+        r["errK"] = abs(r["K"] / ref["K"] - 1)
+        print(r, flush=True)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -138,7 +178,11 @@ def main():
         f"The bulge at its default settings (thesis 4.1) but for the squares per side and the "
         f"time step, against a reference on {REFERENCE[0]} squares with dt = {REFERENCE[1]} s "
         f"({ref['elements']} elements, {ref['wall']:.0f} s); wall times are medians of {REPEATS} "
-        "runs on a shared 2-core machine.  The mesh error is the growth dose's: the thesis "
+        "runs on a shared 2-core machine, every configuration once per round, the rounds "
+        "alternately forwards and backwards through the table (before 2026-12-25 each "
+        "configuration's repeats ran back to back and every barycentric run before every mixed "
+        "one, which made the same work 17-30 % apart); "
+        + same_height(rows) + ".  The mesh error is the growth dose's: the thesis "
         "holds the vertices inside r < 0.1 at 1 for 1 s, and how much morphogen they release "
         "(column *growth dose*: the absorbed morphogen integrated over the sheet at the end) "
         "depends on the grid, through the area the held vertices stand for (*held area*; the "

@@ -11,9 +11,9 @@ squares, dt 0.005 s: height ratio :data:`HOLD_REFERENCE`,
 benchmarks/growth_speed_accuracy.py, which needs 21 minutes), the production
 with an 80-square run made here (its dose is the same on every mesh, so a
 finer one only reduces the mechanics' error, within 0.5 % from 40 squares on).
-Wall times are medians of ``REPEATS`` runs, holds and productions
-interleaved in one process; writes docs/img/source_speed_accuracy.png and
-docs/source_speed_accuracy.md (merged into docs/benchmarks.md).  About 20
+Wall times are medians of ``REPEATS`` runs, every run once per round
+(``growth_speed_accuracy.sweep``); writes docs/img/source_speed_accuracy.png and
+docs/source_speed_accuracy.md (merged into docs/benchmarks.md).  About 30
 minutes on 2 cores.
 """
 from __future__ import annotations
@@ -25,12 +25,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from growth_speed_accuracy import bulge, save_chart   # noqa: E402
+from growth_speed_accuracy import bulge, same_height, save_chart, sweep   # noqa: E402
 
 MESHES = (20, 28, 40, 56)
 DT = 0.01
 RATE = 2.0
-REPEATS = 2
+REPEATS = 3
 #: the growth loop's reference height ratio for the hold (112 squares, dt 0.005 s;
 #: docs/growth_speed_accuracy.md)
 HOLD_REFERENCE = 0.2605
@@ -42,14 +42,13 @@ def main():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = []
-    for n in MESHES:
-        for kind, extra in (("hold", {}), ("production", {"source_rate": RATE})):
-            r = bulge(n, DT, repeats=REPEATS, **extra)
-            r["kind"] = kind
-            rows.append(r)
-            print(kind, n, f"{r['wall']:.1f} s", f"height {r['height']:.4f}", f"dose {r['dose']:.5f}",
-                  flush=True)
+    kinds = (("hold", {}), ("production", {"source_rate": RATE}))
+    plan = [(n, kind, extra) for n in MESHES for kind, extra in kinds]
+    rows = sweep([dict(n=n, dt=DT, **extra) for n, _, extra in plan], REPEATS)
+    for (n, kind, _), r in zip(plan, rows):
+        r["kind"] = kind
+        print(kind, n, f"{r['wall']:.1f} s", f"height {r['height']:.4f}", f"dose {r['dose']:.5f}",
+              flush=True)
     ref = bulge(PRODUCTION_REFERENCE_N, DT, repeats=1, source_rate=RATE)
     print("production reference", PRODUCTION_REFERENCE_N, f"{ref['wall']:.1f} s",
           f"height {ref['height']:.4f}", flush=True)
@@ -75,8 +74,8 @@ def main():
              "\"Production sources\").  Each against its own reference: the hold against the growth "
              f"loop's 112-square, dt 0.005 run (height ratio {HOLD_REFERENCE}, table above), the "
              f"production against {PRODUCTION_REFERENCE_N} squares ({ref['height']:.4f}, "
-             f"{ref['wall']:.0f} s, made in this run).  Walls are medians of {REPEATS} runs, the two "
-             "sources interleaved in one process on a shared 2-core machine.  The hold's error is "
+             f"{ref['wall']:.0f} s, made in this run).  Walls are medians of {REPEATS} runs in one process "
+             "on a shared 2-core machine, every run once per round (" + same_height(rows) + ").  The hold's error is "
              "mostly its dose, which depends on the mesh; the production's dose does not, so what is "
              "left is the mechanics mesh's error.  The 80-square reference is itself a few tenths "
              "of a per cent from converged, so production errors below about 0.5 % are not "
