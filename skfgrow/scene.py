@@ -850,6 +850,11 @@ class Scene:
         s.step += 1
         s.time = s.step * self.config.dt
 
+    def _failing_step(self) -> str:
+        """'step k (t = t0 s)': the step being made (the state holds k - 1 complete
+        steps and the time t0 it started from), as the runner names other failures."""
+        return f"step {self.state.step + 1} (t = {self.state.time:.6g} s)"
+
     def _counts(self):
         """What :meth:`step` counts (wall times aside), to undo a failed step's share."""
         return (len(self.remesh_reports), len(self.remesh_amounts), len(self.contact_reports),
@@ -883,7 +888,7 @@ class Scene:
                 edges = plane_cut_edges(self.origin, self.state.triangles, cut.point, cut.normal,
                                         box=cut.box)
             except ValueError as exc:
-                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): incision {cut}: {exc}") from None
+                raise GrowthError(f"{self._failing_step()}: incision {cut}: {exc}") from None
             self.incise(edges)
         self._timed("MESH", t0)
 
@@ -966,7 +971,7 @@ class Scene:
             try:
                 rg_new = rest_geometry(rest, new.triangles, self.config.formulation)
             except ValueError as exc:
-                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): remeshing produced {exc}") from None
+                raise GrowthError(f"{self._failing_step()}: remeshing produced {exc}") from None
             # A face identical to an input face (same vertices, same order,
             # values copied bit for bit) keeps its target metric exactly; only
             # the changed faces go through the frame -> covariant conversion.
@@ -1108,9 +1113,9 @@ class Scene:
                 bad = exc.elements
                 M, D = front_back_to_mid_dir(s.rest[:, s.triangles[bad]])
                 why = describe_wedges(M, D, vertices=s.triangles[bad], elements=bad)
-                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): {exc}. {why}") from None
+                raise GrowthError(f"{self._failing_step()}: {exc}. {why}") from None
             except ValueError as exc:
-                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): {exc}") from None
+                raise GrowthError(f"{self._failing_step()}: {exc}") from None
         return self._rg
 
     def _embed(self):
@@ -1130,7 +1135,7 @@ class Scene:
         except RuntimeError as exc:
             from .collisions import ContactError
             if isinstance(exc, ContactError):
-                raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): contact: {exc}") from None
+                raise GrowthError(f"{self._failing_step()}: contact: {exc}") from None
             raise
         for k, attr in EQUILIBRIUM_COUNTS.items():
             self.equilibrium_counts[k] += getattr(embedder, attr) - before[k]
@@ -1172,7 +1177,7 @@ class Scene:
         try:
             s.check_finite()
         except FloatingPointError as exc:
-            raise GrowthError(f"step {s.step} (t = {s.time:.6g} s): {exc}; the step was undone") from None
+            raise GrowthError(f"{self._failing_step()}: {exc}; the step was undone") from None
         self._rest_geometry()     # raises GrowthError naming inverted elements
 
     # ------------------------------------------------------------------ diagnostics

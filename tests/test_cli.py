@@ -43,7 +43,8 @@ CASE = textwrap.dedent('''
 
         def checked():
             if fail_at is not None and scene.state.step == fail_at:
-                raise GrowthError(f"step {fail_at}: inverted element(s) [7]")
+                raise GrowthError(f"step {fail_at + 1} (t = {scene.state.time:.6g} s): "
+                                  "inverted element(s) [7]")
             check()
 
         def embedded():
@@ -149,6 +150,8 @@ def test_run_failure_exit_1(case, tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 1
     assert "inverted element(s) [7]" in err and "Traceback" not in err
+    # the step that failed, then the last good one (the checkpoint's)
+    assert "failed: step 7 (t = 0.06 s): inverted" in err and "last good state (step 6)" in err
     # one line for the failure (after the tiny mesh's source-dose warning)
     lines = [ln for ln in err.strip().splitlines() if "under-resolved source" not in ln]
     assert len(lines) == 1 and len(err.strip().splitlines()) == 2

@@ -372,7 +372,7 @@ def test_a_state_already_too_close_is_reported():
     scene = Scene(shell, LinearElastic(1e4, 0.3), [Species("g", 0.0)],
                   config=SceneConfig(collisions=CollisionConfig(obstacles=(plate,))))
     before = scene.state.copy()
-    with pytest.raises(GrowthError, match=r"step 0 .*0.01 apart, not farther than min_distance = 0.02"):
+    with pytest.raises(GrowthError, match=r"step 1 \(t = 0 s\).*0.01 apart, not farther than min_distance = 0.02"):
         scene.step()
     assert np.array_equal(scene.state.rest, before.rest)
 

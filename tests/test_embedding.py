@@ -413,7 +413,7 @@ def test_too_fast_growth_stops_with_inversion_error():
     scene = Scene(shell, mat, sp, initial={"g": centre.astype(float)},
                   config=SceneConfig(dt=0.01, end_time=1.0))
     before = scene.state.copy()
-    with pytest.raises(GrowthError, match=r"step 0 .*inverted.*elements \[") as err:
+    with pytest.raises(GrowthError, match=r"step 1 \(t = 0 s\).*inverted.*elements \[") as err:
         scene.step()
     # the last good state is kept
     assert np.array_equal(scene.state.rest, before.rest)
@@ -421,10 +421,17 @@ def test_too_fast_growth_stops_with_inversion_error():
     assert "t = 0" in str(err.value)
     # and it says why: the bend growth of 400 in one step turned directors through the sheet
     assert "it points through the mid-surface" in str(err.value)
+    # later in a run it names the step being made, as the runner names other failures
+    # (its checkpoint holds the last good state, 3 complete steps)
+    scene.state.step, scene.state.time = 3, 0.03
+    with pytest.raises(GrowthError, match=r"^step 4 \(t = 0.03 s\): .*inverted"):
+        scene.step()
+    assert scene.state.step == 3
+    scene.state.step, scene.state.time = 0, 0.0
     # with equilibrium iterations: the step itself inverted, so no correction is tried and
     # the same report comes, the state kept
     scene.config = SceneConfig(dt=0.01, end_time=1.0, equilibrium_iterations=2)
-    with pytest.raises(GrowthError, match=r"step 0 .*inverted.*elements \[") as err:
+    with pytest.raises(GrowthError, match=r"step 1 \(t = 0 s\).*inverted.*elements \[") as err:
         scene.step()
     assert np.array_equal(scene.state.rest, before.rest) and scene.state.step == 0
     assert "it points through the mid-surface" in str(err.value)

@@ -178,7 +178,7 @@ def test_a_cut_where_the_mesh_has_no_edges_is_reported():
     scene = _sheet()
     scene.incisions = (Incision(0.0, (0.1, 0, 0), (1, 0, 0)),)
     before = scene.state.copy()
-    with pytest.raises(GrowthError, match=r"step 0 .*no interior edge"):
+    with pytest.raises(GrowthError, match=r"step 1 \(t = 0 s\).*no interior edge"):
         scene.step()
     assert np.array_equal(scene.state.rest, before.rest) and scene.state.step == 0
 

@@ -426,7 +426,7 @@ def test_growth_error_writes_last_good_state(tmp_path, reference):
 
     def fail_at_step_12():
         if scene.state.step == 12:
-            raise GrowthError("step 12 (t = 0.12 s): inverted element(s) [3]")
+            raise GrowthError("step 13 (t = 0.12 s): inverted element(s) [3]")
         original()
 
     scene._check = fail_at_step_12
