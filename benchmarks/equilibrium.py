@@ -11,7 +11,9 @@ Newton steps with a line search) a thin sheet needs, and what they cost:
   the median of 3 runs;
 * the thin crater to 1 s (its case, remeshed): height / size and centre
   Gaussian curvature against the run with the most corrections (no analytic
-  reference: a self-convergence check), one run each.
+  reference: a self-convergence check), one run each, the wall time that of
+  its steps (``seconds_per_step`` x ``steps`` of its summary: without the
+  source-dose check before them and the output).
 
 Writes docs/img/equilibrium_speed_accuracy.png and docs/benchmarks_equilibrium.md
 (merged into docs/benchmarks.md by benchmarks/merge_docs.py).
@@ -38,16 +40,19 @@ REPEATS = 3
 
 
 def strip_rows():
-    rows = []
-    for k, tol in STRIP:
-        walls, ratio = [], None
-        for _ in range(REPEATS):
+    """The strip at every setting of :data:`STRIP`, ``REPEATS`` rounds over all of
+    them (alternately forwards and backwards, so that a shared machine's drift falls
+    on every setting alike); the wall time the median of the rounds."""
+    walls = {k: [] for k in range(len(STRIP))}
+    ratios = {}
+    for r in range(REPEATS):
+        for i in (range(len(STRIP)) if r % 2 == 0 else reversed(range(len(STRIP)))):
+            k, tol = STRIP[i]
             t0 = time.perf_counter()
-            ratio = bend_roll(0.2, thickness=1e-3, n_relax=0, iterations=k, tolerance=tol)
-            walls.append(time.perf_counter() - t0)
-        rows.append({"k": k, "tol": tol, "ratio": ratio, "error": abs(1.0 - ratio),
-                     "wall": float(np.median(walls))})
-    return rows
+            ratios[i] = bend_roll(0.2, thickness=1e-3, n_relax=0, iterations=k, tolerance=tol)
+            walls[i].append(time.perf_counter() - t0)
+    return [{"k": k, "tol": tol, "ratio": ratios[i], "error": abs(1.0 - ratios[i]),
+             "wall": float(np.median(walls[i]))} for i, (k, tol) in enumerate(STRIP)]
 
 
 def crater_rows(out):
@@ -58,7 +63,9 @@ def crater_rows(out):
         s = run(scene, out / f"k{k}", end_time=1.0, progress=False, checkpoint_interval=0)
         rows.append({"k": k, "height": s["measures"]["height_ratio"],
                      "K": s["measures"]["gaussian_curvature_centre"], "elements": s["elements"],
-                     "tilt": s["resolution"]["director_tilt_median_deg"], "wall": s["wall_time_s"],
+                     "tilt": s["resolution"]["director_tilt_median_deg"],
+                     # the steps only: not the source-dose check before them nor the output
+                     "wall": s["seconds_per_step"] * s["steps"],
                      "corrections": s.get("equilibrium", {}).get("corrections", 0)})
     ref = rows[-1]
     for r in rows:
@@ -83,7 +90,7 @@ def chart(strip, crater, path):
         b.semilogy(r["wall"], r["height_error"], "o", color="C1")
         b.annotate(str(r["k"]), (r["wall"], r["height_error"]), textcoords="offset points",
                    xytext=(4, 4), fontsize=8)
-    b.set_xlabel("wall time (s, one run)")
+    b.set_xlabel("wall time of the steps (s, one run)")
     b.set_ylabel(f"|height / height(k = {crater[-1]['k']}) - 1| at 1 s")
     b.set_title("thin crater to 1 s (label: corrections per step)", fontsize=9)
     fig.tight_layout()
@@ -105,7 +112,8 @@ def main():
              "strip's roll against its analytic cylinder when its growth ends (median wall of",
              f"{REPEATS} runs).  Right: the thin crater at 1 s against its run with the most",
              "corrections (a self-convergence check; one run each, so its wall times carry the",
-             "machine's noise).", "",
+             "machine's noise; the steps' time, without the source-dose check and the output).",
+             f"The strip's settings run in {REPEATS} rounds, alternately forwards and backwards.", "",
              "| strip: corrections per step | curvature / analytic | error | wall (s) |",
              "|---|---|---|---|"]
     for r in strip:
@@ -113,7 +121,7 @@ def main():
         lines.append(f"| {label} | {r['ratio']:.4f} | {r['error']:.1e} | {r['wall']:.2f} |")
     lines += ["", "| crater: corrections per step (at most, tolerance 1e-3) | height / size | "
               "centre Gaussian curvature (rad) | elements | median director tilt (deg) | "
-              "corrections made | wall (s) |", "|---|---|---|---|---|---|---|"]
+              "corrections made | wall of the steps (s) |", "|---|---|---|---|---|---|---|"]
     for r in crater:
         lines.append(f"| {r['k']} | {r['height']:.4f} | {r['K']:.3f} | {r['elements']} | {r['tilt']:.1f} | "
                      f"{r['corrections']} | {r['wall']:.0f} |")
