@@ -47,15 +47,17 @@ def measure(n, repeats=3, steps=10, warmup=3):
         totals.append((time.perf_counter() - t0) / steps)
         per_stage.append({k: (scene.timings[k] - before[k]) / steps for k in STAGES})
     med = {k: float(np.median([p[k] for p in per_stage])) for k in STAGES}
-    return scene.state.n_elements, float(np.median(totals)), med, LinearSolver(scene.config.solver).method
+    # the rest of each repeat, then its median (a median of totals less medians of
+    # stages is no repeat's figure and can even be negative)
+    rest = float(np.median([t - sum(p.values()) for t, p in zip(totals, per_stage)]))
+    return scene.state.n_elements, float(np.median(totals)), med, rest, LinearSolver(scene.config.solver).method
 
 
 def main():
     rows = []
     solver = ""
     for n in SIZES:
-        m, total, med, solver = measure(n)
-        rest = total - sum(med.values())
+        m, total, med, rest, solver = measure(n)
         rows.append(f"| {m} | {total:.3f} | " + " | ".join(f"{med[k]:.3f}" for k in STAGES)
                     + f" | {rest:.3f} |")
         print(rows[-1], flush=True)
@@ -65,7 +67,8 @@ def main():
     text = ["## Growth step cost (bulge scene, s per step)", "",
             f"Machine: {describe()}, shared while measured; "
             f"BLAS threads: {threads}; sparse solver: {solver}; numpy kernels (no numba); "
-            "median of 3 × 10 steps.", "",
+            "median of 3 × 10 steps (each column its own median: unaccounted is the median of "
+            "each repeat's total less its stages, so the columns need not add up).", "",
             "| elements | total | " + " | ".join(STAGES) + " | unaccounted |",
             "|---" * (len(STAGES) + 3) + "|", *rows, "",
             f"Before the step-cost work (same script, commit 957996a, a busier machine): {before}. "
