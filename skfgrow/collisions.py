@@ -51,6 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from .checks import is_count, is_real
 from .mesh import boundary_edges as mesh_boundary_edges
 from .mesh import edges as mesh_edges
 
@@ -136,21 +137,29 @@ class CollisionConfig:
     def __post_init__(self):
         for name in ("min_distance", "activation", "stiffness"):
             value = getattr(self, name)
-            if value is not None and not (np.isfinite(value) and value > 0):
-                raise ValueError(f"CollisionConfig.{name} = {value!r} must be None or finite and > 0")
+            if value is not None and not (is_real(value) and np.isfinite(value) and value > 0):
+                raise ValueError(f"CollisionConfig.{name} = {value!r} must be None or a finite "
+                                 f"number > 0")
         if self.surface not in ("auto", "mid", "faces"):
             raise ValueError(f"CollisionConfig.surface must be 'auto', 'mid' or 'faces', "
                              f"got {self.surface!r}")
         if self.ccd not in ("additive", "tight"):
             raise ValueError(f"CollisionConfig.ccd must be 'additive' or 'tight', got {self.ccd!r}")
-        if not (isinstance(self.iterations, (int, np.integer)) and self.iterations >= 1):
+        if not (is_count(self.iterations) and self.iterations >= 1):
             raise ValueError(f"CollisionConfig.iterations must be an int >= 1, got {self.iterations!r}")
-        if not (self.ccd_tolerance > 0 and int(self.ccd_max_iterations) >= 1):
-            raise ValueError("CollisionConfig: ccd_tolerance must be > 0 and ccd_max_iterations >= 1")
+        if not (is_real(self.ccd_tolerance) and np.isfinite(self.ccd_tolerance) and self.ccd_tolerance > 0):
+            raise ValueError(f"CollisionConfig.ccd_tolerance must be a finite number > 0, got "
+                             f"{self.ccd_tolerance!r}")
+        if not (is_count(self.ccd_max_iterations) and self.ccd_max_iterations >= 1):
+            raise ValueError(f"CollisionConfig.ccd_max_iterations must be an int >= 1, got "
+                             f"{self.ccd_max_iterations!r}")
         for k, ob in enumerate(self.obstacles):
             if not (isinstance(ob, (tuple, list)) and len(ob) == 2):
                 raise ValueError(f"CollisionConfig.obstacles[{k}] must be a (points, triangles) pair")
-            p, t = np.asarray(ob[0], float), np.asarray(ob[1])
+            p, t = np.asarray(ob[0]), np.asarray(ob[1])
+            if p.dtype.kind not in "iuf" or t.dtype.kind not in "iu":
+                raise ValueError(f"CollisionConfig.obstacles[{k}]: points must be real numbers and "
+                                 f"triangles integer vertex ids, got dtypes {p.dtype} and {t.dtype}")
             if p.ndim != 2 or p.shape[1] != 3 or not np.isfinite(p).all():
                 raise ValueError(f"CollisionConfig.obstacles[{k}]: points must be a finite (k, 3) array, "
                                  f"got shape {p.shape}")
@@ -230,6 +239,8 @@ class Contact:
             offset += len(points)
         self.obstacle_points = (np.concatenate(obstacle_points) if obstacle_points
                                 else np.zeros((0, 3)))
+        #: first collision-mesh vertex of each obstacle, and the end
+        self._obstacle_starts = np.cumsum([self.n_surface] + [len(q) for q in obstacle_points])
         faces = np.concatenate(tri)
         e, _ = mesh_edges(faces)
         self._faces = np.asarray(faces, np.int32)
@@ -269,8 +280,14 @@ class Contact:
 
     def mesh(self, V):
         if self._mesh is None:
+            ipc = _ipctk()
             ref = V if self._reference is None else np.vstack([self._reference, self.obstacle_points])
-            self._mesh = _ipctk().CollisionMesh(np.asfortranarray(ref), self._edges, self._faces)
+            self._mesh = ipc.CollisionMesh(np.asfortranarray(ref), self._edges, self._faces)
+            if len(self.obstacle_points):
+                # obstacles are fixed: their own parts never collide, so only pairs
+                # with a sheet vertex count (a triangle soup, two obstacles meeting
+                # at an edge or a thin one would otherwise be "in contact" for ever)
+                self._mesh.can_collide = ipc.make_static_obstacle_filter(self.n_surface)
         return self._mesh
 
     def _bbox_diagonal(self, V) -> float:
@@ -330,6 +347,36 @@ class Contact:
             return np.inf, closest
         return float(_ipctk().BarrierPotential(self.dhat, 1.0)(col, mesh, V)), closest
 
+    def closest_pair(self, x) -> tuple:
+        """``(distance [m], obstacle)`` of the closest pair within ``min_distance +
+        activation`` at ``x``: ``obstacle`` the index of the obstacle in it (into
+        ``config.obstacles``), or None for two elements of the sheet; ``(inf,
+        None)`` with no pair."""
+        V, mesh, col = self._pairs(x)
+        best, obstacle = np.inf, None
+        for k in range(len(col)):
+            c = col[k]
+            d = float(np.sqrt(max(c.compute_distance(c.dof(V, mesh.edges, mesh.faces)), 0.0)))
+            if d < best:
+                ids = np.asarray(c.vertex_ids(mesh.edges, mesh.faces))
+                far = ids[ids >= self.n_surface]
+                best = d
+                obstacle = (int(np.searchsorted(self._obstacle_starts, far[0], side="right")) - 1
+                            if far.size else None)
+        return best, obstacle
+
+    def overlap_message(self, x) -> str:
+        """What is too close at ``x`` (a state whose closest pair is within
+        ``min_distance``), and what to change."""
+        closest, obstacle = self.closest_pair(x)
+        surface = "mid-surface" if self.surface == "mid" else "faces"
+        what = (f"two elements of the sheet's {surface} are" if obstacle is None else
+                f"the sheet's {surface} and obstacle {obstacle} are")
+        cure = ("lower min_distance or give a shape that keeps it" if obstacle is None else
+                "move the obstacle away or lower min_distance")
+        return (f"{what} {closest:.4g} apart, not farther than min_distance = {self.dmin:.4g}: "
+                f"the state already overlaps by the contact's measure ({cure})")
+
     @staticmethod
     def _closest(V, mesh, col) -> float:
         if len(col) == 0:
@@ -374,10 +421,7 @@ class Contact:
             # the barrier is only defined above d_min; a state already closer was
             # not produced by this pass (contact switched on late, or an overlap
             # in the initial shape)
-            raise ContactError(f"two {self.surface}-surface elements are {closest:.4g} apart, not "
-                               f"farther than min_distance = {self.dmin:.4g}: the state already "
-                               f"overlaps by the contact's measure (switch contact on from the "
-                               f"start, or lower min_distance)")
+            raise ContactError(self.overlap_message(x))
         unit = ipc.BarrierPotential(self.dhat, 1.0)
         grad = np.asarray(unit.gradient(col, mesh, V)).reshape(-1)[:ns3]
         kappa = self.config.stiffness

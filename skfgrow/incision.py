@@ -63,8 +63,18 @@ def incise(triangles, n_vertices, cut_edges):
         raise ValueError(f"incise: triangles must be a non-empty (m, 3) array, got shape {t.shape}")
     if t.min() < 0 or t.max() >= n:
         raise ValueError(f"incise: triangles index vertices outside 0..{n - 1}")
-    cut = np.asarray(cut_edges, dtype=np.int64).reshape(-1, 2) if np.size(cut_edges) else \
-        np.zeros((0, 2), np.int64)
+    cut = np.asarray(cut_edges)
+    if cut.size == 0:
+        cut = np.zeros((0, 2), np.int64)
+    if cut.ndim != 2 or cut.shape[1] != 2 or cut.dtype.kind not in "iu":
+        raise ValueError(f"incise: cut_edges must be a (k, 2) array of vertex ids, got "
+                         f"shape {cut.shape}, dtype {cut.dtype}")
+    cut = cut.astype(np.int64)
+    outside = (cut < 0) | (cut >= n)
+    if outside.any():
+        # (the edge keys a * n + b would alias such a pair with a real edge)
+        a, b = cut[np.flatnonzero(outside.any(axis=1))[0]]
+        raise ValueError(f"incise: cut edge ({a}, {b}) names a vertex outside 0..{n - 1}")
     e, _ = edges(t)
     et = edge_triangles(t)
     keys = _edge_keys(e, n)

@@ -707,8 +707,27 @@ class Scene:
         self.step_species = tuple(replace(sp, absorption=1.0 - (1.0 - sp.absorption) ** ratio)
                                   for sp in self.species)
         self._rebuild_topology(rg)
+        if self._contact is not None:
+            self._check_contact_start()
 
     # ------------------------------------------------------------------ set-up
+    def _check_contact_start(self):
+        """Refuse a contact set-up that cannot run: on the faces surface a barrier
+        zone reaching across the sheet (the front and back of one element would
+        repel each other for ever, thickening it), or a first state already
+        within ``min_distance`` (the barrier is undefined there)."""
+        c, s = self._contact, self.state
+        if c.surface == "faces":
+            thinnest = float(np.linalg.norm(s.rest[0] - s.rest[1], axis=1).min())
+            if not c.dmin + c.dhat < thinnest:
+                raise ValueError(f"CollisionConfig: on the faces surface min_distance + activation "
+                                 f"({c.dmin:.4g} + {c.dhat:.4g} m) must stay below the sheet's "
+                                 f"thickness ({thinnest:.4g} m at its thinnest): the front and back "
+                                 f"of one element would be in contact; lower them, or use "
+                                 f"surface='mid'")
+        if not c.minimum_distance(s.rest) > c.dmin:
+            raise ValueError(f"CollisionConfig: at the start {c.overlap_message(s.rest)}")
+
     def _species_index(self, key) -> int:
         names = [s.name for s in self.species]
         if key not in names:

@@ -21,12 +21,12 @@ import numpy as np
 import pytest
 
 from skfgrow import LinearElastic, Shell, mesh                      # noqa: E402
-from skfgrow.collisions import CollisionConfig, Contact              # noqa: E402
+from skfgrow.collisions import CollisionConfig, Contact, ContactError  # noqa: E402
 from skfgrow.demos import curling_sheet                              # noqa: E402
 from skfgrow.growth import Species                                   # noqa: E402
 from skfgrow.remesh import RemeshConfig                              # noqa: E402
 from skfgrow.runner import run                                       # noqa: E402
-from skfgrow.scene import GrowthError, Incision, MorphogenSource, Scene, SceneConfig  # noqa: E402
+from skfgrow.scene import Incision, MorphogenSource, Scene, SceneConfig  # noqa: E402
 
 # the configuration checks below run without the IPC Toolkit; the rest needs it
 needs_ipctk = pytest.mark.skipif(importlib.util.find_spec("ipctk") is None,
@@ -365,16 +365,62 @@ def test_collision_config_is_checked():
 
 @needs_ipctk
 def test_a_state_already_too_close_is_reported():
-    # a disk 0.01 below a fixed plate, with min_distance 0.02: the barrier is undefined there
+    # a sheet 0.01 below a fixed plate, with min_distance 0.02: the barrier is undefined
+    # there, so the scene is refused when it is built, naming the obstacle
     p, t = mesh.rectangle(2, 2)
     plate = (p + [0, 0, 0.01], t)
     shell = Shell.from_surface(p, t, 0.02)
-    scene = Scene(shell, LinearElastic(1e4, 0.3), [Species("g", 0.0)],
-                  config=SceneConfig(collisions=CollisionConfig(obstacles=(plate,))))
-    before = scene.state.copy()
-    with pytest.raises(GrowthError, match=r"step 1 \(t = 0 s\).*0.01 apart, not farther than min_distance = 0.02"):
+    config = SceneConfig(collisions=CollisionConfig(obstacles=(plate,)))
+    with pytest.raises(ValueError, match=r"at the start the sheet's mid-surface and obstacle 0 are 0.01 "
+                                         r"apart, not farther than min_distance = 0.02.*move the obstacle"):
+        Scene(shell, LinearElastic(1e4, 0.3), [Species("g", 0.0)], config=config)
+    # the contact pass itself says the same (a state brought there in a run)
+    contact = Contact(t, len(p), config.collisions, 0.02)
+    with pytest.raises(ContactError, match=r"obstacle 0 are 0.01 apart"):
+        contact.linearise(p)
+    # and two elements of the sheet: a sheet folded onto itself 0.01 apart
+    fold = np.vstack([p, p + [0, 0, 0.01]])
+    two = Contact(np.vstack([t, t[:, ::-1] + len(p)]), len(fold), CollisionConfig(min_distance=0.02), 0.02)
+    assert two.closest_pair(fold) == (pytest.approx(0.01), None)
+    with pytest.raises(ContactError, match=r"two elements of the sheet's mid-surface are 0.01 apart"):
+        two.linearise(fold)
+
+
+@needs_ipctk
+def test_obstacles_never_collide_with_each_other():
+    # only pairs with a sheet vertex count: a plate given as a triangle soup (no shared
+    # vertices: its triangles touch each other), a floor and a wall meeting at an edge,
+    # and a thin two-layer obstacle, all far from the sheet, are no contact at all
+    p, t = mesh.rectangle(2, 2)
+    plate, pt = mesh.rectangle(2, 2)
+    far = plate + [0, 0, 5.0]
+    soup = (far[pt].reshape(-1, 3), np.arange(3 * len(pt)).reshape(-1, 3))
+    thin = (np.vstack([far, far + [0, 0, 0.025]]), np.vstack([pt, pt[:, ::-1] + len(far)]))
+    floor = (plate * 4 + [0, 0, -1.0], pt)
+    q = plate * 4
+    wall = (np.c_[np.full(len(q), 2.0), q[:, 1], q[:, 0] + 1.0], pt)     # x = 2, meets the floor
+    for obstacles in ((soup,), (thin,), (floor, wall)):
+        scene = Scene(Shell.from_surface(p, t, 0.02), LinearElastic(1e4, 0.3), [Species("g", 0.0)],
+                      config=SceneConfig(collisions=CollisionConfig(obstacles=obstacles)))
         scene.step()
-    assert np.array_equal(scene.state.rest, before.rest)
+        assert scene.contact_reports[-1].pairs == 0
+        assert scene.contact_reports[-1].min_distance == np.inf
+
+
+@needs_ipctk
+def test_a_faces_barrier_reaching_across_the_sheet_is_refused():
+    # with min_distance + activation above the thickness the front and back of one
+    # element are a barrier pair: they would repel each other for ever
+    p, t = mesh.rectangle(4, 4)
+    shell = Shell.from_surface(p, t, 0.02)
+    build = lambda d: Scene(shell, LinearElastic(1e4, 0.3), [Species("g", 0.0)],
+                            config=SceneConfig(collisions=CollisionConfig(min_distance=d, surface="faces")))
+    with pytest.raises(ValueError, match=r"min_distance \+ activation \(0.015 \+ 0.0075 m\) must stay "
+                                         r"below the sheet's thickness \(0.02 m"):
+        build(0.015)
+    scene = build(0.005)                       # 0.0075 < 0.02
+    scene.step()
+    assert scene.contact_reports[-1].pairs == 0
 
 
 def test_incisions_and_collisions_are_refused_together():

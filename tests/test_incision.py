@@ -74,6 +74,43 @@ def test_incise_rejects_what_it_cannot_cut():
         plane_cut_edges(p, t, (0.3, 0, 0), (1, 0, 0))
     with pytest.raises(ValueError, match="normal"):
         plane_cut_edges(p, t, (0, 0, 0), (0, 0, 0))
+    # a vertex id out of range: its key a * n + b would alias a real edge, (5, 32) the
+    # 5 x 5 grid's (6, 7), and that edge would be cut instead
+    p5, t5 = mesh.rectangle(4, 4)
+    with pytest.raises(ValueError, match=r"cut edge \(5, 32\) names a vertex outside 0..24"):
+        incise(t5, len(p5), [[5, 32]])
+    with pytest.raises(ValueError, match=r"\(k, 2\) array of vertex ids"):
+        incise(t5, len(p5), [6, 7, 8])
+    with pytest.raises(ValueError, match=r"\(k, 2\) array of vertex ids"):
+        incise(t5, len(p5), [[6.0, 7.0]])
+
+
+def test_a_cut_copies_every_vertex_field_from_its_parent():
+    # every per-vertex array of the state (and the template) of a split vertex is its
+    # parent's: fields that differ from vertex to vertex, so a zero-filled or shuffled
+    # copy would show
+    p, t = mesh.rectangle(4, 4)
+    n = len(p)
+    scene = Scene(Shell.from_surface(p, t, 0.05), LinearElastic(1e4, 0.3), [Species("g", 0.01)],
+                  sources=[MorphogenSource(np.abs(p[:, 0]) < 0.01, {"g": 1.0})], pinned=p[:, 1] > 0.3,
+                  initial={"g": np.arange(n, dtype=float)})
+    scene.step()
+    rng = np.random.default_rng(3)
+    before = scene.state.copy()
+    before.absorbed[:] = rng.uniform(size=before.absorbed.shape)
+    before.velocity[:] = rng.uniform(size=before.velocity.shape)
+    scene.state = before.copy()
+    origin = scene.origin.copy()
+    edges = plane_cut_edges(origin, before.triangles, (0, 0, 0), (1, 0, 0))
+    _, parent = incise(before.triangles, n, edges)
+    assert scene.incise(edges) == len(parent) - n == 5     # the line x = 0, across the sheet
+    s = scene.state
+    assert s.sources[0, n:].all() and s.pinned[n:].sum() == 1
+    for name in ("morphogen", "absorbed", "pinned"):
+        assert np.array_equal(getattr(s, name), getattr(before, name)[parent]), name
+    for name in ("rest", "world", "velocity", "world_velocity", "sources"):
+        assert np.array_equal(getattr(s, name), getattr(before, name)[:, parent]), name
+    assert np.array_equal(scene.origin, origin[parent])
 
 
 RING_R, RING_T = 1.0, 0.02
