@@ -361,6 +361,16 @@ def test_collision_config_is_checked():
         CollisionConfig(obstacles=((np.zeros((3, 2)), np.array([[0, 1, 2]])),))
     with pytest.raises(ValueError, match="world has its own solve"):
         SceneConfig(collisions=CollisionConfig(), gravity=(0, 0, -9.81))
+    # text, bool, inf and fractional counts (before: a numpy TypeError, an OverflowError,
+    # or accepted), and float obstacle triangles (before: cut to [0, 1, 1])
+    for bad, name in (({"min_distance": "0.01"}, "min_distance"), ({"stiffness": True}, "stiffness"),
+                      ({"ccd_tolerance": np.inf}, "ccd_tolerance"),
+                      ({"ccd_max_iterations": np.inf}, "ccd_max_iterations"),
+                      ({"ccd_max_iterations": 0.5}, "ccd_max_iterations"),
+                      ({"iterations": True}, "iterations"),
+                      ({"obstacles": ((np.eye(3), np.array([[0, 1, 1.7]])),)}, "obstacles\\[0\\].*integer")):
+        with pytest.raises(ValueError, match=name):
+            CollisionConfig(**bad)
 
 
 @needs_ipctk
