@@ -10,9 +10,11 @@ Four runs, E = 1e6, 4.5 s of growth along the edge y = -0.5:
 The thesis reports one arc for A, several for B, more for C, and bends within
 bends for D.  ``summary.json`` of each run counts the turning points of the
 grown edge (``measures.edge_extrema``, ripples at least 10 thicknesses tall).
-Measured here (2026-12-25, CHOLMOD): A 7, B 12, C 5, D 17 (4796 and 9820
+Measured here (2026-12-25, CHOLMOD): A 7, B 12, C 5, D 17 (4319 and 9820
 elements for C and D) -- embedding plus remeshing ripples most, as in the
-thesis.  C and D remesh as the ripple cascade does since 2026-12-25 (the
+thesis.  A and C diffuse on their world surface, the grown one (before
+2026-12-25 on the fixed rest sheet, the thesis code's bug: the same counts,
+C 4796 elements, A's edge 0.363 high instead of 0.425).  C and D remesh as the ripple cascade does since 2026-12-25 (the
 morphogen kept through flips and collapses, elements down to 0.007); with
 the remesher before (the morphogen free, elements down to 0.01) they gave
 C 8, D 17 (5091 and 6982 elements), and A 7, B 12 also with SciPy's SuperLU

@@ -777,7 +777,7 @@ class Scene:
         """The surface the diffusion runs on now: ``(points (n_d, 3) [m],
         triangles (m_d, 3), template points (n_d, 3) [m], source masks (s, n_d) bool)``.
 
-        The rest front surface and the state's held sets, or with
+        The grown front surface (:meth:`grown_front`) and the state's held sets, or with
         ``SceneConfig.diffusion_refinement`` their uniform refinement: a source
         with a ``region`` holds that shape on the refined vertices' template
         coordinates, one without its flag as a remesh carries it
@@ -785,7 +785,7 @@ class Scene:
         """
         s = self.state
         if self._refined is None:
-            return s.rest[0], s.triangles, self.origin, s.sources
+            return self.grown_front(), s.triangles, self.origin, s.sources
         from .mesh import carry_flag
         P, triangles = self._refined
         template = P @ self.origin
@@ -795,15 +795,23 @@ class Scene:
                          bool).reshape(len(s.sources), len(template))
         return self._diffusion_points(), triangles, template, masks
 
+    def grown_front(self) -> np.ndarray:
+        """(n, 3) [m] the front surface of the grown sheet, where the morphogen
+        diffuses: the rest configuration's, which the plastic embedding grows
+        (thesis 3.6-3.7), or with ``embedding="multiplicative"``, whose rest
+        configuration stays the template (F = Fe Fp), the world's."""
+        s = self.state
+        return s.world[0] if self.config.embedding == "multiplicative" else s.rest[0]
+
     def _diffusion_points(self):
-        """Vertices of the diffusion mesh on the current rest front surface (n_d, 3) [m]."""
-        front = self.state.rest[0]
+        """Vertices of the diffusion mesh on the grown front surface (n_d, 3) [m]."""
+        front = self.grown_front()
         return front if self._refined is None else self._refined[0] @ front
 
     def morphogen_amount(self) -> np.ndarray:
         """Amount of each species on the sheet now, ``sum_i A_i u_i`` over the
-        diffusion mesh's vertices with its lumped masses on the rest front
-        surface, (k,) [concentration x m^2]: what the diffusion conserves
+        diffusion mesh's vertices with its lumped masses on the grown front
+        surface (:meth:`grown_front`), (k,) [concentration x m^2]: what the diffusion conserves
         without sources (:class:`skfgrow.diffusion.Diffusion`), and with the
         barycentric mass the integral of the P1 field."""
         triangles = self.state.triangles if self._refined is None else self._refined[1]

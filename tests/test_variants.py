@@ -86,6 +86,29 @@ def test_multiplicative_decomposition_drifts_on_large_growth():
     assert abs(_roll("multiplicative", 1.0) - 1) > 0.10
 
 
+def test_both_variants_diffuse_on_the_grown_sheet():
+    # the morphogen lives on the tissue as it is now (the thesis's code diffused on the
+    # template: a bug): with embedding the rest configuration grows, with the
+    # multiplicative variant (rest fixed, F = Fe Fp) only the world does
+    p, t = meshes.rectangle(6, 6, 1.0, 1.0, pattern="alternate")
+    species = [Species("g", 1e-3, growth="ISO", gain=5.0)]
+    for embedding, grown in (("embed", "rest"), ("multiplicative", "world")):
+        scene = Scene(Shell.from_surface(p, t, 0.05), LinearElastic(1e5, 0.3, density=100.0), species,
+                      initial={"g": np.ones(len(p))},
+                      config=SceneConfig(dt=0.01, end_time=0.2, embedding=embedding))
+        for _ in range(20):
+            scene.step()
+        s = scene.state
+        front = getattr(s, grown)[0]
+        area = meshes.triangle_areas(front, t).sum()
+        assert area > 1.15                    # grown by ~16 % (template: 1)
+        points, *_ = scene.diffusion_mesh()
+        assert np.array_equal(points, front)
+        # and the amount the scene reports is on that surface (the diffusion conserves it)
+        assert scene.morphogen_amount()[0] == pytest.approx(
+            meshes.triangle_areas(front, t).sum() * s.morphogen[:, 0].mean(), rel=0.05)
+
+
 def test_world_solve_under_gravity_settles_on_the_static_solution():
     length, width, th = 1.0, 0.05, 0.01
     p, t = meshes.rectangle(20, 2, length, width, pattern="alternate", center=False)
