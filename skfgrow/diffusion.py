@@ -273,7 +273,11 @@ class Source:
         Window ``[t_start, t_end)`` (time units). A backward Euler step from
         ``t`` to ``t + h`` holds the nodes if ``t + h`` lies in the window
         (the scheme is implicit at ``t + h``); the comparison tolerates
-        ``1e-9 h`` of round-off in accumulated times.
+        ``1e-9 h`` of round-off in accumulated times.  So a window
+        ``[0, T)`` on steps of ``h`` acts in ``T / h - 1`` of them (the
+        step ending at ``T`` is outside): it holds or produces for
+        ``T - h``, not ``T`` (the bulge's 1 s at dt 0.01: 0.99 s; at 0.25:
+        0.75 s), an error of first order in ``h`` like backward Euler's own.
     coverage : optional (m, 3) float
         Makes this a **production** source instead of a hold: ``values`` are
         then production rates ``q_s >= 0`` (concentration / time, i.e. amount
@@ -283,7 +287,8 @@ class Source:
         (:func:`skfgrow.scene.region_coverage`); the step adds ``h q_s f`` to
         the right-hand side, ``f_i = sum_T |T| coverage[T, a(i)]`` on the
         current surface, so one step releases exactly ``h q_s`` times the
-        producing area, whatever the mesh and ``D``.  ``nodes`` is ignored.
+        producing area, whatever the mesh and ``D``.  ``nodes`` is not used
+        (still a bool mask of the vertices, checked like a hold's).
     """
 
     nodes: np.ndarray

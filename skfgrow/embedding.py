@@ -14,7 +14,8 @@ metric (see :mod:`skfgrow.shell.metric`).  One embedding step:
    target and the new rest geometry (the thesis's decrement
    eps <- sym(eps) - (sym(R) - I) is the first-order form of this).
 
-The multiplicative-decomposition variant (:func:`multiplicative_world_step`)
+The multiplicative-decomposition variant (``SceneConfig(embedding="multiplicative")``,
+its world solved by :class:`skfgrow.corotation.CorotatedWorld`)
 keeps the rest configuration fixed and solves the world configuration with
 the accumulated plastic strain as an eigenstrain in a corotated linear
 element -- the approach the thesis's ablation (4.6) compares against.

@@ -269,7 +269,9 @@ def angle_defect(points, triangles, *, validate=True):
     Boundary vertex: ``pi - sum of its corner angles`` = the turning
     (integrated geodesic curvature) of the boundary there; it is **not**
     Gaussian curvature, hence the separate flag. Discrete Gauss-Bonnet
-    holds exactly on every mesh:
+    holds exactly on every mesh whose vertices each have one fan of
+    triangles (no pinched vertex, :func:`skfgrow.mesh.pinched_vertices`;
+    :func:`skfgrow.io.read_surface` refuses them):
     ``sum(interior defects) + sum(boundary defects) = 2 pi chi``.
     Unreferenced vertices get 0 and ``False``.
 

@@ -356,7 +356,9 @@ class MorphogenSource:
     nodes : (n,) bool mask on the initial mesh.
     values : dict species name -> concentration held (a production source:
         rate produced, below).
-    t_start, t_end : window [s].
+    t_start, t_end : window [s]: a step acts when its end time lies in
+        ``[t_start, t_end)`` (:class:`skfgrow.diffusion.Source`: a window of
+        length T acts for T - dt).
     region : optional ``region(points (k, 3)) -> (k,) bool``, the held set as a
         shape in template coordinates (``Scene.origin``, the initial layout
         [m]); ``nodes`` must equal it on the initial mesh.  Without it a remesh
