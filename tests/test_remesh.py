@@ -428,6 +428,29 @@ def test_flips_keep_the_integral_of_the_fields_named_in_keep_integral(seed):
             RemeshConfig(size_min=0.1, size_max=0.2, keep_integral_budget=bad)
 
 
+def test_remesh_config_refuses_what_is_not_a_count_or_a_number():
+    # before: 3.0 passed (int(v) == v) and remesh failed with a TypeError; inf an
+    # OverflowError; text compared with numbers
+    for name in ("max_rounds", "max_passes", "max_flip_rounds", "idw_neighbours"):
+        for bad in (3.0, float("inf"), float("nan"), True, 0):
+            with pytest.raises(ValueError, match=f"RemeshConfig.{name} must be a positive integer"):
+                RemeshConfig(size_min=0.1, size_max=0.2, **{name: bad})
+    for name in ("size_min", "aspect_min", "hysteresis", "corner_angle", "wedge_min"):
+        with pytest.raises(ValueError, match=f"RemeshConfig.{name} must be a number"):
+            RemeshConfig(**{"size_min": 0.1, "size_max": 0.2, name: "0.1"})
+    assert RemeshConfig(size_min=1, size_max=2, max_passes=np.int64(3)).max_passes == 3
+
+
+def test_non_finite_face_points_are_refused():
+    p, t = sheet(4, "right")
+    f = make_fields(p, t)
+    plastic = np.zeros((len(t), 9, 3, 3))
+    plastic[3, 0, 0, 0] = np.nan
+    f = MeshFields(f.triangles, f.vertex, f.flags, {"plastic": plastic})
+    with pytest.raises(ValueError, match=r"face_points\['plastic'\] has non-finite values \(face 3\)"):
+        remesh(f, RemeshConfig(size_min=0.05, size_max=0.2))
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_flips_restore_delaunay_on_random_mesh(seed):
     # Strongly perturbed grids violate Delaunay; after flips every interior

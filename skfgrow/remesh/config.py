@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..checks import is_count, is_real
+
 __all__ = ["RemeshConfig", "MeshFields", "RemeshReport", "REQUIRED_VERTEX_FIELDS", "HOLD_FLAG"]
 
 #: vertex arrays every :class:`MeshFields` must carry, each ``(n, 3)``.
@@ -108,7 +110,11 @@ class RemeshConfig:
         refused (smallest changes first admitted; counted as
         ``"integral_budget"`` in :attr:`RemeshReport.rejected`).  Default 0.01,
         the run's warning threshold (skfgrow.runner.REMESH_AMOUNT_TOLERANCE);
-        None: no budget (as before 2026-12-25).
+        None: no budget (as before 2026-12-25).  Neither bound counts the change
+        that the area a boundary shortcut cuts off carries at the field's mean
+        (a collapse on a curved boundary; the boundary tests bound that area):
+        coarsening a 12-ring disk to ``size_max`` 0.5 lowers the integral of a
+        constant field by 6.2 % (endpoint collapses) with no refusal.
     flip_max_dihedral : float
         Only quads whose two faces' normals differ by at most this angle
         (radians, in rest and in world space) may flip: flipping a non-planar
@@ -189,6 +195,14 @@ class RemeshConfig:
     idw_neighbours: int = 6
 
     def __post_init__(self):
+        for name in ("size_min", "size_max", "aspect_min", "refine_angle", "refine_velocity",
+                     "refine_plastic", "refine_elastic", "hysteresis", "flip_tolerance",
+                     "keep_integral_tolerance", "flip_max_dihedral", "area_min_factor", "corner_angle",
+                     "keep_integral_budget", "wedge_min", "normal_dot_min"):
+            v = getattr(self, name)
+            if v is not None and not is_real(v):
+                raise ValueError(f"RemeshConfig.{name} must be a number, got {v!r}")
+
         def positive(name):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
@@ -212,7 +226,7 @@ class RemeshConfig:
                 raise ValueError(f"RemeshConfig.{name} must be one of {allowed}, got {getattr(self, name)!r}")
         for name in ("max_rounds", "max_flip_rounds", "max_passes", "idw_neighbours"):
             v = getattr(self, name)
-            if int(v) != v or v < 1:
+            if not (is_count(v) and v >= 1):
                 raise ValueError(f"RemeshConfig.{name} must be a positive integer, got {v!r}")
         if isinstance(self.keep_integral, str) or not all(isinstance(k, str) for k in self.keep_integral):
             raise ValueError(f"RemeshConfig.keep_integral must be a tuple of vertex field names, "
@@ -313,6 +327,10 @@ class MeshFields:
             if a.shape[:2] != (m, 9) or not np.issubdtype(a.dtype, np.floating):
                 raise ValueError(f"MeshFields.face_points[{name!r}] must be a float ({m}, 9, ...) "
                                  f"array, got {a.dtype} {a.shape}")
+            if not np.all(np.isfinite(a)):
+                bad = int(np.flatnonzero(~np.isfinite(a.reshape(m, -1)).all(axis=1))[0])
+                raise ValueError(f"MeshFields.face_points[{name!r}] has non-finite values "
+                                 f"(face {bad})")
         if "plastic" in self.face_points and self.face_points["plastic"].shape[2:] != (3, 3):
             raise ValueError(f"MeshFields.face_points['plastic'] must be (m, 9, 3, 3), got "
                              f"{self.face_points['plastic'].shape}")
@@ -342,7 +360,9 @@ class RemeshReport:
         with the same state is a no-op); False if ``max_passes`` ran out.
     rejected : dict[str, int]
         Collapse candidates refused, per test (valence, size, link,
-        rest_geometry, world_geometry, integral, quality): diagnostics of
+        rest_geometry, world_geometry, wedge, integral, quality; and
+        split_wedge: splits refused because a child wedge would be worse
+        than ``wedge_min`` and its parent allow): diagnostics of
         coarsening; and ``integral_budget``, the flips and collapses refused
         because the call's ``keep_integral_budget`` was spent.
     vertex_origin : (n_new,) int
