@@ -136,6 +136,25 @@ def check_valid(old, new, rep, cfg, normal_of=None, refine_only=False):
     return sz
 
 
+def test_midpoint_collapses_keep_a_kinked_boundary():
+    # a bottom edge of two straight pieces meeting at a 9 degree kink (below
+    # corner_angle, so the kink may go): once a collapse removed it, its neighbours'
+    # "straight" flags were stale and a later midpoint merge of the same round cut
+    # the chord, a new vertex 6.0e-3 off the input polyline (a review's case)
+    n = 20
+    p, t = M.rectangle(n, n, pattern="alternate")
+    p = M.perturb(p, t, 0.1 / n, seed=1)
+    p[:, 1] += 0.08 * np.abs(p[:, 0] - 0.2) * (0.5 - p[:, 1])
+    f = make_fields(p, t)
+    cfg = RemeshConfig(size_min=0.05, size_max=0.6, collapse="midpoint", refine_angle=None)
+    new, rep = remesh(f, cfg)
+    assert rep.collapses > 100
+    a, b = boundary_segments(p, t)
+    bv = np.flatnonzero(M.boundary_vertices(new.triangles, len(new.vertex["rest_front"])))
+    assert distance_to_segments(new.vertex["rest_front"][bv], a, b).max() <= 1e-12
+    assert (rep.vertex_origin[bv] < 0).any()          # merged boundary vertices among them
+
+
 def lumped_total(f, key="morphogen"):
     X, t = f.vertex["rest_front"], f.triangles
     A = M.triangle_areas(X, t)

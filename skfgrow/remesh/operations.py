@@ -1134,6 +1134,11 @@ class WorkMesh:
                            len(sel_idx))
         self.forig[pfaces] = -1
         self.dirty[t_new[pfaces[alive]].ravel()] = True
+        # a boundary vertex next to a removed one has new neighbours: whether the
+        # polyline is straight there is known again only at the next pass's
+        # mark_corners (a stale flag let a later midpoint merge cut a kink's
+        # chord, 6e-3 off the input boundary)
+        self.straight[t_new[pfaces[alive]].ravel()] = False
         keepf = ~degenerate
         self.tris = self.tris[keepf]
         self.S = self.S[keepf]
