@@ -607,6 +607,25 @@ def test_conservative_transfer_of_random_point_values():
     np.testing.assert_allclose(e1, e0, rtol=1e-10)
 
 
+def test_conservative_splits_carry_a_linear_field_exactly():
+    # the children of a split take the parent's linear interpolant at their own points
+    # (before, the parent's three values in its corner order: a child starting at
+    # another corner got them at the wrong points, an error of 1.46 here that
+    # depended on the corner numbering); the field is x at every integration point
+    from skfgrow.remesh.transfer import integration_points
+    p = np.array([[0.0, 0, 0], [2, 0, 0], [0, 1, 0]])
+    for t in (np.array([[0, 1, 2]]), np.array([[1, 2, 0]]), np.array([[2, 0, 1]])):
+        f = make_fields(p, t)
+        x = integration_points(f.vertex["rest_front"], f.vertex["rest_back"], t)[:, :, 0]
+        f.face_points = {"xfield": np.tile(x, (1, 3))[..., None]}          # (1, 9, 1)
+        new, rep = remesh(f, RemeshConfig(size_min=0.3, size_max=0.3, refine_angle=None,
+                                          transfer="conservative", collapse="none", flip=False))
+        assert rep.splits >= 20
+        xn = integration_points(new.vertex["rest_front"], new.vertex["rest_back"], new.triangles)[:, :, 0]
+        got = new.face_points["xfield"][:, :, 0].reshape(-1, 3, 3)
+        assert np.abs(got - xn[:, None, :]).max() <= 1e-12
+
+
 # ------------------------------------------------------------ symmetry
 
 def mirror_hausdorff(P, axis):

@@ -39,8 +39,10 @@ State carried by :class:`WorkMesh` (all plain arrays):
   collapses, so that the final mesh conforms to the vertex sizing the next
   analysis gives; flips use a per-vertex copy frozen for the pass;
 - optional conserved face data ``D (m, 9, C)`` (``transfer="conservative"``):
-  split children inherit it exactly (a midpoint split halves a triangle's
-  area), flip and collapse patches receive the patch total of
+  split children take the parent's linear in-plane interpolant at their own
+  points (:func:`_split_point_maps`: the level means are kept exactly, a
+  midpoint split halving a triangle's area, and a linear field is carried
+  exactly), flip and collapse patches receive the patch total of
   ``area * level mean`` spread uniformly over the new faces;
 - provenance ``vorig``/``forig`` (index in the pass input, -1 when changed)
   and per-vertex dirty marks, so that candidates are re-evaluated only near
@@ -124,6 +126,29 @@ _XI = ((1 / 6, 1 / 6), (2 / 3, 1 / 6), (1 / 6, 2 / 3))
 _XW = np.array([[1 - xi - eta for xi, eta in _XI], [xi for xi, _ in _XI],
                 [eta for _, eta in _XI]])[:, None, :, None]
 _HZ = np.array([0.5 * z for z in _ZETA])[:, None]
+
+
+def _split_point_maps():
+    """(3, 2, 3, 3): the in-plane point values of the two children of a face
+    split on its edge ``c -> c + 1`` (child 0 ``(x, mid, o)``, child 1 ``(mid,
+    y, o)``), from the parent's three, for ``c`` = 0, 1, 2: the parent's linear
+    interpolant through its points, evaluated at the children's.  The children's
+    area-weighted means are the parent's (the interpolant is linear and the
+    points integrate a linear function exactly), and a field linear in the
+    in-plane position is carried exactly."""
+    lam = np.array([[1 - xi - eta, xi, eta] for xi, eta in _XI])    # (point, corner)
+    inv = np.linalg.inv(lam)
+    corners = np.eye(3)
+    maps = np.empty((3, 2, 3, 3))
+    for c in range(3):
+        x, y, o = corners[c], corners[(c + 1) % 3], corners[(c + 2) % 3]
+        mid = 0.5 * (x + y)
+        for k, child in enumerate(((x, mid, o), (mid, y, o))):
+            maps[c, k] = lam @ np.array(child) @ inv
+    return maps
+
+
+_SPLIT_MAPS = _split_point_maps()
 
 
 def _field_change(before, after, area_before, area_after):
@@ -651,7 +676,14 @@ class WorkMesh:
             self.tris[f] = np.c_[x, mm, o]
             new_S.append(self.S[f])
             if self.D is not None:
-                new_D.append(self.D[f])
+                # the children's points in their own corner order: by position, not
+                # copied in the parent's (a child starts at the parent's corner c)
+                cols = self.D.shape[2]
+                parent = self.D[f].reshape(len(f), 3, 3, cols)           # (face, level, point, C)
+                maps = _SPLIT_MAPS[h[has] % 3]                             # (face, child, 3, 3)
+                child = np.einsum("fkpq,flqc->kflpc", maps, parent).reshape(2, len(f), 9, cols)
+                self.D[f] = child[0]
+                new_D.append(child[1])
             changed.append(f)
         m0 = self.m
         self.tris = np.concatenate([self.tris] + new_tris)

@@ -10,8 +10,9 @@ Two options for per-integration-point face fields ``(m, 9, ...)``
   ``(rest_front + rest_back) / 2``; all levels share these positions, so one
   k-d tree query serves the three levels.
 - ``"conservative"``: the values are carried through the operations by
-  :class:`~skfgrow.remesh.operations.WorkMesh` (children of a split inherit
-  their parent's values, flip/collapse patches share their patch total), so
+  :class:`~skfgrow.remesh.operations.WorkMesh` (children of a split take
+  their parent's linear interpolant at their points, flip/collapse patches
+  share their patch total), so
   ``sum_f A_f * mean_inplane(level)`` over the rest front areas is conserved
   to rounding for every level and component; :func:`pack_face_points` /
   :func:`unpack_face_points` convert between the dict and that array.
