@@ -27,7 +27,7 @@ from .checks import is_count, is_real
 from .diffusion import MASS_KINDS, Diffusion, Source, lumped_mass
 from .corotation import CorotatedWorld
 from .embedding import (EmbeddingSolver, add_growth, initial_target, residual_in_element_frame,
-                        rest_geometry)
+                        residual_stress, rest_geometry)
 from .shell.geometry import Shell, check_every_vertex_used, front_back_to_mid_dir
 from .shell.inversion import InvertedWedgeError, describe_wedges
 from .shell.kernels import get_formulation
@@ -460,6 +460,19 @@ def _check_parts(shell, material, species, sources, config):
     for k, sp in enumerate(species):
         if not isinstance(sp, _growth.Species):
             raise ValueError(f"species[{k}] must be a skfgrow.growth.Species, got {type(sp).__name__}")
+    # each species is a frame's point field, beside its absorbed part and the
+    # frame's own fields: a name that is one of them would overwrite it
+    names = [sp.name for sp in species]
+    taken = {"displacement": "the frames' displacement", "normal": "the frames' normal",
+             "pinned": "the frames' pinned flag"}
+    for name in names:
+        taken.setdefault(f"{name}_absorbed", f"the absorbed part of species {name!r}")
+    for k, name in enumerate(names):
+        if name in names[:k]:
+            raise ValueError(f"species[{k}]: the name {name!r} is already species[{names.index(name)}]'s")
+        if name in taken:
+            raise ValueError(f"species[{k}]: the name {name!r} is {taken[name]} in the output frames; "
+                             f"choose another")
     for k, src in enumerate(sources):
         if not isinstance(src, MorphogenSource):
             raise ValueError(f"sources[{k}] must be a MorphogenSource, got {type(src).__name__}")
@@ -1230,9 +1243,10 @@ class Scene:
         s = self.state
         eps = self.residual_strain()
         mag = np.sqrt(np.einsum("eqij,eqij->eq", eps, eps)).mean(axis=1)
-        lam, mu = self.material.lame
-        tr = np.trace(eps, axis1=-2, axis2=-1)
-        sigma = 2 * mu * eps + lam * tr[..., None, None] * np.eye(3)
+        # the stress the plastic forces integrate, with the element's own law (plane
+        # stress and the transverse-shear scaling for "ans"; a 3-D law, used before
+        # 2026-12-25, overstated it by up to 63 %)
+        sigma = residual_stress(self._rest_geometry(), s.target, self.material, self.config.formulation)
         smag = np.sqrt(np.einsum("eqij,eqij->eq", sigma, sigma)).mean(axis=1)
         # where the mesh does not resolve the shape: the largest director tilt
         # of each rest wedge and the largest bend angle across its edges [deg]

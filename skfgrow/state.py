@@ -113,6 +113,8 @@ class State:
 
     def check_finite(self) -> None:
         """Raise FloatingPointError naming the first non-finite field and index."""
+        if not np.isfinite(self.time):
+            raise FloatingPointError(f"non-finite time {self.time!r}")
         for name in ("rest", "world", "velocity", "world_velocity", "morphogen", "absorbed", "target",
                      "plastic", "morphogen_fine"):
             a = getattr(self, name)
