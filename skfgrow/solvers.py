@@ -51,6 +51,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from .checks import is_real
+
 __all__ = [
     "SolverError",
     "SparsePattern",
@@ -524,11 +526,14 @@ class SolverOptions:
         unchanged (cholmod, pardiso; splu keeps its fill-reducing ordering).
         Default True.
     singular_tol : float
-        A factorisation whose smallest pivot is <= singular_tol times the
-        largest is reported as numerically singular (dimensionless; pivots
-        of an SPD matrix lie in [lambda_min, lambda_max], so this flags
-        condition numbers above about 1/singular_tol). Checked for cholmod and
-        splu, whose pivots are cheap to read; 0 disables. Default 1e-14.
+        A factorisation with a pivot <= singular_tol times the matrix's
+        diagonal entry at its place is reported as numerically singular
+        (dimensionless, in [0, 1); independent of how the unknowns are
+        scaled: before 2026-12-25 the smallest pivot was compared with the
+        largest, which refused a coarse clamped plate at L/t >= 2e4 that
+        spsolve solves to the thickness-independent answer). Checked for
+        cholmod and splu, whose pivots are cheap to read; 0 disables.
+        Default 1e-14.
     residual_tol : float or None
         If set, every solve also checks ``|A x - b| <= residual_tol |b|``
         (one extra sparse product). Default None (off).
@@ -553,22 +558,31 @@ class SolverOptions:
             raise ValueError(f"method must be one of {('auto',) + METHODS}, got {self.method!r}")
         if self.preorder not in PREORDERS:
             raise ValueError(f"preorder must be one of {PREORDERS}, got {self.preorder!r}")
-        if not self.singular_tol >= 0:
-            raise ValueError(f"singular_tol must be >= 0, got {self.singular_tol}")
+        if not (is_real(self.singular_tol) and 0 <= self.singular_tol < 1):
+            raise ValueError(f"singular_tol must be a number in [0, 1), got {self.singular_tol!r}")
         if self.residual_tol is not None and not self.residual_tol > 0:
             raise ValueError(f"residual_tol must be positive or None, got {self.residual_tol}")
 
 
-def _check_pivots(method: str, pivots: np.ndarray, tol: float):
+def _check_pivots(method: str, pivots: np.ndarray, tol: float, diagonal: np.ndarray):
+    """Refuse an LDL^T factorisation whose pivots (n,) are not all positive, or one
+    of which is <= ``tol`` times the matrix's own diagonal entry at its place
+    (``diagonal`` (n,), in the factor's order).  ``d_i / A_ii`` lies in (0, 1] for
+    an SPD matrix and does not change with the scaling of the unknowns (a ratio of
+    the smallest to the largest pivot does: the thin sheet's thickness stretch
+    and bending sit 1e16 apart on the diagonal at L/t = 1e5); a singular matrix
+    leaves a pivot at round-off of its diagonal."""
     if not np.all(np.isfinite(pivots)):
         raise SolverError(method, "factorisation produced non-finite pivots")
     dmin = pivots.min()
     if dmin <= 0:
         raise SolverError(method, f"matrix is not positive definite (pivot {dmin:.3e})")
-    dmax = pivots.max()
-    if dmin <= tol * dmax:
+    ratio = pivots / np.where(diagonal > 0, diagonal, np.inf)
+    worst = int(np.argmin(ratio))
+    if ratio[worst] <= tol:
         raise SolverError(
-            method, f"matrix is numerically singular (pivot ratio {dmin / dmax:.3e} <= singular_tol {tol:.1e})"
+            method, f"matrix is numerically singular (pivot {pivots[worst]:.3e} is {ratio[worst]:.3e} of its "
+                    f"diagonal entry {diagonal[worst]:.3e}, <= singular_tol {tol:.1e})"
         )
 
 
@@ -681,7 +695,7 @@ class _SpluBackend(_Backend):
         # (reading them costs ~1 % of the factorisation)
         if not np.array_equal(lu.perm_r, lu.perm_c):
             raise SolverError(self.name, "SuperLU left the diagonal: matrix is not positive definite")
-        _check_pivots(self.name, lu.U.diagonal(), self.options.singular_tol)
+        _check_pivots(self.name, lu.U.diagonal(), self.options.singular_tol, self._Ap.diagonal())
         self._lu = lu
 
     def solve(self, b):
@@ -724,8 +738,8 @@ class _CholmodBackend(_Backend):
                 self._factor.cholesky_inplace(self._csc(A))
             except (err, self._cholmod.CholmodWarning) as exc:
                 raise SolverError(self.name, f"factorisation failed: {exc}") from exc
-        # D() holds the LDL^T pivots (squared diagonal of L); cheap to extract
-        _check_pivots(self.name, self._factor.D(), self.options.singular_tol)
+        # D() holds the LDL^T pivots of P A P^T (squared diagonal of L); cheap to extract
+        _check_pivots(self.name, self._factor.D(), self.options.singular_tol, A.diagonal()[self._factor.P()])
 
     def solve(self, b):
         return self._factor(b)

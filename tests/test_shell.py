@@ -38,6 +38,17 @@ def test_plate_uniform_in_thickness(support):
 
 
 @pytest.mark.parametrize("support", ["simply_supported", "clamped"])
+def test_very_thin_plate_is_solved_by_the_default_solver(support):
+    # L/t = 1e5 on 8 x 8 squares: the thickness stretch and the bending sit ~1e16 apart
+    # on the diagonal, which a smallest-to-largest pivot test called "numerically
+    # singular" (before 2026-12-25); the locking-free element gives the L/t = 1e4 answer
+    # (a review's case; measured 0.973259 / 1.002955 with every backend)
+    thin = square_plate(8, 1e5, support).ratio
+    assert thin == pytest.approx(square_plate(8, 1e4, support).ratio, rel=1e-6)
+    assert thin == pytest.approx(square_plate(8, 1e5, support, solver="spsolve").ratio, rel=1e-9)
+
+
+@pytest.mark.parametrize("support", ["simply_supported", "clamped"])
 def test_plate_convergence_rate(support):
     # locking-free linear element: deflection error ~ O(h^2); rate >= 1.7 between 8 and 64
     e8 = abs(square_plate(8, 1000, support).ratio - 1)

@@ -295,12 +295,22 @@ def test_singular_and_indefinite_raise(method):
 def test_solve_before_factorize_and_residual_check():
     with pytest.raises(SolverError, match="before"):
         LinearSolver("splu").solve(np.ones(3))
+    # the pivot test is relative to each pivot's own diagonal entry, so it does not
+    # depend on how the unknowns are scaled: diag(1, 1e-9) is as well posed as the
+    # identity (the smallest-to-largest pivot ratio, used before, refused it at 1e-6)
     A = sp.csr_matrix(np.diag([1.0, 1e-9]))
-    # cond 1e9 passes the default pivot-ratio test (1e-14) but not a strict one
-    x = LinearSolver("splu").factorize(A).solve(np.ones(2))
+    x = LinearSolver("splu", singular_tol=1e-6).factorize(A).solve(np.ones(2))
     np.testing.assert_allclose(x, [1.0, 1e9], rtol=1e-14)
-    with pytest.raises(SolverError, match="pivot ratio"):
-        LinearSolver("splu", singular_tol=1e-6).factorize(A)
+    # a pivot left at 2e-9 of its diagonal by cancellation (cond 1e9) passes the
+    # default (1e-14) but not a strict one, for every backend that reads its pivots
+    near = sp.csr_matrix(np.array([[1.0, 1 - 1e-9], [1 - 1e-9, 1.0]]))
+    for method in [m for m in ("splu", "cholmod", "cholmod-simplicial") if m in available_methods()]:
+        LinearSolver(method).factorize(near)
+        with pytest.raises(SolverError, match=r"is 2.0\d*e-09 of its diagonal entry 1.000e\+00"):
+            LinearSolver(method, singular_tol=1e-6).factorize(near)
+    for bad in (-1.0, 1.0, np.inf, "0"):
+        with pytest.raises(ValueError, match="singular_tol"):
+            SolverOptions(singular_tol=bad)
     with pytest.raises(ValueError, match="residual_tol"):
         SolverOptions(residual_tol=-1.0)
     # spsolve has no pivots to inspect: a Laplacian singular up to round-off
