@@ -30,7 +30,7 @@ import numpy as np
 
 from .blocks import block_ranges
 from .dynamics import TopologySolver
-from .shell.geometry import front_back_to_mid_dir, nodal_volume_shares
+from .shell.geometry import front_back_to_mid_dir, lump_volume_shares, nodal_volume_shares
 from .shell.inversion import InvertedWedgeError
 from .shell.kernels import (_cross, _dot, _level_basis, _norm, _psi, _pull_back, _rotation_terms,
                             _material_matrices, _rule_structure, element_forces,
@@ -421,14 +421,7 @@ def geometric_stiffness(rg: RestGeometry, target, material: LinearElastic, formu
 def lumped_masses(rest, triangles, density: float, rule: str = "gauss") -> np.ndarray:
     """(2, n) front/back lumped masses of the rest configuration [kg]."""
     shares = nodal_volume_shares(rest[0], rest[1], triangles, rule)
-    return _lump(shares, triangles, rest.shape[1], density)
-
-
-def _lump(shares, triangles, n, density):
-    out = np.zeros((2, n))
-    for layer in range(2):
-        np.add.at(out[layer], triangles.ravel(), shares[:, layer].ravel())
-    return density * out
+    return lump_volume_shares(shares, triangles, rest.shape[1], density)
 
 
 def _volume_shares(dV, rule: str = "gauss") -> np.ndarray:
@@ -702,7 +695,8 @@ class EmbeddingSolver(TopologySolver):
             _add_node_blocks(Ke, _geometric_blocks(rg, eps, self.material, f))
         K = self.pattern.assemble(Ke)
         fp = self.pattern.assemble_vector(fe)
-        lumped = _lump(_volume_shares(rg.geom.dV, f.quadrature), self.triangles, n, self.material.density)
+        lumped = lump_volume_shares(_volume_shares(rg.geom.dV, f.quadrature), self.triangles, n,
+                                    self.material.density)
         v0 = front_back_to_mid_dir(velocity).reshape(-1)
         t1 = perf_counter()
         if timings is not None:

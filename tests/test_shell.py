@@ -95,9 +95,14 @@ def test_quarter_ring_free_of_trapezoidal_locking():
 
 
 def test_quarter_ring_locks_without_assumed_thickness_strain():
-    # negative control: MITC3 shear alone still locks on the curved ring (measured 0.31 at 16)
+    # negative control: MITC3 shear alone still locks on the curved ring (measured 0.536 at
+    # 16; 0.313 without the shear stabilisation too, "ans-unstabilised")
     f = dataclasses.replace(kernels.FORMULATIONS["ans"], thickness="displacement")
     assert quarter_ring(16, 1000, formulation=f) < 0.7
+    with pytest.raises(ValueError, match="unknown quadrature 'gaus'"):
+        dataclasses.replace(f, quadrature="gaus")
+    with pytest.raises(ValueError, match="shear_stabilization must be a finite number"):
+        dataclasses.replace(f, shear_stabilization="0.2")
 
 
 def _cap_shell(thickness=0.02):
@@ -225,6 +230,9 @@ def test_area_load_and_lumped_mass_totals():
     m = shell.lumped_mass(7.0)
     assert m.sum() == pytest.approx(7.0 * 2.0 * 1.5 * 0.1, rel=1e-13)
     assert np.allclose(m[0], m[1])           # flat sheet: front and back share equally
+    for bad in (-3.0, 0.0, np.nan, "1"):      # before: a negative total mass came back
+        with pytest.raises(ValueError, match="density must be a finite number > 0"):
+            shell.lumped_mass(bad)
     M = mass_matrix(m)
     ones = np.zeros((2, shell.n_nodes, 3)); ones[0, :, 0] = 1.0   # rigid translation in md unknowns
     v = ones.reshape(-1)

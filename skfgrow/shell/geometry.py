@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import is_real
 from ..mesh import validate_surface, vertex_normals, triangle_areas
 from .quadrature import shell_quadrature
 
@@ -211,12 +212,21 @@ class Shell:
         return nodal_volume_shares(self.front, self.back, self.triangles, rule).sum(axis=(1, 2))
 
     def lumped_mass(self, density: float, rule: str = "gauss") -> np.ndarray:
-        """Row-sum lumped masses (2, n) of the front and back nodes [kg]."""
+        """Row-sum lumped masses (2, n) of the front and back nodes [kg];
+        ``density`` [kg/m^3] finite and > 0."""
         shares = nodal_volume_shares(self.front, self.back, self.triangles, rule)  # (m, 2, 3)
-        out = np.zeros((2, self.n_nodes))
-        for layer in range(2):
-            np.add.at(out[layer], self.triangles.ravel(), shares[:, layer].ravel())
-        return density * out
+        return lump_volume_shares(shares, self.triangles, self.n_nodes, density)
+
+
+def lump_volume_shares(shares, triangles, n: int, density: float) -> np.ndarray:
+    """(2, n) front/back lumped masses [kg] from the wedges' nodal volume shares
+    ``(m, 2, 3)`` [m^3] (:func:`nodal_volume_shares`) at ``density`` [kg/m^3]."""
+    if not (is_real(density) and np.isfinite(density) and density > 0):
+        raise ValueError(f"density must be a finite number > 0 [kg/m^3], got {density!r}")
+    out = np.zeros((2, n))
+    for layer in range(2):
+        np.add.at(out[layer], triangles.ravel(), shares[:, layer].ravel())
+    return density * out
 
 
 def nodal_volume_shares(front, back, triangles, rule: str = "gauss") -> np.ndarray:

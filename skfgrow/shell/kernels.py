@@ -50,6 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..blocks import block_ranges
+from ..checks import is_real
 from .inversion import InvertedWedgeError
 from .material import LinearElastic
 from .quadrature import SHAPE_DERIVATIVES, ShellQuadrature, shape_functions, shell_quadrature
@@ -92,8 +93,12 @@ class Formulation:
             raise ValueError(f"Formulation: unknown thickness treatment {self.thickness!r}")
         if self.constitutive not in ("3d", "shell"):
             raise ValueError(f"Formulation: unknown constitutive law {self.constitutive!r}")
-        if not (np.isfinite(self.shear_stabilization) and self.shear_stabilization >= 0):
-            raise ValueError("Formulation: shear_stabilization must be finite and >= 0")
+        if not (is_real(self.shear_stabilization) and np.isfinite(self.shear_stabilization)
+                and self.shear_stabilization >= 0):
+            raise ValueError(f"Formulation: shear_stabilization must be a finite number >= 0, got "
+                             f"{self.shear_stabilization!r}")
+        if self.quadrature not in ("gauss", "thesis"):
+            raise ValueError(f"Formulation: unknown quadrature {self.quadrature!r}; use 'gauss' or 'thesis'")
 
     @property
     def rule(self) -> ShellQuadrature:
