@@ -187,12 +187,55 @@ def _read_polydata(path):
         data = pyvista.read(path)
     if data.n_points == 0:
         raise ValueError("it holds no points (a truncated file?)")
+    if isinstance(data, pyvista.PolyData) and data.n_strips:
+        # triangle strips (a VTK cell type meshio has no name for) as their
+        # triangles: the same surface
+        data = data.triangulate()
     return pyvista.to_meshio(data)
+
+
+def _read_obj(path):
+    """A Wavefront .obj as a :class:`meshio.Mesh`: its ``v`` lines and the vertex
+    index of each corner of its ``f`` lines (``v``, ``v/vt``, ``v//vn``,
+    ``v/vt/vn``; negative indices count back from the last vertex so far, as the
+    format says); everything else (texture coordinates, normals, groups,
+    materials, lines) is left out.  meshio's reader refuses a file with fewer
+    normals than vertices (Blender writes one per distinct normal) and takes
+    negative indices as absolute."""
+    import meshio
+
+    points, cells = [], {3: [], 4: []}
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for number, line in enumerate(fh, 1):
+            words = line.split()
+            if not words:
+                continue
+            if words[0] == "v":
+                try:
+                    points.append([float(w) for w in words[1:4]])
+                except ValueError:
+                    raise ValueError(f"line {number}: a vertex needs three numbers: {line.strip()!r}") from None
+                if len(points[-1]) != 3:
+                    raise ValueError(f"line {number}: a vertex needs three numbers: {line.strip()!r}")
+            elif words[0] == "f":
+                try:
+                    corners = [int(w.split("/")[0]) for w in words[1:]]
+                except ValueError:
+                    raise ValueError(f"line {number}: a face's corners must be vertex numbers: "
+                                     f"{line.strip()!r}") from None
+                corners = [c - 1 if c > 0 else len(points) + c for c in corners]
+                if len(corners) < 3 or min(corners) < 0 or max(corners) >= len(points):
+                    raise ValueError(f"line {number}: a face must name 3 or more of the vertices "
+                                     f"given before it: {line.strip()!r}")
+                cells.setdefault(len(corners), []).append(corners)
+    names = {3: "triangle", 4: "quad"}
+    blocks = [(names.get(k, "polygon"), np.array(v, dtype=np.int64)) for k, v in cells.items() if v]
+    return meshio.Mesh(np.array(points, dtype=float).reshape(-1, 3), blocks)
 
 
 def read_mesh(path):
     """The :class:`meshio.Mesh` in a file, read by meshio or, for a VTK PolyData
-    file (.vtk, .vtp), by pyvista.
+    file (.vtk, .vtp), by pyvista, or for a Wavefront .obj by :func:`_read_obj`.
 
     Raises ValueError with the readers' reasons when neither reads it.  meshio
     reports some failures by printing and calling ``sys.exit`` (a file it
@@ -203,6 +246,8 @@ def read_mesh(path):
     import meshio
 
     path = Path(path)
+    if path.suffix.lower() == ".obj" and path.is_file():
+        return _read_obj(path)
     data, reason = _heard(meshio.read, path)
     if data is not None:
         return data
@@ -219,9 +264,10 @@ def read_surface(path, *, scale: float = 1.0, orient: bool = False) -> tuple[np.
 
     Parameters
     ----------
-    path : a file meshio reads, chosen by its extension (.obj, .ply, .stl,
-        .off, .vtk, .vtu, .msh, ...), or a VTK PolyData file (.vtk, .vtp;
-        read by pyvista, :func:`read_mesh`).
+    path : a file meshio reads, chosen by its extension (.ply, .stl, .off,
+        .vtk, .vtu, .msh, ...), a VTK PolyData file (.vtk, .vtp; read by
+        pyvista, triangle strips as triangles) or a Wavefront .obj (read by
+        skfgrow; :func:`read_mesh`).
     scale : factor from the file's length unit to metres (e.g. 1e-3 for a
         mesh drawn in millimetres), > 0.
     orient : turn triangles round where they disagree with their neighbours

@@ -523,6 +523,41 @@ def test_read_surface_reads_vtk_polydata_through_pyvista(tmp_path, name):
     assert len(q) == len(p) and len(s) == len(t)
 
 
+def test_read_surface_reads_the_obj_files_meshio_refuses(tmp_path):
+    # Blender writes one normal per distinct normal (meshio wants one per vertex), and
+    # the format allows negative corner numbers (meshio took them as absolute)
+    from skfgrow.io import read_surface
+    p, t = _cap()
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in p.tolist()] + ["vt 0 0", "vn 0 0 1", "s off", "usemtl skin"]
+    lines += [f"f {a + 1}/1/1 {b + 1}/1/1 {c + 1}/1/1" for a, b, c in t]
+    (tmp_path / "blender.obj").write_text("\n".join(lines) + "\n")
+    q, s = read_surface(tmp_path / "blender.obj")
+    np.testing.assert_array_equal(q[s], p[t])
+    n = len(p)
+    relative = [f"v {x!r} {y!r} {z!r}" for x, y, z in p.tolist()] + [f"f {a - n} {b - n} {c - n}" for a, b, c in t]
+    (tmp_path / "relative.obj").write_text("\n".join(relative) + "\n")
+    q, s = read_surface(tmp_path / "relative.obj")
+    np.testing.assert_array_equal(q[s], p[t])
+    (tmp_path / "ahead.obj").write_text("v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n")
+    with pytest.raises(ValueError, match=r"ahead.obj.*line 3: a face must name 3 or more of the vertices "
+                                         r"given before it"):
+        read_surface(tmp_path / "ahead.obj")
+
+
+def test_read_surface_reads_triangle_strips(tmp_path):
+    # a PolyData of triangle strips (VTK cell type 6, which meshio has no name for)
+    import pyvista
+    from skfgrow.io import read_surface
+    p, t = _cap()
+    strips = pyvista.PolyData(p, np.column_stack([np.full(len(t), 3), t]).ravel()).strip()
+    assert strips.n_strips > 0
+    strips.save(tmp_path / "strips.vtp")
+    q, s = read_surface(tmp_path / "strips.vtp")
+    assert len(s) == len(t)
+    from skfgrow.mesh import triangle_areas
+    assert triangle_areas(q, s).sum() == pytest.approx(triangle_areas(p, t).sum(), rel=1e-12)
+
+
 def test_a_truncated_file_is_an_error_not_an_exit(tmp_path, capfd):
     # meshio answers a file it cannot parse by printing and calling sys.exit(1),
     # which no `except Exception` catches: a script would stop without a word of
