@@ -60,8 +60,12 @@ def _scalar_values(scalars, n_points: int, n_cells: int, where: str):
     """Return ``(values, preference)`` with values (k,) and preference 'point'/'cell'.
 
     (k, 3) vectors are reduced to their Euclidean norm.  An array whose
-    length matches both counts is taken as point data.
+    length matches both counts is taken as point data, unless it comes as
+    ``("cell", values)`` (or ``("point", values)``), which says where it lives.
     """
+    where_given = None
+    if isinstance(scalars, tuple) and len(scalars) == 2 and scalars[0] in ("point", "cell"):
+        where_given, scalars = scalars
     s = np.asarray(scalars, dtype=np.float64)
     if s.ndim == 2 and s.shape[1] == 3:
         s = np.linalg.norm(s, axis=1)
@@ -70,7 +74,10 @@ def _scalar_values(scalars, n_points: int, n_cells: int, where: str):
             f"{where} must have shape (n,), (n, 3), (m,) or (m, 3) with n = {n_points} points "
             f"and m = {n_cells} triangles, got {np.shape(scalars)}"
         )
-    return s, ("point" if len(s) == n_points else "cell")
+    if where_given is not None and len(s) != (n_points if where_given == "point" else n_cells):
+        raise ValueError(f"{where} are {where_given} data but have {len(s)} values for "
+                         f"{n_points} points and {n_cells} triangles")
+    return s, where_given or ("point" if len(s) == n_points else "cell")
 
 
 def _finite_range(values: Sequence[np.ndarray]) -> tuple[float, float] | None:
@@ -179,7 +186,8 @@ def render_surface(
         (n, 3) coordinates and (m, 3) vertex indices.
     scalars
         Optional colour field: (n,) per point or (m,) per triangle; (n, 3)
-        or (m, 3) vectors are shown by their norm.  Without it the surface
+        or (m, 3) vectors are shown by their norm; ``("point", values)`` or
+        ``("cell", values)`` says which where n = m.  Without it the surface
         has one uniform colour.
     path
         PNG file to write (directory created if needed).
@@ -599,19 +607,22 @@ def render_frame_panels(run_dir, path, titles, *, times=None, scalars=None, keep
         except ValueError as e:
             raise ValueError(f"frame {str(f)!r} cannot be read: {e}") from None
         p, tri = m.points, m.cells_dict["triangle"]
-        values = None
+        values, where = None, "point"
         if scalars == "height":
             values = p[:, 2]
         elif scalars is not None:
-            values = (m.point_data[scalars] if scalars in m.point_data
-                      else np.asarray(m.cell_data_dict[scalars]["triangle"]))
+            if scalars in m.point_data:
+                values = m.point_data[scalars]
+            else:
+                values, where = np.asarray(m.cell_data_dict[scalars]["triangle"]), "cell"
         if keep is not None:
             template = p - m.point_data["displacement"]
             mask = np.asarray(keep(k, template, tri), bool)
-            if values is not None and len(values) == len(tri):
+            if values is not None and where == "cell":
                 values = values[mask]
             tri = tri[mask]
-        panels.append((p, tri, values, f"{title} (t = {t:g} s)"))
+        # where the field lives, said: a mesh may have as many points as triangles
+        panels.append((p, tri, None if values is None else (where, values), f"{title} (t = {t:g} s)"))
     return render_panels(panels, path, shape=shape or (1, len(panels)), panel_size=panel_size,
                          camera=camera, scalar_name=scalar_name or scalars)
 

@@ -194,17 +194,50 @@ def test_render_frame_panels_picks_frames_and_faces(tmp_path):
     # left half of the square (template x < 0.5): its surface must be about half as wide
     from skfgrow.render import render_frame_panels
     points, triangles = _square(5)
+    # frame k is the square moved by 0.25 k along x (its displacement), so each panel
+    # shows where its frame put the square (the panels share one frame of view)
     w = SeriesWriter(tmp_path / "run")
     for k in range(5):
-        w.write(0.1 * k, points, triangles, {"displacement": np.zeros_like(points)})
+        shift = np.zeros_like(points)
+        shift[:, 0] = 0.25 * k
+        w.write(0.1 * k, points + shift, triangles, {"displacement": shift})
     png = render_frame_panels(tmp_path / "run", tmp_path / "p.png", ["A", "B", "C"], camera="top",
                               keep=lambda k, tmpl, tri: tmpl[tri].mean(axis=1)[:, 0] < 0.5
                               if k == 2 else np.ones(len(tri), bool), panel_size=(160, 160))
     size, img = _rgb(png)
     assert size == (480, 160)
-    widths = []
+    widths, lefts = [], []
     for k in range(3):
         _, _, c0, c1 = _bbox(_surface_mask(img[:, 160 * k:160 * (k + 1)]))
         widths.append(c1 - c0)
+        lefts.append(c0)
     assert abs(widths[0] - widths[1]) <= 2
     assert widths[2] == pytest.approx(0.5 * widths[0], abs=4)
+    # frames 0, 2 and 4: moved by 0, 0.5 and 1 (the square's width), so panel B's left
+    # edge is half way to C's (a panel showing frame 0 again would not move)
+    assert lefts[1] - lefts[0] >= 0.4 * widths[0]
+    assert lefts[2] - lefts[0] == pytest.approx(2 * (lefts[1] - lefts[0]), abs=3)
+
+
+def test_render_frame_panels_keeps_point_data_on_points(tmp_path, monkeypatch):
+    # an open band of 8 x 1 squares has 16 points and 16 triangles: a point field cut
+    # down with the kept faces was then drawn as cell colours (before 2026-12-25)
+    import skfgrow.render as render
+    ang = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    ring = np.c_[np.cos(ang), np.sin(ang), np.zeros(8)]
+    points = np.vstack([ring, ring + [0, 0, 1]])
+    a, b = np.arange(8), (np.arange(8) + 1) % 8
+    triangles = np.vstack([np.c_[a, b, b + 8], np.c_[a, b + 8, a + 8]])
+    assert len(points) == len(triangles) == 16
+    w = SeriesWriter(tmp_path / "run")
+    w.write(0.0, points, triangles, {"displacement": np.zeros_like(points), "zp": points[:, 2]},
+            {"zc": points[triangles].mean(axis=1)[:, 2]})
+    seen = []
+    monkeypatch.setattr(render, "render_panels", lambda panels, path, **kw: seen.append(panels) or path)
+    half = lambda k, tmpl, tri: tmpl[tri].mean(axis=1)[:, 0] > 0
+    for name, where, count in (("zp", "point", 16), ("zc", "cell", 8)):
+        render.render_frame_panels(tmp_path / "run", tmp_path / "p.png", ["A"], scalars=name, keep=half)
+        _, tri, (location, values), _ = seen[-1][0]
+        assert (location, len(values), len(tri)) == (where, count, 8)
+    with pytest.raises(ValueError, match="are cell data but have 16 values"):
+        render._scalar_values(("cell", np.zeros(16)), 16, 8, "scalars")
