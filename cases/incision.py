@@ -11,13 +11,17 @@ so what changes afterwards is the release of residual stress.
 at every frame (``residual_stress_mean``, Pa).
 
 Measured on the default run (32 x 32 squares, 2048 elements; history on this
-page): area-weighted mean residual stress 12.8 kPa when grown (t = 10 s),
-9.8 kPa after the first cut and 10 s of relaxation (-23 %), 9.2 kPa after
-the second (-7 %); the median drops from 8.9 to 6.0 (-32 %) and 5.1 kPa
-(-15 %).  What stays is the stress of the stripes themselves, still held
-by the wall on one side.  On 48 x 48 squares the grown median is 9.1 kPa
-(+3 %), and 2 s after the first cut it has dropped by 36 % (32 x 32: 30 %).
-Element by element the stress alternates by about 20 % between the
+page, 2026-12-25): area-weighted mean residual stress 8.6 kPa when grown
+(t = 10 s), 6.6 kPa after the first cut and 10 s of relaxation (-23 %),
+6.2 kPa after the second (-6 %); the median drops from 6.2 to 4.2 (-31 %)
+and 3.6 kPa (-14 %).  What stays is the stress of the stripes themselves,
+still held by the wall on one side.  On 48 x 48 squares the grown median is
+6.4 kPa (+3 %), and 2 s after the first cut it has dropped by 31 % (32 x 32:
+26 %).  The stress is the element's own (plane stress, the stress the plastic
+forces integrate); the frames before 2026-12-25 wrote a 3-D law's, about 1.5
+times as high here (12.8 kPa grown), with relative drops within 5 points of
+these.
+Element by element the stress alternates by about 23 % (median) between the
 two triangles of a square (the picture's checkerboard): the usual
 oscillation of constant-strain triangles under incompatible growth; the
 averages above do not depend on it.
@@ -26,8 +30,8 @@ Its stripes' source is under-resolved on 32 x 32 squares (the dose check:
 -15.2 % on one refinement, -7.3 % on the next; the check's budget stops it
 there without naming a level): with the diffusion refined twice
 (``--set diffusion_refinement=2``, the shell's 2048 elements kept; a cut
-carries the refined field) the grown mean residual stress at 10 s is 10.4
-kPa instead of 12.8 (-19 %; 108 s instead of 61 for the growth phase), so
+carries the refined field) the grown mean residual stress at 10 s is 7.0
+kPa instead of 8.6 (-18 %; 204 s instead of 126 for the growth phase), so
 the absolute stresses here are about a fifth too high; the relative drops
 after the cuts are what the case shows.
 
