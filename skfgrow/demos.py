@@ -163,9 +163,10 @@ def basic_shape(placement: str, *, thin: bool = False, **overrides) -> Scene:
         # otherwise lags hundreds of steps behind its growth under the thesis's
         # damping, so its shape at a given time is not the grown shape (the thin
         # strip's roll: docs/method.md, "Thin sheets lag behind their growth").
-        # Measured on the thin crater at 1 s, height / size: 0.0609 without, 0.1095
-        # with two, 0.1051 / 0.1056 with up to four / eight; --set
-        # equilibrium_iterations=0 runs the thesis's dynamics.
+        # Measured on the thin crater at 1 s, height / size (held region, 2026-12-25,
+        # benchmarks/equilibrium.py): 0.0534 without, 0.1168 with two, 0.1176 / 0.1073
+        # with up to four / eight; --set equilibrium_iterations=0 runs the thesis's
+        # dynamics.
         remeshing = dict(dt=0.02, remesh_interval=0.25, equilibrium_iterations=2, remesh=RemeshConfig(
             size_min=float(overrides.pop("size_min", 0.01)), size_max=float(overrides.pop("size_max", 0.1)),
             refine_plastic=float(overrides.pop("refine_plastic", 0.001))))
