@@ -30,11 +30,13 @@ formulation=ans-unstabilised``) inverts at 18.81 s.  The end is the
 element-scale crumpling, not the time step or the element.
 
 With two equilibrium corrections per step (``--set
-equilibrium_iterations=2``; they pass the CCD) the bouquet does not lag in
-the plane (area 55.0 at 11.03 s against 54.5 without) and inverts sooner:
-from 10.28 s on every correction's long-step matrix is too ill-conditioned
-to factor (dropped), and a wedge inverts at 11.03 s, so the case keeps the
-thesis's dynamics.
+equilibrium_iterations=2``; they pass the CCD) the bouquet inverts sooner: a
+wedge inverts at 10.69 s (re-run 2026-12-25: 1096 corrections, none dropped,
+33 cut by the CCD), so the case keeps the thesis's dynamics.  Before
+2026-12-25 the solvers' singular-factor test compared the smallest pivot with
+the largest, a ratio that follows the scaling of the unknowns; it refused
+every correction's matrix from 10.28 s on (dropped), and that run went on to
+11.03 s (area 55.0 there against 54.5 without corrections).
 
 Run it:  skfgrow run cases/ripple_bouquet.py --out runs/ripple_bouquet
 Parameters: skfgrow/demos.py; override with ``--set key=value``.
