@@ -204,7 +204,7 @@ def _read_obj(path):
     negative indices as absolute."""
     import meshio
 
-    points, cells = [], {3: [], 4: []}
+    points, cells = [], {}
     with open(path, encoding="utf-8", errors="replace") as fh:
         for number, line in enumerate(fh, 1):
             words = line.split()
@@ -212,11 +212,9 @@ def _read_obj(path):
                 continue
             if words[0] == "v":
                 try:
-                    points.append([float(w) for w in words[1:4]])
-                except ValueError:
+                    points.append([float(words[1]), float(words[2]), float(words[3])])
+                except (ValueError, IndexError):
                     raise ValueError(f"line {number}: a vertex needs three numbers: {line.strip()!r}") from None
-                if len(points[-1]) != 3:
-                    raise ValueError(f"line {number}: a vertex needs three numbers: {line.strip()!r}")
             elif words[0] == "f":
                 try:
                     corners = [int(w.split("/")[0]) for w in words[1:]]

@@ -728,6 +728,8 @@ class _CholmodBackend(_Backend):
 
     def analyze(self, A):
         self._factor = self._cholmod.analyze(self._csc(A), mode=self.mode)
+        # the fill-reducing permutation, fixed with the pattern (the pivot check's order)
+        self._order = self._factor.P()
 
     def factor(self, A):
         err = self._cholmod.CholmodError
@@ -739,7 +741,7 @@ class _CholmodBackend(_Backend):
             except (err, self._cholmod.CholmodWarning) as exc:
                 raise SolverError(self.name, f"factorisation failed: {exc}") from exc
         # D() holds the LDL^T pivots of P A P^T (squared diagonal of L); cheap to extract
-        _check_pivots(self.name, self._factor.D(), self.options.singular_tol, A.diagonal()[self._factor.P()])
+        _check_pivots(self.name, self._factor.D(), self.options.singular_tol, A.diagonal()[self._order])
 
     def solve(self, b):
         return self._factor(b)
